@@ -1,0 +1,5 @@
+"""``python -m quadbench`` runs the CLI."""
+
+from .cli import main
+
+raise SystemExit(main())

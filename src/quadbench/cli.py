@@ -1,0 +1,168 @@
+"""Command-line interface (SPEC §10): ``quadbench run | list | bench``.
+
+A user's mistake (unknown name, bad value) prints one line on stderr and exits with
+status 2; it never shows a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from collections.abc import Sequence
+from typing import Any, NoReturn
+
+from .errors import QuadbenchError
+
+__all__ = ["main"]
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that reports errors in one line with exit status 2."""
+
+    def error(self, message: str) -> NoReturn:
+        sys.stderr.write(f"quadbench: error: {message}\n")
+        raise SystemExit(2)
+
+
+def _finite_float(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not math.isfinite(v):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
+    return v
+
+
+def _nonneg_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"{text!r} must be >= 0")
+    return v
+
+
+def _build_parser() -> _Parser:
+    from . import __version__
+
+    p = _Parser(prog="quadbench", description="Quadrotor controller benchmark (see SPEC.md).")
+    p.add_argument("--version", action="version", version=f"quadbench {__version__}")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    r = sub.add_parser("run", help="simulate one controller on one scenario")
+    r.add_argument("-c", "--controller", required=True)
+    r.add_argument("-s", "--scenario", required=True)
+    r.add_argument("--duration", type=_finite_float, help="simulated time [s]")
+    r.add_argument("--dt", type=_finite_float, help="RK4 step [s]")
+    r.add_argument("--disturbance-scale", type=_finite_float, default=None)
+    r.add_argument("--actuators", choices=("ideal", "physical"))
+    r.add_argument("--plant", choices=("paper", "full"))
+    r.add_argument("--seed", type=_nonneg_int)
+    r.add_argument("--json", action="store_true", help="print one JSON object")
+
+    sub.add_parser("list", help="list controllers, scenarios, trajectories, presets")
+
+    b = sub.add_parser("bench", help="measure engine speed (ns per run-step)")
+    b.add_argument("--json", action="store_true")
+    b.add_argument("--runs", type=_nonneg_int, default=1000, help="runs in the batch")
+    return p
+
+
+def _cmd_run(ns: argparse.Namespace) -> int:
+    from .simulate import simulate
+
+    overrides: dict[str, Any] = {"log_every": 0}
+    for key in ("duration", "dt", "actuators", "plant", "seed"):
+        if getattr(ns, key) is not None:
+            overrides[key] = getattr(ns, key)
+    if ns.disturbance_scale is not None:
+        overrides["disturbance_scale"] = ns.disturbance_scale
+    res = simulate(ns.controller, ns.scenario, **overrides)
+    if ns.json:
+        metrics = {k: (v if math.isfinite(v) else None) for k, v in res.metrics.items()}
+        print(json.dumps({
+            "controller": res.controller, "scenario": res.scenario, "status": str(res.status),
+            "collapse_time": res.collapse_time, "metrics": metrics,
+            "config": {k: v for k, v in res.config.items() if k not in ("params", "ctrl_params")},
+        }))
+        return 0
+    from rich.console import Console
+    from rich.table import Table
+
+    t = Table(title=f"{res.controller} on {res.scenario}: {res.status}"
+              + (f" at t = {res.collapse_time:.3f} s" if res.collapse_time is not None else ""))
+    t.add_column("metric")
+    t.add_column("value", justify="right")
+    for k, v in res.metrics.items():
+        t.add_row(k, f"{v:.6g}")
+    Console().print(t)
+    return 0
+
+
+def _cmd_list(ns: argparse.Namespace) -> int:
+    from rich.console import Console
+    from rich.table import Table
+
+    from .control.registry import CONTROLLERS
+    from .params import PRESETS
+    from .scenarios import SCENARIOS
+    from .trajectories import TRAJECTORIES
+
+    con = Console()
+    t = Table(title="controllers")
+    t.add_column("name")
+    t.add_column("law")
+    for name, spec in CONTROLLERS.items():
+        if spec.public:
+            t.add_row(name, spec.summary)
+    con.print(t)
+    t = Table(title="scenarios")
+    t.add_column("name")
+    t.add_column("v")
+    t.add_column("description")
+    for name, scn in SCENARIOS.items():
+        t.add_row(name, str(scn.version), scn.description)
+    con.print(t)
+    con.print("trajectories: " + ", ".join(TRAJECTORIES))
+    con.print("presets: " + ", ".join(PRESETS))
+    return 0
+
+
+def _cmd_bench(ns: argparse.Namespace) -> int:
+    from .bench import run_benchmark
+
+    if ns.runs < 1:
+        raise QuadbenchError(f"--runs must be >= 1, got {ns.runs}")
+    r = run_benchmark(batch_runs=ns.runs)
+    if ns.json:
+        print(json.dumps(r.as_dict()))
+        return 0
+    print(f"{r.controller} on {r.scenario} (paper plant):")
+    print(f"  single run     {r.single_ns:9.1f} ns/step")
+    print(f"  plain Python   {r.python_ns:9.1f} ns/step  (compiled is {r.speedup_vs_python:.0f}x"
+          " faster)")
+    print(f"  batch of {r.batch_runs}: {r.batch_ns_per_run_step:9.1f} ns/run-step = "
+          f"{r.batch_run_steps_per_s:.3g} run-steps/s on {r.threads} threads")
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``quadbench`` console script; returns the exit status."""
+    ns = _build_parser().parse_args(argv)
+    handler = {"run": _cmd_run, "list": _cmd_list, "bench": _cmd_bench}[ns.command]
+    try:
+        return handler(ns)
+    except QuadbenchError as exc:
+        sys.stderr.write(f"quadbench: error: {exc}\n")
+        return 2
+    except KeyboardInterrupt:
+        sys.stderr.write("quadbench: interrupted\n")
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())

@@ -1,0 +1,95 @@
+"""The cascade shared by every controller: outer acceleration → attitude targets (SPEC §4).
+
+Memory slots used here (every controller's memory array starts with them): the roll
+and pitch command filters and the residual rotor speed implied by the last command.
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+from ..layout import R_ATT_MODE, R_PHI, R_THETA, X_PHI, X_PSI, X_THETA
+from ..params import P_G, P_INV_KF, P_INV_KM, P_M
+from .allocation import allocate, allocate_paper
+from .filters import command_filter
+
+__all__ = ["M_FREE", "M_OMR", "NMEM", "outer_to_attitude", "remember_input"]
+
+M_FILT_PHI = 0
+M_FILT_THETA = 4
+M_OMR = 8
+M_FREE = 10
+NMEM = 64
+
+MODE_EXACT = 0
+MODE_PAPER = 1
+
+
+@njit(cache=True, inline="always")
+def outer_to_attitude(ax, ay, az, xm, r, pm, mem, dtc, wn, mode, att):
+    """Turn a commanded acceleration into thrust and filtered attitude targets.
+
+    Parameters
+    ----------
+    ax, ay, az : float
+        Commanded acceleration, world frame [m/s²].
+    xm : ndarray (12,)
+        Measured paper state.
+    r : ndarray (NREF,)
+        Reference row (an attitude-mode row overrides roll and pitch targets).
+    pm : ndarray (NP,)
+        Controller model parameters.
+    mem : ndarray (NMEM,)
+        Controller memory.
+    dtc : float
+        Control period [s].
+    wn : float
+        Command-filter natural frequency [rad/s].
+    mode : int
+        ``MODE_EXACT`` (atan2 allocation, filtered derivatives) or ``MODE_PAPER`` (the
+        paper's asin allocation, attitude-reference derivatives zero).
+    att : ndarray (7,)
+        Output: U1 [N], φd, φ̇d, φ̈d, θd, θ̇d, θ̈d [rad, rad/s, rad/s²].
+    """
+    phi = xm[X_PHI]
+    theta = xm[X_THETA]
+    psi = xm[X_PSI]
+    if r[R_ATT_MODE] != 0.0:
+        # Attitude regulation: exact targets with zero derivatives; thrust holds altitude.
+        bz = az + pm[P_G]
+        att[0] = pm[P_M] * bz / (math.cos(phi) * math.cos(theta))
+        att[1] = r[R_PHI]
+        att[2] = 0.0
+        att[3] = 0.0
+        att[4] = r[R_THETA]
+        att[5] = 0.0
+        att[6] = 0.0
+        return
+    if mode == MODE_PAPER:
+        allocate_paper(ax, ay, az, phi, theta, psi, pm, att)
+        att[4] = att[2]
+        att[2] = 0.0
+        att[3] = 0.0
+        att[5] = 0.0
+        att[6] = 0.0
+        return
+    allocate(ax, ay, az, psi, pm, att)
+    phi_raw = att[1]
+    theta_raw = att[2]
+    command_filter(phi_raw, wn, dtc, mem, M_FILT_PHI, att, 1)
+    command_filter(theta_raw, wn, dtc, mem, M_FILT_THETA, att, 4)
+
+
+@njit(cache=True, inline="always")
+def remember_input(u, pm, mem):
+    """Store the residual rotor speed [rad/s] the model predicts for command ``u``."""
+    ikf = pm[P_INV_KF]
+    a = u[0] * (0.25 * ikf)
+    b = u[1] * (0.5 * ikf)
+    c = u[2] * (0.5 * ikf)
+    d = u[3] * (0.25 * pm[P_INV_KM])
+    # Same formula as mixer.mix_sq/omega_residual, on scalars (no allocation per step).
+    mem[M_OMR] = (math.sqrt(max(a + c - d, 0.0)) - math.sqrt(max(a - b + d, 0.0))
+                  + math.sqrt(max(a - c - d, 0.0)) - math.sqrt(max(a + b + d, 0.0)))

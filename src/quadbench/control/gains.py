@@ -1,0 +1,62 @@
+"""Base class for controller gains: frozen dataclasses with units and checked bounds."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import Field, dataclass, field, fields, replace
+from typing import Any, Self
+
+import numpy as np
+
+from ..errors import InvalidParameterError
+
+__all__ = ["Gains", "gain"]
+
+
+def gain(default: float, unit: str, *, minimum: float = 0.0, strict: bool = True) -> Any:
+    """Declare a gain field with its unit and lower bound (strict ``>`` by default)."""
+    return field(default=default, metadata={"unit": unit, "min": minimum, "strict": strict})
+
+
+@dataclass(frozen=True)
+class Gains:
+    """Base of every controller's gains; subclasses declare fields with :func:`gain`."""
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            label = f"{type(self).__name__}.{f.name}"
+            if isinstance(value, bool) or not isinstance(value, int | float | np.floating):
+                raise InvalidParameterError(f"{label} must be a real number, got {value!r}")
+            if not math.isfinite(value):
+                raise InvalidParameterError(f"{label} must be finite, got {value!r}")
+            lo = f.metadata.get("min", -math.inf)
+            if f.metadata.get("strict", False) and not value > lo:
+                raise InvalidParameterError(f"{label} must be > {lo:g}, got {value!r}")
+            if not f.metadata.get("strict", False) and not value >= lo:
+                raise InvalidParameterError(f"{label} must be >= {lo:g}, got {value!r}")
+            object.__setattr__(self, f.name, float(value))
+
+    @classmethod
+    def field_specs(cls) -> tuple[Field[Any], ...]:
+        """Return the dataclass fields (name, default, metadata with unit and bound)."""
+        return fields(cls)
+
+    def to_array(self) -> np.ndarray:
+        """Return the gains as a flat float64 array, in field order."""
+        return np.array([getattr(self, f.name) for f in fields(self)], dtype=float)
+
+    def as_dict(self) -> dict[str, float]:
+        """Return ``{field: value}``."""
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+    def with_values(self, **values: float) -> Self:
+        """Return a copy with some gains replaced; unknown names are an error."""
+        names = {f.name for f in fields(self)}
+        for key in values:
+            if key not in names:
+                raise InvalidParameterError(
+                    f"unknown gain {key!r} for {type(self).__name__}; "
+                    f"valid: {', '.join(sorted(names))}"
+                )
+        return replace(self, **values)

@@ -1,0 +1,114 @@
+"""PD cascade (`pd`): the paper's baseline, no model cancellation, no feedforward.
+
+Position: ``a = Kp e + Kd ė`` (gravity compensated in the allocation); attitude:
+``U = (1/b)(Kp e1 + Kd ė1)`` with ``e1`` the angle error and ``ė1`` its rate error
+(SPEC §5; the paper's "PDC").
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from numba import njit
+
+from ..layout import (
+    A_PHID,
+    A_PSID,
+    A_THETAD,
+    R_DPSI,
+    R_P,
+    R_PSI,
+    R_V,
+    X_DPHI,
+    X_DPSI,
+    X_DTHETA,
+    X_DX,
+    X_DY,
+    X_DZ,
+    X_PHI,
+    X_PSI,
+    X_THETA,
+    X_X,
+    X_Y,
+    X_Z,
+)
+from ..params import P_G, P_INV_B1, P_INV_B2, P_INV_B3, P_M, P_TILT
+from .allocation import wrap_angle
+from .cascade import MODE_EXACT, outer_to_attitude
+from .gains import Gains, gain
+
+__all__ = ["PDGains", "PDHoverGains", "pd_compute", "pd_hover_compute"]
+
+
+@dataclass(frozen=True)
+class PDGains(Gains):
+    """Gains of the PD cascade; attitude bandwidth ≈ √kp_att = 20 rad/s ≫ position 2 rad/s."""
+
+    kp_att: float = gain(400.0, "1/s²")
+    kd_att: float = gain(40.0, "1/s")
+    kp_yaw: float = gain(100.0, "1/s²")
+    kd_yaw: float = gain(20.0, "1/s")
+    kp_z: float = gain(4.0, "1/s²")
+    kd_z: float = gain(4.0, "1/s")
+    kp_xy: float = gain(4.0, "1/s²")
+    kd_xy: float = gain(4.0, "1/s")
+    filter_wn: float = gain(50.0, "rad/s")
+
+
+@njit(cache=True, inline="always")
+def pd_compute(t, xm, r, g, pm, mem, dtc, u, aux, att):
+    """PD law; see the module docstring. Writes ``u`` (4,) and ``aux``."""
+    ax = g[6] * (r[R_P] - xm[X_X]) + g[7] * (r[R_V] - xm[X_DX])
+    ay = g[6] * (r[R_P + 1] - xm[X_Y]) + g[7] * (r[R_V + 1] - xm[X_DY])
+    az = g[4] * (r[R_P + 2] - xm[X_Z]) + g[5] * (r[R_V + 2] - xm[X_DZ])
+    outer_to_attitude(ax, ay, az, xm, r, pm, mem, dtc, g[8], MODE_EXACT, att)
+    u[0] = att[0]
+    u[1] = (g[0] * (att[1] - xm[X_PHI]) + g[1] * (att[2] - xm[X_DPHI])) * pm[P_INV_B1]
+    u[2] = (g[0] * (att[4] - xm[X_THETA]) + g[1] * (att[5] - xm[X_DTHETA])) * pm[P_INV_B2]
+    e_psi = wrap_angle(r[R_PSI] - xm[X_PSI])
+    u[3] = (g[2] * e_psi + g[3] * (r[R_DPSI] - xm[X_DPSI])) * pm[P_INV_B3]
+    aux[A_PHID] = att[1]
+    aux[A_THETAD] = att[4]
+    aux[A_PSID] = r[R_PSI]
+
+
+@dataclass(frozen=True)
+class PDHoverGains(Gains):
+    """Gains of the near-hover linear PD (same bandwidths as :class:`PDGains`)."""
+
+    kp_att: float = gain(400.0, "1/s²")
+    kd_att: float = gain(40.0, "1/s")
+    kp_yaw: float = gain(100.0, "1/s²")
+    kd_yaw: float = gain(20.0, "1/s")
+    kp_z: float = gain(4.0, "1/s²")
+    kd_z: float = gain(4.0, "1/s")
+    kp_xy: float = gain(4.0, "1/s²")
+    kd_xy: float = gain(4.0, "1/s")
+
+
+@njit(cache=True, inline="always")
+def pd_hover_compute(t, xm, r, g, pm, mem, dtc, u, aux, att):
+    """Near-hover linear PD (`pd-hover`), the minimal baseline.
+
+    Small-angle allocation linearized about hover: ``θd = (ax cψ + ay sψ)/g``,
+    ``φd = (ax sψ − ay cψ)/g`` (clipped to the tilt limit), ``U1 = m (g + az)``; attitude
+    ``U = (1/b)(Kp e1 − Kd x2)`` with no reference-rate terms.
+    """
+    ax = g[6] * (r[R_P] - xm[X_X]) + g[7] * (r[R_V] - xm[X_DX])
+    ay = g[6] * (r[R_P + 1] - xm[X_Y]) + g[7] * (r[R_V + 1] - xm[X_DY])
+    az = g[4] * (r[R_P + 2] - xm[X_Z]) + g[5] * (r[R_V + 2] - xm[X_DZ])
+    grav = pm[P_G]
+    cpsi = math.cos(xm[X_PSI])
+    spsi = math.sin(xm[X_PSI])
+    tilt = pm[P_TILT]
+    theta_d = min(max((ax * cpsi + ay * spsi) / grav, -tilt), tilt)
+    phi_d = min(max((ax * spsi - ay * cpsi) / grav, -tilt), tilt)
+    u[0] = pm[P_M] * (grav + az)
+    u[1] = (g[0] * (phi_d - xm[X_PHI]) - g[1] * xm[X_DPHI]) * pm[P_INV_B1]
+    u[2] = (g[0] * (theta_d - xm[X_THETA]) - g[1] * xm[X_DTHETA]) * pm[P_INV_B2]
+    e_psi = wrap_angle(r[R_PSI] - xm[X_PSI])
+    u[3] = (g[2] * e_psi + g[3] * (r[R_DPSI] - xm[X_DPSI])) * pm[P_INV_B3]
+    aux[A_PHID] = phi_d
+    aux[A_THETAD] = theta_d
+    aux[A_PSID] = r[R_PSI]

@@ -1,0 +1,127 @@
+"""Mixing between the virtual inputs U and the rotor speeds (SPEC §1.1).
+
+Rotor layout (SPEC §1): rotor 1 at −x_b, 2 at −y_b, 3 at +x_b, 4 at +y_b; rotors 1 and 3
+spin counter-clockwise seen from +z_b.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+from numba import njit
+
+from ..params import P_INV_KF, P_INV_KM, P_KF, P_KM, P_WMAX, P_WMIN, QuadParams
+
+__all__ = ["actuate", "mix", "mix_sq", "omega_residual", "unmix", "unmix_sq"]
+
+FLAG_SATURATED = 1
+FLAG_NONPHYSICAL = 2
+
+
+@njit(cache=True, inline="always")
+def mix_sq(u1, u2, u3, u4, inv_kf, inv_km, w2):
+    """Write the squared rotor speeds [rad²/s²] that realise U into ``w2`` (shape (4,)).
+
+    Takes the reciprocals ``1/kf`` and ``1/km``: it runs every control step.
+    """
+    a = u1 * (0.25 * inv_kf)
+    b = u2 * (0.5 * inv_kf)
+    c = u3 * (0.5 * inv_kf)
+    d = u4 * (0.25 * inv_km)
+    w2[0] = a + c - d
+    w2[1] = a - b + d
+    w2[2] = a - c - d
+    w2[3] = a + b + d
+
+
+@njit(cache=True, inline="always")
+def unmix_sq(w2, kf, km, u):
+    """Write U = [U1 N, U2 N, U3 N, U4 N·m] produced by squared speeds ``w2`` into ``u``."""
+    u[0] = kf * (w2[0] + w2[1] + w2[2] + w2[3])
+    u[1] = kf * (w2[3] - w2[1])
+    u[2] = kf * (w2[0] - w2[2])
+    u[3] = km * (-w2[0] + w2[1] - w2[2] + w2[3])
+
+
+@njit(cache=True, inline="always")
+def omega_residual(w2):
+    """Residual rotor speed Ω1 − Ω2 + Ω3 − Ω4 [rad/s] from squared speeds (negatives as 0)."""
+    return (math.sqrt(max(w2[0], 0.0)) - math.sqrt(max(w2[1], 0.0))
+            + math.sqrt(max(w2[2], 0.0)) - math.sqrt(max(w2[3], 0.0)))
+
+
+@njit(cache=True, inline="always")
+def actuate(u_cmd, p, physical, eff, w2, u_out):
+    """Turn commanded U into rotor speeds² and the U actually produced.
+
+    Parameters
+    ----------
+    u_cmd : ndarray (4,)
+        Commanded U [N, N, N, N·m].
+    p : ndarray (NP,)
+        Plant parameters.
+    physical : bool
+        Clip each Ω² to [Ωmin², Ωmax²] and recompute U from the clipped speeds.
+    eff : ndarray (4,)
+        Rotor effectiveness (1 = healthy); scales each rotor's thrust and torque.
+    w2 : ndarray (4,)
+        Output: commanded squared rotor speeds, clipped when ``physical``.
+    u_out : ndarray (4,)
+        Output: U produced by the rotors.
+
+    Returns
+    -------
+    int
+        Bit flags: ``FLAG_SATURATED`` (a rotor was clipped), ``FLAG_NONPHYSICAL``
+        (ideal actuators asked for U1 < 0 or a negative Ω²).
+    """
+    kf = p[P_KF]
+    km = p[P_KM]
+    mix_sq(u_cmd[0], u_cmd[1], u_cmd[2], u_cmd[3], p[P_INV_KF], p[P_INV_KM], w2)
+    flags = 0
+    healthy = eff[0] == 1.0 and eff[1] == 1.0 and eff[2] == 1.0 and eff[3] == 1.0
+    if physical:
+        lo = p[P_WMIN] * p[P_WMIN]
+        hi = p[P_WMAX] * p[P_WMAX]
+        for i in range(4):
+            if w2[i] < lo:
+                w2[i] = lo
+                flags |= FLAG_SATURATED
+            elif w2[i] > hi:
+                w2[i] = hi
+                flags |= FLAG_SATURATED
+    else:
+        if u_cmd[0] < 0.0 or w2[0] < 0.0 or w2[1] < 0.0 or w2[2] < 0.0 or w2[3] < 0.0:
+            flags |= FLAG_NONPHYSICAL
+    if healthy and flags & FLAG_SATURATED == 0:
+        # Ideal (or unclipped) actuators pass U unchanged: no round-off from the round trip.
+        for i in range(4):
+            u_out[i] = u_cmd[i]
+    else:
+        e0 = eff[0] * w2[0]
+        e1 = eff[1] * w2[1]
+        e2 = eff[2] * w2[2]
+        e3 = eff[3] * w2[3]
+        u_out[0] = kf * (e0 + e1 + e2 + e3)
+        u_out[1] = kf * (e3 - e1)
+        u_out[2] = kf * (e0 - e2)
+        u_out[3] = km * (-e0 + e1 - e2 + e3)
+    return flags
+
+
+def mix(u: Sequence[float] | np.ndarray, params: QuadParams) -> np.ndarray:
+    """Return the squared rotor speeds (4,) [rad²/s²] that realise ``u = [U1..U4]``."""
+    us = np.asarray(u, dtype=float).reshape(4)
+    w2 = np.empty(4)
+    mix_sq(us[0], us[1], us[2], us[3], 1.0 / params.kf, 1.0 / params.km, w2)
+    return w2
+
+
+def unmix(omega_sq: Sequence[float] | np.ndarray, params: QuadParams) -> np.ndarray:
+    """Return ``U = [U1, U2, U3, U4]`` [N, N, N, N·m] produced by squared speeds (4,)."""
+    w2 = np.asarray(omega_sq, dtype=float).reshape(4)
+    u = np.empty(4)
+    unmix_sq(w2, params.kf, params.km, u)
+    return u

@@ -1,0 +1,370 @@
+"""The compiled simulation loop: fixed-step RK4, zero-order-hold control, streaming metrics.
+
+Everything here is scalar code over flat float64 arrays so that Numba compiles it (and
+caches it on disk); with ``NUMBA_DISABLE_JIT=1`` the same code runs as plain Python and
+gives the same numbers. Inputs that depend on time only (reference, disturbance force,
+torque and wind) arrive pre-sampled: the reference at every step ``k·dt``, disturbances
+at every half step ``k·dt/2`` as the RK4 stages need.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from .control.allocation import wrap_angle
+from .control.cascade import NMEM
+from .control.dispatch import control_step
+from .dynamics.mixer import FLAG_NONPHYSICAL, FLAG_SATURATED, actuate
+from .dynamics.paper import paper_rhs
+from .dynamics.rigid_body import full_rhs, paper_to_state, state_to_paper
+from .layout import NAUX, NS, NU, NX, R_P, R_PSI
+from .metrics import (
+    M_EFFORT,
+    M_IAE,
+    M_ISE,
+    M_ITAE,
+    M_LAST_OUT,
+    M_MAX,
+    M_N,
+    M_NONPHYS,
+    M_PEAK_ONSET,
+    M_POS_MAX,
+    M_POS_SUMSQ,
+    M_SAT,
+    M_SSE,
+    M_SSE_N,
+    M_SUMSQ,
+    M_T_END,
+    M_TILT_MAX,
+    M_TV,
+    M_U1_NEG,
+    NMET,
+    O_BAND,
+    O_COLLAPSE_GRACE,
+    O_COLLAPSE_RADIUS,
+    O_COLLAPSE_TILT,
+    O_ONSET,
+    O_ROTOR_REACTION,
+    O_SSE_START,
+)
+from .params import P_KT, P_TAUM
+from .rng import rng_init, rng_normal
+
+__all__ = ["PLANT_FULL", "PLANT_PAPER", "ST_COLLAPSED", "ST_DIVERGED", "ST_OK", "run_batch",
+           "run_one"]
+
+PLANT_PAPER = 0
+PLANT_FULL = 1
+
+ST_OK = 0
+ST_COLLAPSED = 1
+ST_DIVERGED = 2
+
+@njit(cache=True, inline="always")
+def _rhs(plant, s, u_act, omega_r, w_cmd, f, p, eff, rotor_reaction, out):
+    if plant == PLANT_PAPER:
+        paper_rhs(s, u_act[0], u_act[1], u_act[2], u_act[3], omega_r, f[0], f[1], f[2], f[3],
+                  f[4], f[5], p, out)
+    else:
+        full_rhs(s, w_cmd, f[0], f[1], f[2], f[3], f[4], f[5], p, eff, rotor_reaction, out)
+
+
+@njit(cache=True, inline="always")
+def _load_dist(dist, row, scale, kt, f):
+    # Force [N] (wind acts through drag: -kt (v - v_wind) = -kt v + kt v_wind) and torque.
+    f[0] = scale[0] * dist[row, 0] + kt * scale[6] * dist[row, 6]
+    f[1] = scale[1] * dist[row, 1] + kt * scale[7] * dist[row, 7]
+    f[2] = scale[2] * dist[row, 2] + kt * scale[8] * dist[row, 8]
+    f[3] = scale[3] * dist[row, 3]
+    f[4] = scale[4] * dist[row, 4]
+    f[5] = scale[5] * dist[row, 5]
+
+
+@njit(cache=True, inline="always")
+def _finite(x, n):
+    # One test on the sum: a NaN or infinity anywhere makes the sum non-finite.
+    total = 0.0
+    for i in range(n):
+        total += x[i]
+    return math.isfinite(total)
+
+
+@njit(cache=True, inline="always")
+def _run_impl(plant, physical, p_plant, eff, cid, gains, p_ctrl, x0, ref, dist, dist_scale,
+              noise_std, seed, dt, n_steps, ctrl_every, opts, acc,
+              log_every, log_t, log_x, log_s, log_u, log_aux):
+    # The loop body, inlined into one compiled function per plant so that the branches on
+    # ``plant`` fold away: with both plants live the paper path ran ~30 % slower.
+    for i in range(NMET):
+        acc[i] = 0.0
+    acc[M_LAST_OUT] = -1.0
+    s = np.zeros(NS)
+    stmp = np.zeros(NS)
+    k1 = np.zeros(NS)
+    k2 = np.zeros(NS)
+    k3 = np.zeros(NS)
+    k4 = np.zeros(NS)
+    xt = np.zeros(NX)
+    xm = np.zeros(NX)
+    u_cmd = np.zeros(NU)
+    u_prev = np.zeros(NU)
+    u_act = np.zeros(NU)
+    w2 = np.zeros(4)
+    w_cmd = np.zeros(4)
+    aux = np.zeros(NAUX)
+    work = np.zeros(16)
+    mem = np.zeros(NMEM)
+    f0 = np.zeros(6)
+    f1 = np.zeros(6)
+    f2 = np.zeros(6)
+    kt = p_plant[P_KT]
+    rng_state = np.zeros(4, dtype=np.int64)
+    spare = np.zeros(1)
+    rng_init(seed, rng_state)
+    noisy = False
+    for i in range(NX):
+        if noise_std[i] != 0.0:
+            noisy = True
+    ns = NX
+    if plant == PLANT_PAPER:
+        for i in range(NX):
+            s[i] = x0[i]
+    else:
+        ns = NS
+        paper_to_state(x0, s)
+    rotor_reaction = opts[O_ROTOR_REACTION] != 0.0
+    radius = opts[O_COLLAPSE_RADIUS]
+    max_tilt = opts[O_COLLAPSE_TILT]
+    grace = opts[O_COLLAPSE_GRACE]
+    onset = opts[O_ONSET]
+    band = opts[O_BAND]
+    sse_start = opts[O_SSE_START]
+    tc = dt * ctrl_every
+    dt6 = dt / 6.0
+    h = 0.5 * dt
+    min_ctilt = 1.0
+    countdown = 0  # steps until the next control instant (avoids an integer modulo)
+    omega_r = 0.0
+    status = ST_OK
+    stop = n_steps
+    li = 0
+    c = 0
+    n_log = log_t.shape[0]
+    for k in range(n_steps + 1):
+        t = k * dt
+        if countdown == 0 or k == n_steps:
+            countdown = ctrl_every
+            if plant == PLANT_PAPER:
+                for i in range(NX):
+                    xt[i] = s[i]
+            else:
+                state_to_paper(s, xt)
+            if not _finite(s, ns) or (plant == PLANT_FULL and not _finite(xt, NX)):
+                status = ST_DIVERGED
+                stop = k
+                break
+            r = ref[k]
+            ex = r[R_P] - xt[8]
+            ey = r[R_P + 1] - xt[10]
+            ez = r[R_P + 2] - xt[6]
+            en = math.sqrt(ex * ex + ey * ey + ez * ez)
+            if abs(xt[0]) >= max_tilt or abs(xt[2]) >= max_tilt or (t >= grace and en > radius):
+                status = ST_COLLAPSED
+                stop = k
+                break
+            if k == n_steps:
+                break
+            for i in range(NX):
+                xm[i] = xt[i]
+            if noisy:
+                for i in range(NX):
+                    if noise_std[i] != 0.0:
+                        xm[i] += noise_std[i] * rng_normal(rng_state, spare)
+            control_step(cid, t, xm, r, gains, p_ctrl, mem, tc, u_cmd, aux, work)
+            flags = actuate(u_cmd, p_plant, physical, eff, w2, u_act)
+            omega_r = (math.sqrt(max(w2[0], 0.0)) - math.sqrt(max(w2[1], 0.0))
+                       + math.sqrt(max(w2[2], 0.0)) - math.sqrt(max(w2[3], 0.0)))
+            if plant == PLANT_FULL:
+                for i in range(4):
+                    w_cmd[i] = math.copysign(math.sqrt(abs(w2[i])), w2[i])
+                if k == 0 or p_plant[P_TAUM] == 0.0:
+                    # start on the commanded speeds; tau_m = 0 means algebraic motors
+                    for i in range(4):
+                        s[13 + i] = w_cmd[i]
+            # streaming metrics over the control steps
+            epsi = wrap_angle(r[R_PSI] - xt[4])
+            acc[M_N] += 1.0
+            late = t >= sse_start
+            if late:
+                acc[M_SSE_N] += 1.0
+            for j in range(4):
+                if j == 0:
+                    e = ex
+                elif j == 1:
+                    e = ey
+                elif j == 2:
+                    e = ez
+                else:
+                    e = epsi
+                ae = abs(e)
+                acc[M_SUMSQ + j] += e * e
+                acc[M_IAE + j] += ae * tc
+                acc[M_ISE + j] += e * e * tc
+                acc[M_ITAE + j] += t * ae * tc
+                if ae > acc[M_MAX + j]:
+                    acc[M_MAX + j] = ae
+                if late:
+                    acc[M_SSE + j] += ae
+                acc[M_EFFORT + j] += u_cmd[j] * u_cmd[j] * tc
+                if c > 0:
+                    acc[M_TV + j] += abs(u_cmd[j] - u_prev[j])
+                u_prev[j] = u_cmd[j]
+            acc[M_POS_SUMSQ] += en * en
+            if en > acc[M_POS_MAX]:
+                acc[M_POS_MAX] = en
+            if t >= onset:
+                if en > acc[M_PEAK_ONSET]:
+                    acc[M_PEAK_ONSET] = en
+                if en > band:
+                    acc[M_LAST_OUT] = t
+            ctilt = math.cos(xt[0]) * math.cos(xt[2])  # cosine of the tilt from vertical
+            if ctilt < min_ctilt:
+                min_ctilt = ctilt
+            if flags & FLAG_SATURATED:
+                acc[M_SAT] += 1.0
+            if flags & FLAG_NONPHYSICAL:
+                acc[M_NONPHYS] += 1.0
+            if u_cmd[0] < 0.0:
+                acc[M_U1_NEG] += 1.0
+            if log_every > 0 and c % log_every == 0 and li < n_log:
+                log_t[li] = t
+                for i in range(NX):
+                    log_x[li, i] = xt[i]
+                for i in range(ns):
+                    log_s[li, i] = s[i]
+                for i in range(NU):
+                    log_u[li, i] = u_cmd[i]
+                for i in range(NAUX):
+                    log_aux[li, i] = aux[i]
+                li += 1
+            c += 1
+        countdown -= 1
+        # RK4 over one step; U, Ωr and rotor commands are held (zero-order hold)
+        row = 2 * k
+        _load_dist(dist, row, dist_scale, kt, f0)
+        _load_dist(dist, row + 1, dist_scale, kt, f1)
+        _load_dist(dist, row + 2, dist_scale, kt, f2)
+        _rhs(plant, s, u_act, omega_r, w_cmd, f0, p_plant, eff, rotor_reaction, k1)
+        for i in range(ns):
+            stmp[i] = s[i] + h * k1[i]
+        _rhs(plant, stmp, u_act, omega_r, w_cmd, f1, p_plant, eff, rotor_reaction, k2)
+        for i in range(ns):
+            stmp[i] = s[i] + h * k2[i]
+        _rhs(plant, stmp, u_act, omega_r, w_cmd, f1, p_plant, eff, rotor_reaction, k3)
+        for i in range(ns):
+            stmp[i] = s[i] + dt * k3[i]
+        _rhs(plant, stmp, u_act, omega_r, w_cmd, f2, p_plant, eff, rotor_reaction, k4)
+        for i in range(ns):
+            s[i] += dt6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+        if plant == PLANT_FULL:
+            qn = math.sqrt(s[6] * s[6] + s[7] * s[7] + s[8] * s[8] + s[9] * s[9])
+            if qn > 0.0:
+                for i in range(6, 10):
+                    s[i] /= qn
+    acc[M_T_END] = stop * dt
+    acc[M_TILT_MAX] = math.acos(max(-1.0, min(1.0, min_ctilt)))
+    return status, stop
+
+
+
+@njit(cache=True)
+def _run_paper(physical, p_plant, eff, cid, gains, p_ctrl, x0, ref, dist, dist_scale,
+               noise_std, seed, dt, n_steps, ctrl_every, opts, acc,
+               log_every, log_t, log_x, log_s, log_u, log_aux):
+    return _run_impl(PLANT_PAPER, physical, p_plant, eff, cid, gains, p_ctrl, x0, ref, dist,
+                     dist_scale, noise_std, seed, dt, n_steps, ctrl_every, opts, acc,
+                     log_every, log_t, log_x, log_s, log_u, log_aux)
+
+
+@njit(cache=True)
+def _run_full(physical, p_plant, eff, cid, gains, p_ctrl, x0, ref, dist, dist_scale,
+              noise_std, seed, dt, n_steps, ctrl_every, opts, acc,
+              log_every, log_t, log_x, log_s, log_u, log_aux):
+    return _run_impl(PLANT_FULL, physical, p_plant, eff, cid, gains, p_ctrl, x0, ref, dist,
+                     dist_scale, noise_std, seed, dt, n_steps, ctrl_every, opts, acc,
+                     log_every, log_t, log_x, log_s, log_u, log_aux)
+
+
+@njit(cache=True)
+def run_one(plant, physical, p_plant, eff, cid, gains, p_ctrl, x0, ref, dist, dist_scale,
+            noise_std, seed, dt, n_steps, ctrl_every, opts, acc,
+            log_every, log_t, log_x, log_s, log_u, log_aux):
+    """Simulate one run; return ``(status, stop_step)``. Never raises on divergence.
+
+    Parameters
+    ----------
+    plant : int
+        ``PLANT_PAPER`` (12-state model, SPEC §1) or ``PLANT_FULL`` (SPEC §2).
+    physical : bool
+        Physical actuators (rotor-speed clipping) instead of ideal ones.
+    p_plant, p_ctrl : ndarray (NP,)
+        Plant parameters and the controller's model of them.
+    eff : ndarray (4,)
+        Rotor effectiveness (1 = healthy).
+    cid : int
+        Controller id; ``gains`` its gains array.
+    x0 : ndarray (12,)
+        Initial paper-order state.
+    ref : ndarray (>= n_steps + 1, NREF)
+        Reference rows at ``k·dt``.
+    dist : ndarray (2 n_steps + 1, NDIST)
+        Disturbance rows at ``k·dt/2`` (force W [N], torque B [N·m], wind W [m/s]).
+    dist_scale : ndarray (NDIST,)
+        Per-column multiplier of ``dist``.
+    noise_std : ndarray (12,)
+        Standard deviation of white measurement noise per state, seeded by ``seed``.
+    dt : float
+        Integration step [s]; control period is ``ctrl_every · dt``.
+    n_steps : int
+        Number of integration steps.
+    opts : ndarray (NOPT,)
+        Collapse radius [m], grace time [s], onset [s], recovery band [m],
+        rotor-reaction flag, start of the steady-state window [s], collapse angle [rad].
+    acc : ndarray (NMET,)
+        Metric accumulators, overwritten.
+    log_every : int
+        Log every ``log_every``-th control step into ``log_*`` while rows remain.
+    """
+    if plant == PLANT_PAPER:
+        return _run_paper(physical, p_plant, eff, cid, gains, p_ctrl, x0, ref, dist, dist_scale,
+                          noise_std, seed, dt, n_steps, ctrl_every, opts, acc,
+                          log_every, log_t, log_x, log_s, log_u, log_aux)
+    return _run_full(physical, p_plant, eff, cid, gains, p_ctrl, x0, ref, dist, dist_scale,
+                     noise_std, seed, dt, n_steps, ctrl_every, opts, acc,
+                     log_every, log_t, log_x, log_s, log_u, log_aux)
+
+@njit(cache=True, parallel=True)
+def run_batch(plants, physicals, p_plant, eff, cids, gains, p_ctrl, x0, ref, dist, dist_scale,
+              noise_std, seeds, dt, n_steps, ctrl_every, opts, acc, status, stop):
+    """Run ``N`` simulations in parallel (``prange``) sharing reference and disturbance.
+
+    Per-run inputs are the leading dimension ``N`` of ``plants, physicals, p_plant, eff,
+    cids, gains, p_ctrl, x0, dist_scale, noise_std, seeds``; outputs ``acc (N, NMET)``,
+    ``status (N,)`` and ``stop (N,)``. No logs are kept.
+    """
+    n = cids.shape[0]
+    for i in prange(n):
+        lt = np.zeros(0)
+        lx = np.zeros((0, NX))
+        ls = np.zeros((0, NS))
+        lu = np.zeros((0, NU))
+        la = np.zeros((0, NAUX))
+        st, sp = run_one(plants[i], physicals[i], p_plant[i], eff[i], cids[i], gains[i],
+                         p_ctrl[i], x0[i], ref, dist, dist_scale[i], noise_std[i], seeds[i],
+                         dt, n_steps, ctrl_every, opts, acc[i], 0, lt, lx, ls, lu, la)
+        status[i] = st
+        stop[i] = sp
+
