@@ -16,7 +16,7 @@ from numba import njit, prange
 
 from .control.allocation import wrap_angle
 from .control.cascade import NMEM
-from .control.dispatch import control_step
+from .control.dispatch import NWORK, control_step
 from .dynamics.mixer import FLAG_NONPHYSICAL, FLAG_SATURATED, actuate
 from .dynamics.paper import paper_rhs
 from .dynamics.rigid_body import full_rhs, paper_to_state, state_to_paper
@@ -63,7 +63,7 @@ ST_OK = 0
 ST_COLLAPSED = 1
 ST_DIVERGED = 2
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _rhs(plant, s, u_act, omega_r, w_cmd, f, p, eff, rotor_reaction, out):
     if plant == PLANT_PAPER:
         paper_rhs(s, u_act[0], u_act[1], u_act[2], u_act[3], omega_r, f[0], f[1], f[2], f[3],
@@ -72,7 +72,7 @@ def _rhs(plant, s, u_act, omega_r, w_cmd, f, p, eff, rotor_reaction, out):
         full_rhs(s, w_cmd, f[0], f[1], f[2], f[3], f[4], f[5], p, eff, rotor_reaction, out)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _load_dist(dist, row, scale, kt, f):
     # Force [N] (wind acts through drag: -kt (v - v_wind) = -kt v + kt v_wind) and torque.
     f[0] = scale[0] * dist[row, 0] + kt * scale[6] * dist[row, 6]
@@ -83,7 +83,7 @@ def _load_dist(dist, row, scale, kt, f):
     f[5] = scale[5] * dist[row, 5]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _finite(x, n):
     # One test on the sum: a NaN or infinity anywhere makes the sum non-finite.
     total = 0.0
@@ -92,22 +92,22 @@ def _finite(x, n):
     return math.isfinite(total)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _run_impl(plant, physical, p_plant, eff, cid, gains, p_ctrl, x0, ref, dist, dist_scale,
               noise_std, seed, dt, n_steps, ctrl_every, opts, acc,
               log_every, log_t, log_x, log_s, log_u, log_aux):
     # The loop body, inlined into one compiled function per plant so that the branches on
     # ``plant`` fold away: with both plants live the paper path ran ~30 % slower.
-    for i in range(NMET):
-        acc[i] = 0.0
-    acc[M_LAST_OUT] = -1.0
+    # Accumulate into a local array (LLVM knows it aliases nothing) and copy out at the end.
+    a = np.zeros(NMET)
+    a[M_LAST_OUT] = -1.0
     s = np.zeros(NS)
     stmp = np.zeros(NS)
     k1 = np.zeros(NS)
     k2 = np.zeros(NS)
     k3 = np.zeros(NS)
     k4 = np.zeros(NS)
-    xt = np.zeros(NX)
+    xt_full = np.zeros(NX)
     xm = np.zeros(NX)
     u_cmd = np.zeros(NU)
     u_prev = np.zeros(NU)
@@ -115,7 +115,7 @@ def _run_impl(plant, physical, p_plant, eff, cid, gains, p_ctrl, x0, ref, dist, 
     w2 = np.zeros(4)
     w_cmd = np.zeros(4)
     aux = np.zeros(NAUX)
-    work = np.zeros(16)
+    work = np.zeros(NWORK)
     mem = np.zeros(NMEM)
     f0 = np.zeros(6)
     f1 = np.zeros(6)
@@ -129,6 +129,8 @@ def _run_impl(plant, physical, p_plant, eff, cid, gains, p_ctrl, x0, ref, dist, 
         if noise_std[i] != 0.0:
             noisy = True
     ns = NX
+    # the true state in paper order: the plant state itself, or its Euler conversion
+    xt = s if plant == PLANT_PAPER else xt_full
     if plant == PLANT_PAPER:
         for i in range(NX):
             s[i] = x0[i]
@@ -157,10 +159,7 @@ def _run_impl(plant, physical, p_plant, eff, cid, gains, p_ctrl, x0, ref, dist, 
         t = k * dt
         if countdown == 0 or k == n_steps:
             countdown = ctrl_every
-            if plant == PLANT_PAPER:
-                for i in range(NX):
-                    xt[i] = s[i]
-            else:
+            if plant == PLANT_FULL:
                 state_to_paper(s, xt)
             if not _finite(s, ns) or (plant == PLANT_FULL and not _finite(xt, NX)):
                 status = ST_DIVERGED
@@ -196,10 +195,10 @@ def _run_impl(plant, physical, p_plant, eff, cid, gains, p_ctrl, x0, ref, dist, 
                         s[13 + i] = w_cmd[i]
             # streaming metrics over the control steps
             epsi = wrap_angle(r[R_PSI] - xt[4])
-            acc[M_N] += 1.0
+            a[M_N] += 1.0
             late = t >= sse_start
             if late:
-                acc[M_SSE_N] += 1.0
+                a[M_SSE_N] += 1.0
             for j in range(4):
                 if j == 0:
                     e = ex
@@ -210,35 +209,35 @@ def _run_impl(plant, physical, p_plant, eff, cid, gains, p_ctrl, x0, ref, dist, 
                 else:
                     e = epsi
                 ae = abs(e)
-                acc[M_SUMSQ + j] += e * e
-                acc[M_IAE + j] += ae * tc
-                acc[M_ISE + j] += e * e * tc
-                acc[M_ITAE + j] += t * ae * tc
-                if ae > acc[M_MAX + j]:
-                    acc[M_MAX + j] = ae
+                a[M_SUMSQ + j] += e * e
+                a[M_IAE + j] += ae * tc
+                a[M_ISE + j] += e * e * tc
+                a[M_ITAE + j] += t * ae * tc
+                if ae > a[M_MAX + j]:
+                    a[M_MAX + j] = ae
                 if late:
-                    acc[M_SSE + j] += ae
-                acc[M_EFFORT + j] += u_cmd[j] * u_cmd[j] * tc
+                    a[M_SSE + j] += ae
+                a[M_EFFORT + j] += u_cmd[j] * u_cmd[j] * tc
                 if c > 0:
-                    acc[M_TV + j] += abs(u_cmd[j] - u_prev[j])
+                    a[M_TV + j] += abs(u_cmd[j] - u_prev[j])
                 u_prev[j] = u_cmd[j]
-            acc[M_POS_SUMSQ] += en * en
-            if en > acc[M_POS_MAX]:
-                acc[M_POS_MAX] = en
+            a[M_POS_SUMSQ] += en * en
+            if en > a[M_POS_MAX]:
+                a[M_POS_MAX] = en
             if t >= onset:
-                if en > acc[M_PEAK_ONSET]:
-                    acc[M_PEAK_ONSET] = en
+                if en > a[M_PEAK_ONSET]:
+                    a[M_PEAK_ONSET] = en
                 if en > band:
-                    acc[M_LAST_OUT] = t
+                    a[M_LAST_OUT] = t
             ctilt = math.cos(xt[0]) * math.cos(xt[2])  # cosine of the tilt from vertical
             if ctilt < min_ctilt:
                 min_ctilt = ctilt
             if flags & FLAG_SATURATED:
-                acc[M_SAT] += 1.0
+                a[M_SAT] += 1.0
             if flags & FLAG_NONPHYSICAL:
-                acc[M_NONPHYS] += 1.0
+                a[M_NONPHYS] += 1.0
             if u_cmd[0] < 0.0:
-                acc[M_U1_NEG] += 1.0
+                a[M_U1_NEG] += 1.0
             if log_every > 0 and c % log_every == 0 and li < n_log:
                 log_t[li] = t
                 for i in range(NX):
@@ -274,13 +273,15 @@ def _run_impl(plant, physical, p_plant, eff, cid, gains, p_ctrl, x0, ref, dist, 
             if qn > 0.0:
                 for i in range(6, 10):
                     s[i] /= qn
-    acc[M_T_END] = stop * dt
-    acc[M_TILT_MAX] = math.acos(max(-1.0, min(1.0, min_ctilt)))
+    a[M_T_END] = stop * dt
+    a[M_TILT_MAX] = math.acos(max(-1.0, min(1.0, min_ctilt)))
+    for i in range(NMET):
+        acc[i] = a[i]
     return status, stop
 
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _run_paper(physical, p_plant, eff, cid, gains, p_ctrl, x0, ref, dist, dist_scale,
                noise_std, seed, dt, n_steps, ctrl_every, opts, acc,
                log_every, log_t, log_x, log_s, log_u, log_aux):
@@ -289,7 +290,7 @@ def _run_paper(physical, p_plant, eff, cid, gains, p_ctrl, x0, ref, dist, dist_s
                      log_every, log_t, log_x, log_s, log_u, log_aux)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _run_full(physical, p_plant, eff, cid, gains, p_ctrl, x0, ref, dist, dist_scale,
               noise_std, seed, dt, n_steps, ctrl_every, opts, acc,
               log_every, log_t, log_x, log_s, log_u, log_aux):
@@ -298,7 +299,7 @@ def _run_full(physical, p_plant, eff, cid, gains, p_ctrl, x0, ref, dist, dist_sc
                      log_every, log_t, log_x, log_s, log_u, log_aux)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def run_one(plant, physical, p_plant, eff, cid, gains, p_ctrl, x0, ref, dist, dist_scale,
             noise_std, seed, dt, n_steps, ctrl_every, opts, acc,
             log_every, log_t, log_x, log_s, log_u, log_aux):
@@ -346,7 +347,7 @@ def run_one(plant, physical, p_plant, eff, cid, gains, p_ctrl, x0, ref, dist, di
                      noise_std, seed, dt, n_steps, ctrl_every, opts, acc,
                      log_every, log_t, log_x, log_s, log_u, log_aux)
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, error_model="numpy")
 def run_batch(plants, physicals, p_plant, eff, cids, gains, p_ctrl, x0, ref, dist, dist_scale,
               noise_std, seeds, dt, n_steps, ctrl_every, opts, acc, status, stop):
     """Run ``N`` simulations in parallel (``prange``) sharing reference and disturbance.

@@ -20,7 +20,7 @@ _M2 = 2147483399
 _A2 = 40692
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def rng_init(seed, state):
     """Seed ``state`` (int64 array of 4: two LCG states, spare flag, spare bits)."""
     s = seed % 2147483647
@@ -34,7 +34,7 @@ def rng_init(seed, state):
         rng_uniform(state)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def rng_uniform(state):
     """Return a uniform variate in (0, 1) and advance ``state``."""
     state[0] = (_A1 * state[0]) % _M1
@@ -45,7 +45,7 @@ def rng_uniform(state):
     return z / _M1
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def rng_normal(state, spare):
     """Return a standard normal variate (Box–Muller); ``spare`` (float array of 1) caches one."""
     if state[2] == 1:

@@ -14,7 +14,7 @@ ACC_Z_FLOOR = 0.5
 """Floor on az + g [m/s²]: thrust can only push up, and the atan2 form needs a sign."""
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def wrap_angle(a):
     """Wrap an angle difference to [−π, π) [rad]."""
     if -math.pi <= a < math.pi:  # the usual case, without a float modulo
@@ -22,7 +22,7 @@ def wrap_angle(a):
     return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _clip(v, lim):
     if v > lim:
         return lim
@@ -31,7 +31,7 @@ def _clip(v, lim):
     return v
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def allocate(ax, ay, az, psi, pm, out):
     """Exact, asin-free allocation (SPEC §4), written into ``out = [U1, φd, θd]``.
 
@@ -68,7 +68,7 @@ def allocate(ax, ay, az, psi, pm, out):
     out[2] = theta_d
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def allocate_paper(ax, ay, az, phi, theta, psi, pm, out):
     """Allocate as the paper does (SPEC §4), writing ``out = [U1, φd, θd]``.
 

@@ -27,7 +27,7 @@ MODE_EXACT = 0
 MODE_PAPER = 1
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def outer_to_attitude(ax, ay, az, xm, r, pm, mem, dtc, wn, mode, att):
     """Turn a commanded acceleration into thrust and filtered attitude targets.
 
@@ -82,7 +82,7 @@ def outer_to_attitude(ax, ay, az, xm, r, pm, mem, dtc, wn, mode, att):
     command_filter(theta_raw, wn, dtc, mem, M_FILT_THETA, att, 4)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def remember_input(u, pm, mem):
     """Store the residual rotor speed [rad/s] the model predicts for command ``u``."""
     ikf = pm[P_INV_KF]

@@ -33,7 +33,7 @@ from ..params import (
 __all__ = ["paper_dynamics", "paper_rhs"]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def paper_rhs(x, u1, u2, u3, u4, omega_r, fx, fy, fz, tx, ty, tz, p, out):  # noqa: D417
     """Write dx/dt of the paper model into ``out`` (shape (12,)).
 

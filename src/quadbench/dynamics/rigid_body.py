@@ -46,7 +46,7 @@ __all__ = [
 ]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def euler_to_quat(phi, theta, psi, q):
     """Write the unit quaternion (w, x, y, z) of R = Rz(ψ) Ry(θ) Rx(φ) into ``q``."""
     cr = math.cos(0.5 * phi)
@@ -61,7 +61,7 @@ def euler_to_quat(phi, theta, psi, q):
     q[3] = cr * cp * sy - sr * sp * cy
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def state_to_paper(s, x):
     """Write the paper-order Euler state (12,) seen by controllers from full state ``s``.
 
@@ -101,7 +101,7 @@ def state_to_paper(s, x):
     x[11] = s[4]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def paper_to_state(x, s):
     """Write the full state for paper state ``x`` (rotor speeds left untouched)."""
     s[0] = x[8]
@@ -122,7 +122,7 @@ def paper_to_state(x, s):
     s[12] = -math.sin(phi) * dtheta + math.cos(phi) * math.cos(theta) * dpsi
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def full_rhs(s, w_cmd, fx, fy, fz, tx, ty, tz, p, eff, rotor_reaction, out):  # noqa: D417
     """Write ds/dt of the full rigid-body model into ``out`` (shape (17,)).
 

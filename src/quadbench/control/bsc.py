@@ -1,0 +1,113 @@
+"""Backstepping (`bsc`, SPEC §5) and its paper-faithful variant (`bsc-paper`).
+
+Law per channel (Lyapunov ``V = ½e1² + ½e2²``, ``V̇ = −k1e1² − k2e2²``)::
+
+    x2d = ẋ1d + k1 e1,  e2 = x2d − x2,
+    U = (1/b) [e1 + k2 e2 − f(x) + ẍ1d + k1 (ẋ1d − x2)]
+
+Roll ``f = a1 θ̇ψ̇ − a2 θ̇ Ωr, b = b1``; pitch ``f = a3 φ̇ψ̇ + a4 φ̇ Ωr, b = b2``; yaw
+``f = a5 φ̇θ̇, b = b3``; positions give commanded accelerations to the shared allocation.
+Equivalent to PD with ``Kp = 1 + k1k2, Kd = k1 + k2`` plus feedforward and cancellation,
+so a constant force leaves ``e1 → −(F/m)/(1 + k1k2)``.
+
+``bsc-paper`` keeps the paper's omissions (Saibi et al., eqs. 19–29, with the sign and index
+errors of SPEC §9 corrected): no reference feedforward anywhere, the paper's asin
+allocation, zero attitude-reference derivatives.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from numba import njit
+
+from ..layout import (
+    A_PHID,
+    A_PSID,
+    A_THETAD,
+    R_A,
+    R_DDPSI,
+    R_DPSI,
+    R_P,
+    R_PSI,
+    R_V,
+    X_DPHI,
+    X_DPSI,
+    X_DTHETA,
+    X_DX,
+    X_DY,
+    X_DZ,
+    X_PHI,
+    X_PSI,
+    X_THETA,
+    X_X,
+    X_Y,
+    X_Z,
+)
+from ..params import P_A1, P_A2, P_A3, P_A4, P_A5, P_INV_B1, P_INV_B2, P_INV_B3
+from .allocation import wrap_angle
+from .cascade import M_OMR, MODE_EXACT, MODE_PAPER, outer_to_attitude, remember_input
+from .channels import bs_channel
+from .gains import Gains, gain
+
+__all__ = ["BSCGains", "attitude_bs", "bsc_compute", "bsc_paper_compute"]
+
+
+@dataclass(frozen=True)
+class BSCGains(Gains):
+    """Backstepping gains [1/s]; attitude ωn ≈ 20 rad/s, position ≈ 3.2 rad/s."""
+
+    k1_att: float = gain(20.0, "1/s")
+    k2_att: float = gain(20.0, "1/s")
+    k1_yaw: float = gain(10.0, "1/s")
+    k2_yaw: float = gain(10.0, "1/s")
+    k1_z: float = gain(3.0, "1/s")
+    k2_z: float = gain(3.0, "1/s")
+    k1_xy: float = gain(3.0, "1/s")
+    k2_xy: float = gain(3.0, "1/s")
+    filter_wn: float = gain(50.0, "rad/s")
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def attitude_bs(xm, att, dpsid, ddpsid, psid, k1a, k2a, k1y, k2y, pm, mem, u):
+    """Backstepping attitude laws with model cancellation; writes U2, U3, U4 into ``u``."""
+    dphi = xm[X_DPHI]
+    dth = xm[X_DTHETA]
+    dpsi = xm[X_DPSI]
+    omr = mem[M_OMR]
+    f_phi = pm[P_A1] * dth * dpsi - pm[P_A2] * dth * omr
+    f_th = pm[P_A3] * dphi * dpsi + pm[P_A4] * dphi * omr
+    f_psi = pm[P_A5] * dphi * dth
+    v = bs_channel(att[1] - xm[X_PHI], att[2], att[3], dphi, k1a, k2a)
+    u[1] = (v - f_phi) * pm[P_INV_B1]
+    v = bs_channel(att[4] - xm[X_THETA], att[5], att[6], dth, k1a, k2a)
+    u[2] = (v - f_th) * pm[P_INV_B2]
+    v = bs_channel(wrap_angle(psid - xm[X_PSI]), dpsid, ddpsid, dpsi, k1y, k2y)
+    u[3] = (v - f_psi) * pm[P_INV_B3]
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _bsc(xm, r, g, pm, mem, dtc, u, aux, att, ff, mode):
+    ax = bs_channel(r[R_P] - xm[X_X], ff * r[R_V], ff * r[R_A], xm[X_DX], g[6], g[7])
+    ay = bs_channel(r[R_P + 1] - xm[X_Y], ff * r[R_V + 1], ff * r[R_A + 1], xm[X_DY], g[6], g[7])
+    az = bs_channel(r[R_P + 2] - xm[X_Z], ff * r[R_V + 2], ff * r[R_A + 2], xm[X_DZ], g[4], g[5])
+    outer_to_attitude(ax, ay, az, xm, r, pm, mem, dtc, g[8], mode, att)
+    u[0] = att[0]
+    attitude_bs(xm, att, ff * r[R_DPSI], ff * r[R_DDPSI], r[R_PSI], g[0], g[1], g[2], g[3], pm,
+                mem, u)
+    aux[A_PHID] = att[1]
+    aux[A_THETAD] = att[4]
+    aux[A_PSID] = r[R_PSI]
+    remember_input(u, pm, mem)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def bsc_compute(t, xm, r, g, pm, mem, dtc, u, aux, att):
+    """Backstepping with reference feedforward and exact allocation."""
+    _bsc(xm, r, g, pm, mem, dtc, u, aux, att, 1.0, MODE_EXACT)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def bsc_paper_compute(t, xm, r, g, pm, mem, dtc, u, aux, att):
+    """Paper-faithful backstepping: no feedforward, asin allocation, zero reference rates."""
+    _bsc(xm, r, g, pm, mem, dtc, u, aux, att, 0.0, MODE_PAPER)

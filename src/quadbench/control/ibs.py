@@ -1,0 +1,101 @@
+"""Integral backstepping (`ibs`; Bouabdallah & Siegwart, IROS 2007), SPEC §5.
+
+Per channel, with ``χ = ∫e1 dt``::
+
+    x2d = ẋ1d + c1 e1 + λχ,  e2 = x2d − x2,
+    U = (1/b) [−f + ẍ1d + (1 − c1² + λ) e1 + (c1 + c2) e2 − c1 λ χ]
+
+``V = ½e1² + ½e2² + ½λχ²`` gives ``V̇ = −c1e1² − c2e2²``; a constant disturbance leaves no
+steady offset (``e1 → 0``, ``χ`` absorbs it).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from numba import njit
+
+from ..layout import (
+    A_PHID,
+    A_PSID,
+    A_THETAD,
+    R_A,
+    R_DDPSI,
+    R_DPSI,
+    R_P,
+    R_PSI,
+    R_V,
+    X_DPHI,
+    X_DPSI,
+    X_DTHETA,
+    X_DX,
+    X_DY,
+    X_DZ,
+    X_PHI,
+    X_PSI,
+    X_THETA,
+    X_X,
+    X_Y,
+    X_Z,
+)
+from ..params import P_A1, P_A2, P_A3, P_A4, P_A5, P_INV_B1, P_INV_B2, P_INV_B3
+from .allocation import wrap_angle
+from .cascade import M_FREE, M_OMR, MODE_EXACT, outer_to_attitude, remember_input
+from .channels import ibs_channel
+from .gains import Gains, gain
+
+__all__ = ["IBSGains", "ibs_compute"]
+
+
+@dataclass(frozen=True)
+class IBSGains(Gains):
+    """Gains; position poles of s³+(c1+c2)s²+(c1c2+1+λ)s+λc2 at −1 and −1.5 ± 1.3j."""
+
+    c1_att: float = gain(20.0, "1/s")
+    c2_att: float = gain(20.0, "1/s")
+    lam_att: float = gain(100.0, "1/s²", strict=False)
+    c1_yaw: float = gain(10.0, "1/s")
+    c2_yaw: float = gain(10.0, "1/s")
+    lam_yaw: float = gain(20.0, "1/s²", strict=False)
+    c1_z: float = gain(2.0, "1/s")
+    c2_z: float = gain(2.0, "1/s")
+    lam_z: float = gain(2.0, "1/s²", strict=False)
+    c1_xy: float = gain(2.0, "1/s")
+    c2_xy: float = gain(2.0, "1/s")
+    lam_xy: float = gain(2.0, "1/s²", strict=False)
+    filter_wn: float = gain(50.0, "rad/s")
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _channel(mem, i, e1, dx1d, ddx1d, x2, c1, c2, lam, dtc):
+    v = ibs_channel(e1, mem[i], dx1d, ddx1d, x2, c1, c2, lam)
+    mem[i] += e1 * dtc
+    return v
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def ibs_compute(t, xm, r, g, pm, mem, dtc, u, aux, att):
+    """Integral backstepping on all six channels (integrals in ``mem[M_FREE:M_FREE+6]``)."""
+    m0 = M_FREE
+    ax = _channel(mem, m0, r[R_P] - xm[X_X], r[R_V], r[R_A], xm[X_DX], g[9], g[10], g[11], dtc)
+    ay = _channel(mem, m0 + 1, r[R_P + 1] - xm[X_Y], r[R_V + 1], r[R_A + 1], xm[X_DY], g[9],
+                  g[10], g[11], dtc)
+    az = _channel(mem, m0 + 2, r[R_P + 2] - xm[X_Z], r[R_V + 2], r[R_A + 2], xm[X_DZ], g[6],
+                  g[7], g[8], dtc)
+    outer_to_attitude(ax, ay, az, xm, r, pm, mem, dtc, g[12], MODE_EXACT, att)
+    u[0] = att[0]
+    dphi = xm[X_DPHI]
+    dth = xm[X_DTHETA]
+    dpsi = xm[X_DPSI]
+    omr = mem[M_OMR]
+    v = _channel(mem, m0 + 3, att[1] - xm[X_PHI], att[2], att[3], dphi, g[0], g[1], g[2], dtc)
+    u[1] = (v - (pm[P_A1] * dth * dpsi - pm[P_A2] * dth * omr)) * pm[P_INV_B1]
+    v = _channel(mem, m0 + 4, att[4] - xm[X_THETA], att[5], att[6], dth, g[0], g[1], g[2], dtc)
+    u[2] = (v - (pm[P_A3] * dphi * dpsi + pm[P_A4] * dphi * omr)) * pm[P_INV_B2]
+    v = _channel(mem, m0 + 5, wrap_angle(r[R_PSI] - xm[X_PSI]), r[R_DPSI], r[R_DDPSI], dpsi,
+                 g[3], g[4], g[5], dtc)
+    u[3] = (v - pm[P_A5] * dphi * dth) * pm[P_INV_B3]
+    aux[A_PHID] = att[1]
+    aux[A_THETAD] = att[4]
+    aux[A_PSID] = r[R_PSI]
+    remember_input(u, pm, mem)

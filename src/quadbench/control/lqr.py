@@ -1,0 +1,149 @@
+"""Hover-linearised LQR with reference feedforward (`lqr`), SPEC §5.
+
+Model about hover in the yaw-aligned frame, inputs normalised to accelerations
+``v = [z̈, φ̈, θ̈, ψ̈]`` (``U1 = m(g + v0)/(cφcθ)``, ``U2 = v1/b1``, ...)::
+
+    ẍ' = g θ,  ÿ' = −g φ,  z̈ = v0,  φ̈ = v1,  θ̈ = v2,  ψ̈ = v3
+
+``K = R⁻¹BᵀP`` with P from ``scipy.linalg.solve_continuous_are``. The reference state
+comes from differential flatness linearised about hover (``θr = ẍ'd/g``, ``φr = −ÿ'd/g``,
+rates from jerk, feedforward ``v_ff`` from snap), and ``v = v_ff − K (x − x_ref)``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+from numba import njit
+
+from ..layout import (
+    A_PHID,
+    A_PSID,
+    A_THETAD,
+    R_A,
+    R_DDPSI,
+    R_DPSI,
+    R_J,
+    R_P,
+    R_PSI,
+    R_S,
+    R_V,
+    X_DPHI,
+    X_DPSI,
+    X_DTHETA,
+    X_DX,
+    X_DY,
+    X_DZ,
+    X_PHI,
+    X_PSI,
+    X_THETA,
+    X_X,
+    X_Y,
+    X_Z,
+)
+from ..params import P_G, P_INV_B1, P_INV_B2, P_INV_B3, P_M, QuadParams
+from .allocation import wrap_angle
+from .gains import Gains, gain
+
+__all__ = ["LQRGains", "lqr_design", "lqr_compute", "lqr_prepare"]
+
+
+@dataclass(frozen=True)
+class LQRGains(Gains):
+    """Diagonal weights of Q (per state, paper order) and R (per normalised input).
+
+    Defaults place the closed-loop poles near −99 (rates), −9.6 (attitude), −10 (yaw),
+    −2.7 ± 1.7j (horizontal position) and −2.7 ± 1.6j (altitude): attitude well above
+    position bandwidth.
+    """
+
+    q_att: float = gain(100.0, "1/rad²")
+    q_rate: float = gain(1.0, "s²/rad²", strict=False)
+    q_yaw: float = gain(1e4, "1/rad²")
+    q_yaw_rate: float = gain(200.0, "s²/rad²", strict=False)
+    q_z: float = gain(100.0, "1/m²")
+    q_vz: float = gain(10.0, "s²/m²", strict=False)
+    q_xy: float = gain(100.0, "1/m²")
+    q_vxy: float = gain(10.0, "s²/m²", strict=False)
+    r_z: float = gain(1.0, "s⁴/m²")
+    r_att: float = gain(1e-4, "s⁴/rad²")
+    r_yaw: float = gain(1.0, "s⁴/rad²")
+
+
+def lqr_design(gains: LQRGains, params: QuadParams) -> dict[str, np.ndarray]:
+    """Return ``A, B, Q, R, P, K`` of the hover linearisation (paper state order)."""
+    a = np.zeros((12, 12))
+    for i in (0, 2, 4, 6, 8, 10):
+        a[i, i + 1] = 1.0
+    a[9, 2] = params.g   # ẍ' = g θ
+    a[11, 0] = -params.g  # ÿ' = −g φ
+    b = np.zeros((12, 4))
+    b[7, 0] = b[1, 1] = b[3, 2] = b[5, 3] = 1.0
+    q = np.diag([gains.q_att, gains.q_rate, gains.q_att, gains.q_rate, gains.q_yaw,
+                 gains.q_yaw_rate, gains.q_z, gains.q_vz, gains.q_xy, gains.q_vxy, gains.q_xy,
+                 gains.q_vxy])
+    r = np.diag([gains.r_z, gains.r_att, gains.r_att, gains.r_yaw])
+    p = scipy.linalg.solve_continuous_are(a, b, q, r)
+    k = np.linalg.solve(r, b.T @ p)
+    return {"A": a, "B": b, "Q": q, "R": r, "P": p, "K": k}
+
+
+def lqr_prepare(gains: Gains, params: QuadParams) -> np.ndarray:
+    """Kernel array: the 4×12 gain matrix K, row-major (48,)."""
+    if not isinstance(gains, LQRGains):
+        raise TypeError(f"lqr needs LQRGains, got {type(gains).__name__}")
+    return lqr_design(gains, params)["K"].reshape(-1).copy()
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def lqr_compute(t, xm, r, g, pm, mem, dtc, u, aux, w):
+    """LQR law; ``g`` is K (4×12) row-major; scratch ``w[16:32]`` holds δx and v."""
+    grav = pm[P_G]
+    psi = xm[X_PSI]
+    c = math.cos(psi)
+    s = math.sin(psi)
+    dx = xm[X_X] - r[R_P]
+    dy = xm[X_Y] - r[R_P + 1]
+    dvx = xm[X_DX] - r[R_V]
+    dvy = xm[X_DY] - r[R_V + 1]
+    ax = c * r[R_A] + s * r[R_A + 1]
+    ay = -s * r[R_A] + c * r[R_A + 1]
+    jx = c * r[R_J] + s * r[R_J + 1]
+    jy = -s * r[R_J] + c * r[R_J + 1]
+    sx = c * r[R_S] + s * r[R_S + 1]
+    sy = -s * r[R_S] + c * r[R_S + 1]
+    theta_r = ax / grav
+    phi_r = -ay / grav
+    d = 16
+    w[d + 0] = xm[X_PHI] - phi_r
+    w[d + 1] = xm[X_DPHI] + jy / grav
+    w[d + 2] = xm[X_THETA] - theta_r
+    w[d + 3] = xm[X_DTHETA] - jx / grav
+    w[d + 4] = wrap_angle(psi - r[R_PSI])
+    w[d + 5] = xm[X_DPSI] - r[R_DPSI]
+    w[d + 6] = xm[X_Z] - r[R_P + 2]
+    w[d + 7] = xm[X_DZ] - r[R_V + 2]
+    w[d + 8] = c * dx + s * dy
+    w[d + 9] = c * dvx + s * dvy
+    w[d + 10] = -s * dx + c * dy
+    w[d + 11] = -s * dvx + c * dvy
+    v0 = r[R_A + 2]
+    v1 = -sy / grav
+    v2 = sx / grav
+    v3 = r[R_DDPSI]
+    for j in range(12):
+        e = w[d + j]
+        v0 -= g[j] * e
+        v1 -= g[12 + j] * e
+        v2 -= g[24 + j] * e
+        v3 -= g[36 + j] * e
+    u[0] = pm[P_M] * (grav + v0) / (math.cos(xm[X_PHI]) * math.cos(xm[X_THETA]))
+    u[1] = v1 * pm[P_INV_B1]
+    u[2] = v2 * pm[P_INV_B2]
+    u[3] = v3 * pm[P_INV_B3]
+    aux[A_PHID] = phi_r
+    aux[A_THETAD] = theta_r
+    aux[A_PSID] = r[R_PSI]

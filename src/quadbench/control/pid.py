@@ -1,0 +1,101 @@
+"""PID cascade (`pid`): PD plus integral action with anti-windup, and feedforward.
+
+Position: ``a = ẍd + Kp e + Kd ė + Ki χ`` with ``χ = ∫e dt`` clamped so that
+``|Ki χ| ≤ i_limit`` (clamping anti-windup, Åström & Hägglund 2006, §3.5); yaw likewise.
+Attitude: ``U = (1/b)(φ̈d + Kp e1 + Kd ė1)`` with command-filtered references.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from numba import njit
+
+from ..layout import (
+    A_PHID,
+    A_PSID,
+    A_THETAD,
+    R_A,
+    R_DDPSI,
+    R_DPSI,
+    R_P,
+    R_PSI,
+    R_V,
+    X_DPHI,
+    X_DPSI,
+    X_DTHETA,
+    X_DX,
+    X_DY,
+    X_DZ,
+    X_PHI,
+    X_PSI,
+    X_THETA,
+    X_X,
+    X_Y,
+    X_Z,
+)
+from ..params import P_INV_B1, P_INV_B2, P_INV_B3
+from .allocation import wrap_angle
+from .cascade import M_FREE, MODE_EXACT, outer_to_attitude
+from .gains import Gains, gain
+
+__all__ = ["PIDGains", "pid_compute"]
+
+
+@dataclass(frozen=True)
+class PIDGains(Gains):
+    """PID gains; position loop s³ + Kd s² + Kp s + Ki is stable (Kd·Kp > Ki)."""
+
+    kp_att: float = gain(400.0, "1/s²")
+    kd_att: float = gain(40.0, "1/s")
+    kp_yaw: float = gain(100.0, "1/s²")
+    kd_yaw: float = gain(20.0, "1/s")
+    ki_yaw: float = gain(20.0, "1/s³", strict=False)
+    kp_z: float = gain(6.0, "1/s²")
+    kd_z: float = gain(5.0, "1/s")
+    ki_z: float = gain(4.0, "1/s³", strict=False)
+    kp_xy: float = gain(6.0, "1/s²")
+    kd_xy: float = gain(5.0, "1/s")
+    ki_xy: float = gain(4.0, "1/s³", strict=False)
+    i_limit: float = gain(3.0, "m/s² (rad/s² for yaw)")
+    filter_wn: float = gain(50.0, "rad/s")
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _integrate(mem, i, e, ki, dtc, lim):
+    # Clamp the integral so its contribution ki·χ stays within ±lim (no windup).
+    chi = mem[i] + e * dtc
+    if ki > 0.0:
+        bound = lim / ki
+        if chi > bound:
+            chi = bound
+        elif chi < -bound:
+            chi = -bound
+    mem[i] = chi
+    return ki * chi
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def pid_compute(t, xm, r, g, pm, mem, dtc, u, aux, att):
+    """PID law; integrators live in ``mem[M_FREE:M_FREE+4]`` (x, y, z, ψ)."""
+    lim = g[11]
+    ex = r[R_P] - xm[X_X]
+    ey = r[R_P + 1] - xm[X_Y]
+    ez = r[R_P + 2] - xm[X_Z]
+    ax = r[R_A] + g[8] * ex + g[9] * (r[R_V] - xm[X_DX]) + _integrate(mem, M_FREE, ex, g[10],
+                                                                       dtc, lim)
+    ay = r[R_A + 1] + g[8] * ey + g[9] * (r[R_V + 1] - xm[X_DY]) + _integrate(
+        mem, M_FREE + 1, ey, g[10], dtc, lim)
+    az = r[R_A + 2] + g[5] * ez + g[6] * (r[R_V + 2] - xm[X_DZ]) + _integrate(
+        mem, M_FREE + 2, ez, g[7], dtc, lim)
+    outer_to_attitude(ax, ay, az, xm, r, pm, mem, dtc, g[12], MODE_EXACT, att)
+    u[0] = att[0]
+    u[1] = (att[3] + g[0] * (att[1] - xm[X_PHI]) + g[1] * (att[2] - xm[X_DPHI])) * pm[P_INV_B1]
+    u[2] = (att[6] + g[0] * (att[4] - xm[X_THETA]) + g[1] * (att[5] - xm[X_DTHETA])) * pm[
+        P_INV_B2]
+    epsi = wrap_angle(r[R_PSI] - xm[X_PSI])
+    u[3] = (r[R_DDPSI] + g[2] * epsi + g[3] * (r[R_DPSI] - xm[X_DPSI])
+            + _integrate(mem, M_FREE + 3, epsi, g[4], dtc, lim)) * pm[P_INV_B3]
+    aux[A_PHID] = att[1]
+    aux[A_THETAD] = att[4]
+    aux[A_PSID] = r[R_PSI]

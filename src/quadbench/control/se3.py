@@ -1,0 +1,169 @@
+"""Geometric tracking on SE(3) (`se3`; Lee, Leok & McClamroch, CDC 2010).
+
+Written for z up and acceleration-normalised gains::
+
+    a = −kx e_x − kv e_v + ẍd,  F = m (a + g e3),  U1 = F·(R e3)
+    b3d = F/‖F‖,  b2d = b3d × b1c / ‖·‖ (b1c = [cψd, sψd, 0]),  b1d = b2d × b3d
+    e_R = ½ (Rdᵀ R − Rᵀ Rd)^∨,  e_Ω = Ω − Rᵀ Rd Ωd
+    M = J(−kR e_R − kΩ e_Ω) + Ω × JΩ − J Ω̂ Rᵀ Rd Ωd
+
+The desired body rate Ωd is the flatness feedforward of Mellinger & Kumar (ICRA 2011):
+``h = (m/‖F‖)(ȷd − (b3d·ȷd) b3d)``, ``Ωd = (−h·b2d, h·b1d, ψ̇d b3d·e3)``; the Ω̇d term is
+omitted. F is tilted at most by the tilt limit (horizontal part scaled down). Measured
+Euler angles and rates are turned into R and Ω exactly (Z-Y-X).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from numba import njit
+
+from ..layout import (
+    A_PHID,
+    A_PSID,
+    A_THETAD,
+    R_A,
+    R_DPSI,
+    R_J,
+    R_P,
+    R_PSI,
+    R_V,
+    X_DPHI,
+    X_DPSI,
+    X_DTHETA,
+    X_DX,
+    X_DY,
+    X_DZ,
+    X_PHI,
+    X_PSI,
+    X_THETA,
+    X_X,
+    X_Y,
+    X_Z,
+)
+from ..params import P_G, P_IXX, P_IYY, P_IZZ, P_L, P_M, P_TILT
+from .allocation import ACC_Z_FLOOR
+from .gains import Gains, gain
+
+__all__ = ["SE3Gains", "se3_compute"]
+
+
+@dataclass(frozen=True)
+class SE3Gains(Gains):
+    """Gains normalised by mass and inertia; position loop matches `bsc` (Kp 10, Kd 6)."""
+
+    kx_xy: float = gain(10.0, "1/s²")
+    kv_xy: float = gain(6.0, "1/s")
+    kx_z: float = gain(10.0, "1/s²")
+    kv_z: float = gain(6.0, "1/s")
+    kr_att: float = gain(400.0, "1/s²")
+    kw_att: float = gain(40.0, "1/s")
+    kr_yaw: float = gain(100.0, "1/s²")
+    kw_yaw: float = gain(20.0, "1/s")
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _rot_zyx(phi, theta, psi, w, o):
+    """Write R = Rz(ψ)Ry(θ)Rx(φ) row-major into ``w[o:o+9]``."""
+    cf = math.cos(phi)
+    sf = math.sin(phi)
+    ct = math.cos(theta)
+    st = math.sin(theta)
+    cp = math.cos(psi)
+    sp = math.sin(psi)
+    w[o + 0] = cp * ct
+    w[o + 1] = cp * st * sf - sp * cf
+    w[o + 2] = cp * st * cf + sp * sf
+    w[o + 3] = sp * ct
+    w[o + 4] = sp * st * sf + cp * cf
+    w[o + 5] = sp * st * cf - cp * sf
+    w[o + 6] = -st
+    w[o + 7] = ct * sf
+    w[o + 8] = ct * cf
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def se3_compute(t, xm, r, g, pm, mem, dtc, u, aux, w):
+    """Geometric SE(3) law; scratch ``w[16:43]`` holds R, Rd and RᵀRd (row-major)."""
+    m = pm[P_M]
+    grav = pm[P_G]
+    phi = xm[X_PHI]
+    theta = xm[X_THETA]
+    psi = xm[X_PSI]
+    R = 16
+    RD = 25
+    E = 34
+    _rot_zyx(phi, theta, psi, w, R)
+    # body rates from Euler rates (SPEC §2)
+    dphi, dth, dpsi = xm[X_DPHI], xm[X_DTHETA], xm[X_DPSI]
+    om0 = dphi - math.sin(theta) * dpsi
+    om1 = math.cos(phi) * dth + math.sin(phi) * math.cos(theta) * dpsi
+    om2 = -math.sin(phi) * dth + math.cos(phi) * math.cos(theta) * dpsi
+    # translational law
+    fx = m * (-g[0] * (xm[X_X] - r[R_P]) - g[1] * (xm[X_DX] - r[R_V]) + r[R_A])
+    fy = m * (-g[0] * (xm[X_Y] - r[R_P + 1]) - g[1] * (xm[X_DY] - r[R_V + 1]) + r[R_A + 1])
+    fz = m * (-g[2] * (xm[X_Z] - r[R_P + 2]) - g[3] * (xm[X_DZ] - r[R_V + 2]) + r[R_A + 2]
+              + grav)
+    if fz < m * ACC_Z_FLOOR:
+        fz = m * ACC_Z_FLOOR
+    fh = math.sqrt(fx * fx + fy * fy)
+    lim = fz * math.tan(pm[P_TILT])
+    if fh > lim:
+        fx *= lim / fh
+        fy *= lim / fh
+    u[0] = fx * w[R + 2] + fy * w[R + 5] + fz * w[R + 8]
+    fn = math.sqrt(fx * fx + fy * fy + fz * fz)
+    b3x, b3y, b3z = fx / fn, fy / fn, fz / fn
+    c1x, c1y = math.cos(r[R_PSI]), math.sin(r[R_PSI])
+    # b2d = b3d × b1c, b1c = (c1x, c1y, 0)
+    b2x = -b3z * c1y
+    b2y = b3z * c1x
+    b2z = b3x * c1y - b3y * c1x
+    n2 = math.sqrt(b2x * b2x + b2y * b2y + b2z * b2z)
+    b2x, b2y, b2z = b2x / n2, b2y / n2, b2z / n2
+    b1x = b2y * b3z - b2z * b3y
+    b1y = b2z * b3x - b2x * b3z
+    b1z = b2x * b3y - b2y * b3x
+    # Rd columns b1d, b2d, b3d (row-major storage)
+    w[RD + 0], w[RD + 1], w[RD + 2] = b1x, b2x, b3x
+    w[RD + 3], w[RD + 4], w[RD + 5] = b1y, b2y, b3y
+    w[RD + 6], w[RD + 7], w[RD + 8] = b1z, b2z, b3z
+    # E = Rᵀ Rd
+    for i in range(3):
+        for j in range(3):
+            w[E + 3 * i + j] = (w[R + i] * w[RD + j] + w[R + 3 + i] * w[RD + 3 + j]
+                                + w[R + 6 + i] * w[RD + 6 + j])
+    # e_R = ½ (Rdᵀ R − Rᵀ Rd)^∨ = ½ (Eᵀ − E)^∨
+    er0 = 0.5 * (w[E + 5] - w[E + 7])
+    er1 = 0.5 * (w[E + 6] - w[E + 2])
+    er2 = 0.5 * (w[E + 1] - w[E + 3])
+    # feedforward body rate from jerk (Mellinger & Kumar 2011)
+    jx, jy, jz = r[R_J], r[R_J + 1], r[R_J + 2]
+    jb = jx * b3x + jy * b3y + jz * b3z
+    hx = m / fn * (jx - jb * b3x)
+    hy = m / fn * (jy - jb * b3y)
+    hz = m / fn * (jz - jb * b3z)
+    wd0 = -(hx * b2x + hy * b2y + hz * b2z)
+    wd1 = hx * b1x + hy * b1y + hz * b1z
+    wd2 = r[R_DPSI] * b3z
+    # Rᵀ Rd Ωd
+    q0 = w[E + 0] * wd0 + w[E + 1] * wd1 + w[E + 2] * wd2
+    q1 = w[E + 3] * wd0 + w[E + 4] * wd1 + w[E + 5] * wd2
+    q2 = w[E + 6] * wd0 + w[E + 7] * wd1 + w[E + 8] * wd2
+    ew0, ew1, ew2 = om0 - q0, om1 - q1, om2 - q2
+    ixx, iyy, izz = pm[P_IXX], pm[P_IYY], pm[P_IZZ]
+    # M = J(−kR eR − kΩ eΩ) + Ω × JΩ − J (Ω × RᵀRdΩd)
+    mx = ixx * (-g[4] * er0 - g[5] * ew0) + (om1 * izz * om2 - om2 * iyy * om1) - ixx * (
+        om1 * q2 - om2 * q1)
+    my = iyy * (-g[4] * er1 - g[5] * ew1) + (om2 * ixx * om0 - om0 * izz * om2) - iyy * (
+        om2 * q0 - om0 * q2)
+    mz = izz * (-g[6] * er2 - g[7] * ew2) + (om0 * iyy * om1 - om1 * ixx * om0) - izz * (
+        om0 * q1 - om1 * q0)
+    u[1] = mx / pm[P_L]
+    u[2] = my / pm[P_L]
+    u[3] = mz
+    aux[A_PHID] = math.atan2(w[RD + 7], w[RD + 8])
+    aux[A_THETAD] = -math.asin(max(-1.0, min(1.0, w[RD + 6])))
+    aux[A_PSID] = r[R_PSI]

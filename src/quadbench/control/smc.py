@@ -1,0 +1,113 @@
+"""Sliding-mode cascade (`smc`, SPEC §5; the paper's SMC with its sign switching).
+
+Per channel: surface ``s = ė1 + λ e1``, reaching law ``ṡ = −K sw(s) − η s``::
+
+    U = (1/b) [ẍ1d + λ(ẋ1d − x2) − f(x) + K sw(s) + η s]
+
+``sw`` is sign (default, as in the paper: it chatters), sat(s/Φ) (boundary layer) or
+tanh(s/Φ). A matched disturbance is rejected only while K exceeds its bound in the
+channel's acceleration units (Utkin 1977; Slotine & Li 1991, ch. 7).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from numba import njit
+
+from ..layout import (
+    A_PHID,
+    A_PSID,
+    A_S,
+    A_THETAD,
+    R_A,
+    R_DDPSI,
+    R_DPSI,
+    R_P,
+    R_PSI,
+    R_V,
+    X_DPHI,
+    X_DPSI,
+    X_DTHETA,
+    X_DX,
+    X_DY,
+    X_DZ,
+    X_PHI,
+    X_PSI,
+    X_THETA,
+    X_X,
+    X_Y,
+    X_Z,
+)
+from ..params import P_A1, P_A2, P_A3, P_A4, P_A5, P_INV_B1, P_INV_B2, P_INV_B3
+from .allocation import wrap_angle
+from .cascade import M_OMR, MODE_EXACT, outer_to_attitude, remember_input
+from .channels import smc_channel
+from .gains import Gains, gain
+
+__all__ = ["SMCGains", "SWITCHING", "smc_compute"]
+
+SWITCHING = {"sign": 0.0, "sat": 1.0, "tanh": 2.0}
+
+
+@dataclass(frozen=True)
+class SMCGains(Gains):
+    """Sliding-mode gains. ``switching``: 0 sign, 1 sat, 2 tanh (see :data:`SWITCHING`)."""
+
+    lam_att: float = gain(20.0, "1/s")
+    k_att: float = gain(2.0, "rad/s²")
+    eta_att: float = gain(20.0, "1/s", strict=False)
+    lam_yaw: float = gain(10.0, "1/s")
+    k_yaw: float = gain(1.0, "rad/s²")
+    eta_yaw: float = gain(10.0, "1/s", strict=False)
+    lam_z: float = gain(2.0, "1/s")
+    k_z: float = gain(0.5, "m/s²")
+    eta_z: float = gain(2.0, "1/s", strict=False)
+    lam_xy: float = gain(2.0, "1/s")
+    k_xy: float = gain(0.5, "m/s²")
+    eta_xy: float = gain(2.0, "1/s", strict=False)
+    phi_att: float = gain(0.05, "rad/s")
+    phi_pos: float = gain(0.05, "m/s")
+    switching: float = gain(0.0, "-", minimum=0.0, strict=False)
+    filter_wn: float = gain(50.0, "rad/s")
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.switching not in SWITCHING.values():
+            from ..errors import InvalidParameterError
+
+            raise InvalidParameterError(
+                f"SMCGains.switching must be 0 (sign), 1 (sat) or 2 (tanh), got {self.switching!r}"
+            )
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def smc_compute(t, xm, r, g, pm, mem, dtc, u, aux, att):
+    """Sliding-mode law on all six channels; ``aux[A_S]`` is the roll surface s [rad/s]."""
+    mode = int(g[14])
+    php = g[13]
+    ax, _ = smc_channel(r[R_P] - xm[X_X], r[R_V], r[R_A], xm[X_DX], g[9], g[10], g[11], php,
+                        mode)
+    ay, _ = smc_channel(r[R_P + 1] - xm[X_Y], r[R_V + 1], r[R_A + 1], xm[X_DY], g[9], g[10],
+                        g[11], php, mode)
+    az, _ = smc_channel(r[R_P + 2] - xm[X_Z], r[R_V + 2], r[R_A + 2], xm[X_DZ], g[6], g[7],
+                        g[8], php, mode)
+    outer_to_attitude(ax, ay, az, xm, r, pm, mem, dtc, g[15], MODE_EXACT, att)
+    u[0] = att[0]
+    dphi = xm[X_DPHI]
+    dth = xm[X_DTHETA]
+    dpsi = xm[X_DPSI]
+    omr = mem[M_OMR]
+    pha = g[12]
+    v, s_phi = smc_channel(att[1] - xm[X_PHI], att[2], att[3], dphi, g[0], g[1], g[2], pha, mode)
+    u[1] = (v - (pm[P_A1] * dth * dpsi - pm[P_A2] * dth * omr)) * pm[P_INV_B1]
+    v, _ = smc_channel(att[4] - xm[X_THETA], att[5], att[6], dth, g[0], g[1], g[2], pha, mode)
+    u[2] = (v - (pm[P_A3] * dphi * dpsi + pm[P_A4] * dphi * omr)) * pm[P_INV_B2]
+    v, _ = smc_channel(wrap_angle(r[R_PSI] - xm[X_PSI]), r[R_DPSI], r[R_DDPSI], dpsi, g[3], g[4],
+                       g[5], pha, mode)
+    u[3] = (v - pm[P_A5] * dphi * dth) * pm[P_INV_B3]
+    aux[A_PHID] = att[1]
+    aux[A_THETAD] = att[4]
+    aux[A_PSID] = r[R_PSI]
+    aux[A_S] = s_phi
+    remember_input(u, pm, mem)
