@@ -170,6 +170,7 @@ def test_se3_tracks_aggressive_lemniscate_better_than_pd(setting):
     kw = dict(trajectory=lem, duration=20.0, x0=x0, **SETTINGS[setting])
     se3 = qb.simulate("se3", "hover", **kw)
     pd = qb.simulate("pd", "hover", **kw)
-    assert se3.ok and se3.metrics["max_tilt_deg"] >= 30.0
+    tilt = np.degrees(np.arccos(np.cos(se3.x[:, 0]) * np.cos(se3.x[:, 2])))
+    assert se3.ok and tilt.max() >= 30.0
     assert se3.metrics["rmse_pos"] < 0.05
     assert pd.metrics["rmse_pos"] > 5 * se3.metrics["rmse_pos"]

@@ -71,7 +71,7 @@ class BenchResult:
 
 def run_benchmark(controller: str = "pd-hover", scenario: str = "paper-nominal",
                   batch_runs: int = 1000, batch_duration: float = 10.0,
-                  python_steps: int = 2000, repeats: int = 5) -> BenchResult:
+                  python_steps: int = 2000, repeats: int = 15) -> BenchResult:
     """Measure one run, a batch of ``batch_runs`` runs and the plain-Python loop.
 
     Parameters

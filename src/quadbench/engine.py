@@ -22,9 +22,9 @@ from .dynamics.paper import paper_rhs
 from .dynamics.rigid_body import full_rhs, paper_to_state, state_to_paper
 from .layout import NAUX, NS, NU, NX, R_P, R_PSI
 from .metrics import (
+    M_ANGLE_MAX,
     M_EFFORT,
     M_IAE,
-    M_ISE,
     M_ITAE,
     M_LAST_OUT,
     M_MAX,
@@ -32,13 +32,12 @@ from .metrics import (
     M_NONPHYS,
     M_PEAK_ONSET,
     M_POS_MAX,
-    M_POS_SUMSQ,
     M_SAT,
     M_SSE,
     M_SSE_N,
     M_SUMSQ,
     M_T_END,
-    M_TILT_MAX,
+    M_TC,
     M_TV,
     M_U1_NEG,
     NMET,
@@ -147,7 +146,6 @@ def _run_impl(plant, physical, p_plant, eff, cid, gains, p_ctrl, x0, ref, dist, 
     tc = dt * ctrl_every
     dt6 = dt / 6.0
     h = 0.5 * dt
-    min_ctilt = 1.0
     countdown = 0  # steps until the next control instant (avoids an integer modulo)
     omega_r = 0.0
     status = ST_OK
@@ -193,7 +191,8 @@ def _run_impl(plant, physical, p_plant, eff, cid, gains, p_ctrl, x0, ref, dist, 
                     # start on the commanded speeds; tau_m = 0 means algebraic motors
                     for i in range(4):
                         s[13 + i] = w_cmd[i]
-            # streaming metrics over the control steps
+            # streaming metrics over the control steps: plain sums here, the factors
+            # Tc (integrals) are applied once in metrics.finalize
             epsi = wrap_angle(r[R_PSI] - xt[4])
             a[M_N] += 1.0
             late = t >= sse_start
@@ -210,18 +209,16 @@ def _run_impl(plant, physical, p_plant, eff, cid, gains, p_ctrl, x0, ref, dist, 
                     e = epsi
                 ae = abs(e)
                 a[M_SUMSQ + j] += e * e
-                a[M_IAE + j] += ae * tc
-                a[M_ISE + j] += e * e * tc
-                a[M_ITAE + j] += t * ae * tc
+                a[M_IAE + j] += ae
+                a[M_ITAE + j] += t * ae
                 if ae > a[M_MAX + j]:
                     a[M_MAX + j] = ae
                 if late:
                     a[M_SSE + j] += ae
-                a[M_EFFORT + j] += u_cmd[j] * u_cmd[j] * tc
+                a[M_EFFORT + j] += u_cmd[j] * u_cmd[j]
                 if c > 0:
                     a[M_TV + j] += abs(u_cmd[j] - u_prev[j])
                 u_prev[j] = u_cmd[j]
-            a[M_POS_SUMSQ] += en * en
             if en > a[M_POS_MAX]:
                 a[M_POS_MAX] = en
             if t >= onset:
@@ -229,9 +226,9 @@ def _run_impl(plant, physical, p_plant, eff, cid, gains, p_ctrl, x0, ref, dist, 
                     a[M_PEAK_ONSET] = en
                 if en > band:
                     a[M_LAST_OUT] = t
-            ctilt = math.cos(xt[0]) * math.cos(xt[2])  # cosine of the tilt from vertical
-            if ctilt < min_ctilt:
-                min_ctilt = ctilt
+            ang = max(abs(xt[0]), abs(xt[2]))
+            if ang > a[M_ANGLE_MAX]:
+                a[M_ANGLE_MAX] = ang
             if flags & FLAG_SATURATED:
                 a[M_SAT] += 1.0
             if flags & FLAG_NONPHYSICAL:
@@ -274,7 +271,7 @@ def _run_impl(plant, physical, p_plant, eff, cid, gains, p_ctrl, x0, ref, dist, 
                 for i in range(6, 10):
                     s[i] /= qn
     a[M_T_END] = stop * dt
-    a[M_TILT_MAX] = math.acos(max(-1.0, min(1.0, min_ctilt)))
+    a[M_TC] = tc
     for i in range(NMET):
         acc[i] = a[i]
     return status, stop

@@ -1,7 +1,8 @@
 """Tracking metrics (SPEC §8): streaming accumulator layout and final values.
 
-The engine accumulates sums over the control steps into a flat array (slots ``M_*``);
-:func:`finalize` turns it into the named metrics. Errors are ``reference − actual`` for
+The engine accumulates plain sums over the control steps into a flat array (slots
+``M_*``: Σe², Σ|e|, Σt|e|, Σu², ...); :func:`finalize` applies the control period and turns
+them into the named metrics. Errors are ``reference − actual`` for
 x, y, z [m] and ψ [rad], evaluated once per control step on the true state and
 integrated with the rectangle rule over the control period ``Tc``.
 """
@@ -18,26 +19,25 @@ AXES = ("x", "y", "z", "psi")
 NUMERICAL_FLOOR = 1e-12
 """Errors below this are round-off, not control performance (SPEC §8)."""
 
-M_N = 0
-M_SSE_N = 1
-M_SUMSQ = 2
-M_IAE = 6
-M_ISE = 10
-M_ITAE = 14
-M_MAX = 18
-M_SSE = 22
-M_POS_SUMSQ = 26
-M_POS_MAX = 27
-M_EFFORT = 28
-M_TV = 32
-M_SAT = 36
-M_NONPHYS = 37
-M_PEAK_ONSET = 38
-M_LAST_OUT = 39
-M_U1_NEG = 40
-M_T_END = 41
-M_TILT_MAX = 42
-NMET = 48
+M_N = 0  # control steps evaluated
+M_SSE_N = 1  # of which in the final 10 %
+M_SUMSQ = 2  # Σ e² (x, y, z, ψ)
+M_IAE = 6  # Σ |e|
+M_ITAE = 10  # Σ t|e|
+M_MAX = 14  # max |e|
+M_SSE = 18  # Σ |e| over the final 10 %
+M_POS_MAX = 22  # max ‖e_pos‖
+M_EFFORT = 23  # Σ U² (U1..U4)
+M_TV = 27  # Σ |ΔU|
+M_SAT = 31  # steps with a clipped rotor
+M_NONPHYS = 32  # steps asking for U1 < 0 or Ω² < 0 (ideal actuators)
+M_PEAK_ONSET = 33  # max ‖e_pos‖ after the disturbance onset
+M_LAST_OUT = 34  # last time ‖e_pos‖ exceeded the recovery band (−1: never)
+M_U1_NEG = 35  # steps with U1 < 0
+M_T_END = 36  # simulated time reached [s]
+M_ANGLE_MAX = 37  # max(|φ|, |θ|) [rad]
+M_TC = 38  # control period [s]
+NMET = 40
 
 # slots of the engine options array
 O_COLLAPSE_RADIUS = 0
@@ -66,28 +66,30 @@ def finalize(acc: np.ndarray, onset: float | None = None) -> dict[str, float]:
         ``rmse_*, iae_*, ise_*, itae_*, max_err_*, sse_*`` for x, y, z, psi (``sse_*`` is
         NaN when a collapse ended the run before its final 10 %);
         ``rmse_pos, max_err_pos``; ``effort_u1..4`` (∫U²dt), ``tv_u1..4`` (Σ|ΔU|);
-        ``sat_fraction``, ``nonphysical_steps``, ``u1_negative_steps``, ``max_tilt_deg``,
+        ``sat_fraction``, ``nonphysical_steps``, ``u1_negative_steps``,
+        ``max_roll_pitch_deg`` (largest |φ| or |θ|),
         ``t_end`` and, with an onset, ``peak_after_onset`` [m] and ``recovery_time`` [s].
     """
     n = max(acc[M_N], 1.0)
     n_sse = acc[M_SSE_N]
+    tc = float(acc[M_TC])
     out: dict[str, float] = {}
     for i, ax in enumerate(AXES):
         out[f"rmse_{ax}"] = math.sqrt(acc[M_SUMSQ + i] / n)
-        out[f"iae_{ax}"] = float(acc[M_IAE + i])
-        out[f"ise_{ax}"] = float(acc[M_ISE + i])
-        out[f"itae_{ax}"] = float(acc[M_ITAE + i])
+        out[f"iae_{ax}"] = tc * float(acc[M_IAE + i])
+        out[f"ise_{ax}"] = tc * float(acc[M_SUMSQ + i])
+        out[f"itae_{ax}"] = tc * float(acc[M_ITAE + i])
         out[f"max_err_{ax}"] = float(acc[M_MAX + i])
         out[f"sse_{ax}"] = float(acc[M_SSE + i] / n_sse) if n_sse > 0 else math.nan
-    out["rmse_pos"] = math.sqrt(acc[M_POS_SUMSQ] / n)
+    out["rmse_pos"] = math.sqrt((acc[M_SUMSQ] + acc[M_SUMSQ + 1] + acc[M_SUMSQ + 2]) / n)
     out["max_err_pos"] = float(acc[M_POS_MAX])
     for i in range(4):
-        out[f"effort_u{i + 1}"] = float(acc[M_EFFORT + i])
+        out[f"effort_u{i + 1}"] = tc * float(acc[M_EFFORT + i])
         out[f"tv_u{i + 1}"] = float(acc[M_TV + i])
     out["sat_fraction"] = float(acc[M_SAT] / n)
     out["nonphysical_steps"] = float(acc[M_NONPHYS])
     out["u1_negative_steps"] = float(acc[M_U1_NEG])
-    out["max_tilt_deg"] = math.degrees(acc[M_TILT_MAX])
+    out["max_roll_pitch_deg"] = math.degrees(acc[M_ANGLE_MAX])
     out["t_end"] = float(acc[M_T_END])
     if onset is not None:
         out["peak_after_onset"] = float(acc[M_PEAK_ONSET])
