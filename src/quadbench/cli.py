@@ -1,4 +1,4 @@
-"""Command-line interface (SPEC §10): ``quadbench run | list | bench``.
+"""Command-line interface (SPEC §10): ``quadbench run | paper | list | bench``.
 
 A user's mistake (unknown name, bad value) prints one line on stderr and exits with
 status 2; it never shows a traceback.
@@ -64,6 +64,11 @@ def _build_parser() -> _Parser:
     r.add_argument("--seed", type=_nonneg_int)
     r.add_argument("--json", action="store_true", help="print one JSON object")
 
+    pp = sub.add_parser("paper", help="reproduce the paper and write the report")
+    pp.add_argument("--out", default="report", help="output folder (default: report)")
+    pp.add_argument("--quick", action="store_true", help="the paper's controllers only, "
+                    "coarser breaking points, PNG figures only")
+
     sub.add_parser("list", help="list controllers, scenarios, trajectories, presets")
 
     b = sub.add_parser("bench", help="measure engine speed (ns per run-step)")
@@ -100,6 +105,31 @@ def _cmd_run(ns: argparse.Namespace) -> int:
     for k, v in res.metrics.items():
         t.add_row(k, f"{v:.6g}")
     Console().print(t)
+    return 0
+
+
+def _cmd_paper(ns: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from rich.progress import Progress
+
+    from .experiments.paper import run_paper
+
+    out = Path(ns.out)
+    if out.exists() and not out.is_dir():
+        raise QuadbenchError(f"--out {ns.out!r} exists and is not a folder")
+    with Progress(transient=True) as bar:
+        task = bar.add_task("paper", total=None)
+        res = run_paper(quick=ns.quick, progress=lambda msg: bar.update(task, description=msg))
+        bar.update(task, description="figures")
+        from .report.figures import all_figures
+        from .report.html import write_report
+
+        path = write_report(res, out, all_figures(res),
+                            formats=("png",) if ns.quick else ("png", "svg"))
+    print(f"wrote {path} ({res.seconds:.1f} s of simulation)")
+    for c in res.claims:
+        print(f"  [{c.verdict}] {c.claim}")
     return 0
 
 
@@ -153,7 +183,8 @@ def _cmd_bench(ns: argparse.Namespace) -> int:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``quadbench`` console script; returns the exit status."""
     ns = _build_parser().parse_args(argv)
-    handler = {"run": _cmd_run, "list": _cmd_list, "bench": _cmd_bench}[ns.command]
+    handler = {"run": _cmd_run, "list": _cmd_list, "bench": _cmd_bench,
+               "paper": _cmd_paper}[ns.command]
     try:
         return handler(ns)
     except QuadbenchError as exc:

@@ -12,11 +12,20 @@ from collections.abc import Sequence
 from dataclasses import dataclass, fields
 
 import numpy as np
+from scipy.signal import lfilter
 
 from .errors import InvalidParameterError
-from .layout import D_F, D_TAU, NDIST
+from .layout import D_F, D_TAU, D_WIND, NDIST
 
-__all__ = ["ConstantForce", "Disturbance", "PaperRamp", "sample_all"]
+__all__ = [
+    "ConstantForce",
+    "Disturbance",
+    "DrydenWind",
+    "Impulse",
+    "PaperRamp",
+    "Sinusoid",
+    "sample_all",
+]
 
 
 @dataclass(frozen=True)
@@ -93,3 +102,81 @@ def sample_all(dists: Sequence[Disturbance], t: np.ndarray) -> np.ndarray:
     for d in dists:
         rows += d.sample(t)
     return rows
+
+
+@dataclass(frozen=True)
+class Impulse(Disturbance):
+    """A rectangular force pulse [N] (world frame) from ``t0`` lasting ``width`` [s]."""
+
+    force: tuple[float, float, float] = (1.0, 0.0, 0.0)
+    t0: float = 5.0
+    width: float = 0.05
+
+    def sample(self, t: np.ndarray) -> np.ndarray:
+        """Return the pulse rows."""
+        rows = np.zeros((t.size, NDIST))
+        on = ((t >= self.t0) & (t < self.t0 + self.width))[:, None]
+        rows[:, D_F:D_F + 3] = np.where(on, np.asarray(self.force, dtype=float), 0.0)
+        return rows
+
+    @property
+    def onset(self) -> float | None:
+        """Pulse start [s]."""
+        return self.t0
+
+
+@dataclass(frozen=True)
+class Sinusoid(Disturbance):
+    """Sinusoidal force [N] (world) and torque [N·m] (body) amplitudes at ``freq`` [Hz]."""
+
+    force: tuple[float, float, float] = (0.2, 0.0, 0.0)
+    torque: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    freq: float = 0.5
+    t0: float = 0.0
+
+    def sample(self, t: np.ndarray) -> np.ndarray:
+        """Return the sinusoid rows (zero before ``t0``)."""
+        rows = np.zeros((t.size, NDIST))
+        wave = np.where(t >= self.t0, np.sin(2 * np.pi * self.freq * (t - self.t0)), 0.0)
+        rows[:, D_F:D_F + 3] = wave[:, None] * np.asarray(self.force, dtype=float)
+        rows[:, D_TAU:D_TAU + 3] = wave[:, None] * np.asarray(self.torque, dtype=float)
+        return rows
+
+    @property
+    def onset(self) -> float | None:
+        """Start [s]."""
+        return self.t0
+
+
+@dataclass(frozen=True)
+class DrydenWind(Disturbance):
+    """Turbulent wind velocity [m/s] (world frame), first-order Dryden form, seeded.
+
+    Each axis is the Dryden longitudinal shaping filter ``σ √(2τ) / (1 + τ s)`` driven by
+    white noise (MIL-F-8785C), with ``τ = L / V`` from the scale length ``L`` [m] and
+    airspeed ``V`` [m/s], discretised exactly on the sample grid; plus a ``mean`` wind.
+    It acts through drag: force ``kt (v_wind − v)``, so it needs ``kt > 0``.
+    """
+
+    mean: tuple[float, float, float] = (1.0, 0.0, 0.0)
+    sigma: tuple[float, float, float] = (1.0, 1.0, 0.5)
+    length: float = 50.0
+    airspeed: float = 5.0
+    seed: int = 0
+
+    def sample(self, t: np.ndarray) -> np.ndarray:
+        """Return wind rows; the same seed and grid give the same gusts."""
+        rows = np.zeros((t.size, NDIST))
+        if t.size == 0:
+            return rows
+        tau = self.length / self.airspeed
+        dt = float(t[1] - t[0]) if t.size > 1 else 0.0
+        a = np.exp(-dt / tau)
+        rng = np.random.default_rng(self.seed)
+        noise = rng.standard_normal((t.size, 3)) * np.sqrt(1.0 - a * a)
+        sig = np.asarray(self.sigma, dtype=float)
+        w0 = rng.standard_normal(3)
+        # AR(1) w[k] = a w[k-1] + n[k]: exact sampling of the first-order filter
+        w, _ = lfilter([1.0], [1.0, -a], noise, axis=0, zi=(a * w0)[None, :])
+        rows[:, D_WIND:D_WIND + 3] = np.asarray(self.mean, dtype=float) + sig * w
+        return rows

@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-__all__ = ["AXES", "NUMERICAL_FLOOR", "finalize"]
+__all__ = ["AXES", "NUMERICAL_FLOOR", "finalize", "metrics_from_log", "total_variation"]
 
 AXES = ("x", "y", "z", "psi")
 NUMERICAL_FLOOR = 1e-12
@@ -95,4 +95,49 @@ def finalize(acc: np.ndarray, onset: float | None = None) -> dict[str, float]:
         out["peak_after_onset"] = float(acc[M_PEAK_ONSET])
         last = acc[M_LAST_OUT]
         out["recovery_time"] = float(max(last - onset, 0.0)) if last >= 0 else 0.0
+    return out
+
+
+def total_variation(u: np.ndarray) -> float:
+    """Return Σ|Δu| of a sampled signal (chattering measure)."""
+    return float(np.sum(np.abs(np.diff(np.asarray(u, dtype=float)))))
+
+
+def metrics_from_log(t: np.ndarray, err: np.ndarray, u: np.ndarray, tc: float,
+                     sse_start: float) -> dict[str, float]:
+    """Compute the error and input metrics from logged signals with NumPy.
+
+    The independent check of the engine's streaming sums (same rectangle rule).
+
+    Parameters
+    ----------
+    t : ndarray (n,)
+        Control instants [s].
+    err : ndarray (n, 4)
+        Errors reference − actual for x, y, z [m] and ψ [rad].
+    u : ndarray (n, 4)
+        Commanded U.
+    tc : float
+        Control period [s].
+    sse_start : float
+        Start of the steady-state window [s].
+    """
+    t = np.asarray(t, dtype=float)
+    e = np.asarray(err, dtype=float)
+    out: dict[str, float] = {}
+    late = t >= sse_start
+    for i, ax in enumerate(AXES):
+        a = np.abs(e[:, i])
+        out[f"rmse_{ax}"] = float(np.sqrt(np.mean(e[:, i] ** 2)))
+        out[f"iae_{ax}"] = float(np.sum(a) * tc)
+        out[f"ise_{ax}"] = float(np.sum(e[:, i] ** 2) * tc)
+        out[f"itae_{ax}"] = float(np.sum(t * a) * tc)
+        out[f"max_err_{ax}"] = float(np.max(a))
+        out[f"sse_{ax}"] = float(np.mean(a[late])) if late.any() else math.nan
+    pos = np.linalg.norm(e[:, :3], axis=1)
+    out["rmse_pos"] = float(np.sqrt(np.mean(pos**2)))
+    out["max_err_pos"] = float(np.max(pos))
+    for i in range(4):
+        out[f"effort_u{i + 1}"] = float(np.sum(u[:, i] ** 2) * tc)
+        out[f"tv_u{i + 1}"] = total_variation(u[:, i])
     return out

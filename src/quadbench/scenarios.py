@@ -5,10 +5,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from .disturbances import Disturbance, PaperRamp
+from .disturbances import ConstantForce, Disturbance, DrydenWind, PaperRamp
 from .errors import UnknownNameError
 from .params import QuadParams
-from .trajectories import Helix, Hover, Trajectory
+from .trajectories import Helix, Hover, Lemniscate, Trajectory
 
 __all__ = ["SCENARIOS", "Scenario", "scenario", "scenarios"]
 
@@ -44,6 +44,10 @@ class Scenario:
         Seed of the run's random generator (noise).
     noise_std : tuple of 12 floats
         Measurement-noise standard deviation per paper-order state.
+    model_mass_factor : float
+        The controller's model believes the mass is ``factor × m`` (parameter mismatch).
+    rotor_effectiveness : tuple of 4 floats
+        Thrust and torque factor of each rotor (1 healthy; motor loss of effectiveness).
     """
 
     name: str
@@ -59,6 +63,8 @@ class Scenario:
     params: QuadParams = field(default_factory=QuadParams.paper)
     seed: int = 0
     noise_std: tuple[float, ...] = (0.0,) * 12
+    model_mass_factor: float = 1.0
+    rotor_effectiveness: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)
 
 
 _PAPER_T = 20.0 * math.pi  # one turn of the helix (ω = 0.1 rad/s)
@@ -71,6 +77,22 @@ SCENARIOS: dict[str, Scenario] = {
                  "9 N, times the disturbance scale (SPEC §7-8)", Helix(), _PAPER_T,
                  disturbances=(PaperRamp(),)),
         Scenario("hover", 1, "hold (0, 0, 1) m for 10 s", Hover(z=1.0), 10.0),
+        Scenario("hover-gust", 1, "hold (0, 0, 1) m; 0.3 N side gust (x, y) from t = 5 s",
+                 Hover(z=1.0), 20.0, disturbances=(ConstantForce(force=(0.3, 0.3, 0.0),
+                                                                 t0=5.0),)),
+        Scenario("lemniscate-dryden", 1, "figure eight in Dryden turbulence (σ 1 m/s, mean "
+                 "2 m/s), physical drag", Lemniscate(), 30.0,
+                 disturbances=(DrydenWind(mean=(2.0, 0.0, 0.0), seed=1),),
+                 params=QuadParams.paper().with_physical_drag()),
+        Scenario("helix-noise", 1, "paper helix with seeded sensor noise (1 cm, 0.3°, "
+                 "0.02 m/s, 1°/s)", Helix(), _PAPER_T,
+                 noise_std=(0.005, 0.02, 0.005, 0.02, 0.005, 0.02, 0.01, 0.02, 0.01, 0.02,
+                            0.01, 0.02)),
+        Scenario("hover-motor-loss", 1, "hold (0, 0, 1) m with rotor 1 at 70 % effectiveness, "
+                 "physical actuators", Hover(z=1.0), 20.0, actuators="physical",
+                 rotor_effectiveness=(0.7, 1.0, 1.0, 1.0)),
+        Scenario("helix-mass-mismatch", 1, "paper helix; controllers believe the mass is 20 % "
+                 "lower than it is", Helix(), _PAPER_T, model_mass_factor=0.8),
     )
 }
 

@@ -150,7 +150,8 @@ def prepare(controller: str, scenario: str | Scenario, **overrides: Any) -> RunS
         raise InvalidParameterError(f"params must be a QuadParams, got {params!r}")
     if plant == "full" and "params" not in ov and params.kt == 0.0 and params.kr == 0.0:
         params = params.with_physical_drag()  # the truth plant has drag (SPEC §3)
-    ctrl_params: QuadParams = ov.get("ctrl_params", params)
+    ctrl_params: QuadParams = ov.get(
+        "ctrl_params", replace(params, m=params.m * scn.model_mass_factor))
     if not isinstance(ctrl_params, QuadParams):
         raise InvalidParameterError(f"ctrl_params must be a QuadParams, got {ctrl_params!r}")
     if actuators == "ideal":
@@ -176,7 +177,7 @@ def prepare(controller: str, scenario: str | Scenario, **overrides: Any) -> RunS
     noise = _vec("noise_std", ov.get("noise_std", scn.noise_std), NX)
     if np.any(noise < 0):
         raise InvalidParameterError(f"noise_std must be >= 0, got {noise.tolist()}")
-    eff = _vec("rotor_effectiveness", ov.get("rotor_effectiveness", (1.0,) * 4), 4)
+    eff = _vec("rotor_effectiveness", ov.get("rotor_effectiveness", scn.rotor_effectiveness), 4)
     if np.any(eff < 0) or np.any(eff > 1):
         raise InvalidParameterError(f"rotor_effectiveness must be in [0, 1], got {eff.tolist()}")
 

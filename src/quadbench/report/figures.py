@@ -1,0 +1,137 @@
+"""Figures of the paper reproduction (the paper's Figures 2–7 and a summary), matplotlib."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import matplotlib
+
+matplotlib.use("Agg")  # files only; never needs a display
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
+
+from ..experiments.paper import PaperResults  # noqa: E402
+from ..layout import R_P, R_PSI  # noqa: E402
+
+__all__ = ["COLORS", "all_figures"]
+
+_ORDER = ("pd", "pd-hover", "pid", "bsc", "bsc-paper", "smc", "ibs", "dobsc", "se3", "lqr")
+COLORS = {name: plt.get_cmap("tab10")(i) for i, name in enumerate(_ORDER)}
+"""One colour per controller, the same in every figure."""
+
+
+def _runs(res: PaperResults, setting: str, scenario: str, names: Sequence[str]):
+    return [(c, res.runs[(setting, scenario, c)]) for c in names]
+
+
+def fig_path(res: PaperResults, setting: str, scenario: str, names: Sequence[str]) -> Figure:
+    """3D path of each controller with the reference (the paper's Figure 2a)."""
+    fig = plt.figure(figsize=(6.4, 5.2))
+    ax = fig.add_subplot(projection="3d")
+    runs = _runs(res, setting, scenario, names)
+    r0 = runs[0][1]
+    ax.plot(r0.ref[:, R_P], r0.ref[:, R_P + 1], r0.ref[:, R_P + 2], "k--", lw=1.2,
+            label="reference")
+    for c, r in runs:
+        ax.plot(r.x[:, 8], r.x[:, 10], r.x[:, 6], color=COLORS[c], lw=0.8, label=c)
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_zlabel("z [m]")
+    ax.set_title(f"path, {scenario} ({setting})")
+    ax.legend(fontsize=7, loc="upper left")
+    return fig
+
+
+def fig_states(res: PaperResults, setting: str, scenario: str, names: Sequence[str]) -> Figure:
+    """x, y, z, ψ, φ, θ against the reference (Figures 2b–d, 5)."""
+    fig, axes = plt.subplots(3, 2, figsize=(9, 7), sharex=True)
+    runs = _runs(res, setting, scenario, names)
+    r0 = runs[0][1]
+    spec = [("x [m]", 8, R_P), ("y [m]", 10, R_P + 1), ("z [m]", 6, R_P + 2),
+            ("ψ [deg]", 4, R_PSI), ("φ [deg]", 0, None), ("θ [deg]", 2, None)]
+    for ax, (label, ix, ir) in zip(axes.flat, spec, strict=True):
+        scale = 57.29577951308232 if "deg" in label else 1.0
+        if ir is not None:
+            ax.plot(r0.t, r0.ref[:, ir] * scale, "k--", lw=1.0, label="reference")
+        for c, r in runs:
+            ax.plot(r.t, r.x[:, ix] * scale, color=COLORS[c], lw=0.9, label=c)
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    for ax in axes[-1]:
+        ax.set_xlabel("t [s]")
+    axes[0, 0].legend(fontsize=7)
+    fig.suptitle(f"states vs reference, {scenario} ({setting})")
+    fig.tight_layout()
+    return fig
+
+
+def fig_errors(res: PaperResults, setting: str, scenario: str, names: Sequence[str]) -> Figure:
+    """Tracking errors e = reference − actual (Figures 3, 6)."""
+    fig, axes = plt.subplots(2, 2, figsize=(9, 5.5), sharex=True)
+    spec = [("e_x [m]", 8, R_P), ("e_y [m]", 10, R_P + 1), ("e_z [m]", 6, R_P + 2),
+            ("e_ψ [rad]", 4, R_PSI)]
+    for ax, (label, ix, ir) in zip(axes.flat, spec, strict=True):
+        for c, r in _runs(res, setting, scenario, names):
+            ax.plot(r.t, r.ref[:, ir] - r.x[:, ix], color=COLORS[c], lw=0.9, label=c)
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    for ax in axes[-1]:
+        ax.set_xlabel("t [s]")
+    axes[0, 0].legend(fontsize=7)
+    fig.suptitle(f"tracking errors, {scenario} ({setting})")
+    fig.tight_layout()
+    return fig
+
+
+def fig_inputs(res: PaperResults, setting: str, scenario: str, names: Sequence[str]) -> Figure:
+    """Plot the inputs U1–U4 (Figures 4, 7)."""
+    fig, axes = plt.subplots(2, 2, figsize=(9, 5.5), sharex=True)
+    for i, (ax, label) in enumerate(zip(axes.flat, ("U1 [N]", "U2 [N]", "U3 [N]", "U4 [N·m]"),
+                                        strict=True)):
+        for c, r in _runs(res, setting, scenario, names):
+            ax.plot(r.t, r.u[:, i], color=COLORS[c], lw=0.7, label=c)
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    for ax in axes[-1]:
+        ax.set_xlabel("t [s]")
+    axes[0, 0].legend(fontsize=7)
+    fig.suptitle(f"inputs, {scenario} ({setting})")
+    fig.tight_layout()
+    return fig
+
+
+def fig_summary(res: PaperResults) -> Figure:
+    """Position RMSE of every controller, scenario and setting (log scale)."""
+    fig, ax = plt.subplots(figsize=(9, 4))
+    names = list(res.controllers)
+    keys = [(s, scn) for s in ("ideal", "physical") for scn in ("paper-nominal", "paper-ramp")]
+    width = 0.8 / len(keys)
+    for j, key in enumerate(keys):
+        vals = [res.runs[(key[0], key[1], c)].metrics["rmse_pos"] for c in names]
+        ax.bar(np.arange(len(names)) + j * width, vals, width, label=f"{key[1]} ({key[0]})")
+    ax.set_xticks(np.arange(len(names)) + 0.4 - width / 2, names)
+    ax.set_yscale("log")
+    ax.set_ylabel("position RMSE [m]")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3, axis="y")
+    fig.tight_layout()
+    return fig
+
+
+def all_figures(res: PaperResults) -> list[tuple[str, str, Figure]]:
+    """Return ``(file stem, caption, figure)`` for every figure of the report."""
+    names = list(res.controllers)
+    out = [("summary_rmse", "Position RMSE of every controller (log scale).", fig_summary(res))]
+    for setting in ("ideal", "physical"):
+        for scn in ("paper-nominal", "paper-ramp"):
+            tag = f"{scn}_{setting}"
+            what = "without disturbance" if scn == "paper-nominal" else \
+                "with the ramp disturbance (scale 0.05)"
+            for stem, maker, cap in (("path", fig_path, "3D path (paper Fig. 2a)"),
+                                     ("states", fig_states, "states (Figs. 2, 5)"),
+                                     ("errors", fig_errors, "errors (Figs. 3, 6)"),
+                                     ("inputs", fig_inputs, "inputs (Figs. 4, 7)")):
+                out.append((f"{stem}_{tag}", f"{cap}, {what}, {setting} setting.",
+                            maker(res, setting, scn, names)))
+    return out

@@ -1,0 +1,217 @@
+"""Self-contained HTML report (figures embedded), metrics.csv and metrics.json."""
+
+from __future__ import annotations
+
+import base64
+import csv
+import html
+import io
+import json
+import math
+import os
+import platform
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..control.registry import controller_spec
+from ..experiments.paper import SETTINGS, PaperResults
+from ..metrics import NUMERICAL_FLOOR
+from ..params import QuadParams
+from ..simulate import IDEAL_TILT
+
+__all__ = ["write_report"]
+
+CORRECTIONS = (
+    "Eq. 1: R(2,2) = sφsθsψ + cφcψ and R(2,3) = cφsθsψ − sφcψ (printed with cθ, sθ).",
+    "Eqs. 2 and 8 are the Z-X-Y Euler-rate map, inconsistent with eq. 1 (Z-Y-X).",
+    "Eq. 6: a moment needs r³; eq. 13: M_G = ω × h was never defined.",
+    "Eq. 16: a4, a5, Ω undefined; b3 must be 1/Izz (U4 is already a torque); z̈ uses "
+    "cos x1 cos x3, not cos x2; no drag or disturbance terms although a force is applied.",
+    "Eq. 21 (pitch) and eq. 25 (altitude) have the opposite sign: positive feedback, "
+    "divergent. Eqs. 27 and 29: x9 is x (not y) and x11 is y; the −k x7 terms must be "
+    "damping on the velocity.",
+    "No feedforward of the moving reference anywhere: on the helix this leaves a tracking "
+    "offset (in z about k7 żd/(1 + k7k8)).",
+    "The abstract's claim that BSC \"does not cancel nonlinearities\" is contradicted by its "
+    "laws.",
+)
+TILT_DEG = {"ideal": math.degrees(IDEAL_TILT),
+            "physical": math.degrees(QuadParams.paper().max_tilt)}
+KEY_METRICS = ("rmse_x", "rmse_y", "rmse_z", "rmse_psi", "rmse_pos", "max_err_pos", "sse_x",
+               "sse_y", "sse_z", "sse_psi", "iae_x", "itae_x", "effort_u1", "tv_u2",
+               "sat_fraction", "nonphysical_steps")
+
+
+def _atomic_write(path: Path, data: bytes) -> None:
+    # temporary file in the same folder, then rename: a reader never sees half a file
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def _cell(v: float) -> str:
+    if isinstance(v, float) and math.isfinite(v) and 0 < abs(v) < NUMERICAL_FLOOR:
+        return f'<td class="floor" title="below {NUMERICAL_FLOOR:g}: round-off">{v:.1e}*</td>'
+    if isinstance(v, float) and not math.isfinite(v):
+        return "<td>–</td>"
+    return f"<td>{v:.4g}</td>"
+
+
+def _rows(res: PaperResults) -> list[dict[str, Any]]:
+    rows = []
+    for (setting, scn, c), r in res.runs.items():
+        row: dict[str, Any] = {"setting": setting, "scenario": scn, "controller": c,
+                               "status": str(r.status), "collapse_time": r.collapse_time}
+        row.update(r.metrics)
+        rows.append(row)
+    return rows
+
+
+def write_report(res: PaperResults, out: Path, figures: list[tuple[str, str, Any]],
+                 formats: tuple[str, ...] = ("png", "svg")) -> Path:
+    """Write ``report.html``, ``metrics.csv``, ``metrics.json`` and ``figures/`` into ``out``."""
+    import matplotlib.pyplot as plt
+
+    from .. import __version__
+
+    out.mkdir(parents=True, exist_ok=True)
+    figdir = out / "figures"
+    figdir.mkdir(exist_ok=True)
+    e = html.escape
+    fig_html = []
+    for stem, caption, fig in figures:
+        buf = io.BytesIO()
+        fig.savefig(buf, format="png", dpi=100)
+        png = buf.getvalue()
+        _atomic_write(figdir / f"{stem}.png", png)
+        for fmt in formats:
+            if fmt != "png":
+                b = io.BytesIO()
+                fig.savefig(b, format=fmt)
+                _atomic_write(figdir / f"{stem}.{fmt}", b.getvalue())
+        plt.close(fig)
+        fig_html.append(
+            f'<figure><img alt="{e(stem)}" src="data:image/png;base64,'
+            f'{base64.b64encode(png).decode()}"><figcaption>{e(caption)}</figcaption></figure>')
+
+    rows = _rows(res)
+    metric_names = sorted({k for r in rows for k in r} - {"setting", "scenario", "controller",
+                                                           "status", "collapse_time"})
+    buf_csv = io.StringIO()
+    w = csv.DictWriter(buf_csv, fieldnames=["setting", "scenario", "controller", "status",
+                                            "collapse_time", *metric_names])
+    w.writeheader()
+    for r in rows:
+        w.writerow(r)
+    _atomic_write(out / "metrics.csv", buf_csv.getvalue().encode())
+
+    def clean(v: Any) -> Any:
+        return None if isinstance(v, float) and not math.isfinite(v) else v
+
+    payload = {
+        "runs": [{k: clean(v) for k, v in r.items()} for r in rows],
+        "breaking_points": [{"setting": s, "controller": c, "scale": clean(b.scale),
+                             "bracket": [clean(x) for x in b.bracket], "runs": b.runs}
+                            for (s, c), b in res.breaking.items()],
+        "feasibility": res.feasibility,
+        "claims": [c.__dict__ for c in res.claims],
+        "seconds": res.seconds,
+        "version": __version__,
+    }
+    _atomic_write(out / "metrics.json", json.dumps(payload, indent=1).encode())
+
+    claims = "".join(
+        f"<tr><td>{e(c.claim)}</td><td>{e(c.measured)}</td>"
+        f'<td class="v-{e(c.verdict.replace(" ", "-"))}">{e(c.verdict)}</td>'
+        f"<td>{e(c.why)}</td></tr>" for c in res.claims)
+    head = "".join(f"<th>{e(m)}</th>" for m in KEY_METRICS)
+    mrows = "".join(
+        f"<tr><td>{e(r['setting'])}</td><td>{e(r['scenario'])}</td><td>{e(r['controller'])}"
+        f"</td><td>{e(r['status'])}</td>" + "".join(_cell(float(r[m])) for m in KEY_METRICS)
+        + "</tr>" for r in rows)
+    brows = "".join(
+        f"<tr><td>{e(s)}</td><td>{e(c)}</td><td>{b.scale:.4g}</td>"
+        f"<td>{b.scale * 9:.3g} N</td><td>{res.feasibility[s]['s_max']:.4g}</td></tr>"
+        for (s, c), b in res.breaking.items())
+    feas = "".join(
+        f"<li>{e(s)} setting ({e(SETTINGS[s]['plant'])} plant, {e(SETTINGS[s]['actuators'])} "
+        f"actuators, tilt limit {TILT_DEG[s]:.0f}°): s ≤ "
+        f"{f['s_max']:.4f} (thrust up {f['s_thrust_up']:.3f}, tilt {f['s_tilt']:.4f}, "
+        f"T_max {f['s_thrust_max']:.3f})</li>" for s, f in res.feasibility.items())
+    gains = "".join(
+        f"<tr><td>{e(c)}</td><td><code>{e(json.dumps(controller_spec(c).default_gains().as_dict()))}"
+        f"</code></td></tr>" for c in res.controllers)
+    params = e(json.dumps(QuadParams.paper().__dict__))
+    corrections = "".join(f"<li>{e(x)}</li>" for x in CORRECTIONS)
+    doc = f"""<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8"><title>quadbench: paper reproduction</title>
+<style>
+body{{font-family:sans-serif;max-width:1200px;margin:auto;padding:1em;color:#222}}
+table{{border-collapse:collapse;font-size:12px;margin:1em 0}}
+td,th{{border:1px solid #bbb;padding:2px 5px;text-align:right}}
+td:first-child,th:first-child{{text-align:left}}
+#claims td{{text-align:left;vertical-align:top}}
+.floor{{background:#eee;color:#777}} .v-holds{{background:#d8f0d8}}
+.v-does-not-hold{{background:#f6d6d6}} .v-not-meaningful{{background:#eee}}
+figure{{display:inline-block;margin:.5em;max-width:48%}} img{{max-width:100%}}
+figcaption{{font-size:12px}}
+</style></head><body>
+<h1>Reproduction of Saibi et al., "Enhanced backstepping control for disturbances rejection
+in quadrotors"</h1>
+<p>Both paper scenarios (helix of radius 8 m, one turn, 20π s; with and without the ramp
+force), every controller, in the paper's setting (paper model, ideal actuators, tilt limit
+80°) and a physical one (full rigid body with motor lag, rotor-speed limits, drag, tilt
+limit 40°). RK4 at dt = 1 ms, control every step (zero-order hold). Ramp runs use
+disturbance scale {0.05} (0.45 N per axis); breaking points scan the scale.</p>
+<p><b>The paper's 9 N per axis cannot be rejected by a 0.2 kg vehicle with real actuators:</b>
+holding it needs about 7.4× the weight in thrust and inverted flight; the largest
+rejectable scale is s ≤ {res.feasibility['physical']['s_max']:.3f} with a 40° tilt limit and
+s &lt; {res.feasibility['physical']['s_thrust_up']:.3f} for any tilt.</p>
+<h2>Claims of the paper</h2>
+<table id="claims"><tr><th>claim</th><th>measured</th><th>verdict</th><th>why</th></tr>
+{claims}</table>
+<h2>Metrics</h2>
+<p>Errors are reference − actual in m (x, y, z) and rad (ψ); cells marked * and grey are
+below the numerical floor {NUMERICAL_FLOOR:g}: round-off, not control performance.</p>
+<table id="metrics"><tr><th>setting</th><th>scenario</th><th>controller</th><th>status</th>
+{head}</tr>{mrows}</table>
+<h2>Breaking points and physical feasibility</h2>
+<p>The feasibility bound is the largest constant force that can be <i>held</i>. A breaking
+point is where the error first exceeds the 2 m collapse radius within the run, so it can lie
+above the bound: past it the error grows, but gradually (the force ramps, then the vehicle
+drifts). Controllers without a tilt limit in their law (LQR) can also lean past 40°.</p>
+<ul>{feas}</ul>
+<table id="breaking"><tr><th>setting</th><th>controller</th><th>breaking scale</th>
+<th>force per axis</th><th>feasibility bound</th></tr>{brows}</table>
+<h2>Figures</h2>
+{''.join(fig_html)}
+<h2>Corrections to the paper (SPEC §9)</h2><ol>{corrections}</ol>
+<h2>Parameters and gains</h2>
+<p>Vehicle (paper preset): <code>{params}</code>. The physical setting adds drag
+kt = 0.01 N·s/m, kr = 1e-5 N·m·s.</p>
+<table id="gains"><tr><th>controller</th><th>default gains</th></tr>{gains}</table>
+<h2>Provenance</h2>
+<p>quadbench {e(__version__)}, Python {e(platform.python_version())}, numpy
+{e(np.__version__)}; seed 0 (noise runs); run time {res.seconds:.1f} s
+{'(quick mode)' if res.quick else ''}.</p>
+<script>
+// lets a headless browser report that every embedded figure decoded
+window.addEventListener("load", function () {{
+  var imgs = Array.prototype.slice.call(document.images);
+  var ok = imgs.filter(function (i) {{ return i.complete && i.naturalWidth > 0; }}).length;
+  document.body.setAttribute("data-images-loaded", ok + "/" + imgs.length);
+}});
+</script>
+</body></html>
+"""
+    _atomic_write(out / "report.html", doc.encode())
+    return out / "report.html"
