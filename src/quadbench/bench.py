@@ -7,7 +7,6 @@ like.
 
 from __future__ import annotations
 
-import os
 import time
 import types
 from dataclasses import dataclass
@@ -131,5 +130,5 @@ def run_benchmark(controller: str = "pd-hover", scenario: str = "paper-nominal",
         controller=controller, scenario=scenario, single_ns=single_ns, python_ns=python_ns,
         speedup_vs_python=python_ns / single_ns, batch_runs=n, batch_ns_per_run_step=batch_ns,
         batch_run_steps_per_s=total_steps / elapsed,
-        threads=int(numba.get_num_threads()) if os.cpu_count() else 1,
+        threads=int(numba.get_num_threads()),
     )

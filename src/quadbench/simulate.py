@@ -196,9 +196,11 @@ def prepare(controller: str, scenario: str | Scenario, **overrides: Any) -> RunS
     onset = min(onsets) if onsets else None
     opts = np.zeros(NOPT)
     opts[O_COLLAPSE_RADIUS] = _positive("collapse_radius", ov.get("collapse_radius", 2.0))
-    grace = float(ov.get("collapse_grace", 5.0))
-    if not math.isfinite(grace) or grace < 0:
-        raise InvalidParameterError(f"collapse_grace must be finite and >= 0, got {grace!r}")
+    grace = ov.get("collapse_grace", 5.0)
+    if isinstance(grace, bool) or not isinstance(grace, int | float) or not math.isfinite(
+            grace) or grace < 0:
+        raise InvalidParameterError(f"collapse_grace must be a finite number >= 0 [s], "
+                                    f"got {grace!r}")
     opts[O_COLLAPSE_GRACE] = grace
     opts[O_ONSET] = onset if onset is not None else 1e300
     opts[O_BAND] = _positive("recovery_band", ov.get("recovery_band", 0.05))
@@ -265,8 +267,9 @@ def simulate(controller: str, scenario: str | Scenario, **overrides: Any) -> Sim
         Any of: ``duration`` [s], ``dt`` [s], ``ctrl_every`` (control period in steps),
         ``disturbance_scale``, ``actuators`` (``ideal|physical``), ``plant``
         (``paper|full``), ``seed``, ``gains`` (Gains or mapping of gain names),
-        ``params`` (plant QuadParams), ``ctrl_params`` (the controller's model, default the
-        plant's), ``x0`` (12,), ``trajectory``, ``disturbances``, ``noise_std`` (12,),
+        ``params`` (plant QuadParams; without it the full plant gets the physical drag of
+        SPEC §3), ``ctrl_params`` (the controller's model, default the plant's), ``x0``
+        (12,), ``trajectory``, ``disturbances``, ``noise_std`` (12,),
         ``rotor_effectiveness`` (4,), ``rotor_reaction``, ``collapse_radius`` [m],
         ``collapse_tilt`` (|φ| or |θ| that counts as collapse, default 90) [deg],
         ``collapse_grace`` [s], ``recovery_band`` [m], ``log_every`` (control steps

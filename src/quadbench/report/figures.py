@@ -25,6 +25,14 @@ def _runs(res: PaperResults, setting: str, scenario: str, names: Sequence[str]):
     return [(c, res.runs[(setting, scenario, c)]) for c in names]
 
 
+def _style(c: str) -> dict[str, object]:
+    # sign-switching SMC chatters and would paint over every other curve: draw it behind,
+    # translucent
+    if c == "smc":
+        return {"color": COLORS[c], "alpha": 0.45, "zorder": 1}
+    return {"color": COLORS[c], "zorder": 2}
+
+
 def fig_path(res: PaperResults, setting: str, scenario: str, names: Sequence[str]) -> Figure:
     """3D path of each controller with the reference (the paper's Figure 2a)."""
     fig = plt.figure(figsize=(6.4, 5.2))
@@ -34,7 +42,7 @@ def fig_path(res: PaperResults, setting: str, scenario: str, names: Sequence[str
     ax.plot(r0.ref[:, R_P], r0.ref[:, R_P + 1], r0.ref[:, R_P + 2], "k--", lw=1.2,
             label="reference")
     for c, r in runs:
-        ax.plot(r.x[:, 8], r.x[:, 10], r.x[:, 6], color=COLORS[c], lw=0.8, label=c)
+        ax.plot(r.x[:, 8], r.x[:, 10], r.x[:, 6], lw=0.8, label=c, **_style(c))
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_zlabel("z [m]")
@@ -55,7 +63,7 @@ def fig_states(res: PaperResults, setting: str, scenario: str, names: Sequence[s
         if ir is not None:
             ax.plot(r0.t, r0.ref[:, ir] * scale, "k--", lw=1.0, label="reference")
         for c, r in runs:
-            ax.plot(r.t, r.x[:, ix] * scale, color=COLORS[c], lw=0.9, label=c)
+            ax.plot(r.t, r.x[:, ix] * scale, lw=0.9, label=c, **_style(c))
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)
     for ax in axes[-1]:
@@ -73,7 +81,7 @@ def fig_errors(res: PaperResults, setting: str, scenario: str, names: Sequence[s
             ("e_ψ [rad]", 4, R_PSI)]
     for ax, (label, ix, ir) in zip(axes.flat, spec, strict=True):
         for c, r in _runs(res, setting, scenario, names):
-            ax.plot(r.t, r.ref[:, ir] - r.x[:, ix], color=COLORS[c], lw=0.9, label=c)
+            ax.plot(r.t, r.ref[:, ir] - r.x[:, ix], lw=0.9, label=c, **_style(c))
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)
     for ax in axes[-1]:
@@ -90,7 +98,7 @@ def fig_inputs(res: PaperResults, setting: str, scenario: str, names: Sequence[s
     for i, (ax, label) in enumerate(zip(axes.flat, ("U1 [N]", "U2 [N]", "U3 [N]", "U4 [N·m]"),
                                         strict=True)):
         for c, r in _runs(res, setting, scenario, names):
-            ax.plot(r.t, r.u[:, i], color=COLORS[c], lw=0.7, label=c)
+            ax.plot(r.t, r.u[:, i], lw=0.7, label=c, **_style(c))
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)
     for ax in axes[-1]:
