@@ -84,7 +84,7 @@ def run_benchmark(controller: str = "pd-hover", scenario: str = "paper-nominal",
     python_steps : int
         Steps of the plain-Python measurement (it is slow).
     repeats : int
-        Best-of repeats for the compiled single run.
+        Best-of repeats for the compiled single run (the batch takes the best of three).
     """
     setup = prepare(controller, scenario)
     acc = np.zeros(NMET)
@@ -119,9 +119,11 @@ def run_benchmark(controller: str = "pd-hover", scenario: str = "paper-nominal",
     small = tuple(a[:2] if isinstance(a, np.ndarray) and a.ndim >= 1 and a.shape[0] == n else a
                   for a in bargs)
     run_batch(*small)  # compile or load from cache
-    t0 = time.perf_counter()
-    run_batch(*bargs)
-    elapsed = time.perf_counter() - t0
+    elapsed = float("inf")
+    for _ in range(3):  # best of three: this VM's timings vary by up to 50 %
+        t0 = time.perf_counter()
+        run_batch(*bargs)
+        elapsed = min(elapsed, time.perf_counter() - t0)
     total_steps = float(np.sum(stop))
     batch_ns = elapsed / total_steps * 1e9
     import numba
