@@ -44,9 +44,9 @@ from ..layout import (
     X_Y,
     X_Z,
 )
-from ..params import P_A1, P_A2, P_A3, P_A4, P_A5, P_INV_B1, P_INV_B2, P_INV_B3
+from ..params import P_INV_B1, P_INV_B2, P_INV_B3
 from .allocation import wrap_angle
-from .cascade import M_OMR, MODE_EXACT, MODE_PAPER, outer_to_attitude, remember_input
+from .cascade import MODE_EXACT, MODE_PAPER, attitude_model, outer_to_attitude, remember_input
 from .channels import bs_channel
 from .gains import Gains, gain
 
@@ -71,18 +71,12 @@ class BSCGains(Gains):
 @njit(cache=True, inline="always", error_model="numpy")
 def attitude_bs(xm, att, dpsid, ddpsid, psid, k1a, k2a, k1y, k2y, pm, mem, u):
     """Backstepping attitude laws with model cancellation; writes U2, U3, U4 into ``u``."""
-    dphi = xm[X_DPHI]
-    dth = xm[X_DTHETA]
-    dpsi = xm[X_DPSI]
-    omr = mem[M_OMR]
-    f_phi = pm[P_A1] * dth * dpsi - pm[P_A2] * dth * omr
-    f_th = pm[P_A3] * dphi * dpsi + pm[P_A4] * dphi * omr
-    f_psi = pm[P_A5] * dphi * dth
-    v = bs_channel(att[1] - xm[X_PHI], att[2], att[3], dphi, k1a, k2a)
+    f_phi, f_th, f_psi = attitude_model(xm, pm, mem)
+    v = bs_channel(att[1] - xm[X_PHI], att[2], att[3], xm[X_DPHI], k1a, k2a)
     u[1] = (v - f_phi) * pm[P_INV_B1]
-    v = bs_channel(att[4] - xm[X_THETA], att[5], att[6], dth, k1a, k2a)
+    v = bs_channel(att[4] - xm[X_THETA], att[5], att[6], xm[X_DTHETA], k1a, k2a)
     u[2] = (v - f_th) * pm[P_INV_B2]
-    v = bs_channel(wrap_angle(psid - xm[X_PSI]), dpsid, ddpsid, dpsi, k1y, k2y)
+    v = bs_channel(wrap_angle(psid - xm[X_PSI]), dpsid, ddpsid, xm[X_DPSI], k1y, k2y)
     u[3] = (v - f_psi) * pm[P_INV_B3]
 
 

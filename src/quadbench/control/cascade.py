@@ -10,12 +10,22 @@ import math
 
 from numba import njit
 
-from ..layout import R_ATT_MODE, R_PHI, R_THETA, X_PHI, X_PSI, X_THETA
-from ..params import P_G, P_INV_KF, P_INV_KM, P_M
+from ..layout import (
+    R_ATT_MODE,
+    R_PHI,
+    R_THETA,
+    X_DPHI,
+    X_DPSI,
+    X_DTHETA,
+    X_PHI,
+    X_PSI,
+    X_THETA,
+)
+from ..params import P_A1, P_A2, P_A3, P_A4, P_A5, P_G, P_INV_KF, P_INV_KM, P_M
 from .allocation import allocate, allocate_paper
 from .filters import command_filter
 
-__all__ = ["M_FREE", "M_OMR", "NMEM", "outer_to_attitude", "remember_input"]
+__all__ = ["M_FREE", "M_OMR", "NMEM", "attitude_model", "outer_to_attitude", "remember_input"]
 
 M_FILT_PHI = 0
 M_FILT_THETA = 4
@@ -93,3 +103,19 @@ def remember_input(u, pm, mem):
     # Same formula as mixer.mix_sq/omega_residual, on scalars (no allocation per step).
     mem[M_OMR] = (math.sqrt(max(a + c - d, 0.0)) - math.sqrt(max(a - b + d, 0.0))
                   + math.sqrt(max(a - c - d, 0.0)) - math.sqrt(max(a + b + d, 0.0)))
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def attitude_model(xm, pm, mem):
+    """Return the model terms f(x) of roll, pitch and yaw [rad/s²] (SPEC §1, §5).
+
+    ``f_φ = a1 θ̇ψ̇ − a2 θ̇ Ωr``, ``f_θ = a3 φ̇ψ̇ + a4 φ̇ Ωr``, ``f_ψ = a5 φ̇θ̇``, with Ωr the
+    residual rotor speed implied by the previous command.
+    """
+    dphi = xm[X_DPHI]
+    dth = xm[X_DTHETA]
+    dpsi = xm[X_DPSI]
+    omr = mem[M_OMR]
+    return (pm[P_A1] * dth * dpsi - pm[P_A2] * dth * omr,
+            pm[P_A3] * dphi * dpsi + pm[P_A4] * dphi * omr,
+            pm[P_A5] * dphi * dth)

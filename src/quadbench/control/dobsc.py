@@ -41,11 +41,12 @@ from ..layout import (
     X_Y,
     X_Z,
 )
-from ..params import P_A1, P_A2, P_A3, P_A4, P_A5, P_INV_B1, P_INV_B2, P_INV_B3
+from ..params import P_INV_B1, P_INV_B2, P_INV_B3
 from .allocation import wrap_angle
-from .cascade import M_FREE, M_OMR, MODE_EXACT, outer_to_attitude, remember_input
+from .bsc import BSCGains
+from .cascade import M_FREE, MODE_EXACT, attitude_model, outer_to_attitude, remember_input
 from .channels import bs_channel
-from .gains import Gains, gain
+from .gains import gain
 
 __all__ = ["DOBSCGains", "dobsc_compute"]
 
@@ -53,18 +54,9 @@ _M_INIT = M_FREE + 18
 
 
 @dataclass(frozen=True)
-class DOBSCGains(Gains):
-    """Backstepping gains (as :class:`BSCGains`) and observer bandwidths ωo [rad/s]."""
+class DOBSCGains(BSCGains):
+    """Backstepping gains (those of :class:`BSCGains`) plus observer bandwidths ωo [rad/s]."""
 
-    k1_att: float = gain(20.0, "1/s")
-    k2_att: float = gain(20.0, "1/s")
-    k1_yaw: float = gain(10.0, "1/s")
-    k2_yaw: float = gain(10.0, "1/s")
-    k1_z: float = gain(3.0, "1/s")
-    k2_z: float = gain(3.0, "1/s")
-    k1_xy: float = gain(3.0, "1/s")
-    k2_xy: float = gain(3.0, "1/s")
-    filter_wn: float = gain(50.0, "rad/s")
     wo_pos: float = gain(15.0, "rad/s")
     wo_att: float = gain(40.0, "rad/s")
 
@@ -105,14 +97,14 @@ def dobsc_compute(t, xm, r, g, pm, mem, dtc, u, aux, att):
     dphi = xm[X_DPHI]
     dth = xm[X_DTHETA]
     dpsi = xm[X_DPSI]
-    omr = mem[M_OMR]
+    f_phi, f_th, f_psi = attitude_model(xm, pm, mem)
     w_phi = bs_channel(att[1] - xm[X_PHI], att[2], att[3], dphi, g[0], g[1]) - mem[m0 + 11]
     w_th = bs_channel(att[4] - xm[X_THETA], att[5], att[6], dth, g[0], g[1]) - mem[m0 + 14]
     w_psi = bs_channel(wrap_angle(r[R_PSI] - xm[X_PSI]), r[R_DPSI], r[R_DDPSI], dpsi, g[2],
                        g[3]) - mem[m0 + 17]
-    u[1] = (w_phi - (pm[P_A1] * dth * dpsi - pm[P_A2] * dth * omr)) * pm[P_INV_B1]
-    u[2] = (w_th - (pm[P_A3] * dphi * dpsi + pm[P_A4] * dphi * omr)) * pm[P_INV_B2]
-    u[3] = (w_psi - pm[P_A5] * dphi * dth) * pm[P_INV_B3]
+    u[1] = (w_phi - f_phi) * pm[P_INV_B1]
+    u[2] = (w_th - f_th) * pm[P_INV_B2]
+    u[3] = (w_psi - f_psi) * pm[P_INV_B3]
     _eso_update(mem, m0, xm[X_X] - mem[m0], ax, wp, dtc)
     _eso_update(mem, m0 + 3, xm[X_Y] - mem[m0 + 3], ay, wp, dtc)
     _eso_update(mem, m0 + 6, xm[X_Z] - mem[m0 + 6], az, wp, dtc)

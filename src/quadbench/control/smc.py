@@ -39,9 +39,9 @@ from ..layout import (
     X_Y,
     X_Z,
 )
-from ..params import P_A1, P_A2, P_A3, P_A4, P_A5, P_INV_B1, P_INV_B2, P_INV_B3
+from ..params import P_INV_B1, P_INV_B2, P_INV_B3
 from .allocation import wrap_angle
-from .cascade import M_OMR, MODE_EXACT, outer_to_attitude, remember_input
+from .cascade import MODE_EXACT, attitude_model, outer_to_attitude, remember_input
 from .channels import smc_channel
 from .gains import Gains, gain
 
@@ -97,15 +97,15 @@ def smc_compute(t, xm, r, g, pm, mem, dtc, u, aux, att):
     dphi = xm[X_DPHI]
     dth = xm[X_DTHETA]
     dpsi = xm[X_DPSI]
-    omr = mem[M_OMR]
+    f_phi, f_th, f_psi = attitude_model(xm, pm, mem)
     pha = g[12]
     v, s_phi = smc_channel(att[1] - xm[X_PHI], att[2], att[3], dphi, g[0], g[1], g[2], pha, mode)
-    u[1] = (v - (pm[P_A1] * dth * dpsi - pm[P_A2] * dth * omr)) * pm[P_INV_B1]
+    u[1] = (v - f_phi) * pm[P_INV_B1]
     v, _ = smc_channel(att[4] - xm[X_THETA], att[5], att[6], dth, g[0], g[1], g[2], pha, mode)
-    u[2] = (v - (pm[P_A3] * dphi * dpsi + pm[P_A4] * dphi * omr)) * pm[P_INV_B2]
+    u[2] = (v - f_th) * pm[P_INV_B2]
     v, _ = smc_channel(wrap_angle(r[R_PSI] - xm[X_PSI]), r[R_DPSI], r[R_DDPSI], dpsi, g[3], g[4],
                        g[5], pha, mode)
-    u[3] = (v - pm[P_A5] * dphi * dth) * pm[P_INV_B3]
+    u[3] = (v - f_psi) * pm[P_INV_B3]
     aux[A_PHID] = att[1]
     aux[A_THETAD] = att[4]
     aux[A_PSID] = r[R_PSI]
