@@ -124,8 +124,8 @@ class QuadParams:
                 )
         if self.omega_max <= self.omega_min:
             raise InvalidParameterError(
-                f"QuadParams.omega_max must be > omega_min ({self.omega_min!r}), "
-                f"got {self.omega_max!r}"
+                f"QuadParams.omega_max ({self.omega_max!r}) must be > "
+                f"QuadParams.omega_min ({self.omega_min!r})"
             )
         if not 0.0 < self.max_tilt < math.pi / 2:
             raise InvalidParameterError(
