@@ -1,4 +1,4 @@
-"""Command-line interface (SPEC §10): ``quadbench run | paper | list | bench``.
+"""Command-line interface (SPEC §10): ``quadbench run | paper | sweep | list | bench``.
 
 A user's mistake (unknown name, bad value) prints one line on stderr and exits with
 status 2; it never shows a traceback.
@@ -69,6 +69,13 @@ def _build_parser() -> _Parser:
     pp.add_argument("--quick", action="store_true", help="the paper's controllers only, "
                     "coarser breaking points, PNG figures only")
 
+    sw = sub.add_parser("sweep", help="run a sweep described by a TOML file")
+    sw.add_argument("file", help="sweep description (TOML)")
+    sw.add_argument("--out", default="results", help="dataset folder (default: results)")
+    sw.add_argument("--scheduler", help="Dask scheduler address, e.g. tcp://HOST:8786")
+    sw.add_argument("--dask-local", type=_nonneg_int, default=0, metavar="N",
+                    help="start a local Dask cluster with N workers")
+
     sub.add_parser("list", help="list controllers, scenarios, trajectories, presets")
 
     b = sub.add_parser("bench", help="measure engine speed (ns per run-step)")
@@ -133,6 +140,36 @@ def _cmd_paper(ns: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_sweep(ns: argparse.Namespace) -> int:
+    import time
+    from pathlib import Path
+
+    from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+
+    from .experiments.summary import load_rows
+    from .experiments.sweep import load_sweep, run_sweep
+    from .report.sweep_html import write_sweep_summary
+
+    spec = load_sweep(ns.file)  # validates everything before anything is written
+    t0 = time.perf_counter()
+    columns = (TextColumn("sweep"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
+               TextColumn("{task.fields[rate]} runs/s"), TimeRemainingColumn())
+    with Progress(*columns, transient=True) as bar:
+        task = bar.add_task("sweep", total=spec.n_runs, rate="-")
+
+        def tick(done: int, total: int) -> None:
+            rate = done / max(time.perf_counter() - t0, 1e-9)
+            bar.update(task, completed=done, rate=f"{rate:.0f}")
+
+        out = run_sweep(spec, Path(ns.out), scheduler=ns.scheduler, dask_local=ns.dask_local,
+                        progress=tick)
+    rows = load_rows(out)
+    write_sweep_summary(rows, out / "summary.html")
+    print(f"{len(rows)} runs in {out} ({time.perf_counter() - t0:.1f} s); summary "
+          f"{out / 'summary.html'}")
+    return 0
+
+
 def _cmd_list(ns: argparse.Namespace) -> int:
     from rich.console import Console
     from rich.table import Table
@@ -184,7 +221,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``quadbench`` console script; returns the exit status."""
     ns = _build_parser().parse_args(argv)
     handler = {"run": _cmd_run, "list": _cmd_list, "bench": _cmd_bench,
-               "paper": _cmd_paper}[ns.command]
+               "paper": _cmd_paper, "sweep": _cmd_sweep}[ns.command]
     try:
         return handler(ns)
     except QuadbenchError as exc:

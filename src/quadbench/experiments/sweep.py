@@ -1,0 +1,337 @@
+"""Sweeps and Monte Carlo over a TOML-described grid, stored as a resumable dataset.
+
+Runs execute in compiled batches and land in a Parquet dataset, one file per chunk, each
+written atomically.
+
+A sweep expands, in a fixed order, to runs over controllers × scenarios × disturbance
+scales × mass/inertia/Kf errors of the controller's model × initial offsets × seeds.
+Chunk ``i`` holds runs ``[i·chunk, (i+1)·chunk)`` and lands as ``chunk-000i.parquet`` via a
+temporary file and a rename, so an interrupted sweep loses at most the chunk in flight and
+rerunning the same command computes only the missing chunks.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import math
+import os
+import tempfile
+import tomllib
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import asdict, dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..control.registry import controller_spec
+from ..engine import run_batch
+from ..errors import InvalidParameterError
+from ..metrics import NMET, finalize
+from ..results import ExitStatus
+from ..scenarios import scenario as get_scenario
+from ..simulate import ACTUATORS, PLANTS, prepare
+
+__all__ = ["SweepSpec", "load_sweep", "run_sweep", "sweep_runs"]
+
+_GRID_KEYS = ("disturbance_scale", "mass_error", "inertia_error", "kf_error", "initial_offset")
+_TOP_KEYS = ("name", "controllers", "scenarios", "seeds", "duration", "dt", "plant",
+             "actuators", "chunk_size", "grid")
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    """A validated sweep description (see the module docstring and ``examples``).
+
+    Attributes
+    ----------
+    name : str
+        Label stored with every row.
+    controllers, scenarios : tuple of str
+        Registry names.
+    seeds : int
+        Seeds 0..seeds−1 per grid cell (noise, initial-offset direction).
+    duration, dt : float or None
+        Overrides of the scenarios' values [s].
+    plant, actuators : str
+        Setting of every run.
+    chunk_size : int
+        Runs per stored chunk (and per compiled batch).
+    grid : dict of tuples
+        Swept values: ``disturbance_scale``; ``mass_error``, ``inertia_error``, ``kf_error``
+        (relative error of the controller's model, e.g. −0.2); ``initial_offset`` [m].
+    """
+
+    name: str
+    controllers: tuple[str, ...]
+    scenarios: tuple[str, ...]
+    seeds: int = 1
+    duration: float | None = None
+    dt: float | None = None
+    plant: str = "paper"
+    actuators: str = "ideal"
+    chunk_size: int = 500
+    grid: tuple[tuple[str, tuple[float, ...]], ...] = ()
+
+    def grid_values(self, key: str) -> tuple[float, ...]:
+        """Values of one grid axis (the neutral value when it is not swept)."""
+        default = (1.0,) if key == "disturbance_scale" else (0.0,)
+        return dict(self.grid).get(key, default)
+
+    def config_hash(self) -> str:
+        """Short hash of the whole description (stored as provenance)."""
+        return hashlib.sha256(json.dumps(asdict(self), sort_keys=True).encode()).hexdigest()[:16]
+
+    @property
+    def n_runs(self) -> int:
+        """Total number of runs."""
+        n = len(self.controllers) * len(self.scenarios) * self.seeds
+        for key in _GRID_KEYS:
+            n *= len(self.grid_values(key))
+        return n
+
+
+def _fail(msg: str) -> InvalidParameterError:
+    return InvalidParameterError(msg)
+
+
+def _numbers(key: str, value: Any) -> tuple[float, ...]:
+    vals = value if isinstance(value, list) else [value]
+    out = []
+    for v in vals:
+        if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+            raise _fail(f"sweep key grid.{key}: {v!r} is not a finite number")
+        out.append(float(v))
+    if not out:
+        raise _fail(f"sweep key grid.{key}: needs at least one value")
+    return tuple(out)
+
+
+def parse_sweep(doc: dict[str, Any]) -> SweepSpec:
+    """Validate a parsed TOML document; unknown keys and bad values raise, naming the key."""
+    for key in doc:
+        if key not in _TOP_KEYS:
+            raise _fail(f"unknown sweep key {key!r}; valid keys: {', '.join(_TOP_KEYS)}")
+    grid_doc = doc.get("grid", {})
+    if not isinstance(grid_doc, dict):
+        raise _fail("sweep key 'grid' must be a table")
+    for key in grid_doc:
+        if key not in _GRID_KEYS:
+            raise _fail(f"unknown sweep key grid.{key}; valid: {', '.join(_GRID_KEYS)}")
+    grid = tuple((k, _numbers(k, grid_doc[k])) for k in _GRID_KEYS if k in grid_doc)
+    for k, vals in grid:
+        if k == "disturbance_scale" and min(vals) < 0:
+            raise _fail(f"sweep key grid.{k}: scales must be >= 0, got {list(vals)}")
+        if k.endswith("_error") and min(vals) <= -1:
+            raise _fail(f"sweep key grid.{k}: relative errors must be > -1, got {list(vals)}")
+        if k == "initial_offset" and min(vals) < 0:
+            raise _fail(f"sweep key grid.{k}: offsets must be >= 0 m, got {list(vals)}")
+
+    def names(key: str, check: Callable[[str], Any]) -> tuple[str, ...]:
+        v = doc.get(key)
+        if not isinstance(v, list) or not v or not all(isinstance(x, str) for x in v):
+            raise _fail(f"sweep key {key!r} must be a non-empty list of names")
+        for x in v:
+            check(x)
+        return tuple(v)
+
+    ctrls = names("controllers", controller_spec)
+    scns = names("scenarios", get_scenario)
+    seeds = doc.get("seeds", 1)
+    if isinstance(seeds, bool) or not isinstance(seeds, int) or seeds < 1:
+        raise _fail(f"sweep key 'seeds' must be an integer >= 1, got {seeds!r}")
+    chunk = doc.get("chunk_size", 500)
+    if isinstance(chunk, bool) or not isinstance(chunk, int) or chunk < 1:
+        raise _fail(f"sweep key 'chunk_size' must be an integer >= 1, got {chunk!r}")
+    for key in ("duration", "dt"):
+        v = doc.get(key)
+        if v is not None and (isinstance(v, bool) or not isinstance(v, int | float)
+                              or not math.isfinite(v) or v <= 0):
+            raise _fail(f"sweep key {key!r} must be a finite number > 0, got {v!r}")
+    plant = doc.get("plant", "paper")
+    if plant not in PLANTS:
+        raise _fail(f"sweep key 'plant' must be one of {', '.join(PLANTS)}, got {plant!r}")
+    act = doc.get("actuators", "ideal")
+    if act not in ACTUATORS:
+        raise _fail(f"sweep key 'actuators' must be one of {', '.join(ACTUATORS)}, got {act!r}")
+    name = doc.get("name", "sweep")
+    if not isinstance(name, str):
+        raise _fail(f"sweep key 'name' must be a string, got {name!r}")
+    return SweepSpec(name=name, controllers=ctrls, scenarios=scns, seeds=seeds,
+                     duration=None if doc.get("duration") is None else float(doc["duration"]),
+                     dt=None if doc.get("dt") is None else float(doc["dt"]), plant=plant,
+                     actuators=act, chunk_size=chunk, grid=grid)
+
+
+def load_sweep(path: str | Path) -> SweepSpec:
+    """Read and validate a sweep TOML file (never executed, only parsed)."""
+    p = Path(path)
+    try:
+        doc = tomllib.loads(p.read_text())
+    except FileNotFoundError:
+        raise _fail(f"sweep file {str(p)!r} does not exist") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise _fail(f"sweep file {str(p)!r} is not valid TOML: {exc}") from None
+    return parse_sweep(doc)
+
+
+def sweep_runs(spec: SweepSpec) -> Iterator[dict[str, Any]]:
+    """Yield every run's swept values, in the fixed order that defines run ids."""
+    axes = [spec.grid_values(k) for k in _GRID_KEYS]
+    rid = 0
+    for scn in spec.scenarios:
+        for ctrl in spec.controllers:
+            for values in itertools.product(*axes):
+                for seed in range(spec.seeds):
+                    row = {"run_id": rid, "scenario": scn, "controller": ctrl, "seed": seed}
+                    row.update(dict(zip(_GRID_KEYS, values, strict=True)))
+                    yield row
+                    rid += 1
+
+
+def run_chunk(spec: SweepSpec, runs: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Simulate a list of runs (any mix of scenarios and controllers) and return rows."""
+    from .. import __version__
+
+    base: dict[str, Any] = {"plant": spec.plant, "actuators": spec.actuators}
+    if spec.duration is not None:
+        base["duration"] = spec.duration
+    if spec.dt is not None:
+        base["dt"] = spec.dt
+    rows: list[dict[str, Any]] = []
+    by_scn: dict[str, list[dict[str, Any]]] = {}
+    for r in runs:
+        by_scn.setdefault(r["scenario"], []).append(r)
+    for scn, group in by_scn.items():
+        templates = {c: prepare(c, scn, **base) for c in {r["controller"] for r in group}}
+        t0 = next(iter(templates.values()))
+        n = len(group)
+        p_ctrl = np.empty((n, t0.p_ctrl.size))
+        gains_w = max(t.gains.size for t in templates.values())
+        gains = np.zeros((n, gains_w))
+        x0 = np.empty((n, t0.x0.size))
+        dscale = np.empty((n, t0.dist_scale.size))
+        for i, r in enumerate(group):
+            t = templates[r["controller"]]
+            spec_c = controller_spec(r["controller"])
+            from ..params import QuadParams
+
+            model = QuadParams.from_array(t.p_ctrl)
+            model = replace(model, m=model.m * (1 + r["mass_error"]),
+                            Ixx=model.Ixx * (1 + r["inertia_error"]),
+                            Iyy=model.Iyy * (1 + r["inertia_error"]),
+                            Izz=model.Izz * (1 + r["inertia_error"]),
+                            kf=model.kf * (1 + r["kf_error"]))
+            p_ctrl[i] = model.to_array()
+            g = spec_c.prepare(spec_c.gains_type(**t.config["gains"]), model)
+            gains[i, :g.size] = g
+            x0[i] = t.x0
+            if r["initial_offset"] > 0:  # a seeded random direction, fixed length
+                d = np.random.default_rng(r["seed"]).standard_normal(3)
+                x0[i, [8, 10, 6]] += r["initial_offset"] * d / np.linalg.norm(d)
+            dscale[i] = t.dist_scale
+            dscale[i, 0:6] = r["disturbance_scale"]
+        acc = np.zeros((n, NMET))
+        status = np.zeros(n, dtype=np.int64)
+        stop = np.zeros(n, dtype=np.int64)
+        tp = [templates[r["controller"]] for r in group]
+        run_batch(np.array([t.plant for t in tp]), np.array([t.physical for t in tp]),
+                  np.stack([t.p_plant for t in tp]), np.stack([t.eff for t in tp]),
+                  np.array([t.cid for t in tp]), gains, p_ctrl, x0, t0.ref, t0.dist, dscale,
+                  np.stack([t.noise_std for t in tp]), np.array([r["seed"] for r in group]),
+                  t0.dt, t0.n_steps, t0.ctrl_every, t0.opts, acc, status, stop)
+        names = {0: ExitStatus.OK, 1: ExitStatus.COLLAPSED, 2: ExitStatus.DIVERGED}
+        for i, r in enumerate(group):
+            row = dict(r)
+            row["status"] = str(names[int(status[i])])
+            row["collapse_time"] = None if status[i] == 0 else float(stop[i] * t0.dt)
+            # undefined metrics (NaN) are stored as nulls
+            row.update({k: (v if math.isfinite(v) else None)
+                        for k, v in finalize(acc[i], t0.onset).items()})
+            row["config_hash"] = spec.config_hash()
+            row["version"] = __version__
+            row["sweep"] = spec.name
+            rows.append(row)
+    rows.sort(key=lambda r: r["run_id"])
+    return rows
+
+
+def _write_chunk(out: Path, index: int, rows: list[dict[str, Any]]) -> None:
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    table = pa.Table.from_pylist(rows)
+    final = out / f"chunk-{index:06d}.parquet"
+    fd, tmp = tempfile.mkstemp(dir=out, prefix=f".{final.name}.", suffix=".tmp")
+    os.close(fd)
+    try:
+        pq.write_table(table, tmp)
+        os.replace(tmp, final)  # atomic: a chunk file is complete or absent
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+
+
+def _chunks(spec: SweepSpec) -> list[list[dict[str, Any]]]:
+    runs = list(sweep_runs(spec))
+    k = spec.chunk_size
+    return [runs[i:i + k] for i in range(0, len(runs), k)]
+
+
+def run_sweep(spec: SweepSpec, out: str | Path, *, scheduler: str | None = None,
+              dask_local: int = 0, progress: Callable[[int, int], None] | None = None) -> Path:
+    """Run the sweep into ``out`` (a Parquet dataset folder); finished chunks are skipped.
+
+    Parameters
+    ----------
+    spec : SweepSpec
+        What to run.
+    out : path
+        Dataset folder; holds ``sweep.json`` (the spec) and ``chunk-*.parquet``.
+    scheduler : str or None
+        ``tcp://HOST:PORT`` of a Dask scheduler; chunks go to its workers.
+    dask_local : int
+        Start a ``distributed.LocalCluster`` with this many workers (0: in-process).
+    progress : callable
+        Called as ``progress(runs_done, runs_total)``.
+    """
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    meta = out / "sweep.json"
+    stored = json.loads(meta.read_text()) if meta.exists() else None
+    if stored is not None and stored.get("config_hash") != spec.config_hash():
+        raise InvalidParameterError(
+            f"{str(out)!r} holds a different sweep (config {stored.get('config_hash')}); "
+            "use another --out folder")
+    if stored is None:
+        meta.write_text(json.dumps({"config_hash": spec.config_hash(), "spec": asdict(spec)}))
+    chunks = _chunks(spec)
+    todo = [i for i in range(len(chunks)) if not (out / f"chunk-{i:06d}.parquet").exists()]
+    done = sum(len(chunks[i]) for i in range(len(chunks)) if i not in set(todo))
+    tick = progress or (lambda _d, _t: None)
+    tick(done, spec.n_runs)
+    if scheduler or dask_local:
+        from distributed import Client, LocalCluster, as_completed
+
+        cluster = LocalCluster(n_workers=dask_local, threads_per_worker=1, processes=True,
+                               host="127.0.0.1", dashboard_address=None) if dask_local else None
+        client = Client(cluster if cluster is not None else scheduler)
+        try:
+            futures = {client.submit(run_chunk, spec, chunks[i], pure=False): i for i in todo}
+            for fut in as_completed(futures):
+                i = futures[fut]
+                _write_chunk(out, i, fut.result())
+                done += len(chunks[i])
+                tick(done, spec.n_runs)
+        finally:
+            client.close()
+            if cluster is not None:
+                cluster.close()
+    else:
+        for i in todo:
+            _write_chunk(out, i, run_chunk(spec, chunks[i]))
+            done += len(chunks[i])
+            tick(done, spec.n_runs)
+    return out

@@ -1,0 +1,88 @@
+"""HTML summary of a sweep: success rates, metric intervals, heatmaps and box plots."""
+
+from __future__ import annotations
+
+import base64
+import html
+import io
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from ..experiments.summary import summarize  # noqa: E402
+from .html import _atomic_write  # noqa: E402
+
+__all__ = ["write_sweep_summary"]
+
+
+def _png(fig: Any) -> str:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=90)
+    plt.close(fig)
+    return base64.b64encode(buf.getvalue()).decode()
+
+
+def _heatmaps(rows: list[dict[str, Any]]) -> list[str]:
+    out = []
+    for c in sorted({r["controller"] for r in rows}):
+        mine = [r for r in rows if r["controller"] == c]
+        xs = sorted({r["disturbance_scale"] for r in mine})
+        ys = sorted({r["mass_error"] for r in mine})
+        grid = np.full((len(ys), len(xs)), np.nan)
+        for j, y in enumerate(ys):
+            for i, x in enumerate(xs):
+                cell = [r for r in mine if r["disturbance_scale"] == x and r["mass_error"] == y]
+                if cell:
+                    grid[j, i] = np.mean([r["status"] == "ok" for r in cell])
+        fig, ax = plt.subplots(figsize=(4.5, 3.2))
+        im = ax.imshow(grid, origin="lower", aspect="auto", vmin=0, vmax=1, cmap="RdYlGn")
+        ax.set_xticks(range(len(xs)), [f"{x:g}" for x in xs], rotation=45, fontsize=7)
+        ax.set_yticks(range(len(ys)), [f"{y:+g}" for y in ys], fontsize=7)
+        ax.set_xlabel("disturbance scale")
+        ax.set_ylabel("model mass error")
+        ax.set_title(f"success rate, {c}")
+        fig.colorbar(im, ax=ax)
+        fig.tight_layout()
+        out.append(_png(fig))
+    return out
+
+
+def write_sweep_summary(rows: list[dict[str, Any]], path: Path) -> Path:
+    """Write a self-contained ``summary.html`` for the sweep rows."""
+    e = html.escape
+    summ = summarize(rows)
+    table = "".join(
+        f"<tr><td>{e(c)}</td><td>{s['runs']}</td><td>{s['ok']}</td><td>{s['success']:.3f}</td>"
+        f"<td>[{s['success_low']:.3f}, {s['success_high']:.3f}]</td>"
+        f"<td>{s['rmse_pos_mean']:.4g}</td><td>[{s['rmse_pos_low']:.4g}, "
+        f"{s['rmse_pos_high']:.4g}]</td></tr>" for c, s in summ.items())
+    fig, ax = plt.subplots(figsize=(7, 3.5))
+    names = list(summ)
+    data = [[r["rmse_pos"] for r in rows if r["controller"] == c and r["status"] == "ok"]
+            or [np.nan] for c in names]
+    ax.boxplot(data, tick_labels=names)
+    ax.set_yscale("log")
+    ax.set_ylabel("position RMSE of successful runs [m]")
+    fig.tight_layout()
+    imgs = [_png(fig), *_heatmaps(rows)]
+    figs = "".join(f'<img alt="figure" src="data:image/png;base64,{b}">' for b in imgs)
+    doc = f"""<!DOCTYPE html><html lang="en"><head><meta charset="utf-8">
+<title>quadbench sweep summary</title><style>body{{font-family:sans-serif;margin:1em}}
+table{{border-collapse:collapse}}td,th{{border:1px solid #bbb;padding:2px 6px}}
+img{{max-width:48%;margin:4px}}</style></head><body>
+<h1>Sweep {e(str(rows[0].get('sweep', '')) if rows else '')}: {len(rows)} runs</h1>
+<table id="success"><tr><th>controller</th><th>runs</th><th>ok</th><th>success</th>
+<th>Wilson 95 %</th><th>mean rmse_pos [m]</th><th>t 95 %</th></tr>{table}</table>
+{figs}
+<script>window.addEventListener("load", function () {{
+var im = Array.prototype.slice.call(document.images);
+var ok = im.filter(function (i) {{ return i.complete && i.naturalWidth > 0; }}).length;
+document.body.setAttribute("data-images-loaded", ok + "/" + im.length); }});</script>
+</body></html>"""
+    _atomic_write(path, doc.encode())
+    return path

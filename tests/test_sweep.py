@@ -1,0 +1,114 @@
+"""Sweeps: statistics by hand, interrupted and resumed runs, Dask, bad sweep files."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from quadbench.experiments.summary import load_rows, mean_ci, summarize, wilson
+from quadbench.experiments.sweep import load_sweep, run_sweep
+
+
+def test_wilson_and_t_intervals_by_hand():
+    lo, hi = wilson(8, 10)  # p = 0.8, z = 1.96: centre 0.7168, half-width 0.2266
+    assert (lo, hi) == pytest.approx((0.4902, 0.9433), abs=1e-4)
+    assert wilson(0, 10)[0] == 0.0 and wilson(0, 10)[1] == pytest.approx(0.2775, abs=1e-4)
+    assert wilson(10, 10)[1] == pytest.approx(1.0)
+    assert wilson(10, 10)[0] == pytest.approx(0.7225, abs=1e-4)
+    m, a, b = mean_ci([1, 2, 3, 4, 5])  # t(0.975, 4) = 2.7764, s = 1.5811
+    assert m == 3 and (a, b) == pytest.approx((3 - 1.9632, 3 + 1.9632), abs=1e-4)
+
+
+def _write(path: Path, text: str) -> Path:
+    path.write_text(text)
+    return path
+
+
+_SWEEP = """
+name = "t"
+controllers = ["bsc", "pd"]
+scenarios = ["paper-ramp"]
+seeds = {seeds}
+duration = {duration}
+chunk_size = {chunk}
+[grid]
+disturbance_scale = [0.0, 0.1, 0.2]
+mass_error = [-0.2, 0.2]
+initial_offset = [0.0, 0.3]
+"""
+
+
+def _sweep_cmd(f, out):
+    return [sys.executable, "-m", "quadbench", "sweep", str(f), "--out", str(out)]
+
+
+def test_kill_9_then_resume_gives_the_uninterrupted_dataset(tmp_path):
+    f = _write(tmp_path / "s.toml", _SWEEP.format(seeds=20, duration=20.0, chunk=12))
+    spec = load_sweep(f)
+    assert spec.n_runs == 480
+    out = tmp_path / "interrupted"
+    proc = subprocess.Popen(_sweep_cmd(f, out), stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+    deadline = time.time() + 300
+    while time.time() < deadline and len(list(out.glob("chunk-*.parquet"))) < 3:
+        time.sleep(0.01)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    n_before = len(list(out.glob("chunk-*.parquet")))
+    assert 3 <= n_before < 40  # really interrupted midway
+    assert len(load_rows(out)) == 12 * n_before  # every chunk file on disk is complete
+    subprocess.run(_sweep_cmd(f, out), check=True, capture_output=True, timeout=600)
+    ref = tmp_path / "uninterrupted"
+    run_sweep(spec, ref)
+    a, b = load_rows(out), load_rows(ref)
+    assert len(a) == spec.n_runs and a == b
+    assert [r["run_id"] for r in a] == list(range(spec.n_runs))
+    assert not list(out.glob(".*tmp"))
+
+
+def test_dask_local_cluster_gives_the_same_rows(tmp_path):
+    f = _write(tmp_path / "s.toml", _SWEEP.format(seeds=2, duration=5.0, chunk=8))
+    spec = load_sweep(f)
+    run_sweep(spec, tmp_path / "local")
+    run_sweep(spec, tmp_path / "dask", dask_local=2)
+    assert load_rows(tmp_path / "local") == load_rows(tmp_path / "dask")
+    s = summarize(load_rows(tmp_path / "local"))
+    assert set(s) == {"bsc", "pd"} and all(0 <= v["success"] <= 1 for v in s.values())
+
+
+@pytest.mark.parametrize(("text", "key"), [
+    ('controllers = ["bsc"]\nscenarios = ["hover"]\nbogus = 1\n', "bogus"),
+    ('controllers = ["bsc"]\nscenarios = ["hover"]\n[grid]\nmass = [0.1]\n', "grid.mass"),
+    ('controllers = ["nope"]\nscenarios = ["hover"]\n', "nope"),
+    ('controllers = ["bsc"]\nscenarios = ["hover"]\nseeds = 0\n', "seeds"),
+    ('controllers = ["bsc"]\nscenarios = ["hover"]\n[grid]\ndisturbance_scale = ["x"]\n',
+     "grid.disturbance_scale"),
+    ('controllers = ["bsc"\n', "not valid TOML"),
+])
+def test_bad_sweep_file_exits_2_and_writes_nothing(tmp_path, text, key):
+    f = _write(tmp_path / "bad.toml", text)
+    out = tmp_path / "out"
+    proc = subprocess.run(_sweep_cmd(f, out), capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 2
+    assert key in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
+    assert not out.exists()
+
+
+def test_summary_renders_in_headless_chromium(tmp_path):
+    from test_report import _FLAGS, _chromium
+
+    exe = _chromium()
+    f = _write(tmp_path / "s.toml", _SWEEP.format(seeds=2, duration=5.0, chunk=50))
+    out = tmp_path / "out"
+    subprocess.run(_sweep_cmd(f, out), check=True, capture_output=True, timeout=600)
+    dom = subprocess.run([exe, *_FLAGS, f"--user-data-dir={tmp_path / 'prof'}",
+                          "--virtual-time-budget=10000", "--dump-dom",
+                          (out / "summary.html").as_uri()], capture_output=True, text=True,
+                         timeout=120).stdout
+    loaded, total = dom.split('data-images-loaded="')[1].split('"')[0].split("/")
+    assert int(total) == 3 and loaded == total
+    assert 'id="success"' in dom
