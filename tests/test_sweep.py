@@ -112,3 +112,54 @@ def test_summary_renders_in_headless_chromium(tmp_path):
     loaded, total = dom.split('data-images-loaded="')[1].split('"')[0].split("/")
     assert int(total) == 3 and loaded == total
     assert 'id="success"' in dom
+
+
+def test_breaking_distribution_by_hand():
+    from quadbench.experiments.summary import breaking_distribution
+
+    def row(c, scale, status, seed):
+        return {"controller": c, "disturbance_scale": scale, "status": status, "seed": seed,
+                "scenario": "s"}
+
+    rows = [row("a", 0.1, "ok", 0), row("a", 0.2, "collapsed", 0), row("a", 0.3, "collapsed", 0),
+            row("a", 0.1, "ok", 1), row("a", 0.2, "ok", 1), row("a", 0.3, "ok", 1),
+            row("b", 0.1, "diverged", 0)]
+    d = breaking_distribution(rows)
+    assert sorted(d["a"]) == [0.2, float("inf")] and d["b"] == [0.1]
+
+
+def test_random_mode_wind_and_noise_axes(tmp_path):
+    text = """
+controllers = ["bsc"]
+scenarios = ["lemniscate-dryden"]
+mode = "random"
+samples = 6
+sample_seed = 3
+duration = 3.0
+[grid]
+wind_scale = [0.0, 3.0]
+noise_scale = [0.0, 2.0]
+"""
+    spec = load_sweep(_write(tmp_path / "r.toml", text))
+    assert spec.n_runs == 6
+    run_sweep(spec, tmp_path / "a")
+    run_sweep(spec, tmp_path / "b")
+    a, b = load_rows(tmp_path / "a"), load_rows(tmp_path / "b")
+    assert a == b and len({r["wind_scale"] for r in a}) == 6
+    assert all(0 <= r["wind_scale"] <= 3 and 0 <= r["noise_scale"] <= 2 for r in a)
+    # the axes reach the engine: wind changes the run, sensor noise raises the input activity
+    grid = """
+controllers = ["bsc"]
+scenarios = ["{scn}"]
+duration = 3.0
+[grid]
+{key} = [0.0, 1.0]
+"""
+    for scn, key, metric in (("lemniscate-dryden", "wind_scale", "rmse_pos"),
+                             ("helix-noise", "noise_scale", "tv_u2")):
+        spec = load_sweep(_write(tmp_path / f"{key}.toml", grid.format(scn=scn, key=key)))
+        off, on = load_rows(run_sweep(spec, tmp_path / key))
+        assert off[key] == 0.0 and on[key] == 1.0
+        assert on[metric] != off[metric]
+        if key == "noise_scale":
+            assert on[metric] > 100 * off[metric]

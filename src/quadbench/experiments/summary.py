@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 from scipy import stats
 
-__all__ = ["load_rows", "mean_ci", "summarize", "wilson"]
+__all__ = ["breaking_distribution", "load_rows", "mean_ci", "summarize", "wilson"]
 
 
 def wilson(k: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
@@ -65,4 +65,26 @@ def summarize(rows: list[dict[str, Any]]) -> dict[str, dict[str, Any]]:
         out[c] = {"runs": len(mine), "ok": len(ok), "success": len(ok) / len(mine),
                   "success_low": lo, "success_high": hi, "rmse_pos_mean": m,
                   "rmse_pos_low": mlo, "rmse_pos_high": mhi}
+    return out
+
+
+_CELL_KEYS = ("scenario", "mass_error", "inertia_error", "kf_error", "initial_offset",
+              "wind_scale", "noise_scale", "seed")
+
+
+def breaking_distribution(rows: list[dict[str, Any]]) -> dict[str, list[float]]:
+    """Return the breaking disturbance scales per controller under the swept uncertainty.
+
+    Rows are grouped by everything but the disturbance scale (model errors, offsets, wind,
+    noise, seed); in each group the breaking scale is the smallest scale whose run failed,
+    ``inf`` if none did. Returns the list of breaking scales per controller.
+    """
+    groups: dict[tuple[Any, ...], float] = {}
+    for r in rows:
+        key = (r["controller"], *(r.get(k) for k in _CELL_KEYS))
+        s = r["disturbance_scale"] if r["status"] != "ok" else math.inf
+        groups[key] = min(groups.get(key, math.inf), s)
+    out: dict[str, list[float]] = {}
+    for key, s in sorted(groups.items(), key=lambda kv: str(kv[0])):
+        out.setdefault(key[0], []).append(s)
     return out

@@ -4,7 +4,9 @@ Runs execute in compiled batches and land in a Parquet dataset, one file per chu
 written atomically.
 
 A sweep expands, in a fixed order, to runs over controllers × scenarios × disturbance
-scales × mass/inertia/Kf errors of the controller's model × initial offsets × seeds.
+scales × mass/inertia/Kf errors of the controller's model × initial offsets × wind and
+noise intensity × seeds. With ``mode = "random"`` each swept key gives ``[low, high]`` and
+``samples`` points are drawn uniformly (seeded by ``sample_seed``) instead of a grid.
 Chunk ``i`` holds runs ``[i·chunk, (i+1)·chunk)`` and lands as ``chunk-000i.parquet`` via a
 temporary file and a rename, so an interrupted sweep loses at most the chunk in flight and
 rerunning the same command computes only the missing chunks.
@@ -36,9 +38,11 @@ from ..simulate import ACTUATORS, PLANTS, prepare
 
 __all__ = ["SweepSpec", "load_sweep", "run_sweep", "sweep_runs"]
 
-_GRID_KEYS = ("disturbance_scale", "mass_error", "inertia_error", "kf_error", "initial_offset")
+_GRID_KEYS = ("disturbance_scale", "mass_error", "inertia_error", "kf_error", "initial_offset",
+              "wind_scale", "noise_scale")
+_NEUTRAL = {"disturbance_scale": 1.0, "wind_scale": 1.0, "noise_scale": 1.0}
 _TOP_KEYS = ("name", "controllers", "scenarios", "seeds", "duration", "dt", "plant",
-             "actuators", "chunk_size", "grid")
+             "actuators", "chunk_size", "grid", "mode", "samples", "sample_seed")
 
 
 @dataclass(frozen=True)
@@ -61,7 +65,12 @@ class SweepSpec:
         Runs per stored chunk (and per compiled batch).
     grid : dict of tuples
         Swept values: ``disturbance_scale``; ``mass_error``, ``inertia_error``, ``kf_error``
-        (relative error of the controller's model, e.g. −0.2); ``initial_offset`` [m].
+        (relative error of the controller's model, e.g. −0.2); ``initial_offset`` [m];
+        ``wind_scale`` and ``noise_scale`` (multipliers of the scenario's wind and sensor
+        noise).
+    mode, samples, sample_seed : str, int, int
+        ``"grid"`` (every combination) or ``"random"`` (``samples`` uniform draws of the
+        swept ranges per controller and scenario).
     """
 
     name: str
@@ -74,11 +83,13 @@ class SweepSpec:
     actuators: str = "ideal"
     chunk_size: int = 500
     grid: tuple[tuple[str, tuple[float, ...]], ...] = ()
+    mode: str = "grid"
+    samples: int = 0
+    sample_seed: int = 0
 
     def grid_values(self, key: str) -> tuple[float, ...]:
         """Values of one grid axis (the neutral value when it is not swept)."""
-        default = (1.0,) if key == "disturbance_scale" else (0.0,)
-        return dict(self.grid).get(key, default)
+        return dict(self.grid).get(key, (_NEUTRAL.get(key, 0.0),))
 
     def config_hash(self) -> str:
         """Short hash of the whole description (stored as provenance)."""
@@ -88,6 +99,8 @@ class SweepSpec:
     def n_runs(self) -> int:
         """Total number of runs."""
         n = len(self.controllers) * len(self.scenarios) * self.seeds
+        if self.mode == "random":
+            return n * self.samples
         for key in _GRID_KEYS:
             n *= len(self.grid_values(key))
         return n
@@ -121,8 +134,22 @@ def parse_sweep(doc: dict[str, Any]) -> SweepSpec:
         if key not in _GRID_KEYS:
             raise _fail(f"unknown sweep key grid.{key}; valid: {', '.join(_GRID_KEYS)}")
     grid = tuple((k, _numbers(k, grid_doc[k])) for k in _GRID_KEYS if k in grid_doc)
+    mode = doc.get("mode", "grid")
+    if mode not in ("grid", "random"):
+        raise _fail(f"sweep key 'mode' must be 'grid' or 'random', got {mode!r}")
+    samples = doc.get("samples", 0)
+    sample_seed = doc.get("sample_seed", 0)
+    for key, v in (("samples", samples), ("sample_seed", sample_seed)):
+        if isinstance(v, bool) or not isinstance(v, int) or v < 0:
+            raise _fail(f"sweep key {key!r} must be an integer >= 0, got {v!r}")
+    if mode == "random":
+        if samples < 1:
+            raise _fail("sweep key 'samples' must be >= 1 with mode = 'random'")
+        for k, vals in grid:
+            if len(vals) != 2 or vals[0] > vals[1]:
+                raise _fail(f"sweep key grid.{k}: random mode needs [low, high], got {list(vals)}")
     for k, vals in grid:
-        if k == "disturbance_scale" and min(vals) < 0:
+        if k in ("disturbance_scale", "wind_scale", "noise_scale") and min(vals) < 0:
             raise _fail(f"sweep key grid.{k}: scales must be >= 0, got {list(vals)}")
         if k.endswith("_error") and min(vals) <= -1:
             raise _fail(f"sweep key grid.{k}: relative errors must be > -1, got {list(vals)}")
@@ -162,7 +189,8 @@ def parse_sweep(doc: dict[str, Any]) -> SweepSpec:
     return SweepSpec(name=name, controllers=ctrls, scenarios=scns, seeds=seeds,
                      duration=None if doc.get("duration") is None else float(doc["duration"]),
                      dt=None if doc.get("dt") is None else float(doc["dt"]), plant=plant,
-                     actuators=act, chunk_size=chunk, grid=grid)
+                     actuators=act, chunk_size=chunk, grid=grid, mode=mode, samples=samples,
+                     sample_seed=sample_seed)
 
 
 def load_sweep(path: str | Path) -> SweepSpec:
@@ -180,10 +208,16 @@ def load_sweep(path: str | Path) -> SweepSpec:
 def sweep_runs(spec: SweepSpec) -> Iterator[dict[str, Any]]:
     """Yield every run's swept values, in the fixed order that defines run ids."""
     axes = [spec.grid_values(k) for k in _GRID_KEYS]
+    draws: list[tuple[float, ...]] = []
+    if spec.mode == "random":
+        rng = np.random.default_rng(spec.sample_seed)
+        draws = [tuple(float(rng.uniform(a[0], a[-1])) if len(a) == 2 else a[0] for a in axes)
+                 for _ in range(spec.samples)]
     rid = 0
     for scn in spec.scenarios:
         for ctrl in spec.controllers:
-            for values in itertools.product(*axes):
+            cells = draws if spec.mode == "random" else itertools.product(*axes)
+            for values in cells:
                 for seed in range(spec.seeds):
                     row = {"run_id": rid, "scenario": scn, "controller": ctrl, "seed": seed}
                     row.update(dict(zip(_GRID_KEYS, values, strict=True)))
@@ -213,6 +247,7 @@ def run_chunk(spec: SweepSpec, runs: Sequence[dict[str, Any]]) -> list[dict[str,
         gains = np.zeros((n, gains_w))
         x0 = np.empty((n, t0.x0.size))
         dscale = np.empty((n, t0.dist_scale.size))
+        noise = np.empty((n, t0.noise_std.size))
         for i, r in enumerate(group):
             t = templates[r["controller"]]
             spec_c = controller_spec(r["controller"])
@@ -233,6 +268,8 @@ def run_chunk(spec: SweepSpec, runs: Sequence[dict[str, Any]]) -> list[dict[str,
                 x0[i, [8, 10, 6]] += r["initial_offset"] * d / np.linalg.norm(d)
             dscale[i] = t.dist_scale
             dscale[i, 0:6] = r["disturbance_scale"]
+            dscale[i, 6:9] = r["wind_scale"]
+            noise[i] = t.noise_std * r["noise_scale"]
         acc = np.zeros((n, NMET))
         status = np.zeros(n, dtype=np.int64)
         stop = np.zeros(n, dtype=np.int64)
@@ -240,7 +277,7 @@ def run_chunk(spec: SweepSpec, runs: Sequence[dict[str, Any]]) -> list[dict[str,
         run_batch(np.array([t.plant for t in tp]), np.array([t.physical for t in tp]),
                   np.stack([t.p_plant for t in tp]), np.stack([t.eff for t in tp]),
                   np.array([t.cid for t in tp]), gains, p_ctrl, x0, t0.ref, t0.dist, dscale,
-                  np.stack([t.noise_std for t in tp]), np.array([r["seed"] for r in group]),
+                  noise, np.array([r["seed"] for r in group]),
                   t0.dt, t0.n_steps, t0.ctrl_every, t0.opts, acc, status, stop)
         names = {0: ExitStatus.OK, 1: ExitStatus.COLLAPSED, 2: ExitStatus.DIVERGED}
         for i, r in enumerate(group):

@@ -14,7 +14,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from ..experiments.summary import summarize  # noqa: E402
+from ..experiments.summary import breaking_distribution, summarize  # noqa: E402
 from .html import _atomic_write  # noqa: E402
 
 __all__ = ["write_sweep_summary"]
@@ -70,6 +70,14 @@ def write_sweep_summary(rows: list[dict[str, Any]], path: Path) -> Path:
     ax.set_ylabel("position RMSE of successful runs [m]")
     fig.tight_layout()
     imgs = [_png(fig), *_heatmaps(rows)]
+    brk = breaking_distribution(rows)
+    brows = ""
+    for c, vals in brk.items():
+        v = np.array(vals)
+        fin = v[np.isfinite(v)]
+        q = np.percentile(fin, [25, 50, 75]) if fin.size else [np.nan] * 3
+        brows += (f"<tr><td>{e(c)}</td><td>{v.size}</td><td>{int(np.sum(~np.isfinite(v)))}</td>"
+                  f"<td>{q[0]:.4g}</td><td>{q[1]:.4g}</td><td>{q[2]:.4g}</td></tr>")
     figs = "".join(f'<img alt="figure" src="data:image/png;base64,{b}">' for b in imgs)
     doc = f"""<!DOCTYPE html><html lang="en"><head><meta charset="utf-8">
 <title>quadbench sweep summary</title><style>body{{font-family:sans-serif;margin:1em}}
@@ -78,6 +86,10 @@ img{{max-width:48%;margin:4px}}</style></head><body>
 <h1>Sweep {e(str(rows[0].get('sweep', '')) if rows else '')}: {len(rows)} runs</h1>
 <table id="success"><tr><th>controller</th><th>runs</th><th>ok</th><th>success</th>
 <th>Wilson 95 %</th><th>mean rmse_pos [m]</th><th>t 95 %</th></tr>{table}</table>
+<h2>Breaking disturbance scale under the swept uncertainty</h2>
+<p>Per group of runs that differ only in disturbance scale: the smallest scale that failed.</p>
+<table id="breaking"><tr><th>controller</th><th>groups</th><th>never failed</th><th>25 %</th>
+<th>median</th><th>75 %</th></tr>{brows}</table>
 {figs}
 <script>window.addEventListener("load", function () {{
 var im = Array.prototype.slice.call(document.images);
