@@ -163,3 +163,23 @@ duration = 3.0
         assert on[metric] != off[metric]
         if key == "noise_scale":
             assert on[metric] > 100 * off[metric]
+
+
+def test_sweep_from_flags_matches_the_same_file(tmp_path):
+    argv = ["--controllers", "bsc,pd", "--scales", "0,0.1", "--mass-errors=-0.2,0.2",
+            "--seeds", "2", "--duration", "3"]
+    out = tmp_path / "flags"
+    subprocess.run([sys.executable, "-m", "quadbench", "sweep", *argv, "--out", str(out)],
+                   check=True, capture_output=True, timeout=600)
+    f = _write(tmp_path / "same.toml", """
+name = "cli"
+controllers = ["bsc", "pd"]
+scenarios = ["paper-ramp"]
+seeds = 2
+duration = 3.0
+[grid]
+disturbance_scale = [0.0, 0.1]
+mass_error = [-0.2, 0.2]
+""")
+    ref = run_sweep(load_sweep(f), tmp_path / "file")
+    assert load_rows(out) == load_rows(ref) and len(load_rows(out)) == 16

@@ -69,8 +69,15 @@ def _build_parser() -> _Parser:
     pp.add_argument("--quick", action="store_true", help="the paper's controllers only, "
                     "coarser breaking points, PNG figures only")
 
-    sw = sub.add_parser("sweep", help="run a sweep described by a TOML file")
-    sw.add_argument("file", help="sweep description (TOML)")
+    sw = sub.add_parser("sweep", help="run a sweep (a TOML file, or flags for a simple grid)")
+    sw.add_argument("file", nargs="?", help="sweep description (TOML)")
+    sw.add_argument("--controllers", help="comma-separated names (instead of a file)")
+    sw.add_argument("--scenarios", default="paper-ramp", help="comma-separated names")
+    sw.add_argument("--scales", default="1", help="disturbance scales, comma-separated")
+    sw.add_argument("--mass-errors", default="0",
+                    help="model mass errors, e.g. --mass-errors=-0.2,0,0.2")
+    sw.add_argument("--seeds", type=_nonneg_int, default=1)
+    sw.add_argument("--duration", type=_finite_float)
     sw.add_argument("--out", default="results", help="dataset folder (default: results)")
     sw.add_argument("--scheduler", help="Dask scheduler address, e.g. tcp://HOST:8786")
     sw.add_argument("--dask-local", type=_nonneg_int, default=0, metavar="N",
@@ -140,6 +147,26 @@ def _cmd_paper(ns: argparse.Namespace) -> int:
     return 0
 
 
+def _flags_doc(ns: argparse.Namespace) -> dict[str, Any]:
+    """Return the sweep document that the command-line flags describe."""
+
+    def numbers(flag: str, text: str) -> list[float]:
+        try:
+            return [float(x) for x in text.split(",")]
+        except ValueError:
+            raise QuadbenchError(f"{flag} {text!r}: expected comma-separated numbers") from None
+
+    doc: dict[str, Any] = {
+        "name": "cli", "controllers": ns.controllers.split(","),
+        "scenarios": ns.scenarios.split(","), "seeds": max(ns.seeds, 1),
+        "grid": {"disturbance_scale": numbers("--scales", ns.scales),
+                 "mass_error": numbers("--mass-errors", ns.mass_errors)},
+    }
+    if ns.duration is not None:
+        doc["duration"] = ns.duration
+    return doc
+
+
 def _cmd_sweep(ns: argparse.Namespace) -> int:
     import time
     from pathlib import Path
@@ -147,10 +174,15 @@ def _cmd_sweep(ns: argparse.Namespace) -> int:
     from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 
     from .experiments.summary import load_rows
-    from .experiments.sweep import load_sweep, run_sweep
+    from .experiments.sweep import load_sweep, parse_sweep, run_sweep
     from .report.sweep_html import write_sweep_summary
 
-    spec = load_sweep(ns.file)  # validates everything before anything is written
+    if (ns.file is None) == (ns.controllers is None):
+        raise QuadbenchError("give either a sweep FILE or --controllers (not both)")
+    if ns.file is not None:
+        spec = load_sweep(ns.file)  # validates everything before anything is written
+    else:
+        spec = parse_sweep(_flags_doc(ns))
     t0 = time.perf_counter()
     columns = (TextColumn("sweep"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
                TextColumn("{task.fields[rate]} runs/s"), TimeRemainingColumn())
