@@ -32,6 +32,7 @@ from ..control.registry import controller_spec
 from ..engine import run_batch
 from ..errors import InvalidParameterError
 from ..metrics import NMET, finalize
+from ..params import QuadParams
 from ..results import ExitStatus
 from ..scenarios import scenario as get_scenario
 from ..simulate import ACTUATORS, PLANTS, prepare
@@ -234,12 +235,13 @@ def run_chunk(spec: SweepSpec, runs: Sequence[dict[str, Any]]) -> list[dict[str,
         base["duration"] = spec.duration
     if spec.dt is not None:
         base["dt"] = spec.dt
+    config_hash = spec.config_hash()
     rows: list[dict[str, Any]] = []
     by_scn: dict[str, list[dict[str, Any]]] = {}
     for r in runs:
         by_scn.setdefault(r["scenario"], []).append(r)
     for scn, group in by_scn.items():
-        templates = {c: prepare(c, scn, **base) for c in {r["controller"] for r in group}}
+        templates = {c: prepare(c, scn, **base) for c in sorted({r["controller"] for r in group})}
         t0 = next(iter(templates.values()))
         n = len(group)
         p_ctrl = np.empty((n, t0.p_ctrl.size))
@@ -251,8 +253,6 @@ def run_chunk(spec: SweepSpec, runs: Sequence[dict[str, Any]]) -> list[dict[str,
         for i, r in enumerate(group):
             t = templates[r["controller"]]
             spec_c = controller_spec(r["controller"])
-            from ..params import QuadParams
-
             model = QuadParams.from_array(t.p_ctrl)
             model = replace(model, m=model.m * (1 + r["mass_error"]),
                             Ixx=model.Ixx * (1 + r["inertia_error"]),
@@ -287,7 +287,7 @@ def run_chunk(spec: SweepSpec, runs: Sequence[dict[str, Any]]) -> list[dict[str,
             # undefined metrics (NaN) are stored as nulls
             row.update({k: (v if math.isfinite(v) else None)
                         for k, v in finalize(acc[i], t0.onset).items()})
-            row["config_hash"] = spec.config_hash()
+            row["config_hash"] = config_hash
             row["version"] = __version__
             row["sweep"] = spec.name
             rows.append(row)
