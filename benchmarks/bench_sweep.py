@@ -8,7 +8,7 @@ import time
 
 import numpy as np
 
-from quadbench.bench import run_benchmark
+from quadbench.bench import run_benchmark, single_run_args
 from quadbench.engine import run_one
 from quadbench.metrics import NMET
 from quadbench.simulate import prepare
@@ -17,13 +17,10 @@ from quadbench.simulate import prepare
 def one_by_one(controller: str = "bsc", runs: int = 100, duration: float = 20.0) -> float:
     """Run-steps/s when the same runs go through run_one one at a time (compiled)."""
     s = prepare(controller, "paper-nominal", duration=duration)
-    z = (np.zeros(0), np.zeros((0, 12)), np.zeros((0, 17)), np.zeros((0, 4)), np.zeros((0, 8)))
-    args = (s.plant, s.physical, s.p_plant, s.eff, s.cid, s.gains, s.p_ctrl, s.x0, s.ref, s.dist,
-            s.dist_scale, s.noise_std, s.seed, s.dt, s.n_steps, s.ctrl_every, s.opts)
-    run_one(*args, np.zeros(NMET), 0, *z)
+    run_one(*single_run_args(s, s.n_steps, np.zeros(NMET)))
     t0 = time.perf_counter()
     for _ in range(runs):
-        run_one(*args, np.zeros(NMET), 0, *z)
+        run_one(*single_run_args(s, s.n_steps, np.zeros(NMET)))
     return runs * s.n_steps / (time.perf_counter() - t0)
 
 

@@ -63,7 +63,8 @@ def test_paper_nominal_rmse(setting):
         "rmse_pos"] for c in qb.controllers()}
     for c in FEEDFORWARD:
         assert rmse[c] < 0.02, (c, rmse[c])
-    # no feedforward: bounded but visibly worse (bsc-paper keeps the paper's offsets)
+    # no feedforward: bounded but visibly worse. bsc-paper keeps the paper's offsets,
+    # k1 v/(1 + k1 k2) = 3·0.8/10 = 0.24 m in x and y and 3·0.2/10 = 0.06 m in z
     assert rmse["pd"] < 0.1 and 0.2 < rmse["bsc-paper"] < 1.0
 
 

@@ -20,7 +20,7 @@ from .layout import NAUX, NS, NU, NX
 from .metrics import NMET
 from .simulate import RunSetup, prepare
 
-__all__ = ["BenchResult", "dejit", "run_benchmark"]
+__all__ = ["BenchResult", "dejit", "run_benchmark", "single_run_args"]
 
 
 def dejit(dispatcher: Any) -> types.FunctionType:
@@ -42,7 +42,8 @@ def dejit(dispatcher: Any) -> types.FunctionType:
     return convert(dispatcher)
 
 
-def _args(s: RunSetup, n_steps: int, acc: np.ndarray) -> tuple[Any, ...]:
+def single_run_args(s: RunSetup, n_steps: int, acc: np.ndarray) -> tuple[Any, ...]:
+    """Arguments of ``engine.run_one`` for a prepared run, without logging."""
     return (s.plant, s.physical, s.p_plant, s.eff, s.cid, s.gains, s.p_ctrl, s.x0, s.ref, s.dist,
             s.dist_scale, s.noise_std, s.seed, s.dt, n_steps, s.ctrl_every, s.opts, acc, 0,
             np.zeros(0), np.zeros((0, NX)), np.zeros((0, NS)), np.zeros((0, NU)),
@@ -88,7 +89,7 @@ def run_benchmark(controller: str = "pd-hover", scenario: str = "paper-nominal",
     """
     setup = prepare(controller, scenario)
     acc = np.zeros(NMET)
-    args = _args(setup, setup.n_steps, acc)
+    args = single_run_args(setup, setup.n_steps, acc)
     run_one(*args)  # compile or load from cache
     best = float("inf")
     for _ in range(repeats):
@@ -99,7 +100,7 @@ def run_benchmark(controller: str = "pd-hover", scenario: str = "paper-nominal",
 
     py_run = dejit(run_one)
     t0 = time.perf_counter()
-    py_run(*_args(setup, python_steps, np.zeros(NMET)))
+    py_run(*single_run_args(setup, python_steps, np.zeros(NMET)))
     python_ns = (time.perf_counter() - t0) / python_steps * 1e9
 
     bsetup = prepare(controller, scenario, duration=batch_duration)

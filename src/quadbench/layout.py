@@ -23,8 +23,6 @@ from __future__ import annotations
 X_PHI, X_DPHI, X_THETA, X_DTHETA, X_PSI, X_DPSI = 0, 1, 2, 3, 4, 5
 X_Z, X_DZ, X_X, X_DX, X_Y, X_DY = 6, 7, 8, 9, 10, 11
 NX = 12
-STATE_NAMES = ("phi", "dphi", "theta", "dtheta", "psi", "dpsi", "z", "dz", "x", "dx", "y", "dy")
-STATE_UNITS = ("rad", "rad/s", "rad", "rad/s", "rad", "rad/s", "m", "m/s", "m", "m/s", "m", "m/s")
 
 # full state
 S_P, S_V, S_Q, S_W, S_ROT = 0, 3, 6, 10, 13
@@ -42,8 +40,6 @@ NDIST = 9
 
 # inputs
 NU = 4
-INPUT_NAMES = ("U1", "U2", "U3", "U4")
-INPUT_UNITS = ("N", "N", "N", "N·m")
 
 # controller auxiliary outputs (logged): attitude references and a free slot
 A_PHID, A_THETAD, A_PSID, A_S = 0, 1, 2, 3

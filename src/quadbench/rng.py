@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 from numba import njit
 
 __all__ = ["rng_init", "rng_normal", "rng_uniform"]
@@ -58,10 +57,3 @@ def rng_normal(state, spare):
     state[2] = 1
     return rad * math.cos(2.0 * math.pi * u2)
 
-
-def normal_stream(seed: int, n: int) -> np.ndarray:
-    """Return ``n`` standard normals from the kernel generator (for tests and tools)."""
-    state = np.zeros(4, dtype=np.int64)
-    spare = np.zeros(1)
-    rng_init(seed, state)
-    return np.array([rng_normal(state, spare) for _ in range(n)])

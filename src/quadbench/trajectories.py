@@ -62,10 +62,6 @@ class Trajectory:
     def _position_derivatives(self, t: np.ndarray) -> np.ndarray:
         raise NotImplementedError
 
-    def start(self) -> np.ndarray:
-        """Return the position at t = 0 [m] (shape (3,))."""
-        return self.sample(np.zeros(1))[0, R_P:R_P + 3].copy()
-
 
 def _sinusoid(t: np.ndarray, amp: float, w: float, phase: float) -> np.ndarray:
     """Return derivatives 0..4 of ``amp sin(w t + phase)``, shape (5, n)."""

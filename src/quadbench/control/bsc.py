@@ -22,9 +22,6 @@ from dataclasses import dataclass
 from numba import njit
 
 from ..layout import (
-    A_PHID,
-    A_PSID,
-    A_THETAD,
     R_A,
     R_DDPSI,
     R_DPSI,
@@ -46,7 +43,14 @@ from ..layout import (
 )
 from ..params import P_INV_B1, P_INV_B2, P_INV_B3
 from .allocation import wrap_angle
-from .cascade import MODE_EXACT, MODE_PAPER, attitude_model, outer_to_attitude, remember_input
+from .cascade import (
+    MODE_EXACT,
+    MODE_PAPER,
+    attitude_model,
+    outer_to_attitude,
+    publish_targets,
+    remember_input,
+)
 from .channels import bs_channel
 from .gains import Gains, gain
 
@@ -89,9 +93,7 @@ def _bsc(xm, r, g, pm, mem, dtc, u, aux, att, ff, mode):
     u[0] = att[0]
     attitude_bs(xm, att, ff * r[R_DPSI], ff * r[R_DDPSI], r[R_PSI], g[0], g[1], g[2], g[3], pm,
                 mem, u)
-    aux[A_PHID] = att[1]
-    aux[A_THETAD] = att[4]
-    aux[A_PSID] = r[R_PSI]
+    publish_targets(aux, att, r)
     remember_input(u, pm, mem)
 
 

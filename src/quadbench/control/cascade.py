@@ -11,8 +11,12 @@ import math
 from numba import njit
 
 from ..layout import (
+    A_PHID,
+    A_PSID,
+    A_THETAD,
     R_ATT_MODE,
     R_PHI,
+    R_PSI,
     R_THETA,
     X_DPHI,
     X_DPSI,
@@ -25,7 +29,10 @@ from ..params import P_A1, P_A2, P_A3, P_A4, P_A5, P_G, P_INV_KF, P_INV_KM, P_M
 from .allocation import allocate, allocate_paper
 from .filters import command_filter
 
-__all__ = ["M_FREE", "M_OMR", "NMEM", "attitude_model", "outer_to_attitude", "remember_input"]
+__all__ = [
+    "M_FREE", "M_OMR", "NMEM", "attitude_model", "outer_to_attitude", "publish_targets",
+    "remember_input",
+]
 
 M_FILT_PHI = 0
 M_FILT_THETA = 4
@@ -119,3 +126,11 @@ def attitude_model(xm, pm, mem):
     return (pm[P_A1] * dth * dpsi - pm[P_A2] * dth * omr,
             pm[P_A3] * dphi * dpsi + pm[P_A4] * dphi * omr,
             pm[P_A5] * dphi * dth)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def publish_targets(aux, att, r):
+    """Log the attitude targets φd, θd (from ``outer_to_attitude``) and ψd in ``aux``."""
+    aux[A_PHID] = att[1]
+    aux[A_THETAD] = att[4]
+    aux[A_PSID] = r[R_PSI]

@@ -18,10 +18,7 @@ from dataclasses import dataclass
 from numba import njit
 
 from ..layout import (
-    A_PHID,
-    A_PSID,
     A_S,
-    A_THETAD,
     R_A,
     R_DDPSI,
     R_DPSI,
@@ -44,7 +41,14 @@ from ..layout import (
 from ..params import P_INV_B1, P_INV_B2, P_INV_B3
 from .allocation import wrap_angle
 from .bsc import BSCGains
-from .cascade import M_FREE, MODE_EXACT, attitude_model, outer_to_attitude, remember_input
+from .cascade import (
+    M_FREE,
+    MODE_EXACT,
+    attitude_model,
+    outer_to_attitude,
+    publish_targets,
+    remember_input,
+)
 from .channels import bs_channel
 from .gains import gain
 
@@ -111,8 +115,6 @@ def dobsc_compute(t, xm, r, g, pm, mem, dtc, u, aux, att):
     _eso_update(mem, m0 + 9, xm[X_PHI] - mem[m0 + 9], w_phi, wa, dtc)
     _eso_update(mem, m0 + 12, xm[X_THETA] - mem[m0 + 12], w_th, wa, dtc)
     _eso_update(mem, m0 + 15, wrap_angle(xm[X_PSI] - mem[m0 + 15]), w_psi, wa, dtc)
-    aux[A_PHID] = att[1]
-    aux[A_THETAD] = att[4]
-    aux[A_PSID] = r[R_PSI]
+    publish_targets(aux, att, r)
     aux[A_S] = mem[m0 + 2]
     remember_input(u, pm, mem)

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import Field, dataclass, field, fields, replace
+from dataclasses import dataclass, field, fields, replace
 from typing import Any, Self
 
 import numpy as np
@@ -36,11 +36,6 @@ class Gains:
             if not f.metadata.get("strict", False) and not value >= lo:
                 raise InvalidParameterError(f"{label} must be >= {lo:g}, got {value!r}")
             object.__setattr__(self, f.name, float(value))
-
-    @classmethod
-    def field_specs(cls) -> tuple[Field[Any], ...]:
-        """Return the dataclass fields (name, default, metadata with unit and bound)."""
-        return fields(cls)
 
     def to_array(self) -> np.ndarray:
         """Return the gains as a flat float64 array, in field order."""

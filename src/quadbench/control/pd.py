@@ -35,7 +35,7 @@ from ..layout import (
 )
 from ..params import P_G, P_INV_B1, P_INV_B2, P_INV_B3, P_M, P_TILT
 from .allocation import wrap_angle
-from .cascade import MODE_EXACT, outer_to_attitude
+from .cascade import MODE_EXACT, outer_to_attitude, publish_targets
 from .gains import Gains, gain
 
 __all__ = ["PDGains", "PDHoverGains", "pd_compute", "pd_hover_compute"]
@@ -68,9 +68,7 @@ def pd_compute(t, xm, r, g, pm, mem, dtc, u, aux, att):
     u[2] = (g[0] * (att[4] - xm[X_THETA]) + g[1] * (att[5] - xm[X_DTHETA])) * pm[P_INV_B2]
     e_psi = wrap_angle(r[R_PSI] - xm[X_PSI])
     u[3] = (g[2] * e_psi + g[3] * (r[R_DPSI] - xm[X_DPSI])) * pm[P_INV_B3]
-    aux[A_PHID] = att[1]
-    aux[A_THETAD] = att[4]
-    aux[A_PSID] = r[R_PSI]
+    publish_targets(aux, att, r)
 
 
 @dataclass(frozen=True)

@@ -12,9 +12,6 @@ from dataclasses import dataclass
 from numba import njit
 
 from ..layout import (
-    A_PHID,
-    A_PSID,
-    A_THETAD,
     R_A,
     R_DDPSI,
     R_DPSI,
@@ -36,7 +33,7 @@ from ..layout import (
 )
 from ..params import P_INV_B1, P_INV_B2, P_INV_B3
 from .allocation import wrap_angle
-from .cascade import M_FREE, MODE_EXACT, outer_to_attitude
+from .cascade import M_FREE, MODE_EXACT, outer_to_attitude, publish_targets
 from .gains import Gains, gain
 
 __all__ = ["PIDGains", "pid_compute"]
@@ -96,6 +93,4 @@ def pid_compute(t, xm, r, g, pm, mem, dtc, u, aux, att):
     epsi = wrap_angle(r[R_PSI] - xm[X_PSI])
     u[3] = (r[R_DDPSI] + g[2] * epsi + g[3] * (r[R_DPSI] - xm[X_DPSI])
             + _integrate(mem, M_FREE + 3, epsi, g[4], dtc, lim)) * pm[P_INV_B3]
-    aux[A_PHID] = att[1]
-    aux[A_THETAD] = att[4]
-    aux[A_PSID] = r[R_PSI]
+    publish_targets(aux, att, r)

@@ -16,10 +16,7 @@ from dataclasses import dataclass
 from numba import njit
 
 from ..layout import (
-    A_PHID,
-    A_PSID,
     A_S,
-    A_THETAD,
     R_A,
     R_DDPSI,
     R_DPSI,
@@ -41,7 +38,7 @@ from ..layout import (
 )
 from ..params import P_INV_B1, P_INV_B2, P_INV_B3
 from .allocation import wrap_angle
-from .cascade import MODE_EXACT, attitude_model, outer_to_attitude, remember_input
+from .cascade import MODE_EXACT, attitude_model, outer_to_attitude, publish_targets, remember_input
 from .channels import smc_channel
 from .gains import Gains, gain
 
@@ -106,8 +103,6 @@ def smc_compute(t, xm, r, g, pm, mem, dtc, u, aux, att):
     v, _ = smc_channel(wrap_angle(r[R_PSI] - xm[X_PSI]), r[R_DPSI], r[R_DDPSI], dpsi, g[3], g[4],
                        g[5], pha, mode)
     u[3] = (v - f_psi) * pm[P_INV_B3]
-    aux[A_PHID] = att[1]
-    aux[A_THETAD] = att[4]
-    aux[A_PSID] = r[R_PSI]
+    publish_targets(aux, att, r)
     aux[A_S] = s_phi
     remember_input(u, pm, mem)

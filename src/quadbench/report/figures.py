@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 
 import matplotlib
 
@@ -74,39 +75,43 @@ def fig_states(res: PaperResults, setting: str, scenario: str, names: Sequence[s
     return fig
 
 
-def fig_errors(res: PaperResults, setting: str, scenario: str, names: Sequence[str]) -> Figure:
-    """Tracking errors e = reference − actual (Figures 3, 6)."""
+def _grid4(res: PaperResults, setting: str, scenario: str, names: Sequence[str],
+           panels: Sequence[tuple[str, Any]], lw: float, title: str) -> Figure:
+    """2×2 panels of ``signal(run)`` against time, one curve per controller."""
     fig, axes = plt.subplots(2, 2, figsize=(9, 5.5), sharex=True)
-    spec = [("e_x [m]", 8, R_P), ("e_y [m]", 10, R_P + 1), ("e_z [m]", 6, R_P + 2),
-            ("e_ψ [rad]", 4, R_PSI)]
-    for ax, (label, ix, ir) in zip(axes.flat, spec, strict=True):
+    for ax, (label, signal) in zip(axes.flat, panels, strict=True):
         for c, r in _runs(res, setting, scenario, names):
-            ax.plot(r.t, r.ref[:, ir] - r.x[:, ix], lw=0.9, label=c, **_style(c))
+            ax.plot(r.t, signal(r), lw=lw, label=c, **_style(c))
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)
     for ax in axes[-1]:
         ax.set_xlabel("t [s]")
     axes[0, 0].legend(fontsize=7)
-    fig.suptitle(f"tracking errors, {scenario} ({setting})")
+    fig.suptitle(f"{title}, {scenario} ({setting})")
     fig.tight_layout()
     return fig
+
+
+def _error(ix: int, ir: int) -> Any:
+    return lambda r: r.ref[:, ir] - r.x[:, ix]
+
+
+def _input(i: int) -> Any:
+    return lambda r: r.u[:, i]
+
+
+def fig_errors(res: PaperResults, setting: str, scenario: str, names: Sequence[str]) -> Figure:
+    """Plot the tracking errors e = reference − actual (Figures 3, 6)."""
+    panels = [("e_x [m]", _error(8, R_P)), ("e_y [m]", _error(10, R_P + 1)),
+              ("e_z [m]", _error(6, R_P + 2)), ("e_ψ [rad]", _error(4, R_PSI))]
+    return _grid4(res, setting, scenario, names, panels, 0.9, "tracking errors")
 
 
 def fig_inputs(res: PaperResults, setting: str, scenario: str, names: Sequence[str]) -> Figure:
     """Plot the inputs U1–U4 (Figures 4, 7)."""
-    fig, axes = plt.subplots(2, 2, figsize=(9, 5.5), sharex=True)
-    for i, (ax, label) in enumerate(zip(axes.flat, ("U1 [N]", "U2 [N]", "U3 [N]", "U4 [N·m]"),
-                                        strict=True)):
-        for c, r in _runs(res, setting, scenario, names):
-            ax.plot(r.t, r.u[:, i], lw=0.7, label=c, **_style(c))
-        ax.set_ylabel(label)
-        ax.grid(alpha=0.3)
-    for ax in axes[-1]:
-        ax.set_xlabel("t [s]")
-    axes[0, 0].legend(fontsize=7)
-    fig.suptitle(f"inputs, {scenario} ({setting})")
-    fig.tight_layout()
-    return fig
+    panels = [(label, _input(i)) for i, label in
+              enumerate(("U1 [N]", "U2 [N]", "U3 [N]", "U4 [N·m]"))]
+    return _grid4(res, setting, scenario, names, panels, 0.7, "inputs")
 
 
 def fig_summary(res: PaperResults) -> Figure:
