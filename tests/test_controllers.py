@@ -175,3 +175,34 @@ def test_se3_tracks_aggressive_lemniscate_better_than_pd(setting):
     assert se3.ok and tilt.max() >= 30.0
     assert se3.metrics["rmse_pos"] < 0.05
     assert pd.metrics["rmse_pos"] > 5 * se3.metrics["rmse_pos"]
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_exact_allocation_matches_trigonometric_form(seed):
+    """allocate() uses sqrt identities for cos(atan2)/cos(atan); check them against the
+    direct trigonometric formulas (SPEC §4), clipped and unclipped."""
+    from quadbench.control.allocation import ACC_Z_FLOOR, allocate
+    from quadbench.params import P_TILT
+
+    pm = qb.QuadParams.paper().to_array()
+    tilt = pm[P_TILT]
+    rng = np.random.default_rng(seed)
+    out = np.zeros(3)
+    clipped = 0
+    for _ in range(400):
+        ax, ay = rng.normal(0.0, 8.0, 2)
+        az = rng.normal(0.0, 3.0)
+        psi = rng.uniform(-math.pi, math.pi)
+        allocate(ax, ay, az, psi, pm, out)
+        bz = az + pm[qb.params.P_G]
+        if bz < ACC_Z_FLOOR:  # the floored case is a different formula
+            continue
+        th = float(np.clip(math.atan2(ax * math.cos(psi) + ay * math.sin(psi), bz), -tilt, tilt))
+        ph = float(np.clip(math.atan(math.cos(th) * (ax * math.sin(psi) - ay * math.cos(psi))
+                                     / bz), -tilt, tilt))
+        u1 = pm[qb.params.P_M] * bz / (math.cos(ph) * math.cos(th))
+        clipped += abs(th) == tilt or abs(ph) == tilt
+        assert out[2] == pytest.approx(th, abs=1e-14)
+        assert out[1] == pytest.approx(ph, abs=1e-14)
+        assert out[0] == pytest.approx(u1, rel=1e-13)
+    assert clipped > 10  # both branches were exercised

@@ -228,3 +228,26 @@ def test_paper_dynamics_public_contract(paper):
     assert d[9] == pytest.approx(1.0)
     with pytest.raises(qb.InvalidParameterError, match="x must have shape"):
         qb.paper_dynamics(np.zeros(3), (0, 0, 0, 0), paper)
+
+
+def test_unmanaged_view_reads_and_writes_the_same_memory():
+    """The engine's unmanaged views (no reference counting) alias the owner's data."""
+    from numba import njit
+
+    from quadbench._nrt import unmanaged
+
+    @njit
+    def poke(a):
+        v = unmanaged(a)
+        w = v[2:5]
+        w[0] = -1.0
+        total = 0.0
+        for i in range(v.shape[0]):
+            total += v[i]
+        a[0] = a[0]  # keep the owner alive past the views (as the engine does)
+        return total
+
+    a = np.arange(6.0)
+    assert poke(a) == pytest.approx(15.0 - 2.0 - 1.0)
+    assert a[2] == -1.0
+    assert poke.py_func(np.arange(6.0)) == pytest.approx(12.0)

@@ -14,6 +14,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from ._nrt import unmanaged
 from .control.allocation import wrap_angle
 from .control.cascade import NMEM
 from .control.dispatch import NWORK, control_step
@@ -62,6 +63,9 @@ ST_OK = 0
 ST_COLLAPSED = 1
 ST_DIVERGED = 2
 
+# length of the engine's scratch buffer (see _run_impl)
+_NBUF = NMET + 6 * NS + 2 * NX + 3 * NU + 8 + NAUX + NWORK + NMEM + 18 + 1
+
 @njit(cache=True, inline="always", error_model="numpy")
 def _rhs(plant, s, u_act, omega_r, w_cmd, f, p, eff, rotor_reaction, out):
     if plant == PLANT_PAPER:
@@ -97,31 +101,66 @@ def _run_impl(plant, physical, p_plant, eff, cid, gains, p_ctrl, x0, ref, dist, 
               log_every, log_t, log_x, log_s, log_u, log_aux):
     # The loop body, inlined into one compiled function per plant so that the branches on
     # ``plant`` fold away: with both plants live the paper path ran ~30 % slower.
-    # Accumulate into a local array (LLVM knows it aliases nothing) and copy out at the end.
-    a = np.zeros(NMET)
+    # Metrics accumulate in a local slice and are copied out at the end. All scratch
+    # arrays are unmanaged views (see ``_nrt``: no atomic reference counts in the loop) of
+    # one owned buffer; the arguments are held by the caller, so views of them are safe.
+    own = np.zeros(_NBUF)
+    buf = unmanaged(own)
+    o = 0
+    a = buf[o:o + NMET]
+    o += NMET
+    s = buf[o:o + NS]
+    o += NS
+    stmp = buf[o:o + NS]
+    o += NS
+    k1 = buf[o:o + NS]
+    o += NS
+    k2 = buf[o:o + NS]
+    o += NS
+    k3 = buf[o:o + NS]
+    o += NS
+    k4 = buf[o:o + NS]
+    o += NS
+    xt_full = buf[o:o + NX]
+    o += NX
+    xm = buf[o:o + NX]
+    o += NX
+    u_cmd = buf[o:o + NU]
+    o += NU
+    u_prev = buf[o:o + NU]
+    o += NU
+    u_act = buf[o:o + NU]
+    o += NU
+    w2 = buf[o:o + 4]
+    o += 4
+    w_cmd = buf[o:o + 4]
+    o += 4
+    aux = buf[o:o + NAUX]
+    o += NAUX
+    work = buf[o:o + NWORK]
+    o += NWORK
+    mem = buf[o:o + NMEM]
+    o += NMEM
+    f0 = buf[o:o + 6]
+    o += 6
+    f1 = buf[o:o + 6]
+    o += 6
+    f2 = buf[o:o + 6]
+    o += 6
+    spare = buf[o:o + 1]
     a[M_LAST_OUT] = -1.0
-    s = np.zeros(NS)
-    stmp = np.zeros(NS)
-    k1 = np.zeros(NS)
-    k2 = np.zeros(NS)
-    k3 = np.zeros(NS)
-    k4 = np.zeros(NS)
-    xt_full = np.zeros(NX)
-    xm = np.zeros(NX)
-    u_cmd = np.zeros(NU)
-    u_prev = np.zeros(NU)
-    u_act = np.zeros(NU)
-    w2 = np.zeros(4)
-    w_cmd = np.zeros(4)
-    aux = np.zeros(NAUX)
-    work = np.zeros(NWORK)
-    mem = np.zeros(NMEM)
-    f0 = np.zeros(6)
-    f1 = np.zeros(6)
-    f2 = np.zeros(6)
+    rng_own = np.zeros(4, dtype=np.int64)
+    rng_state = unmanaged(rng_own)
+    p_plant = unmanaged(p_plant)
+    eff = unmanaged(eff)
+    gains = unmanaged(gains)
+    p_ctrl = unmanaged(p_ctrl)
+    ref = unmanaged(ref)
+    dist = unmanaged(dist)
+    dist_scale = unmanaged(dist_scale)
+    noise_std = unmanaged(noise_std)
+    opts = unmanaged(opts)
     kt = p_plant[P_KT]
-    rng_state = np.zeros(4, dtype=np.int64)
-    spare = np.zeros(1)
     rng_init(seed, rng_state)
     noisy = False
     for i in range(NX):
@@ -249,8 +288,13 @@ def _run_impl(plant, physical, p_plant, eff, cid, gains, p_ctrl, x0, ref, dist, 
             c += 1
         countdown -= 1
         # RK4 over one step; U, Ωr and rotor commands are held (zero-order hold)
+        # f0 is the previous step's f2 (the same half-step row) after the first step
         row = 2 * k
-        _load_dist(dist, row, dist_scale, kt, f0)
+        if k == 0:
+            _load_dist(dist, row, dist_scale, kt, f0)
+        else:
+            for i in range(6):
+                f0[i] = f2[i]
         _load_dist(dist, row + 1, dist_scale, kt, f1)
         _load_dist(dist, row + 2, dist_scale, kt, f2)
         _rhs(plant, s, u_act, omega_r, w_cmd, f0, p_plant, eff, rotor_reaction, k1)
@@ -274,6 +318,9 @@ def _run_impl(plant, physical, p_plant, eff, cid, gains, p_ctrl, x0, ref, dist, 
     a[M_TC] = tc
     for i in range(NMET):
         acc[i] = a[i]
+    # the owners are used here, after every use of their views, so they outlive them
+    own[0] = own[0]
+    rng_own[0] = rng_own[0]
     return status, stop
 
 

@@ -60,10 +60,23 @@ def allocate(ax, ay, az, psi, pm, out):
         bz = ACC_Z_FLOOR
     cpsi = math.cos(psi)
     spsi = math.sin(psi)
-    theta_d = _clip(math.atan2(ax * cpsi + ay * spsi, bz), tilt)
-    ctheta = math.cos(theta_d)
-    phi_d = _clip(math.atan(ctheta * (ax * spsi - ay * cpsi) / bz), tilt)
-    out[0] = pm[P_M] * bz / (math.cos(phi_d) * ctheta)
+    n = ax * cpsi + ay * spsi
+    theta_d = math.atan2(n, bz)
+    # cos(atan2(n, bz)) = bz/|(n, bz)| for bz > 0, and cos(atan q) = 1/sqrt(1 + q²):
+    # a square root instead of a cosine on the unclipped path (the usual one)
+    if abs(theta_d) <= tilt:
+        ctheta = bz / math.sqrt(n * n + bz * bz)
+    else:
+        theta_d = _clip(theta_d, tilt)
+        ctheta = math.cos(theta_d)
+    q = ctheta * (ax * spsi - ay * cpsi) / bz
+    phi_d = math.atan(q)
+    if abs(phi_d) <= tilt:
+        cphi = 1.0 / math.sqrt(1.0 + q * q)
+    else:
+        phi_d = _clip(phi_d, tilt)
+        cphi = math.cos(phi_d)
+    out[0] = pm[P_M] * bz / (cphi * ctheta)
     out[1] = phi_d
     out[2] = theta_d
 
