@@ -1,4 +1,4 @@
-"""Command-line interface (SPEC §10): ``quadbench run | paper | sweep | list | bench``.
+"""Command-line interface (SPEC §10): ``quadbench run | paper | sweep | tune | list | bench``.
 
 A user's mistake (unknown name, bad value) prints one line on stderr and exits with
 status 2; it never shows a traceback.
@@ -62,12 +62,16 @@ def _build_parser() -> _Parser:
     r.add_argument("--actuators", choices=("ideal", "physical"))
     r.add_argument("--plant", choices=("paper", "full"))
     r.add_argument("--seed", type=_nonneg_int)
+    r.add_argument("--gains", metavar="FILE", help="gains file (TOML, e.g. from tune)")
     r.add_argument("--json", action="store_true", help="print one JSON object")
 
     pp = sub.add_parser("paper", help="reproduce the paper and write the report")
     pp.add_argument("--out", default="report", help="output folder (default: report)")
     pp.add_argument("--quick", action="store_true", help="the paper's controllers only, "
                     "coarser breaking points, PNG figures only")
+    pp.add_argument("--gains", metavar="FILE", help="use these gains instead of the defaults")
+    pp.add_argument("--tuned", metavar="DIR", help="add a fair-comparison section: default vs "
+                    "the tuned gains in DIR/gains.toml (from quadbench tune --out DIR)")
 
     sw = sub.add_parser("sweep", help="run a sweep (a TOML file, or flags for a simple grid)")
     sw.add_argument("file", nargs="?", help="sweep description (TOML)")
@@ -82,6 +86,23 @@ def _build_parser() -> _Parser:
     sw.add_argument("--scheduler", help="Dask scheduler address, e.g. tcp://HOST:8786")
     sw.add_argument("--dask-local", type=_nonneg_int, default=0, metavar="N",
                     help="start a local Dask cluster with N workers")
+
+    sw.add_argument("--gains", metavar="FILE", help="gains file (TOML, e.g. from tune)")
+
+    tu = sub.add_parser("tune", help="tune a controller's gains (Optuna), resumable")
+    tu.add_argument("-c", "--controller", required=True,
+                    help="name, comma-separated names, or 'all'")
+    tu.add_argument("--scenarios", help="objective scenario set, NAME[:SCALE],... (default: "
+                    "paper-nominal, paper-ramp:0.05, lemniscate-dryden, helix-noise)")
+    tu.add_argument("--trials", type=_nonneg_int, default=40, help="trial budget per study")
+    tu.add_argument("--sampler", choices=("tpe", "cmaes"), default="tpe")
+    tu.add_argument("--seed", type=_nonneg_int, default=0)
+    tu.add_argument("--setting", choices=("ideal", "physical"), default="ideal")
+    tu.add_argument("--duration", type=_finite_float, help="override scenario durations [s]")
+    tu.add_argument("--out", default="tuned", help="folder for gains.toml and the default "
+                    "SQLite study (default: tuned)")
+    tu.add_argument("--storage", help="Optuna storage URL (default: sqlite:///OUT/study.db)")
+    tu.add_argument("--jobs", type=_nonneg_int, default=1, help="parallel trials (threads)")
 
     sub.add_parser("list", help="list controllers, scenarios, trajectories, presets")
 
@@ -100,6 +121,15 @@ def _cmd_run(ns: argparse.Namespace) -> int:
             overrides[key] = getattr(ns, key)
     if ns.disturbance_scale is not None:
         overrides["disturbance_scale"] = ns.disturbance_scale
+    if ns.gains is not None:
+        from .control.registry import controller_spec
+        from .gainsfile import load_gains
+
+        controller_spec(ns.controller)  # an unknown name is reported as such first
+        g = load_gains(ns.gains).gains.get(ns.controller)
+        if g is None:
+            raise QuadbenchError(f"gains file {ns.gains!r} has no [gains.{ns.controller}]")
+        overrides["gains"] = g
     res = simulate(ns.controller, ns.scenario, **overrides)
     if ns.json:
         metrics = {k: (v if math.isfinite(v) else None) for k, v in res.metrics.items()}
@@ -128,13 +158,23 @@ def _cmd_paper(ns: argparse.Namespace) -> int:
     from rich.progress import Progress
 
     from .experiments.paper import run_paper
+    from .gainsfile import load_gains
 
     out = Path(ns.out)
     if out.exists() and not out.is_dir():
         raise QuadbenchError(f"--out {ns.out!r} exists and is not a folder")
+    if ns.gains is not None and ns.tuned is not None:
+        raise QuadbenchError("give --gains or --tuned, not both (--tuned compares the defaults "
+                             "with the tuned gains)")
+    gains = load_gains(ns.gains).gains if ns.gains is not None else None
+    tuned = tuning = None
+    if ns.tuned is not None:
+        gf = load_gains(Path(ns.tuned) / "gains.toml")
+        tuned, tuning = gf.gains, gf.tuning
     with Progress(transient=True) as bar:
         task = bar.add_task("paper", total=None)
-        res = run_paper(quick=ns.quick, progress=lambda msg: bar.update(task, description=msg))
+        res = run_paper(quick=ns.quick, progress=lambda msg: bar.update(task, description=msg),
+                        gains=gains, tuned=tuned, tuning=tuning)
         bar.update(task, description="figures")
         from .report.figures import all_figures
         from .report.html import write_report
@@ -183,6 +223,15 @@ def _cmd_sweep(ns: argparse.Namespace) -> int:
         spec = load_sweep(ns.file)  # validates everything before anything is written
     else:
         spec = parse_sweep(_flags_doc(ns))
+    if ns.gains is not None:
+        from dataclasses import replace
+
+        from .gainsfile import load_gains
+
+        gf = load_gains(ns.gains)
+        spec = replace(spec, gains=tuple(
+            (c, tuple(gf.gains[c].as_dict().items())) for c in spec.controllers
+            if c in gf.gains))
     t0 = time.perf_counter()
     columns = (TextColumn("sweep"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
                TextColumn("{task.fields[rate]} runs/s"), TimeRemainingColumn())
@@ -199,6 +248,56 @@ def _cmd_sweep(ns: argparse.Namespace) -> int:
     write_sweep_summary(rows, out / "summary.html")
     print(f"{len(rows)} runs in {out} ({time.perf_counter() - t0:.1f} s); summary "
           f"{out / 'summary.html'}")
+    return 0
+
+
+def _cmd_tune(ns: argparse.Namespace) -> int:
+    import time
+    from pathlib import Path
+
+    from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+
+    from .control.registry import controller_spec, controllers
+    from .experiments.tune import DEFAULT_SCENARIOS, TuneSpec, parse_scenarios, tune
+    from .gainsfile import GainsFile, load_gains, save_gains
+
+    names = [c for c in controllers() if controller_spec(c).default_gains().search_space()] \
+        if ns.controller == "all" else ns.controller.split(",")
+    scns = parse_scenarios(ns.scenarios) if ns.scenarios else DEFAULT_SCENARIOS
+    if ns.trials < 1:
+        raise QuadbenchError(f"--trials must be >= 1, got {ns.trials}")
+    if ns.jobs < 1:
+        raise QuadbenchError(f"--jobs must be >= 1, got {ns.jobs}")
+    specs = [TuneSpec(c, scenarios=scns, trials=ns.trials, sampler=ns.sampler, seed=ns.seed,
+                      setting=ns.setting, duration=ns.duration) for c in names]
+    out = Path(ns.out)
+    if out.exists() and not out.is_dir():
+        raise QuadbenchError(f"--out {ns.out!r} exists and is not a folder")
+    gains_path = out / "gains.toml"
+    existing = load_gains(gains_path) if gains_path.exists() else GainsFile()
+    out.mkdir(parents=True, exist_ok=True)
+    storage = ns.storage or f"sqlite:///{(out / 'study.db').resolve()}"
+    columns = (TextColumn("{task.description}"), BarColumn(),
+               TextColumn("trial {task.completed}/{task.total}"),
+               TextColumn("best {task.fields[best]}"), TimeRemainingColumn())
+    for spec in specs:
+        with Progress(*columns, transient=True) as bar:
+            task = bar.add_task(f"tune {spec.controller}", total=spec.trials, best="-")
+
+            def tick(done: int, total: int, best: float, task: Any = task, bar: Any = bar) -> None:
+                bar.update(task, completed=done, best=f"{best:.4g}")
+
+            t0 = time.perf_counter()
+            r = tune(spec, storage, jobs=ns.jobs, progress=tick)
+        existing = existing.merged(GainsFile({spec.controller: r.best_gains},
+                                             {spec.controller: r.tuning_record(spec)}))
+        save_gains(gains_path, existing)  # after every controller: finished work is kept
+        change = (r.best_objective / r.default_objective - 1) * 100 \
+            if r.default_objective > 0 else 0.0
+        print(f"{spec.controller}: objective {r.default_objective:.4g} (default) -> "
+              f"{r.best_objective:.4g} ({change:+.0f} %), {r.trials} trials, "
+              f"{time.perf_counter() - t0:.1f} s")
+    print(f"wrote {gains_path} (study: {storage})")
     return 0
 
 
@@ -253,7 +352,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``quadbench`` console script; returns the exit status."""
     ns = _build_parser().parse_args(argv)
     handler = {"run": _cmd_run, "list": _cmd_list, "bench": _cmd_bench,
-               "paper": _cmd_paper, "sweep": _cmd_sweep}[ns.command]
+               "paper": _cmd_paper, "sweep": _cmd_sweep, "tune": _cmd_tune}[ns.command]
     try:
         return handler(ns)
     except QuadbenchError as exc:

@@ -325,7 +325,7 @@ def _run_impl(plant, physical, p_plant, eff, cid, gains, p_ctrl, x0, ref, dist, 
 
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _run_paper(physical, p_plant, eff, cid, gains, p_ctrl, x0, ref, dist, dist_scale,
                noise_std, seed, dt, n_steps, ctrl_every, opts, acc,
                log_every, log_t, log_x, log_s, log_u, log_aux):
@@ -334,7 +334,7 @@ def _run_paper(physical, p_plant, eff, cid, gains, p_ctrl, x0, ref, dist, dist_s
                      log_every, log_t, log_x, log_s, log_u, log_aux)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _run_full(physical, p_plant, eff, cid, gains, p_ctrl, x0, ref, dist, dist_scale,
               noise_std, seed, dt, n_steps, ctrl_every, opts, acc,
               log_every, log_t, log_x, log_s, log_u, log_aux):
@@ -343,7 +343,7 @@ def _run_full(physical, p_plant, eff, cid, gains, p_ctrl, x0, ref, dist, dist_sc
                      log_every, log_t, log_x, log_s, log_u, log_aux)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def run_one(plant, physical, p_plant, eff, cid, gains, p_ctrl, x0, ref, dist, dist_scale,
             noise_std, seed, dt, n_steps, ctrl_every, opts, acc,
             log_every, log_t, log_x, log_s, log_u, log_aux):

@@ -61,15 +61,20 @@ __all__ = ["BSCGains", "attitude_bs", "bsc_compute", "bsc_paper_compute"]
 class BSCGains(Gains):
     """Backstepping gains [1/s]; attitude ωn ≈ 20 rad/s, position ≈ 3.2 rad/s."""
 
-    k1_att: float = gain(20.0, "1/s")
-    k2_att: float = gain(20.0, "1/s")
-    k1_yaw: float = gain(10.0, "1/s")
-    k2_yaw: float = gain(10.0, "1/s")
-    k1_z: float = gain(3.0, "1/s")
-    k2_z: float = gain(3.0, "1/s")
-    k1_xy: float = gain(3.0, "1/s")
-    k2_xy: float = gain(3.0, "1/s")
+    k1_att: float = gain(20.0, "1/s", tune=(3.0, 80.0))
+    k2_att: float = gain(20.0, "1/s", tune=(3.0, 80.0))
+    k1_yaw: float = gain(10.0, "1/s", tune=(2.0, 40.0))
+    k2_yaw: float = gain(10.0, "1/s", tune=(2.0, 40.0))
+    k1_z: float = gain(3.0, "1/s", tune=(0.5, 15.0))
+    k2_z: float = gain(3.0, "1/s", tune=(0.5, 15.0))
+    k1_xy: float = gain(3.0, "1/s", tune=(0.5, 15.0))
+    k2_xy: float = gain(3.0, "1/s", tune=(0.5, 15.0))
     filter_wn: float = gain(50.0, "rad/s")
+
+    def bandwidths(self) -> tuple[float, float]:
+        """Slowest attitude pole vs fastest position pole [rad/s] (poles ≈ −k1, −k2)."""
+        return (min(self.k1_att, self.k2_att),
+                max(self.k1_z, self.k2_z, self.k1_xy, self.k2_xy))
 
 
 @njit(cache=True, inline="always", error_model="numpy")

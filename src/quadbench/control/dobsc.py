@@ -61,8 +61,8 @@ _M_INIT = M_FREE + 18
 class DOBSCGains(BSCGains):
     """Backstepping gains (those of :class:`BSCGains`) plus observer bandwidths ωo [rad/s]."""
 
-    wo_pos: float = gain(15.0, "rad/s")
-    wo_att: float = gain(40.0, "rad/s")
+    wo_pos: float = gain(15.0, "rad/s", tune=(2.0, 60.0))
+    wo_att: float = gain(40.0, "rad/s", tune=(5.0, 150.0))
 
 
 @njit(cache=True, inline="always", error_model="numpy")

@@ -13,9 +13,17 @@ from ..errors import InvalidParameterError
 __all__ = ["Gains", "gain"]
 
 
-def gain(default: float, unit: str, *, minimum: float = 0.0, strict: bool = True) -> Any:
-    """Declare a gain field with its unit and lower bound (strict ``>`` by default)."""
-    return field(default=default, metadata={"unit": unit, "min": minimum, "strict": strict})
+def gain(default: float, unit: str, *, minimum: float = 0.0, strict: bool = True,
+         tune: tuple[float, float] | None = None) -> Any:
+    """Declare a gain field with its unit and lower bound (strict ``>`` by default).
+
+    ``tune = (low, high)`` puts the gain in the tuner's search space (sampled on a log
+    scale); gains without it keep their value when tuning.
+    """
+    if tune is not None and not 0.0 < tune[0] <= default <= tune[1]:
+        raise ValueError(f"tune bounds {tune} must be positive and contain {default}")
+    return field(default=default, metadata={"unit": unit, "min": minimum, "strict": strict,
+                                            "tune": tune})
 
 
 @dataclass(frozen=True)
@@ -44,6 +52,19 @@ class Gains:
     def as_dict(self) -> dict[str, float]:
         """Return ``{field: value}``."""
         return {f.name: getattr(self, f.name) for f in fields(self)}
+
+    @classmethod
+    def search_space(cls) -> dict[str, tuple[float, float]]:
+        """Return ``{gain: (low, high)}`` of the tunable gains (log-uniform bounds)."""
+        return {f.name: f.metadata["tune"] for f in fields(cls) if f.metadata.get("tune")}
+
+    def bandwidths(self) -> tuple[float, float] | None:
+        """Return (attitude, position) loop bandwidths [rad/s], or None if not defined.
+
+        The tuner keeps the cascade sensible by requiring the attitude loop to be several
+        times faster than the position loop; controllers without a cascade return None.
+        """
+        return None
 
     def with_values(self, **values: float) -> Self:
         """Return a copy with some gains replaced; unknown names are an error."""

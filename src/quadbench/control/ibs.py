@@ -55,19 +55,24 @@ __all__ = ["IBSGains", "ibs_compute"]
 class IBSGains(Gains):
     """Gains; position poles of s³+(c1+c2)s²+(c1c2+1+λ)s+λc2 at −1 and −1.5 ± 1.3j."""
 
-    c1_att: float = gain(20.0, "1/s")
-    c2_att: float = gain(20.0, "1/s")
-    lam_att: float = gain(100.0, "1/s²", strict=False)
-    c1_yaw: float = gain(10.0, "1/s")
-    c2_yaw: float = gain(10.0, "1/s")
-    lam_yaw: float = gain(20.0, "1/s²", strict=False)
-    c1_z: float = gain(2.0, "1/s")
-    c2_z: float = gain(2.0, "1/s")
-    lam_z: float = gain(2.0, "1/s²", strict=False)
-    c1_xy: float = gain(2.0, "1/s")
-    c2_xy: float = gain(2.0, "1/s")
-    lam_xy: float = gain(2.0, "1/s²", strict=False)
+    c1_att: float = gain(20.0, "1/s", tune=(3.0, 80.0))
+    c2_att: float = gain(20.0, "1/s", tune=(3.0, 80.0))
+    lam_att: float = gain(100.0, "1/s²", strict=False, tune=(5.0, 1000.0))
+    c1_yaw: float = gain(10.0, "1/s", tune=(2.0, 40.0))
+    c2_yaw: float = gain(10.0, "1/s", tune=(2.0, 40.0))
+    lam_yaw: float = gain(20.0, "1/s²", strict=False, tune=(1.0, 200.0))
+    c1_z: float = gain(2.0, "1/s", tune=(0.3, 15.0))
+    c2_z: float = gain(2.0, "1/s", tune=(0.3, 15.0))
+    lam_z: float = gain(2.0, "1/s²", strict=False, tune=(0.05, 30.0))
+    c1_xy: float = gain(2.0, "1/s", tune=(0.3, 15.0))
+    c2_xy: float = gain(2.0, "1/s", tune=(0.3, 15.0))
+    lam_xy: float = gain(2.0, "1/s²", strict=False, tune=(0.05, 30.0))
     filter_wn: float = gain(50.0, "rad/s")
+
+    def bandwidths(self) -> tuple[float, float]:
+        """Slowest attitude vs fastest position gain [rad/s]."""
+        return (min(self.c1_att, self.c2_att),
+                max(self.c1_z, self.c2_z, self.c1_xy, self.c2_xy))
 
 
 @njit(cache=True, inline="always", error_model="numpy")

@@ -60,14 +60,14 @@ class LQRGains(Gains):
     position bandwidth.
     """
 
-    q_att: float = gain(100.0, "1/rad²")
-    q_rate: float = gain(1.0, "s²/rad²", strict=False)
-    q_yaw: float = gain(1e4, "1/rad²")
-    q_yaw_rate: float = gain(200.0, "s²/rad²", strict=False)
-    q_z: float = gain(100.0, "1/m²")
-    q_vz: float = gain(10.0, "s²/m²", strict=False)
-    q_xy: float = gain(100.0, "1/m²")
-    q_vxy: float = gain(10.0, "s²/m²", strict=False)
+    q_att: float = gain(100.0, "1/rad²", tune=(1.0, 10000.0))
+    q_rate: float = gain(1.0, "s²/rad²", strict=False, tune=(0.01, 100.0))
+    q_yaw: float = gain(1e4, "1/rad²", tune=(100.0, 1e+06))
+    q_yaw_rate: float = gain(200.0, "s²/rad²", strict=False, tune=(1.0, 10000.0))
+    q_z: float = gain(100.0, "1/m²", tune=(1.0, 10000.0))
+    q_vz: float = gain(10.0, "s²/m²", strict=False, tune=(0.1, 1000.0))
+    q_xy: float = gain(100.0, "1/m²", tune=(1.0, 10000.0))
+    q_vxy: float = gain(10.0, "s²/m²", strict=False, tune=(0.1, 1000.0))
     r_z: float = gain(1.0, "s⁴/m²")
     r_att: float = gain(1e-4, "s⁴/rad²")
     r_yaw: float = gain(1.0, "s⁴/rad²")

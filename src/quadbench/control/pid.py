@@ -7,6 +7,7 @@ Attitude: ``U = (1/b)(φ̈d + Kp e1 + Kd ė1)`` with command-filtered references
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from numba import njit
@@ -43,19 +44,23 @@ __all__ = ["PIDGains", "pid_compute"]
 class PIDGains(Gains):
     """PID gains; position loop s³ + Kd s² + Kp s + Ki is stable (Kd·Kp > Ki)."""
 
-    kp_att: float = gain(400.0, "1/s²")
-    kd_att: float = gain(40.0, "1/s")
-    kp_yaw: float = gain(100.0, "1/s²")
-    kd_yaw: float = gain(20.0, "1/s")
-    ki_yaw: float = gain(20.0, "1/s³", strict=False)
-    kp_z: float = gain(6.0, "1/s²")
-    kd_z: float = gain(5.0, "1/s")
-    ki_z: float = gain(4.0, "1/s³", strict=False)
-    kp_xy: float = gain(6.0, "1/s²")
-    kd_xy: float = gain(5.0, "1/s")
-    ki_xy: float = gain(4.0, "1/s³", strict=False)
+    kp_att: float = gain(400.0, "1/s²", tune=(50.0, 3000.0))
+    kd_att: float = gain(40.0, "1/s", tune=(5.0, 150.0))
+    kp_yaw: float = gain(100.0, "1/s²", tune=(10.0, 1000.0))
+    kd_yaw: float = gain(20.0, "1/s", tune=(2.0, 80.0))
+    ki_yaw: float = gain(20.0, "1/s³", strict=False, tune=(0.5, 200.0))
+    kp_z: float = gain(6.0, "1/s²", tune=(0.5, 60.0))
+    kd_z: float = gain(5.0, "1/s", tune=(0.5, 20.0))
+    ki_z: float = gain(4.0, "1/s³", strict=False, tune=(0.1, 50.0))
+    kp_xy: float = gain(6.0, "1/s²", tune=(0.5, 60.0))
+    kd_xy: float = gain(5.0, "1/s", tune=(0.5, 20.0))
+    ki_xy: float = gain(4.0, "1/s³", strict=False, tune=(0.1, 50.0))
     i_limit: float = gain(3.0, "m/s² (rad/s² for yaw)")
     filter_wn: float = gain(50.0, "rad/s")
+
+    def bandwidths(self) -> tuple[float, float]:
+        """Attitude vs position natural frequency √kp [rad/s]."""
+        return math.sqrt(self.kp_att), math.sqrt(max(self.kp_z, self.kp_xy))
 
 
 @njit(cache=True, inline="always", error_model="numpy")

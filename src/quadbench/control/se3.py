@@ -54,14 +54,18 @@ __all__ = ["SE3Gains", "se3_compute"]
 class SE3Gains(Gains):
     """Gains normalised by mass and inertia; position loop matches `bsc` (Kp 10, Kd 6)."""
 
-    kx_xy: float = gain(10.0, "1/s²")
-    kv_xy: float = gain(6.0, "1/s")
-    kx_z: float = gain(10.0, "1/s²")
-    kv_z: float = gain(6.0, "1/s")
-    kr_att: float = gain(400.0, "1/s²")
-    kw_att: float = gain(40.0, "1/s")
-    kr_yaw: float = gain(100.0, "1/s²")
-    kw_yaw: float = gain(20.0, "1/s")
+    kx_xy: float = gain(10.0, "1/s²", tune=(1.0, 80.0))
+    kv_xy: float = gain(6.0, "1/s", tune=(0.5, 30.0))
+    kx_z: float = gain(10.0, "1/s²", tune=(1.0, 80.0))
+    kv_z: float = gain(6.0, "1/s", tune=(0.5, 30.0))
+    kr_att: float = gain(400.0, "1/s²", tune=(50.0, 3000.0))
+    kw_att: float = gain(40.0, "1/s", tune=(5.0, 150.0))
+    kr_yaw: float = gain(100.0, "1/s²", tune=(10.0, 1000.0))
+    kw_yaw: float = gain(20.0, "1/s", tune=(2.0, 80.0))
+
+    def bandwidths(self) -> tuple[float, float]:
+        """Attitude vs position natural frequency √k [rad/s]."""
+        return math.sqrt(self.kr_att), math.sqrt(max(self.kx_z, self.kx_xy))
 
 
 @njit(cache=True, inline="always", error_model="numpy")

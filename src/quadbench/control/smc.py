@@ -51,22 +51,27 @@ SWITCHING = {"sign": 0.0, "sat": 1.0, "tanh": 2.0}
 class SMCGains(Gains):
     """Sliding-mode gains. ``switching``: 0 sign, 1 sat, 2 tanh (see :data:`SWITCHING`)."""
 
-    lam_att: float = gain(20.0, "1/s")
-    k_att: float = gain(2.0, "rad/s²")
-    eta_att: float = gain(20.0, "1/s", strict=False)
-    lam_yaw: float = gain(10.0, "1/s")
-    k_yaw: float = gain(1.0, "rad/s²")
-    eta_yaw: float = gain(10.0, "1/s", strict=False)
-    lam_z: float = gain(2.0, "1/s")
-    k_z: float = gain(0.5, "m/s²")
-    eta_z: float = gain(2.0, "1/s", strict=False)
-    lam_xy: float = gain(2.0, "1/s")
-    k_xy: float = gain(0.5, "m/s²")
-    eta_xy: float = gain(2.0, "1/s", strict=False)
+    lam_att: float = gain(20.0, "1/s", tune=(3.0, 80.0))
+    k_att: float = gain(2.0, "rad/s²", tune=(0.1, 20.0))
+    eta_att: float = gain(20.0, "1/s", strict=False, tune=(1.0, 80.0))
+    lam_yaw: float = gain(10.0, "1/s", tune=(2.0, 40.0))
+    k_yaw: float = gain(1.0, "rad/s²", tune=(0.05, 10.0))
+    eta_yaw: float = gain(10.0, "1/s", strict=False, tune=(1.0, 40.0))
+    lam_z: float = gain(2.0, "1/s", tune=(0.3, 15.0))
+    k_z: float = gain(0.5, "m/s²", tune=(0.02, 5.0))
+    eta_z: float = gain(2.0, "1/s", strict=False, tune=(0.3, 15.0))
+    lam_xy: float = gain(2.0, "1/s", tune=(0.3, 15.0))
+    k_xy: float = gain(0.5, "m/s²", tune=(0.02, 5.0))
+    eta_xy: float = gain(2.0, "1/s", strict=False, tune=(0.3, 15.0))
     phi_att: float = gain(0.05, "rad/s")
     phi_pos: float = gain(0.05, "m/s")
     switching: float = gain(0.0, "-", minimum=0.0, strict=False)
     filter_wn: float = gain(50.0, "rad/s")
+
+    def bandwidths(self) -> tuple[float, float]:
+        """Slowest attitude vs fastest position surface/reaching rate [rad/s]."""
+        return (min(self.lam_att, self.eta_att) if self.eta_att > 0 else self.lam_att,
+                max(self.lam_z, self.lam_xy, self.eta_z, self.eta_xy))
 
     def __post_init__(self) -> None:
         super().__post_init__()

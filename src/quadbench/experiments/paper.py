@@ -12,14 +12,15 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-from ..control.registry import controllers
+from ..control.gains import Gains
+from ..control.registry import controller_spec, controllers
 from ..metrics import NUMERICAL_FLOOR
 from ..params import QuadParams
 from ..results import SimResult
 from ..simulate import IDEAL_TILT, simulate
 from .breaking import BreakingPoint, breaking_point, feasibility_bound
 
-__all__ = ["PAPER_TRIO", "SETTINGS", "Claim", "PaperResults", "run_paper"]
+__all__ = ["PAPER_TRIO", "SETTINGS", "Claim", "FairRow", "PaperResults", "run_paper"]
 
 SETTINGS: dict[str, dict[str, Any]] = {
     "ideal": {"plant": "paper", "actuators": "ideal"},
@@ -45,6 +46,24 @@ class Claim:
     why: str
 
 
+@dataclass(frozen=True)
+class FairRow:
+    """One controller in the fair comparison: default vs tuned gains.
+
+    ``metrics`` maps a label (e.g. ``"rmse_pos ideal paper-ramp"``) to (default, tuned);
+    the tuned entries and objectives are None for a controller without tuned gains.
+    """
+
+    controller: str
+    default_gains: dict[str, float]
+    tuned_gains: dict[str, float] | None
+    trials: int | None
+    default_objective: float | None
+    tuned_objective: float | None
+    metrics: dict[str, tuple[float, float | None]]
+    tuning: dict[str, Any]
+
+
 @dataclass
 class PaperResults:
     """Everything the report shows."""
@@ -57,6 +76,8 @@ class PaperResults:
     claims: list[Claim] = field(default_factory=list)
     seconds: float = 0.0
     quick: bool = False
+    gains: dict[str, Gains] = field(default_factory=dict)
+    fair: list[FairRow] = field(default_factory=list)
 
 
 def _fmt(v: float) -> str:
@@ -145,33 +166,94 @@ def _claims(res: PaperResults) -> list[Claim]:
     return out
 
 
+def _fair(res: PaperResults, tuned: dict[str, Gains], tuning: dict[str, dict[str, Any]],
+          tick: Callable[[str], None]) -> list[FairRow]:
+    rows = []
+    for c in res.controllers:
+        g = tuned.get(c)
+        metrics: dict[str, tuple[float, float | None]] = {}
+        for setting, kw in SETTINGS.items():
+            for scn in SCENARIOS:
+                d = res.runs[(setting, scn, c)].metrics["rmse_pos"]
+                t = None
+                if g is not None:
+                    tick(f"fair comparison {setting} {scn} {c}")
+                    extra = {"disturbance_scale": RAMP_SCALE} if scn == "paper-ramp" else {}
+                    t = simulate(c, scn, gains=g, log_every=0, **kw, **extra).metrics["rmse_pos"]
+                metrics[f"rmse_pos {setting} {scn}"] = (d, t)
+        bp_t = None
+        if g is not None:
+            tick(f"fair comparison breaking point {c}")
+            bp_t = breaking_point(c, "paper-ramp", rel_tol=0.05 if res.quick else 0.01,
+                                  gains=g, **SETTINGS["ideal"]).scale
+        metrics["breaking scale ideal"] = (res.breaking[("ideal", c)].scale, bp_t)
+        meta = tuning.get(c, {})
+        trials = meta.get("trials")
+        d_obj = meta.get("default_objective")
+        t_obj = meta.get("objective")
+        rows.append(FairRow(
+            controller=c, default_gains=controller_spec(c).default_gains().as_dict(),
+            tuned_gains=None if g is None else g.as_dict(),
+            trials=int(trials) if isinstance(trials, int) else None,
+            default_objective=float(d_obj) if isinstance(d_obj, int | float) else None,
+            tuned_objective=float(t_obj) if isinstance(t_obj, int | float) else None,
+            metrics=metrics, tuning=dict(meta)))
+    return rows
+
+
 def run_paper(quick: bool = False, progress: Callable[[str], None] | None = None,
-              controller_names: tuple[str, ...] | None = None) -> PaperResults:
-    """Run the reproduction; ``quick`` keeps the paper's three controllers and ``bsc``."""
+              controller_names: tuple[str, ...] | None = None,
+              gains: dict[str, Gains] | None = None,
+              tuned: dict[str, Gains] | None = None,
+              tuning: dict[str, dict[str, Any]] | None = None) -> PaperResults:
+    """Run the reproduction; ``quick`` keeps the paper's three controllers and ``bsc``.
+
+    Parameters
+    ----------
+    quick : bool
+        Fewer controllers, coarser breaking points.
+    progress : callable or None
+        Called with a short description before each step.
+    controller_names : tuple of str or None
+        Controllers to compare (default: all, or the quick set).
+    gains : dict or None
+        ``{controller: Gains}`` used instead of the defaults everywhere.
+    tuned, tuning : dict or None
+        Tuned gains (and their tuning records) for the fair-comparison section: every
+        controller's default-gain results next to its tuned-gain results.
+    """
     t0 = time.perf_counter()
     names = controller_names or (PAPER_TRIO + ("bsc",) if quick else tuple(controllers()))
-    res = PaperResults(controllers=names, quick=quick)
+    chosen = dict(gains or {})
+    res = PaperResults(controllers=names, quick=quick, gains=chosen)
     tick = progress or (lambda _msg: None)
+
+    def gkw(c: str) -> dict[str, Any]:
+        return {"gains": chosen[c]} if c in chosen else {}
+
     for setting, kw in SETTINGS.items():
         for scn in SCENARIOS:
             for c in names:
                 tick(f"{setting} {scn} {c}")
                 extra: dict[str, Any] = {"disturbance_scale": RAMP_SCALE} if scn == "paper-ramp" \
                     else {}
-                res.runs[(setting, scn, c)] = simulate(c, scn, log_every=10, **kw, **extra)
+                res.runs[(setting, scn, c)] = simulate(c, scn, log_every=10, **kw, **extra,
+                                                       **gkw(c))
         tilt = IDEAL_TILT if setting == "ideal" else QuadParams.paper().max_tilt
         res.feasibility[setting] = feasibility_bound(QuadParams.paper(), tilt)
         for c in names:
             tick(f"{setting} breaking point {c}")
             res.breaking[(setting, c)] = breaking_point(
-                c, "paper-ramp", rel_tol=0.05 if quick else 0.01, **kw)
+                c, "paper-ramp", rel_tol=0.05 if quick else 0.01, **kw, **gkw(c))
     for c in PAPER_TRIO + ("bsc",):
         if c in names:
             tick(f"noise {c}")
-            noisy = simulate(c, "helix-noise", log_every=0)
-            clean = simulate(c, "paper-nominal", log_every=0)
+            noisy = simulate(c, "helix-noise", log_every=0, **gkw(c))
+            clean = simulate(c, "paper-nominal", log_every=0, **gkw(c))
             res.noise[c] = {"tv_u2_noisy": noisy.metrics["tv_u2"],
                             "tv_u2_clean": clean.metrics["tv_u2"]}
     res.claims = _claims(res)
+    if tuned is not None:
+        res.fair = _fair(res, tuned, tuning or {}, tick)
     res.seconds = time.perf_counter() - t0
     return res

@@ -18,8 +18,6 @@ import hashlib
 import itertools
 import json
 import math
-import os
-import tempfile
 import tomllib
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import asdict, dataclass, replace
@@ -28,6 +26,7 @@ from typing import Any
 
 import numpy as np
 
+from ..atomic import atomic_write_bytes
 from ..control.registry import controller_spec
 from ..engine import run_batch
 from ..errors import InvalidParameterError
@@ -72,6 +71,9 @@ class SweepSpec:
     mode, samples, sample_seed : str, int, int
         ``"grid"`` (every combination) or ``"random"`` (``samples`` uniform draws of the
         swept ranges per controller and scenario).
+    gains : tuple
+        ``((controller, ((gain, value), ...)), ...)``: gains replacing the defaults
+        (``--gains FILE``); part of the configuration hash.
     """
 
     name: str
@@ -87,6 +89,7 @@ class SweepSpec:
     mode: str = "grid"
     samples: int = 0
     sample_seed: int = 0
+    gains: tuple[tuple[str, tuple[tuple[str, float], ...]], ...] = ()
 
     def grid_values(self, key: str) -> tuple[float, ...]:
         """Values of one grid axis (the neutral value when it is not swept)."""
@@ -241,7 +244,9 @@ def run_chunk(spec: SweepSpec, runs: Sequence[dict[str, Any]]) -> list[dict[str,
     for r in runs:
         by_scn.setdefault(r["scenario"], []).append(r)
     for scn, group in by_scn.items():
-        templates = {c: prepare(c, scn, **base) for c in sorted({r["controller"] for r in group})}
+        chosen = {c: dict(g) for c, g in spec.gains}
+        templates = {c: prepare(c, scn, **base, **({"gains": chosen[c]} if c in chosen else {}))
+                     for c in sorted({r["controller"] for r in group})}
         t0 = next(iter(templates.values()))
         n = len(group)
         p_ctrl = np.empty((n, t0.p_ctrl.size))
@@ -300,15 +305,10 @@ def _write_chunk(out: Path, index: int, rows: list[dict[str, Any]]) -> None:
     import pyarrow.parquet as pq
 
     table = pa.Table.from_pylist(rows)
-    final = out / f"chunk-{index:06d}.parquet"
-    fd, tmp = tempfile.mkstemp(dir=out, prefix=f".{final.name}.", suffix=".tmp")
-    os.close(fd)
-    try:
-        pq.write_table(table, tmp)
-        os.replace(tmp, final)  # atomic: a chunk file is complete or absent
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+    sink = pa.BufferOutputStream()
+    pq.write_table(table, sink)
+    # atomic: a chunk file is complete or absent
+    atomic_write_bytes(out / f"chunk-{index:06d}.parquet", sink.getvalue().to_pybytes())
 
 
 def _chunks(spec: SweepSpec) -> list[list[dict[str, Any]]]:

@@ -8,14 +8,13 @@ import html
 import io
 import json
 import math
-import os
 import platform
-import tempfile
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from ..atomic import atomic_write_bytes
 from ..control.registry import controller_spec
 from ..experiments.paper import SETTINGS, PaperResults
 from ..metrics import NUMERICAL_FLOOR
@@ -45,17 +44,64 @@ KEY_METRICS = ("rmse_x", "rmse_y", "rmse_z", "rmse_psi", "rmse_pos", "max_err_po
                "sat_fraction", "nonphysical_steps")
 
 
-def _atomic_write(path: Path, data: bytes) -> None:
-    # temporary file in the same folder, then rename: a reader never sees half a file
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+def _num(v: float | None) -> str:
+    return "–" if v is None or not math.isfinite(v) else f"{v:.4g}"
+
+
+def _ranking(values: dict[str, float | None]) -> str:
+    known = {k: v for k, v in values.items() if v is not None and math.isfinite(v)}
+    return " &lt; ".join(f"{html.escape(k)} ({v:.3g})"
+                         for k, v in sorted(known.items(), key=lambda kv: kv[1])) or "–"
+
+
+def _fair_html(res: PaperResults) -> str:
+    """Return the fair-comparison section (empty without ``--tuned``)."""
+    if not res.fair:
+        return ""
+    e = html.escape
+    labels = list(res.fair[0].metrics)
+    head = "".join(f"<th colspan=2>{e(m)}</th>" for m in labels)
+    sub = "<th>default</th><th>tuned</th>" * len(labels)
+    rows = []
+    for r in res.fair:
+        cells = "".join(f"<td>{_num(d)}</td><td>{_num(t)}</td>" for d, t in r.metrics.values())
+        rows.append(f"<tr><td>{e(r.controller)}</td><td>{r.trials if r.trials else '–'}</td>"
+                    f"<td>{_num(r.default_objective)}</td><td>{_num(r.tuned_objective)}</td>"
+                    f"{cells}</tr>")
+    def short(g: dict[str, float]) -> str:  # 4 significant digits; the gains file has all
+        return e(json.dumps({k: float(f"{v:.4g}") for k, v in g.items()}))
+
+    grows = "".join(
+        f"<tr><td>{e(r.controller)}</td><td><code>{short(r.default_gains)}</code></td>"
+        f"<td><code>{short(r.tuned_gains) if r.tuned_gains else 'not tuned'}"
+        f"</code></td></tr>" for r in res.fair)
+    budgets = sorted({r.trials for r in res.fair if r.trials})
+    sets = sorted({json.dumps([r.tuning.get("scenarios"), r.tuning.get("setting")])
+                   for r in res.fair if r.tuning})
+    same = "the same scenario set and setting" if len(sets) <= 1 else \
+        "<b>different scenario sets or settings (objectives are not comparable)</b>"
+    untuned = [r.controller for r in res.fair if r.tuned_gains is None]
+    ramp = "rmse_pos ideal paper-ramp"
+    return f"""<h2 id="fair">Fair comparison: default vs tuned gains</h2>
+<p>Every controller tuned for the same objective (weighted ISE and ITAE of position and yaw,
+plus control effort and a collapse penalty, summed over a scenario set) with {same}; trial
+budgets: {e(", ".join(map(str, budgets))) or "–"}. The default gains were each study's first
+trial. {("Not tuned: " + e(", ".join(untuned)) + ".") if untuned else ""}</p>
+<ul>
+<li>Ranking by objective, default gains: {_ranking({r.controller: r.default_objective
+                                                    for r in res.fair})}</li>
+<li>Ranking by objective, tuned gains: {_ranking({r.controller: r.tuned_objective
+                                                  for r in res.fair})}</li>
+<li>Ranking by {e(ramp)}, default gains: {_ranking({r.controller: r.metrics[ramp][0]
+                                                   for r in res.fair})}</li>
+<li>Ranking by {e(ramp)}, tuned gains: {_ranking({r.controller: r.metrics[ramp][1]
+                                                 for r in res.fair})}</li>
+</ul>
+<table id="fair-metrics"><tr><th rowspan=2>controller</th><th rowspan=2>trials</th>
+<th colspan=2>objective</th>{head}</tr><tr><th>default</th><th>tuned</th>{sub}</tr>
+{"".join(rows)}</table>
+<table id="fair-gains"><tr><th>controller</th><th>default gains</th><th>tuned gains</th></tr>
+{grows}</table>"""
 
 
 def _cell(v: float) -> str:
@@ -92,12 +138,12 @@ def write_report(res: PaperResults, out: Path, figures: list[tuple[str, str, Any
         buf = io.BytesIO()
         fig.savefig(buf, format="png", dpi=100)
         png = buf.getvalue()
-        _atomic_write(figdir / f"{stem}.png", png)
+        atomic_write_bytes(figdir / f"{stem}.png", png)
         for fmt in formats:
             if fmt != "png":
                 b = io.BytesIO()
                 fig.savefig(b, format=fmt)
-                _atomic_write(figdir / f"{stem}.{fmt}", b.getvalue())
+                atomic_write_bytes(figdir / f"{stem}.{fmt}", b.getvalue())
         plt.close(fig)
         fig_html.append(
             f'<figure><img alt="{e(stem)}" src="data:image/png;base64,'
@@ -112,7 +158,7 @@ def write_report(res: PaperResults, out: Path, figures: list[tuple[str, str, Any
     w.writeheader()
     for r in rows:
         w.writerow(r)
-    _atomic_write(out / "metrics.csv", buf_csv.getvalue().encode())
+    atomic_write_bytes(out / "metrics.csv", buf_csv.getvalue().encode())
 
     def clean(v: Any) -> Any:
         return None if isinstance(v, float) and not math.isfinite(v) else v
@@ -124,10 +170,12 @@ def write_report(res: PaperResults, out: Path, figures: list[tuple[str, str, Any
                             for (s, c), b in res.breaking.items()],
         "feasibility": res.feasibility,
         "claims": [c.__dict__ for c in res.claims],
+        "fair": [{k: clean(v) if not isinstance(v, dict) else v for k, v in r.__dict__.items()}
+                 for r in res.fair],
         "seconds": res.seconds,
         "version": __version__,
     }
-    _atomic_write(out / "metrics.json", json.dumps(payload, indent=1).encode())
+    atomic_write_bytes(out / "metrics.json", json.dumps(payload, indent=1).encode())
 
     claims = "".join(
         f"<tr><td>{e(c.claim)}</td><td>{e(c.measured)}</td>"
@@ -147,9 +195,13 @@ def write_report(res: PaperResults, out: Path, figures: list[tuple[str, str, Any
         f"actuators, tilt limit {TILT_DEG[s]:.0f}°): s ≤ "
         f"{f['s_max']:.4f} (thrust up {f['s_thrust_up']:.3f}, tilt {f['s_tilt']:.4f}, "
         f"T_max {f['s_thrust_max']:.3f})</li>" for s, f in res.feasibility.items())
+    def used(c: str) -> dict[str, float]:
+        return (res.gains[c] if c in res.gains else controller_spec(c).default_gains()).as_dict()
+
     gains = "".join(
-        f"<tr><td>{e(c)}</td><td><code>{e(json.dumps(controller_spec(c).default_gains().as_dict()))}"
-        f"</code></td></tr>" for c in res.controllers)
+        f"<tr><td>{e(c)}</td><td><code>{e(json.dumps(used(c)))}</code></td></tr>"
+        for c in res.controllers)
+    gains_title = "gains (from --gains where given)" if res.gains else "default gains"
     params = e(json.dumps(QuadParams.paper().__dict__))
     corrections = "".join(f"<li>{e(x)}</li>" for x in CORRECTIONS)
     doc = f"""<!DOCTYPE html>
@@ -192,13 +244,14 @@ drifts). Controllers without a tilt limit in their law (LQR) can also lean past 
 <ul>{feas}</ul>
 <table id="breaking"><tr><th>setting</th><th>controller</th><th>breaking scale</th>
 <th>force per axis</th><th>feasibility bound</th></tr>{brows}</table>
+{_fair_html(res)}
 <h2>Figures</h2>
 {''.join(fig_html)}
 <h2>Corrections to the paper (SPEC §9)</h2><ol>{corrections}</ol>
 <h2>Parameters and gains</h2>
 <p>Vehicle (paper preset): <code>{params}</code>. The physical setting adds drag
 kt = 0.01 N·s/m, kr = 1e-5 N·m·s.</p>
-<table id="gains"><tr><th>controller</th><th>default gains</th></tr>{gains}</table>
+<table id="gains"><tr><th>controller</th><th>{gains_title}</th></tr>{gains}</table>
 <h2>Provenance</h2>
 <p>quadbench {e(__version__)}, Python {e(platform.python_version())}, numpy
 {e(np.__version__)}; seed 0 (noise runs); run time {res.seconds:.1f} s
@@ -213,5 +266,5 @@ window.addEventListener("load", function () {{
 </script>
 </body></html>
 """
-    _atomic_write(out / "report.html", doc.encode())
+    atomic_write_bytes(out / "report.html", doc.encode())
     return out / "report.html"

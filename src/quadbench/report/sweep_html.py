@@ -14,8 +14,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from ..atomic import atomic_write_bytes  # noqa: E402
 from ..experiments.summary import breaking_distribution, summarize  # noqa: E402
-from .html import _atomic_write  # noqa: E402
 
 __all__ = ["write_sweep_summary"]
 
@@ -96,5 +96,5 @@ var im = Array.prototype.slice.call(document.images);
 var ok = im.filter(function (i) {{ return i.complete && i.naturalWidth > 0; }}).length;
 document.body.setAttribute("data-images-loaded", ok + "/" + im.length); }});</script>
 </body></html>"""
-    _atomic_write(path, doc.encode())
+    atomic_write_bytes(path, doc.encode())
     return path

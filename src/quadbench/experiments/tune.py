@@ -1,0 +1,285 @@
+"""Fair gain tuning: every controller, the same objective, the same budget (Optuna).
+
+The objective sums, over a scenario set, the mean squared position error, the
+time-weighted absolute error, the yaw error and a small control-effort term, plus a large
+penalty when a run collapses. The search space of each controller is declared next to its
+gains dataclass (``gain(..., tune=(low, high))``, log-uniform), and the cascade is kept
+sensible by requiring the attitude loop to be ``separation`` times faster than the
+position loop (``Gains.bandwidths``); a trial that breaks that rule is not simulated and
+scores a penalty. The default gains are the first trial, so they share the budget.
+
+Studies live in an Optuna storage (SQLite by default), so an interrupted tuning resumes
+from the stored trials, and several machines can tune one study through a shared RDB URL.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import warnings
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+from ..control.gains import Gains
+from ..control.registry import controller_spec
+from ..errors import InvalidParameterError
+from ..results import ExitStatus, SimResult
+from ..scenarios import scenario as get_scenario
+from ..simulate import simulate
+from .paper import RAMP_SCALE, SETTINGS
+
+__all__ = ["DEFAULT_SCENARIOS", "SAMPLERS", "TuneObjective", "TuneResult", "TuneSpec",
+           "evaluate", "parse_scenarios", "tune"]
+
+DEFAULT_SCENARIOS: tuple[tuple[str, float], ...] = (
+    ("paper-nominal", 1.0), ("paper-ramp", RAMP_SCALE), ("lemniscate-dryden", 1.0),
+    ("helix-noise", 1.0))
+"""The two paper scenarios (the ramp at a feasible scale), one wind and one noise case."""
+
+SAMPLERS = ("tpe", "cmaes")
+CONSTRAINT_PENALTY = 1e4
+"""Objective of a trial whose cascade bandwidths are out of order (not simulated)."""
+
+
+@dataclass(frozen=True)
+class TuneObjective:
+    """Weights of the tuning objective, per scenario of duration T [s].
+
+    ``J = w_ise·Σ ISE_pos/T + w_itae·Σ ITAE_pos/T² + w_yaw·ISE_ψ/T
+    + w_effort·(E_U2 + E_U3 + E_U4)/T + collapse_penalty·(1 + unflown fraction)``,
+    with ISE in m²·s, ITAE in m·s², effort E = ∫U² dt; summed over scenarios.
+    """
+
+    w_ise: float = 1.0
+    w_itae: float = 1.0
+    w_yaw: float = 1.0
+    w_effort: float = 0.01
+    collapse_penalty: float = 100.0
+
+    def __post_init__(self) -> None:
+        for k, v in asdict(self).items():
+            if not (isinstance(v, int | float) and math.isfinite(v) and v >= 0):
+                raise InvalidParameterError(f"objective weight {k} must be >= 0, got {v!r}")
+
+    def of_run(self, res: SimResult, duration: float) -> float:
+        """Objective contribution of one run."""
+        m = res.metrics
+        t = duration
+        j = (self.w_ise * (m["ise_x"] + m["ise_y"] + m["ise_z"]) / t
+             + self.w_itae * (m["itae_x"] + m["itae_y"] + m["itae_z"]) / (t * t)
+             + self.w_yaw * m["ise_psi"] / t
+             + self.w_effort * (m["effort_u2"] + m["effort_u3"] + m["effort_u4"]) / t)
+        if res.status is not ExitStatus.OK or not math.isfinite(j):
+            flown = (res.collapse_time or 0.0) / t
+            j = (0.0 if not math.isfinite(j) else j) + self.collapse_penalty * (2.0 - flown)
+        return j
+
+
+def parse_scenarios(text: str) -> tuple[tuple[str, float], ...]:
+    """Parse ``"name[:scale],..."`` (a disturbance scale per scenario, default 1)."""
+    out = []
+    for item in text.split(","):
+        name, _, scale = item.strip().partition(":")
+        get_scenario(name)
+        try:
+            s = float(scale) if scale else 1.0
+        except ValueError:
+            raise InvalidParameterError(f"scenario {item!r}: scale {scale!r} is not a number") \
+                from None
+        if not math.isfinite(s) or s < 0:
+            raise InvalidParameterError(f"scenario {item!r}: scale must be finite and >= 0")
+        out.append((name, s))
+    return tuple(out)
+
+
+@dataclass(frozen=True)
+class TuneSpec:
+    """What to tune and how.
+
+    Attributes
+    ----------
+    controller : str
+        Registry name.
+    scenarios : tuple of (name, disturbance scale)
+        Scenario set of the objective.
+    trials : int
+        Total trial budget of the study (the default gains are trial 0).
+    sampler : str
+        ``"tpe"`` (multivariate TPE; the default, best at small budgets) or ``"cmaes"``.
+    seed : int
+        Sampler seed.
+    setting : str
+        ``"ideal"`` (paper model, ideal actuators) or ``"physical"`` (full model).
+    separation : float
+        Required ratio of attitude to position bandwidth.
+    duration : float or None
+        Override of every scenario's duration [s] (for quick studies).
+    objective : TuneObjective
+        Weights.
+    """
+
+    controller: str
+    scenarios: tuple[tuple[str, float], ...] = DEFAULT_SCENARIOS
+    trials: int = 40
+    sampler: str = "tpe"
+    seed: int = 0
+    setting: str = "ideal"
+    separation: float = 3.0
+    duration: float | None = None
+    objective: TuneObjective = field(default_factory=TuneObjective)
+
+    def __post_init__(self) -> None:
+        spec = controller_spec(self.controller)
+        if not spec.default_gains().search_space():
+            raise InvalidParameterError(f"controller {self.controller!r} has no tunable gains")
+        if isinstance(self.trials, bool) or not isinstance(self.trials, int) or self.trials < 1:
+            raise InvalidParameterError(f"trials must be an integer >= 1, got {self.trials!r}")
+        if self.sampler not in SAMPLERS:
+            raise InvalidParameterError(
+                f"sampler must be one of {', '.join(SAMPLERS)}, got {self.sampler!r}")
+        if self.setting not in SETTINGS:
+            raise InvalidParameterError(
+                f"setting must be one of {', '.join(SETTINGS)}, got {self.setting!r}")
+        if not self.scenarios:
+            raise InvalidParameterError("the scenario set is empty")
+        if not (math.isfinite(self.separation) and self.separation >= 1.0):
+            raise InvalidParameterError(f"separation must be >= 1, got {self.separation!r}")
+        if self.duration is not None and not (math.isfinite(self.duration)
+                                              and self.duration > 0):
+            raise InvalidParameterError(f"duration must be > 0, got {self.duration!r}")
+
+    def fingerprint(self) -> dict[str, Any]:
+        """Everything that defines the objective (a resumed study must match it)."""
+        return {"controller": self.controller,
+                "scenarios": [f"{n}:{s!r}" for n, s in self.scenarios],
+                "setting": self.setting, "separation": self.separation,
+                "duration": self.duration, "objective": asdict(self.objective)}
+
+
+def evaluate(spec: TuneSpec, gains: Gains) -> float:
+    """Objective of ``gains`` over the spec's scenario set (lower is better)."""
+    bw = gains.bandwidths()
+    if bw is not None and bw[0] < spec.separation * bw[1]:
+        return CONSTRAINT_PENALTY * (2.0 - bw[0] / (spec.separation * bw[1]))
+    kw: dict[str, Any] = dict(SETTINGS[spec.setting])
+    if spec.duration is not None:
+        kw["duration"] = spec.duration
+    total = 0.0
+    for name, scale in spec.scenarios:
+        res = simulate(spec.controller, name, gains=gains, disturbance_scale=scale,
+                       log_every=0, **kw)
+        total += spec.objective.of_run(res, float(res.config["duration"]))
+    return total
+
+
+@dataclass(frozen=True)
+class TuneResult:
+    """Outcome of a tuning study."""
+
+    controller: str
+    default_gains: Gains
+    best_gains: Gains
+    default_objective: float
+    best_objective: float
+    trials: int
+    study_name: str
+    seconds: float
+
+    def tuning_record(self, spec: TuneSpec) -> dict[str, Any]:
+        """Provenance written next to the gains in a gains file."""
+        from .. import __version__
+
+        return {"objective": self.best_objective, "default_objective": self.default_objective,
+                "trials": self.trials, "sampler": spec.sampler, "seed": spec.seed,
+                "setting": spec.setting, "separation": spec.separation,
+                "scenarios": [f"{n}:{s!r}" for n, s in spec.scenarios],
+                "study": self.study_name, "version": __version__}
+
+
+def _sampler(spec: TuneSpec, defaults: Gains) -> Any:
+    import optuna
+
+    if spec.sampler == "tpe":
+        return optuna.samplers.TPESampler(seed=spec.seed, multivariate=True,
+                                          n_startup_trials=min(10, max(spec.trials // 4, 1)))
+    # CMA-ES starts at the centre of the (log) box with sigma = range/6; the defaults are
+    # trial 0 either way
+    return optuna.samplers.CmaEsSampler(seed=spec.seed, n_startup_trials=1)
+
+
+def tune(spec: TuneSpec, storage: str | None = None, *, study_name: str | None = None,
+         jobs: int = 1,
+         progress: Callable[[int, int, float], None] | None = None) -> TuneResult:
+    """Run (or resume) a study until it holds ``spec.trials`` finished trials.
+
+    Parameters
+    ----------
+    spec : TuneSpec
+        What to tune.
+    storage : str or None
+        Optuna storage URL (``sqlite:///path.db``, ``postgresql://...``); None keeps the
+        study in memory (no resume).
+    study_name : str or None
+        Defaults to the controller name.
+    jobs : int
+        Parallel trials in this process (threads; the compiled loop releases the GIL).
+    progress : callable or None
+        ``progress(finished, total, best_objective)`` after every trial.
+    """
+    import optuna
+
+    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
+        raise InvalidParameterError(f"jobs must be an integer >= 1, got {jobs!r}")
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    t0 = time.perf_counter()
+    cspec = controller_spec(spec.controller)
+    defaults = cspec.default_gains()
+    space = defaults.search_space()
+    name = study_name or spec.controller
+    store: Any = None
+    if storage is not None:
+        try:
+            with warnings.catch_warnings():  # heartbeats are "experimental" in Optuna 5
+                warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+                # a killed process's trial is marked failed once its heartbeat is stale
+                store = optuna.storages.RDBStorage(storage, heartbeat_interval=30,
+                                                   grace_period=90)
+        except Exception as exc:  # bad URL, missing driver, unreachable server
+            raise InvalidParameterError(f"storage {storage!r} cannot be opened: {exc}") from None
+    study = optuna.create_study(study_name=name, storage=store, direction="minimize",
+                                sampler=_sampler(spec, defaults), load_if_exists=True)
+    fp = spec.fingerprint()
+    stored = study.user_attrs.get("fingerprint")
+    if stored is None:
+        study.set_user_attr("fingerprint", fp)
+        study.enqueue_trial({k: getattr(defaults, k) for k in space})
+    elif stored != fp:
+        raise InvalidParameterError(
+            f"study {name!r} in {storage!r} was made with other settings "
+            f"({stored}); use another storage or study name")
+
+    def finished() -> list[Any]:
+        states = (optuna.trial.TrialState.COMPLETE,)
+        return study.get_trials(deepcopy=False, states=states)
+
+    def objective(trial: Any) -> float:
+        values = {k: trial.suggest_float(k, lo, hi, log=True) for k, (lo, hi) in space.items()}
+        return evaluate(spec, defaults.with_values(**values))
+
+    def callback(study_: Any, trial: Any) -> None:
+        if progress is not None:
+            done = finished()
+            best = min((t.value for t in done), default=math.inf)
+            progress(len(done), spec.trials, best)
+
+    remaining = spec.trials - len(finished())
+    if remaining > 0:
+        study.optimize(objective, n_trials=remaining, n_jobs=jobs, callbacks=[callback])
+    done = finished()
+    best = min(done, key=lambda t: t.value)
+    best_gains = defaults.with_values(**best.params)
+    return TuneResult(controller=spec.controller, default_gains=defaults, best_gains=best_gains,
+                      default_objective=evaluate(spec, defaults),
+                      best_objective=float(best.value), trials=len(done), study_name=name,
+                      seconds=time.perf_counter() - t0)
