@@ -54,8 +54,9 @@ def _build_parser() -> _Parser:
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     r = sub.add_parser("run", help="simulate one controller on one scenario")
-    r.add_argument("-c", "--controller", required=True)
-    r.add_argument("-s", "--scenario", required=True)
+    r.add_argument("-c", "--controller", help="controller name (or in --config)")
+    r.add_argument("-s", "--scenario", help="scenario name (or in --config)")
+    r.add_argument("--config", metavar="FILE", help="experiment file (TOML); flags override it")
     r.add_argument("--duration", type=_finite_float, help="simulated time [s]")
     r.add_argument("--dt", type=_finite_float, help="RK4 step [s]")
     r.add_argument("--disturbance-scale", type=_finite_float, default=None)
@@ -70,6 +71,8 @@ def _build_parser() -> _Parser:
     pp.add_argument("--quick", action="store_true", help="the paper's controllers only, "
                     "coarser breaking points, PNG figures only")
     pp.add_argument("--gains", metavar="FILE", help="use these gains instead of the defaults")
+    pp.add_argument("--force", action="store_true", help="replace an existing report folder")
+    pp.add_argument("--note", help="a note shown at the top of the report")
     pp.add_argument("--tuned", metavar="DIR", help="add a fair-comparison section: default vs "
                     "the tuned gains in DIR/gains.toml (from quadbench tune --out DIR)")
 
@@ -88,21 +91,25 @@ def _build_parser() -> _Parser:
                     help="start a local Dask cluster with N workers")
 
     sw.add_argument("--gains", metavar="FILE", help="gains file (TOML, e.g. from tune)")
+    sw.add_argument("--force", action="store_true",
+                    help="delete an existing dataset in --out and start again")
 
     tu = sub.add_parser("tune", help="tune a controller's gains (Optuna), resumable")
-    tu.add_argument("-c", "--controller", required=True,
-                    help="name, comma-separated names, or 'all'")
+    tu.add_argument("-c", "--controller", help="name, comma-separated names, or 'all'")
+    tu.add_argument("--config", metavar="FILE", help="tuning file (TOML); flags override it")
+    tu.add_argument("--force", action="store_true",
+                    help="discard the studies and gains in --out and start again")
     tu.add_argument("--scenarios", help="objective scenario set, NAME[:SCALE],... (default: "
                     "paper-nominal, paper-ramp:0.05, lemniscate-dryden, helix-noise)")
-    tu.add_argument("--trials", type=_nonneg_int, default=40, help="trial budget per study")
-    tu.add_argument("--sampler", choices=("tpe", "cmaes"), default="tpe")
-    tu.add_argument("--seed", type=_nonneg_int, default=0)
-    tu.add_argument("--setting", choices=("ideal", "physical"), default="ideal")
+    tu.add_argument("--trials", type=_nonneg_int, help="trial budget per study (default 40)")
+    tu.add_argument("--sampler", choices=("tpe", "cmaes"))
+    tu.add_argument("--seed", type=_nonneg_int)
+    tu.add_argument("--setting", choices=("ideal", "physical"))
     tu.add_argument("--duration", type=_finite_float, help="override scenario durations [s]")
     tu.add_argument("--out", default="tuned", help="folder for gains.toml and the default "
                     "SQLite study (default: tuned)")
     tu.add_argument("--storage", help="Optuna storage URL (default: sqlite:///OUT/study.db)")
-    tu.add_argument("--jobs", type=_nonneg_int, default=1, help="parallel trials (threads)")
+    tu.add_argument("--jobs", type=_nonneg_int, help="parallel trials (threads, default 1)")
 
     sub.add_parser("list", help="list controllers, scenarios, trajectories, presets")
 
@@ -115,7 +122,22 @@ def _build_parser() -> _Parser:
 def _cmd_run(ns: argparse.Namespace) -> int:
     from .simulate import simulate
 
-    overrides: dict[str, Any] = {"log_every": 0}
+    overrides: dict[str, Any] = {}
+    controller, scenario = ns.controller, ns.scenario
+    if ns.config is not None:
+        from .config import RunConfig, load_config
+
+        cfg = load_config(ns.config, RunConfig)
+        controller = controller or cfg.controller
+        scenario = scenario or cfg.scenario
+        if controller != cfg.controller and cfg.gains is not None:
+            raise QuadbenchError(f"{ns.config!r} sets gains for {cfg.controller!r}, but -c "
+                                 f"chose {controller!r}")
+        overrides.update(cfg.overrides())
+    if controller is None or scenario is None:
+        raise QuadbenchError("give -c NAME and -s SCENARIO (or a --config file that sets "
+                             "controller and scenario)")
+    overrides["log_every"] = 0
     for key in ("duration", "dt", "actuators", "plant", "seed"):
         if getattr(ns, key) is not None:
             overrides[key] = getattr(ns, key)
@@ -125,12 +147,12 @@ def _cmd_run(ns: argparse.Namespace) -> int:
         from .control.registry import controller_spec
         from .gainsfile import load_gains
 
-        controller_spec(ns.controller)  # an unknown name is reported as such first
-        g = load_gains(ns.gains).gains.get(ns.controller)
+        controller_spec(controller)  # an unknown name is reported as such first
+        g = load_gains(ns.gains).gains.get(controller)
         if g is None:
-            raise QuadbenchError(f"gains file {ns.gains!r} has no [gains.{ns.controller}]")
+            raise QuadbenchError(f"gains file {ns.gains!r} has no [gains.{controller}]")
         overrides["gains"] = g
-    res = simulate(ns.controller, ns.scenario, **overrides)
+    res = simulate(controller, scenario, **overrides)
     if ns.json:
         metrics = {k: (v if math.isfinite(v) else None) for k, v in res.metrics.items()}
         print(json.dumps({
@@ -157,12 +179,12 @@ def _cmd_paper(ns: argparse.Namespace) -> int:
 
     from rich.progress import Progress
 
+    from .atomic import check_replaceable, publish_dir, staging_dir
     from .experiments.paper import run_paper
     from .gainsfile import load_gains
 
     out = Path(ns.out)
-    if out.exists() and not out.is_dir():
-        raise QuadbenchError(f"--out {ns.out!r} exists and is not a folder")
+    check_replaceable(out, ns.force, ("report.html", "metrics.json"))
     if ns.gains is not None and ns.tuned is not None:
         raise QuadbenchError("give --gains or --tuned, not both (--tuned compares the defaults "
                              "with the tuned gains)")
@@ -179,9 +201,12 @@ def _cmd_paper(ns: argparse.Namespace) -> int:
         from .report.figures import all_figures
         from .report.html import write_report
 
-        path = write_report(res, out, all_figures(res),
-                            formats=("png",) if ns.quick else ("png", "svg"))
-    print(f"wrote {path} ({res.seconds:.1f} s of simulation)")
+        # built aside and renamed into place: a killed run leaves no report that looks done
+        staged = staging_dir(out)
+        write_report(res, staged, all_figures(res),
+                     formats=("png",) if ns.quick else ("png", "svg"), note=ns.note)
+        publish_dir(staged, out)
+    print(f"wrote {out / 'report.html'} ({res.seconds:.1f} s of simulation)")
     for c in res.claims:
         print(f"  [{c.verdict}] {c.claim}")
     return 0
@@ -232,6 +257,13 @@ def _cmd_sweep(ns: argparse.Namespace) -> int:
         spec = replace(spec, gains=tuple(
             (c, tuple(gf.gains[c].as_dict().items())) for c in spec.controllers
             if c in gf.gains))
+    if ns.force:
+        import shutil
+
+        from .atomic import check_replaceable
+
+        check_replaceable(ns.out, True, ("sweep.json",))
+        shutil.rmtree(ns.out, ignore_errors=True)
     t0 = time.perf_counter()
     columns = (TextColumn("sweep"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
                TextColumn("{task.fields[rate]} runs/s"), TimeRemainingColumn())
@@ -257,26 +289,54 @@ def _cmd_tune(ns: argparse.Namespace) -> int:
 
     from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 
-    from .control.registry import controller_spec, controllers
-    from .experiments.tune import DEFAULT_SCENARIOS, TuneSpec, parse_scenarios, tune
+    from .config import TuneFile, load_config, parse_config
+    from .experiments.tune import (
+        DEFAULT_SCENARIOS,
+        TuneObjective,
+        TuneSpec,
+        parse_scenarios,
+        tune,
+    )
     from .gainsfile import GainsFile, load_gains, save_gains
 
-    names = [c for c in controllers() if controller_spec(c).default_gains().search_space()] \
-        if ns.controller == "all" else ns.controller.split(",")
-    scns = parse_scenarios(ns.scenarios) if ns.scenarios else DEFAULT_SCENARIOS
-    if ns.trials < 1:
-        raise QuadbenchError(f"--trials must be >= 1, got {ns.trials}")
-    if ns.jobs < 1:
-        raise QuadbenchError(f"--jobs must be >= 1, got {ns.jobs}")
-    specs = [TuneSpec(c, scenarios=scns, trials=ns.trials, sampler=ns.sampler, seed=ns.seed,
-                      setting=ns.setting, duration=ns.duration) for c in names]
+    if ns.controller is not None:  # -c wins over the file's controllers
+        chosen = ns.controller if ns.controller == "all" else ns.controller.split(",")
+        sel = parse_config({"controllers": chosen}, TuneFile, "-c")
+        cfg = load_config(ns.config, TuneFile) if ns.config is not None else sel
+        names = sel.names()
+    elif ns.config is not None:
+        cfg = load_config(ns.config, TuneFile)
+        names = cfg.names()
+    else:
+        raise QuadbenchError("give -c NAME (or a --config tuning file)")
+    scns = parse_scenarios(ns.scenarios) if ns.scenarios else (
+        parse_scenarios(",".join(cfg.scenarios)) if cfg.scenarios else DEFAULT_SCENARIOS)
+    trials = ns.trials if ns.trials is not None else cfg.trials
+    jobs = ns.jobs if ns.jobs is not None else cfg.jobs
+    if trials < 1:
+        raise QuadbenchError(f"--trials must be >= 1, got {trials}")
+    if jobs < 1:
+        raise QuadbenchError(f"--jobs must be >= 1, got {jobs}")
+    objective = TuneObjective(**cfg.objective.model_dump())
+    specs = [TuneSpec(c, scenarios=scns, trials=trials, sampler=ns.sampler or cfg.sampler,
+                      seed=ns.seed if ns.seed is not None else cfg.seed,
+                      setting=ns.setting or cfg.setting, separation=cfg.separation,
+                      duration=ns.duration if ns.duration is not None else cfg.duration,
+                      objective=objective) for c in names]
+    if ns.force:
+        import shutil
+
+        from .atomic import check_replaceable
+
+        check_replaceable(ns.out, True, ("gains.toml", "study.db"))
+        shutil.rmtree(ns.out, ignore_errors=True)
     out = Path(ns.out)
     if out.exists() and not out.is_dir():
         raise QuadbenchError(f"--out {ns.out!r} exists and is not a folder")
     gains_path = out / "gains.toml"
     existing = load_gains(gains_path) if gains_path.exists() else GainsFile()
     out.mkdir(parents=True, exist_ok=True)
-    storage = ns.storage or f"sqlite:///{(out / 'study.db').resolve()}"
+    storage = ns.storage or cfg.storage or f"sqlite:///{(out / 'study.db').resolve()}"
     columns = (TextColumn("{task.description}"), BarColumn(),
                TextColumn("trial {task.completed}/{task.total}"),
                TextColumn("best {task.fields[best]}"), TimeRemainingColumn())
@@ -288,7 +348,7 @@ def _cmd_tune(ns: argparse.Namespace) -> int:
                 bar.update(task, completed=done, best=f"{best:.4g}")
 
             t0 = time.perf_counter()
-            r = tune(spec, storage, jobs=ns.jobs, progress=tick)
+            r = tune(spec, storage, jobs=jobs, progress=tick)
         existing = existing.merged(GainsFile({spec.controller: r.best_gains},
                                              {spec.controller: r.tuning_record(spec)}))
         save_gains(gains_path, existing)  # after every controller: finished work is kept

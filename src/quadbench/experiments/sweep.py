@@ -18,7 +18,6 @@ import hashlib
 import itertools
 import json
 import math
-import tomllib
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
@@ -26,15 +25,15 @@ from typing import Any
 
 import numpy as np
 
-from ..atomic import atomic_write_bytes
+from ..atomic import atomic_write_bytes, atomic_write_text
+from ..config import SweepFile, load_config, parse_config
 from ..control.registry import controller_spec
 from ..engine import run_batch
 from ..errors import InvalidParameterError
 from ..metrics import NMET, finalize
 from ..params import QuadParams
 from ..results import ExitStatus
-from ..scenarios import scenario as get_scenario
-from ..simulate import ACTUATORS, PLANTS, prepare
+from ..simulate import prepare
 
 __all__ = ["SweepSpec", "load_sweep", "run_sweep", "sweep_runs"]
 
@@ -110,103 +109,22 @@ class SweepSpec:
         return n
 
 
-def _fail(msg: str) -> InvalidParameterError:
-    return InvalidParameterError(msg)
+def _to_spec(f: SweepFile) -> SweepSpec:
+    grid = tuple((k, v) for k in _GRID_KEYS if (v := f.grid.values(k)) is not None)
+    return SweepSpec(name=f.name, controllers=tuple(f.controllers), scenarios=tuple(f.scenarios),
+                     seeds=f.seeds, duration=f.duration, dt=f.dt, plant=f.plant,
+                     actuators=f.actuators, chunk_size=f.chunk_size, grid=grid, mode=f.mode,
+                     samples=f.samples, sample_seed=f.sample_seed)
 
 
-def _numbers(key: str, value: Any) -> tuple[float, ...]:
-    vals = value if isinstance(value, list) else [value]
-    out = []
-    for v in vals:
-        if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
-            raise _fail(f"sweep key grid.{key}: {v!r} is not a finite number")
-        out.append(float(v))
-    if not out:
-        raise _fail(f"sweep key grid.{key}: needs at least one value")
-    return tuple(out)
-
-
-def parse_sweep(doc: dict[str, Any]) -> SweepSpec:
+def parse_sweep(doc: dict[str, Any], source: str = "sweep") -> SweepSpec:
     """Validate a parsed TOML document; unknown keys and bad values raise, naming the key."""
-    for key in doc:
-        if key not in _TOP_KEYS:
-            raise _fail(f"unknown sweep key {key!r}; valid keys: {', '.join(_TOP_KEYS)}")
-    grid_doc = doc.get("grid", {})
-    if not isinstance(grid_doc, dict):
-        raise _fail("sweep key 'grid' must be a table")
-    for key in grid_doc:
-        if key not in _GRID_KEYS:
-            raise _fail(f"unknown sweep key grid.{key}; valid: {', '.join(_GRID_KEYS)}")
-    grid = tuple((k, _numbers(k, grid_doc[k])) for k in _GRID_KEYS if k in grid_doc)
-    mode = doc.get("mode", "grid")
-    if mode not in ("grid", "random"):
-        raise _fail(f"sweep key 'mode' must be 'grid' or 'random', got {mode!r}")
-    samples = doc.get("samples", 0)
-    sample_seed = doc.get("sample_seed", 0)
-    for key, v in (("samples", samples), ("sample_seed", sample_seed)):
-        if isinstance(v, bool) or not isinstance(v, int) or v < 0:
-            raise _fail(f"sweep key {key!r} must be an integer >= 0, got {v!r}")
-    if mode == "random":
-        if samples < 1:
-            raise _fail("sweep key 'samples' must be >= 1 with mode = 'random'")
-        for k, vals in grid:
-            if len(vals) != 2 or vals[0] > vals[1]:
-                raise _fail(f"sweep key grid.{k}: random mode needs [low, high], got {list(vals)}")
-    for k, vals in grid:
-        if k in ("disturbance_scale", "wind_scale", "noise_scale") and min(vals) < 0:
-            raise _fail(f"sweep key grid.{k}: scales must be >= 0, got {list(vals)}")
-        if k.endswith("_error") and min(vals) <= -1:
-            raise _fail(f"sweep key grid.{k}: relative errors must be > -1, got {list(vals)}")
-        if k == "initial_offset" and min(vals) < 0:
-            raise _fail(f"sweep key grid.{k}: offsets must be >= 0 m, got {list(vals)}")
-
-    def names(key: str, check: Callable[[str], Any]) -> tuple[str, ...]:
-        v = doc.get(key)
-        if not isinstance(v, list) or not v or not all(isinstance(x, str) for x in v):
-            raise _fail(f"sweep key {key!r} must be a non-empty list of names")
-        for x in v:
-            check(x)
-        return tuple(v)
-
-    ctrls = names("controllers", controller_spec)
-    scns = names("scenarios", get_scenario)
-    seeds = doc.get("seeds", 1)
-    if isinstance(seeds, bool) or not isinstance(seeds, int) or seeds < 1:
-        raise _fail(f"sweep key 'seeds' must be an integer >= 1, got {seeds!r}")
-    chunk = doc.get("chunk_size", 500)
-    if isinstance(chunk, bool) or not isinstance(chunk, int) or chunk < 1:
-        raise _fail(f"sweep key 'chunk_size' must be an integer >= 1, got {chunk!r}")
-    for key in ("duration", "dt"):
-        v = doc.get(key)
-        if v is not None and (isinstance(v, bool) or not isinstance(v, int | float)
-                              or not math.isfinite(v) or v <= 0):
-            raise _fail(f"sweep key {key!r} must be a finite number > 0, got {v!r}")
-    plant = doc.get("plant", "paper")
-    if plant not in PLANTS:
-        raise _fail(f"sweep key 'plant' must be one of {', '.join(PLANTS)}, got {plant!r}")
-    act = doc.get("actuators", "ideal")
-    if act not in ACTUATORS:
-        raise _fail(f"sweep key 'actuators' must be one of {', '.join(ACTUATORS)}, got {act!r}")
-    name = doc.get("name", "sweep")
-    if not isinstance(name, str):
-        raise _fail(f"sweep key 'name' must be a string, got {name!r}")
-    return SweepSpec(name=name, controllers=ctrls, scenarios=scns, seeds=seeds,
-                     duration=None if doc.get("duration") is None else float(doc["duration"]),
-                     dt=None if doc.get("dt") is None else float(doc["dt"]), plant=plant,
-                     actuators=act, chunk_size=chunk, grid=grid, mode=mode, samples=samples,
-                     sample_seed=sample_seed)
+    return _to_spec(parse_config(doc, SweepFile, source))
 
 
 def load_sweep(path: str | Path) -> SweepSpec:
     """Read and validate a sweep TOML file (never executed, only parsed)."""
-    p = Path(path)
-    try:
-        doc = tomllib.loads(p.read_text())
-    except FileNotFoundError:
-        raise _fail(f"sweep file {str(p)!r} does not exist") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise _fail(f"sweep file {str(p)!r} is not valid TOML: {exc}") from None
-    return parse_sweep(doc)
+    return _to_spec(load_config(path, SweepFile))
 
 
 def sweep_runs(spec: SweepSpec) -> Iterator[dict[str, Any]]:
@@ -343,7 +261,8 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, scheduler: str | None = None,
             f"{str(out)!r} holds a different sweep (config {stored.get('config_hash')}); "
             "use another --out folder")
     if stored is None:
-        meta.write_text(json.dumps({"config_hash": spec.config_hash(), "spec": asdict(spec)}))
+        atomic_write_text(meta, json.dumps({"config_hash": spec.config_hash(),
+                                             "spec": asdict(spec)}))
     chunks = _chunks(spec)
     todo = [i for i in range(len(chunks)) if not (out / f"chunk-{i:06d}.parquet").exists()]
     done = sum(len(chunks[i]) for i in range(len(chunks)) if i not in set(todo))

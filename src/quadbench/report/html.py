@@ -123,7 +123,7 @@ def _rows(res: PaperResults) -> list[dict[str, Any]]:
 
 
 def write_report(res: PaperResults, out: Path, figures: list[tuple[str, str, Any]],
-                 formats: tuple[str, ...] = ("png", "svg")) -> Path:
+                 formats: tuple[str, ...] = ("png", "svg"), note: str | None = None) -> Path:
     """Write ``report.html``, ``metrics.csv``, ``metrics.json`` and ``figures/`` into ``out``."""
     import matplotlib.pyplot as plt
 
@@ -219,6 +219,7 @@ figcaption{{font-size:12px}}
 </style></head><body>
 <h1>Reproduction of Saibi et al., "Enhanced backstepping control for disturbances rejection
 in quadrotors"</h1>
+{f'<p id="note"><b>Note:</b> {e(note)}</p>' if note else ""}
 <p>Both paper scenarios (helix of radius 8 m, one turn, 20π s; with and without the ramp
 force), every controller, in the paper's setting (paper model, ideal actuators, tilt limit
 80°) and a physical one (full rigid body with motor lag, rotor-speed limits, drag, tilt

@@ -84,6 +84,7 @@ def write_sweep_summary(rows: list[dict[str, Any]], path: Path) -> Path:
 table{{border-collapse:collapse}}td,th{{border:1px solid #bbb;padding:2px 6px}}
 img{{max-width:48%;margin:4px}}</style></head><body>
 <h1>Sweep {e(str(rows[0].get('sweep', '')) if rows else '')}: {len(rows)} runs</h1>
+<p>Scenarios: {e(", ".join(sorted({str(r["scenario"]) for r in rows})))}.</p>
 <table id="success"><tr><th>controller</th><th>runs</th><th>ok</th><th>success</th>
 <th>Wilson 95 %</th><th>mean rmse_pos [m]</th><th>t 95 %</th></tr>{table}</table>
 <h2>Breaking disturbance scale under the swept uncertainty</h2>
