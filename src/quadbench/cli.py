@@ -1,4 +1,4 @@
-"""Command-line interface (SPEC §10): ``quadbench run | paper | sweep | tune | list | bench``.
+"""Command-line interface (SPEC §10): ``quadbench run|paper|sweep|tune|animate|list|bench``.
 
 A user's mistake (unknown name, bad value) prints one line on stderr and exits with
 status 2; it never shows a traceback.
@@ -64,6 +64,8 @@ def _build_parser() -> _Parser:
     r.add_argument("--plant", choices=("paper", "full"))
     r.add_argument("--seed", type=_nonneg_int)
     r.add_argument("--gains", metavar="FILE", help="gains file (TOML, e.g. from tune)")
+    r.add_argument("--save", metavar="FILE", help="write the logged run to FILE.csv, "
+                   ".parquet, .mat (MATLAB) or .npz")
     r.add_argument("--json", action="store_true", help="print one JSON object")
 
     pp = sub.add_parser("paper", help="reproduce the paper and write the report")
@@ -111,6 +113,16 @@ def _build_parser() -> _Parser:
     tu.add_argument("--storage", help="Optuna storage URL (default: sqlite:///OUT/study.db)")
     tu.add_argument("--jobs", type=_nonneg_int, help="parallel trials (threads, default 1)")
 
+    an = sub.add_parser("animate", help="3D animation of a run (GIF, or MP4 with ffmpeg)")
+    an.add_argument("run", metavar="RUN_OR_SCENARIO",
+                    help="a run saved with run --save FILE.npz, or a scenario name (with -c)")
+    an.add_argument("-c", "--controller", help="controller to simulate (scenario input)")
+    an.add_argument("--out", required=True, help="FILE.gif or FILE.mp4")
+    an.add_argument("--duration", type=_finite_float, help="simulated time [s]")
+    an.add_argument("--disturbance-scale", type=_finite_float)
+    an.add_argument("--fps", type=_nonneg_int, default=20)
+    an.add_argument("--frames", type=_nonneg_int, default=150, help="most frames")
+
     sub.add_parser("list", help="list controllers, scenarios, trajectories, presets")
 
     b = sub.add_parser("bench", help="measure engine speed (ns per run-step)")
@@ -120,6 +132,8 @@ def _build_parser() -> _Parser:
 
 
 def _cmd_run(ns: argparse.Namespace) -> int:
+    from pathlib import Path
+
     from .simulate import simulate
 
     overrides: dict[str, Any] = {}
@@ -138,6 +152,13 @@ def _cmd_run(ns: argparse.Namespace) -> int:
         raise QuadbenchError("give -c NAME and -s SCENARIO (or a --config file that sets "
                              "controller and scenario)")
     overrides["log_every"] = 0
+    if ns.save is not None:
+        from .export import FORMATS
+
+        if Path(ns.save).suffix not in FORMATS:
+            raise QuadbenchError(f"--save {ns.save!r}: the suffix must be one of "
+                                 f"{', '.join(FORMATS)}")
+        overrides["log_every"] = 1
     for key in ("duration", "dt", "actuators", "plant", "seed"):
         if getattr(ns, key) is not None:
             overrides[key] = getattr(ns, key)
@@ -153,6 +174,8 @@ def _cmd_run(ns: argparse.Namespace) -> int:
             raise QuadbenchError(f"gains file {ns.gains!r} has no [gains.{controller}]")
         overrides["gains"] = g
     res = simulate(controller, scenario, **overrides)
+    if ns.save is not None:
+        res.save(ns.save)
     if ns.json:
         metrics = {k: (v if math.isfinite(v) else None) for k, v in res.metrics.items()}
         print(json.dumps({
@@ -361,6 +384,45 @@ def _cmd_tune(ns: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_animate(ns: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from .params import P_G, P_M
+    from .report.animate import animate
+
+    src = Path(ns.run)
+    if src.suffix == ".npz":
+        if not src.is_file():
+            raise QuadbenchError(f"run file {ns.run!r} does not exist")
+        from .export import load_npz
+
+        run = load_npz(src)
+        cfg = run["info"]["config"]
+        mass, g = float(cfg["params"]["m"]), float(cfg["params"]["g"])
+        t, x, u, ref = run["t"], run["x"], run["u"], run["ref"]
+        title = f"{run['info']['controller']} on {run['info']['scenario']}"
+    else:
+        from .simulate import prepare, run_setup
+
+        if ns.controller is None:
+            raise QuadbenchError(f"{ns.run!r} is not a .npz run file; to simulate a scenario, "
+                                 "give -c CONTROLLER")
+        kw: dict[str, Any] = {}
+        if ns.duration is not None:
+            kw["duration"] = ns.duration
+        if ns.disturbance_scale is not None:
+            kw["disturbance_scale"] = ns.disturbance_scale
+        setup = prepare(ns.controller, ns.run, **kw)
+        res = run_setup(setup, log_every=10)
+        mass, g = float(setup.p_plant[P_M]), float(setup.p_plant[P_G])
+        t, x, u, ref = res.t, res.x, res.u, res.ref
+        title = f"{res.controller} on {res.scenario}: {res.status}"
+    path = animate(t, x, u, ref, ns.out, mass=mass, g=g, fps=max(ns.fps, 1),
+                   max_frames=ns.frames, title=title)
+    print(f"wrote {path}")
+    return 0
+
+
 def _cmd_list(ns: argparse.Namespace) -> int:
     from rich.console import Console
     from rich.table import Table
@@ -412,7 +474,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``quadbench`` console script; returns the exit status."""
     ns = _build_parser().parse_args(argv)
     handler = {"run": _cmd_run, "list": _cmd_list, "bench": _cmd_bench,
-               "paper": _cmd_paper, "sweep": _cmd_sweep, "tune": _cmd_tune}[ns.command]
+               "paper": _cmd_paper, "sweep": _cmd_sweep, "tune": _cmd_tune,
+               "animate": _cmd_animate}[ns.command]
     try:
         return handler(ns)
     except QuadbenchError as exc:

@@ -54,7 +54,7 @@ from .params import P_KT, P_TAUM
 from .rng import rng_init, rng_normal
 
 __all__ = ["PLANT_FULL", "PLANT_PAPER", "ST_COLLAPSED", "ST_DIVERGED", "ST_OK", "run_batch",
-           "run_one"]
+           "run_one", "step_plant"]
 
 PLANT_PAPER = 0
 PLANT_FULL = 1
@@ -73,6 +73,31 @@ def _rhs(plant, s, u_act, omega_r, w_cmd, f, p, eff, rotor_reaction, out):
                   f[4], f[5], p, out)
     else:
         full_rhs(s, w_cmd, f[0], f[1], f[2], f[3], f[4], f[5], p, eff, rotor_reaction, out)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _rk4(plant, s, stmp, k1, k2, k3, k4, u_act, omega_r, w_cmd, f0, f1, f2, p, eff,
+         rotor_reaction, dt, ns):
+    # one RK4 step of the first ``ns`` slots of ``s``; U, Ωr and rotor commands are held
+    h = 0.5 * dt
+    _rhs(plant, s, u_act, omega_r, w_cmd, f0, p, eff, rotor_reaction, k1)
+    for i in range(ns):
+        stmp[i] = s[i] + h * k1[i]
+    _rhs(plant, stmp, u_act, omega_r, w_cmd, f1, p, eff, rotor_reaction, k2)
+    for i in range(ns):
+        stmp[i] = s[i] + h * k2[i]
+    _rhs(plant, stmp, u_act, omega_r, w_cmd, f1, p, eff, rotor_reaction, k3)
+    for i in range(ns):
+        stmp[i] = s[i] + dt * k3[i]
+    _rhs(plant, stmp, u_act, omega_r, w_cmd, f2, p, eff, rotor_reaction, k4)
+    dt6 = dt / 6.0
+    for i in range(ns):
+        s[i] += dt6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+    if plant == PLANT_FULL:
+        qn = math.sqrt(s[6] * s[6] + s[7] * s[7] + s[8] * s[8] + s[9] * s[9])
+        if qn > 0.0:
+            for i in range(6, 10):
+                s[i] /= qn
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -183,8 +208,6 @@ def _run_impl(plant, physical, p_plant, eff, cid, gains, p_ctrl, x0, ref, dist, 
     band = opts[O_BAND]
     sse_start = opts[O_SSE_START]
     tc = dt * ctrl_every
-    dt6 = dt / 6.0
-    h = 0.5 * dt
     countdown = 0  # steps until the next control instant (avoids an integer modulo)
     omega_r = 0.0
     status = ST_OK
@@ -297,23 +320,8 @@ def _run_impl(plant, physical, p_plant, eff, cid, gains, p_ctrl, x0, ref, dist, 
                 f0[i] = f2[i]
         _load_dist(dist, row + 1, dist_scale, kt, f1)
         _load_dist(dist, row + 2, dist_scale, kt, f2)
-        _rhs(plant, s, u_act, omega_r, w_cmd, f0, p_plant, eff, rotor_reaction, k1)
-        for i in range(ns):
-            stmp[i] = s[i] + h * k1[i]
-        _rhs(plant, stmp, u_act, omega_r, w_cmd, f1, p_plant, eff, rotor_reaction, k2)
-        for i in range(ns):
-            stmp[i] = s[i] + h * k2[i]
-        _rhs(plant, stmp, u_act, omega_r, w_cmd, f1, p_plant, eff, rotor_reaction, k3)
-        for i in range(ns):
-            stmp[i] = s[i] + dt * k3[i]
-        _rhs(plant, stmp, u_act, omega_r, w_cmd, f2, p_plant, eff, rotor_reaction, k4)
-        for i in range(ns):
-            s[i] += dt6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-        if plant == PLANT_FULL:
-            qn = math.sqrt(s[6] * s[6] + s[7] * s[7] + s[8] * s[8] + s[9] * s[9])
-            if qn > 0.0:
-                for i in range(6, 10):
-                    s[i] /= qn
+        _rk4(plant, s, stmp, k1, k2, k3, k4, u_act, omega_r, w_cmd, f0, f1, f2, p_plant, eff,
+             rotor_reaction, dt, ns)
     a[M_T_END] = stop * dt
     a[M_TC] = tc
     for i in range(NMET):
@@ -390,6 +398,60 @@ def run_one(plant, physical, p_plant, eff, cid, gains, p_ctrl, x0, ref, dist, di
     return _run_full(physical, p_plant, eff, cid, gains, p_ctrl, x0, ref, dist, dist_scale,
                      noise_std, seed, dt, n_steps, ctrl_every, opts, acc,
                      log_every, log_t, log_x, log_s, log_u, log_aux)
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def step_plant(plant, physical, p_plant, eff, s, u_cmd, dist, row0, dist_scale, dt, n_sub,
+               rotor_reaction, first, work):
+    """Advance the plant ``n_sub`` RK4 steps with ``u_cmd`` held; return actuator flags.
+
+    The single-step counterpart of :func:`run_one` for Python-side controllers (the
+    Gymnasium environment, user callbacks): same mixer, same right-hand sides, same
+    disturbance rows (``dist`` row ``row0`` is the first step's start).
+
+    Parameters
+    ----------
+    s : ndarray (NS,)
+        Plant state (paper: first 12 slots), advanced in place.
+    u_cmd : ndarray (4,)
+        Commanded U [N, N, N, N·m].
+    first : bool
+        First call of a run: rotor speeds of the full plant start at the commanded ones.
+    work : ndarray (>= 8 NS + 32,)
+        Scratch space.
+    """
+    stmp = work[0:NS]
+    k1 = work[NS:2 * NS]
+    k2 = work[2 * NS:3 * NS]
+    k3 = work[3 * NS:4 * NS]
+    k4 = work[4 * NS:5 * NS]
+    o = 5 * NS
+    u_act = work[o:o + 4]
+    w2 = work[o + 4:o + 8]
+    w_cmd = work[o + 8:o + 12]
+    f0 = work[o + 12:o + 18]
+    f1 = work[o + 18:o + 24]
+    f2 = work[o + 24:o + 30]
+    flags = actuate(u_cmd, p_plant, physical, eff, w2, u_act)
+    omega_r = (math.sqrt(max(w2[0], 0.0)) - math.sqrt(max(w2[1], 0.0))
+               + math.sqrt(max(w2[2], 0.0)) - math.sqrt(max(w2[3], 0.0)))
+    ns = NX
+    if plant == PLANT_FULL:
+        ns = NS
+        for i in range(4):
+            w_cmd[i] = math.copysign(math.sqrt(abs(w2[i])), w2[i])
+        if first or p_plant[P_TAUM] == 0.0:
+            for i in range(4):
+                s[13 + i] = w_cmd[i]
+    kt = p_plant[P_KT]
+    for j in range(n_sub):
+        row = row0 + 2 * j
+        _load_dist(dist, row, dist_scale, kt, f0)
+        _load_dist(dist, row + 1, dist_scale, kt, f1)
+        _load_dist(dist, row + 2, dist_scale, kt, f2)
+        _rk4(plant, s, stmp, k1, k2, k3, k4, u_act, omega_r, w_cmd, f0, f1, f2, p_plant, eff,
+             rotor_reaction, dt, ns)
+    return flags
+
 
 @njit(cache=True, parallel=True, error_model="numpy")
 def run_batch(plants, physicals, p_plant, eff, cids, gains, p_ctrl, x0, ref, dist, dist_scale,

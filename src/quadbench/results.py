@@ -71,6 +71,18 @@ class SimResult:
     collapse_time: float | None
     config: dict[str, Any] = field(default_factory=dict)
 
+    def to_pandas(self) -> Any:
+        """Return the log as a pandas DataFrame (columns named as in :mod:`quadbench.export`)."""
+        from .export import to_pandas
+
+        return to_pandas(self)
+
+    def save(self, path: Any) -> Any:
+        """Write the run to ``.csv``, ``.parquet``, ``.mat`` or ``.npz`` (by suffix)."""
+        from .export import save
+
+        return save(self, path)
+
     @property
     def ok(self) -> bool:
         """True when the run finished without collapse."""

@@ -1,0 +1,183 @@
+"""Drive the compiled plant from Python: user-written controllers and the Gymnasium env.
+
+:class:`PlantStepper` advances a prepared run's plant one control period at a time with the
+same compiled mixer, RK4 and disturbance rows as :func:`quadbench.engine.run_one`;
+:func:`simulate_policy` runs a Python callable as the controller and returns a
+:class:`SimResult` with the usual metrics, so a controller written by a user is scored
+exactly like the built-in ones.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import numpy as np
+
+from .control.allocation import wrap_angle
+from .dynamics.rigid_body import paper_to_state, state_to_paper
+from .engine import PLANT_FULL, PLANT_PAPER, step_plant
+from .errors import InvalidParameterError
+from .layout import NAUX, NS, NU, NX, R_P, R_PSI, X_PHI, X_PSI, X_THETA, X_X, X_Y, X_Z
+from .metrics import (
+    O_COLLAPSE_GRACE,
+    O_COLLAPSE_RADIUS,
+    O_COLLAPSE_TILT,
+    O_ROTOR_REACTION,
+    metrics_from_log,
+)
+from .results import ExitStatus, SimResult
+from .scenarios import Scenario
+from .simulate import RunSetup, prepare
+
+__all__ = ["Policy", "PlantStepper", "simulate_policy"]
+
+Policy = Callable[[float, np.ndarray, np.ndarray], Sequence[float]]
+"""``policy(t [s], x_measured (12,), reference row (NREF,)) -> U (4,) [N, N, N, N·m]``."""
+
+
+class PlantStepper:
+    """Step the plant of a :class:`RunSetup` one control period at a time.
+
+    Parameters
+    ----------
+    setup : RunSetup
+        From :func:`quadbench.simulate.prepare` (the controller in it is not used).
+    """
+
+    def __init__(self, setup: RunSetup) -> None:
+        self.setup = setup
+        self._s = np.zeros(NS)
+        self._x = np.zeros(NX)
+        self._u = np.zeros(NU)
+        self._work = np.zeros(8 * NS + 32)
+        self.k = 0
+        self._first = True
+        self.reset()
+
+    def reset(self, x0: np.ndarray | None = None) -> np.ndarray:
+        """Start again at ``x0`` (paper order, default the setup's); return the state."""
+        x = self.setup.x0 if x0 is None else np.asarray(x0, dtype=float)
+        if x.shape != (NX,) or not np.all(np.isfinite(x)):
+            raise InvalidParameterError(f"x0 must be 12 finite numbers, got {x0!r}")
+        self._s[:] = 0.0
+        if self.setup.plant == PLANT_PAPER:
+            self._s[:NX] = x
+        else:
+            paper_to_state(x, self._s)
+        self.k = 0
+        self._first = True
+        return self.state
+
+    @property
+    def state(self) -> np.ndarray:
+        """True paper-order state (12,), a copy."""
+        if self.setup.plant == PLANT_FULL:
+            state_to_paper(self._s, self._x)
+            return self._x.copy()
+        return self._s[:NX].copy()
+
+    @property
+    def t(self) -> float:
+        """Time [s]."""
+        return self.k * self.setup.dt
+
+    @property
+    def reference(self) -> np.ndarray:
+        """Reference row (NREF,) at the current time."""
+        return self.setup.ref[self.k]
+
+    @property
+    def done(self) -> bool:
+        """True once the scenario's duration is reached."""
+        return self.k >= self.setup.n_steps
+
+    def step(self, u: Sequence[float] | np.ndarray) -> int:
+        """Hold ``u`` for one control period (or up to the end); return actuator flags."""
+        self._u[:] = np.asarray(u, dtype=float).reshape(NU)
+        n = min(self.setup.ctrl_every, self.setup.n_steps - self.k)
+        if n <= 0:
+            raise InvalidParameterError("the run is over; call reset()")
+        st = self.setup
+        reaction = bool(st.opts[O_ROTOR_REACTION] != 0.0)
+        flags = step_plant(st.plant, st.physical, st.p_plant, st.eff, self._s, self._u, st.dist,
+                           2 * self.k, st.dist_scale, st.dt, n, reaction, self._first,
+                           self._work)
+        self._first = False
+        self.k += n
+        return int(flags)
+
+    def finite(self) -> bool:
+        """Return whether the plant state is still finite."""
+        return bool(np.all(np.isfinite(self._s)))
+
+
+def simulate_policy(policy: Policy, scenario: str | Scenario, *, name: str = "custom",
+                    **overrides: Any) -> SimResult:
+    """Simulate a Python controller ``policy`` on ``scenario``; same metrics as built-ins.
+
+    Parameters
+    ----------
+    policy : callable
+        ``policy(t, x_measured, ref_row) -> U``, called once per control period; measured
+        state carries the scenario's sensor noise (a NumPy generator seeded by ``seed``).
+    scenario : str or Scenario
+        As for :func:`quadbench.simulate`.
+    name : str
+        Controller label stored in the result.
+    **overrides
+        As for :func:`quadbench.simulate` (``gains`` excluded).
+    """
+    if "gains" in overrides:
+        raise InvalidParameterError("gains do not apply to a Python policy")
+    overrides.pop("log_every", None)
+    setup = prepare("open-loop", scenario, **overrides)
+    stepper = PlantStepper(setup)
+    rng = np.random.default_rng(setup.seed)
+    radius = setup.opts[O_COLLAPSE_RADIUS]
+    grace = setup.opts[O_COLLAPSE_GRACE]
+    tilt = setup.opts[O_COLLAPSE_TILT]
+    ts: list[float] = []
+    xs: list[np.ndarray] = []
+    us: list[np.ndarray] = []
+    status = ExitStatus.OK
+    stop = setup.n_steps
+    while True:
+        x = stepper.state
+        t = stepper.t
+        r = stepper.reference
+        if not (stepper.finite() and np.all(np.isfinite(x))):
+            status, stop = ExitStatus.DIVERGED, stepper.k
+            break
+        e = math.sqrt((r[R_P] - x[X_X]) ** 2 + (r[R_P + 1] - x[X_Y]) ** 2
+                      + (r[R_P + 2] - x[X_Z]) ** 2)
+        if abs(x[X_PHI]) >= tilt or abs(x[X_THETA]) >= tilt or (t >= grace and e > radius):
+            status, stop = ExitStatus.COLLAPSED, stepper.k
+            break
+        if stepper.done:
+            break
+        xm = x + setup.noise_std * rng.standard_normal(NX) if np.any(setup.noise_std) else x
+        u = np.asarray(policy(t, xm, r.copy()), dtype=float).reshape(-1)
+        if u.shape != (NU,):
+            raise InvalidParameterError(f"the policy must return 4 numbers, got {u!r}")
+        ts.append(t)
+        xs.append(x)
+        us.append(u)
+        stepper.step(u)
+    t_arr = np.array(ts)
+    x_arr = np.array(xs).reshape(-1, NX)
+    u_arr = np.array(us).reshape(-1, NU)
+    steps = np.rint(t_arr / setup.dt).astype(int)
+    ref = setup.ref[steps]
+    err = np.column_stack([ref[:, R_P] - x_arr[:, X_X], ref[:, R_P + 1] - x_arr[:, X_Y],
+                           ref[:, R_P + 2] - x_arr[:, X_Z],
+                           [wrap_angle(v) for v in ref[:, R_PSI] - x_arr[:, X_PSI]]])
+    metrics = metrics_from_log(t_arr, err, u_arr, setup.dt * setup.ctrl_every,
+                               0.9 * setup.n_steps * setup.dt) if t_arr.size else {}
+    config = {**setup.config, "controller": name, "gains": {}}
+    return SimResult(controller=name, scenario=setup.scenario, t=t_arr, x=x_arr, u=u_arr,
+                     ref=ref, aux=np.zeros((t_arr.size, NAUX)), s=np.zeros((t_arr.size, NS)),
+                     metrics=metrics, status=status,
+                     collapse_time=None if status is ExitStatus.OK else stop * setup.dt,
+                     config=config)
