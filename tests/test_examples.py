@@ -1,0 +1,63 @@
+"""Issue 8: every example in ``examples/`` runs (small budgets) and gives sane numbers."""
+
+import importlib.util
+import math
+from pathlib import Path
+
+import pytest
+
+EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+
+
+def _load(name):
+    spec = importlib.util.spec_from_file_location(f"example_{name}", EXAMPLES / f"{name}.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_every_example_is_covered():
+    assert {p.stem for p in EXAMPLES.glob("*.py")} == {
+        "quickstart", "custom_controller", "custom_trajectory", "wind_study", "sweep", "tuning"}
+
+
+def test_quickstart():
+    out = _load("quickstart").main(duration=15.0)
+    assert out["bsc"] < out["pd"]  # feedforward and cancellation beat the plain PD cascade
+
+
+def test_custom_controller():
+    out = _load("custom_controller").main(duration=15.0)
+    assert out["mine"] < 0.5 and math.isfinite(out["pd"])
+
+
+def test_custom_trajectory():
+    out = _load("custom_trajectory").main()
+    assert out["se3"] < 0.1 and all(math.isfinite(v) for v in out.values())
+
+
+def test_wind_study():
+    out = _load("wind_study").main(sigmas=(0.0, 4.0), duration=10.0, seeds=2)
+    for name in ("pd", "bsc"):  # no disturbance observer: stronger turbulence, larger error
+        assert out[name][1] > out[name][0]
+    assert out["dobsc"][1] < out["pd"][1]
+
+
+def test_sweep_example(tmp_path):
+    rates = _load("sweep").main(out=tmp_path / "s", seeds=2, duration=12.0)
+    assert set(rates) == {"bsc", "dobsc", "pd"} and all(0 <= r <= 1 for r in rates.values())
+    assert (tmp_path / "s" / "summary.html").exists()
+
+
+def test_tuning_example(tmp_path):
+    out = _load("tuning").main(out=tmp_path / "t", trials=12, duration=10.0)
+    for default, tuned in out.values():
+        assert tuned <= default
+    assert (tmp_path / "t" / "gains.toml").exists()
+
+
+@pytest.mark.parametrize("name", ["quickstart", "custom_controller", "custom_trajectory",
+                                  "wind_study", "sweep", "tuning"])
+def test_examples_have_main_and_a_docstring(name):
+    mod = _load(name)
+    assert callable(mod.main) and mod.__doc__ and "Run:" in mod.__doc__
