@@ -102,6 +102,19 @@ def test_kill_9_then_resume_continues_the_stored_study(tmp_path):
     # a rerun with the budget reached adds nothing
     subprocess.run(_tune_cmd(out, 80), check=True, capture_output=True, timeout=600)
     assert _count(db, "COMPLETE") == 80
+    # and the resumed study is the uninterrupted one: same trials, same best gains
+    ref = tmp_path / "ref"
+    subprocess.run(_tune_cmd(ref, 80), check=True, capture_output=True, timeout=600)
+    assert _complete_params(db) == _complete_params(ref / "study.db")
+    assert load_gains(ref / "gains.toml").gains == gf.gains
+
+
+def _complete_params(db: Path) -> list[tuple]:
+    import optuna
+
+    study = optuna.load_study(study_name="pd", storage=f"sqlite:///{db}")
+    done = study.get_trials(states=(optuna.trial.TrialState.COMPLETE,))
+    return [(t.params, t.value) for t in sorted(done, key=lambda t: t.number)]
 
 
 def test_gains_file_round_trip(tmp_path):

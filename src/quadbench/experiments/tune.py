@@ -197,15 +197,19 @@ class TuneResult:
                 "study": self.study_name, "version": __version__}
 
 
-def _sampler(spec: TuneSpec, defaults: Gains) -> Any:
+def _sampler(spec: TuneSpec, offset: int = 0) -> Any:
     import optuna
 
+    # seeded by the count of finished trials: trial n's parameters depend only on the
+    # stored history and the seed, so a resumed study continues exactly as an
+    # uninterrupted one would
+    seed = spec.seed * 100_003 + offset
     if spec.sampler == "tpe":
-        return optuna.samplers.TPESampler(seed=spec.seed, multivariate=True,
+        return optuna.samplers.TPESampler(seed=seed, multivariate=True,
                                           n_startup_trials=min(10, max(spec.trials // 4, 1)))
     # CMA-ES starts at the centre of the (log) box with sigma = range/6; the defaults are
     # trial 0 either way
-    return optuna.samplers.CmaEsSampler(seed=spec.seed, n_startup_trials=1)
+    return optuna.samplers.CmaEsSampler(seed=seed, n_startup_trials=1)
 
 
 def tune(spec: TuneSpec, storage: str | None = None, *, study_name: str | None = None,
@@ -223,7 +227,9 @@ def tune(spec: TuneSpec, storage: str | None = None, *, study_name: str | None =
     study_name : str or None
         Defaults to the controller name.
     jobs : int
-        Parallel trials in this process (threads; the compiled loop releases the GIL).
+        Parallel trials in this process (threads; the compiled loop releases the GIL). With
+        one job the study is reproducible, also across an interruption; with several the
+        trial order depends on timing.
     progress : callable or None
         ``progress(finished, total, best_objective)`` after every trial.
     """
@@ -248,12 +254,11 @@ def tune(spec: TuneSpec, storage: str | None = None, *, study_name: str | None =
         except Exception as exc:  # bad URL, missing driver, unreachable server
             raise InvalidParameterError(f"storage {storage!r} cannot be opened: {exc}") from None
     study = optuna.create_study(study_name=name, storage=store, direction="minimize",
-                                sampler=_sampler(spec, defaults), load_if_exists=True)
+                                sampler=_sampler(spec), load_if_exists=True)
     fp = spec.fingerprint()
     stored = study.user_attrs.get("fingerprint")
     if stored is None:
         study.set_user_attr("fingerprint", fp)
-        study.enqueue_trial({k: getattr(defaults, k) for k in space})
     elif stored != fp:
         raise InvalidParameterError(
             f"study {name!r} in {storage!r} was made with other settings "
@@ -262,6 +267,12 @@ def tune(spec: TuneSpec, storage: str | None = None, *, study_name: str | None =
     def finished() -> list[Any]:
         states = (optuna.trial.TrialState.COMPLETE,)
         return study.get_trials(deepcopy=False, states=states)
+
+    # the defaults are the first trial (again, if a kill interrupted it)
+    waiting = study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.WAITING,))
+    if not any(t.user_attrs.get("default") for t in finished()) and not waiting:
+        study.enqueue_trial({k: getattr(defaults, k) for k in space},
+                            user_attrs={"default": True})
 
     def objective(trial: Any) -> float:
         values = {k: trial.suggest_float(k, lo, hi, log=True) for k, (lo, hi) in space.items()}
@@ -273,8 +284,12 @@ def tune(spec: TuneSpec, storage: str | None = None, *, study_name: str | None =
             best = min((t.value for t in done), default=math.inf)
             progress(len(done), spec.trials, best)
 
-    remaining = spec.trials - len(finished())
-    if remaining > 0:
+    if jobs == 1:
+        while (n := len(finished())) < spec.trials:
+            study.sampler = _sampler(spec, n)
+            study.optimize(objective, n_trials=1, callbacks=[callback])
+    elif (remaining := spec.trials - len(finished())) > 0:
+        # parallel trials: faster, but the order (and so the sampling) is not reproducible
         study.optimize(objective, n_trials=remaining, n_jobs=jobs, callbacks=[callback])
     done = finished()
     best = min(done, key=lambda t: t.value)
