@@ -112,6 +112,12 @@ def _load_dist(dist, row, scale, kt, f):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
+def _take(buf, o, n):
+    # the next ``n`` slots of a scratch buffer, and the offset after them
+    return buf[o:o + n], o + n
+
+
+@njit(cache=True, inline="always", error_model="numpy")
 def _finite(x, n):
     # One test on the sum: a NaN or infinity anywhere makes the sum non-finite.
     total = 0.0
@@ -131,48 +137,27 @@ def _run_impl(plant, physical, p_plant, eff, cid, gains, p_ctrl, x0, ref, dist, 
     # one owned buffer; the arguments are held by the caller, so views of them are safe.
     own = np.zeros(_NBUF)
     buf = unmanaged(own)
-    o = 0
-    a = buf[o:o + NMET]
-    o += NMET
-    s = buf[o:o + NS]
-    o += NS
-    stmp = buf[o:o + NS]
-    o += NS
-    k1 = buf[o:o + NS]
-    o += NS
-    k2 = buf[o:o + NS]
-    o += NS
-    k3 = buf[o:o + NS]
-    o += NS
-    k4 = buf[o:o + NS]
-    o += NS
-    xt_full = buf[o:o + NX]
-    o += NX
-    xm = buf[o:o + NX]
-    o += NX
-    u_cmd = buf[o:o + NU]
-    o += NU
-    u_prev = buf[o:o + NU]
-    o += NU
-    u_act = buf[o:o + NU]
-    o += NU
-    w2 = buf[o:o + 4]
-    o += 4
-    w_cmd = buf[o:o + 4]
-    o += 4
-    aux = buf[o:o + NAUX]
-    o += NAUX
-    work = buf[o:o + NWORK]
-    o += NWORK
-    mem = buf[o:o + NMEM]
-    o += NMEM
-    f0 = buf[o:o + 6]
-    o += 6
-    f1 = buf[o:o + 6]
-    o += 6
-    f2 = buf[o:o + 6]
-    o += 6
-    spare = buf[o:o + 1]
+    a, o = _take(buf, 0, NMET)
+    s, o = _take(buf, o, NS)
+    stmp, o = _take(buf, o, NS)
+    k1, o = _take(buf, o, NS)
+    k2, o = _take(buf, o, NS)
+    k3, o = _take(buf, o, NS)
+    k4, o = _take(buf, o, NS)
+    xt_full, o = _take(buf, o, NX)
+    xm, o = _take(buf, o, NX)
+    u_cmd, o = _take(buf, o, NU)
+    u_prev, o = _take(buf, o, NU)
+    u_act, o = _take(buf, o, NU)
+    w2, o = _take(buf, o, 4)
+    w_cmd, o = _take(buf, o, 4)
+    aux, o = _take(buf, o, NAUX)
+    work, o = _take(buf, o, NWORK)
+    mem, o = _take(buf, o, NMEM)
+    f0, o = _take(buf, o, 6)
+    f1, o = _take(buf, o, 6)
+    f2, o = _take(buf, o, 6)
+    spare, o = _take(buf, o, 1)
     a[M_LAST_OUT] = -1.0
     rng_own = np.zeros(4, dtype=np.int64)
     rng_state = unmanaged(rng_own)
@@ -416,21 +401,20 @@ def step_plant(plant, physical, p_plant, eff, s, u_cmd, dist, row0, dist_scale, 
         Commanded U [N, N, N, N·m].
     first : bool
         First call of a run: rotor speeds of the full plant start at the commanded ones.
-    work : ndarray (>= 8 NS + 32,)
+    work : ndarray (>= 5 NS + 30,)
         Scratch space.
     """
-    stmp = work[0:NS]
-    k1 = work[NS:2 * NS]
-    k2 = work[2 * NS:3 * NS]
-    k3 = work[3 * NS:4 * NS]
-    k4 = work[4 * NS:5 * NS]
-    o = 5 * NS
-    u_act = work[o:o + 4]
-    w2 = work[o + 4:o + 8]
-    w_cmd = work[o + 8:o + 12]
-    f0 = work[o + 12:o + 18]
-    f1 = work[o + 18:o + 24]
-    f2 = work[o + 24:o + 30]
+    stmp, o = _take(work, 0, NS)
+    k1, o = _take(work, o, NS)
+    k2, o = _take(work, o, NS)
+    k3, o = _take(work, o, NS)
+    k4, o = _take(work, o, NS)
+    u_act, o = _take(work, o, 4)
+    w2, o = _take(work, o, 4)
+    w_cmd, o = _take(work, o, 4)
+    f0, o = _take(work, o, 6)
+    f1, o = _take(work, o, 6)
+    f2, o = _take(work, o, 6)
     flags = actuate(u_cmd, p_plant, physical, eff, w2, u_act)
     omega_r = (math.sqrt(max(w2[0], 0.0)) - math.sqrt(max(w2[1], 0.0))
                + math.sqrt(max(w2[2], 0.0)) - math.sqrt(max(w2[3], 0.0)))

@@ -105,7 +105,7 @@ def _gains(spec: ControllerSpec, value: Gains | Mapping[str, float] | None) -> G
     if value is None:
         return spec.default_gains()
     if isinstance(value, Gains):
-        if not isinstance(value, spec.gains_type):
+        if type(value) is not spec.gains_type:  # exact: a subclass has other fields
             raise InvalidParameterError(
                 f"gains for {spec.name!r} must be {spec.gains_type.__name__}, "
                 f"got {type(value).__name__}"

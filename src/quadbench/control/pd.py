@@ -42,8 +42,8 @@ __all__ = ["PDGains", "PDHoverGains", "pd_compute", "pd_hover_compute"]
 
 
 @dataclass(frozen=True)
-class PDGains(Gains):
-    """Gains of the PD cascade; attitude bandwidth ≈ √kp_att = 20 rad/s ≫ position 2 rad/s."""
+class PDHoverGains(Gains):
+    """Gains of the near-hover linear PD; attitude bandwidth ≈ √kp_att = 20 rad/s."""
 
     kp_att: float = gain(400.0, "1/s²", tune=(50.0, 3000.0))
     kd_att: float = gain(40.0, "1/s", tune=(5.0, 150.0))
@@ -53,11 +53,17 @@ class PDGains(Gains):
     kd_z: float = gain(4.0, "1/s", tune=(0.5, 20.0))
     kp_xy: float = gain(4.0, "1/s²", tune=(0.5, 60.0))
     kd_xy: float = gain(4.0, "1/s", tune=(0.5, 20.0))
-    filter_wn: float = gain(50.0, "rad/s")
 
     def bandwidths(self) -> tuple[float, float]:
-        """Attitude vs position natural frequency √kp [rad/s]."""
+        """Return attitude and position natural frequencies √kp [rad/s]."""
         return math.sqrt(self.kp_att), math.sqrt(max(self.kp_z, self.kp_xy))
+
+
+@dataclass(frozen=True)
+class PDGains(PDHoverGains):
+    """Gains of the PD cascade: those of the near-hover PD plus the command filter."""
+
+    filter_wn: float = gain(50.0, "rad/s")
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -73,24 +79,6 @@ def pd_compute(t, xm, r, g, pm, mem, dtc, u, aux, att):
     e_psi = wrap_angle(r[R_PSI] - xm[X_PSI])
     u[3] = (g[2] * e_psi + g[3] * (r[R_DPSI] - xm[X_DPSI])) * pm[P_INV_B3]
     publish_targets(aux, att, r)
-
-
-@dataclass(frozen=True)
-class PDHoverGains(Gains):
-    """Gains of the near-hover linear PD (same bandwidths as :class:`PDGains`)."""
-
-    kp_att: float = gain(400.0, "1/s²", tune=(50.0, 3000.0))
-    kd_att: float = gain(40.0, "1/s", tune=(5.0, 150.0))
-    kp_yaw: float = gain(100.0, "1/s²", tune=(10.0, 1000.0))
-    kd_yaw: float = gain(20.0, "1/s", tune=(2.0, 80.0))
-    kp_z: float = gain(4.0, "1/s²", tune=(0.5, 60.0))
-    kd_z: float = gain(4.0, "1/s", tune=(0.5, 20.0))
-    kp_xy: float = gain(4.0, "1/s²", tune=(0.5, 60.0))
-    kd_xy: float = gain(4.0, "1/s", tune=(0.5, 20.0))
-
-    def bandwidths(self) -> tuple[float, float]:
-        """Attitude vs position natural frequency √kp [rad/s]."""
-        return math.sqrt(self.kp_att), math.sqrt(max(self.kp_z, self.kp_xy))
 
 
 @njit(cache=True, inline="always", error_model="numpy")
