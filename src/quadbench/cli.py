@@ -158,6 +158,8 @@ def _cmd_run(ns: argparse.Namespace) -> int:
         if Path(ns.save).suffix not in FORMATS:
             raise QuadbenchError(f"--save {ns.save!r}: the suffix must be one of "
                                  f"{', '.join(FORMATS)}")
+        if not Path(ns.save).resolve().parent.is_dir():
+            raise QuadbenchError(f"--save {ns.save!r}: the folder does not exist")
         overrides["log_every"] = 1
     for key in ("duration", "dt", "actuators", "plant", "seed"):
         if getattr(ns, key) is not None:

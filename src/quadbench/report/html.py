@@ -78,8 +78,12 @@ def _fair_html(res: PaperResults) -> str:
     budgets = sorted({r.trials for r in res.fair if r.trials})
     sets = sorted({json.dumps([r.tuning.get("scenarios"), r.tuning.get("setting")])
                    for r in res.fair if r.tuning})
-    same = "the same scenario set and setting" if len(sets) <= 1 else \
-        "<b>different scenario sets or settings (objectives are not comparable)</b>"
+    if len(sets) <= 1:
+        scns, setting = json.loads(sets[0]) if sets else (None, None)
+        same = (f"the same scenario set ({e(', '.join(scns or ['–']))}) and setting "
+                f"({e(str(setting or '–'))})")
+    else:
+        same = "<b>different scenario sets or settings (objectives are not comparable)</b>"
     untuned = [r.controller for r in res.fair if r.tuned_gains is None]
     ramp = "rmse_pos ideal paper-ramp"
     return f"""<h2 id="fair">Fair comparison: default vs tuned gains</h2>
