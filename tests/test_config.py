@@ -303,3 +303,16 @@ def test_every_controller_and_scenario_is_bit_identical_across_runs_and_processe
     assert other.keys() == first.keys()
     for k in first:  # repr-exact floats (NaN for undefined metrics compares as a string)
         assert json.dumps(other[k]) == json.dumps(first[k]), k
+
+
+def test_atomic_outputs_get_the_usual_permissions(tmp_path):
+    """Temporary files are created private (0600); what is published follows the umask."""
+    from quadbench.atomic import atomic_write_text, publish_dir, staging_dir
+
+    mask = os.umask(0)
+    os.umask(mask)
+    staged = staging_dir(tmp_path / "out")
+    atomic_write_text(staged / "a.txt", "x")
+    publish_dir(staged, tmp_path / "out")
+    assert (tmp_path / "out").stat().st_mode & 0o777 == 0o777 & ~mask
+    assert (tmp_path / "out" / "a.txt").stat().st_mode & 0o777 == 0o666 & ~mask

@@ -15,6 +15,17 @@ __all__ = ["atomic_write_bytes", "atomic_write_text", "check_replaceable", "publ
            "staging_dir"]
 
 
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+# mkstemp/mkdtemp create private (0600/0700) entries; published outputs get the usual modes
+_FILE_MODE = 0o666 & ~_umask()
+_DIR_MODE = 0o777 & ~_umask()
+
+
 def atomic_write_bytes(path: str | Path, data: bytes) -> None:
     """Write ``data`` to ``path`` atomically (the folder must exist)."""
     p = Path(path)
@@ -24,6 +35,7 @@ def atomic_write_bytes(path: str | Path, data: bytes) -> None:
             f.write(data)
             f.flush()
             os.fsync(f.fileno())
+        os.chmod(tmp, _FILE_MODE)
         os.replace(tmp, p)
     except BaseException:
         if os.path.exists(tmp):
@@ -46,7 +58,9 @@ def staging_dir(out: str | Path) -> Path:
     p.parent.mkdir(parents=True, exist_ok=True)
     for old in p.parent.glob(f".{p.name}.partial-*"):
         shutil.rmtree(old, ignore_errors=True)
-    return Path(tempfile.mkdtemp(dir=p.parent, prefix=f".{p.name}.partial-"))
+    staged = Path(tempfile.mkdtemp(dir=p.parent, prefix=f".{p.name}.partial-"))
+    os.chmod(staged, _DIR_MODE)
+    return staged
 
 
 def publish_dir(staged: str | Path, out: str | Path) -> None:
