@@ -105,7 +105,8 @@ def _build_parser() -> _Parser:
                     "paper-nominal, paper-ramp:0.05, lemniscate-dryden, helix-noise)")
     tu.add_argument("--trials", type=_nonneg_int, help="trial budget per study (default 40)")
     tu.add_argument("--sampler", choices=("tpe", "cmaes"))
-    tu.add_argument("--seed", type=_nonneg_int)
+    tu.add_argument("--seed", type=_nonneg_int, help="sampler seed (default 0); machines "
+                    "sharing one study through --storage should each use their own")
     tu.add_argument("--setting", choices=("ideal", "physical"))
     tu.add_argument("--duration", type=_finite_float, help="override scenario durations [s]")
     tu.add_argument("--out", default="tuned", help="folder for gains.toml and the default "

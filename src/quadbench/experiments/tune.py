@@ -202,7 +202,8 @@ def _sampler(spec: TuneSpec, offset: int = 0) -> Any:
 
     # seeded by the count of finished trials: trial n's parameters depend only on the
     # stored history and the seed, so a resumed study continues exactly as an
-    # uninterrupted one would
+    # uninterrupted one would (workers sharing a study need different seeds, or two of
+    # them seeing the same history would propose the same trial)
     seed = spec.seed * 100_003 + offset
     if spec.sampler == "tpe":
         return optuna.samplers.TPESampler(seed=seed, multivariate=True,
