@@ -204,3 +204,6 @@ def test_fair_comparison_section_lists_every_controller(tmp_path):
     assert "not tuned" in section and '"k1_att": 31.0' in section
     assert '"kp_att": 400.0' in section  # pd's default gains listed although not tuned
     assert math.isfinite(bsc.metrics["breaking scale ideal"][1])
+    from quadbench.report.figures import all_figures
+
+    assert "fair_comparison" in [stem for stem, _, _ in all_figures(res)]

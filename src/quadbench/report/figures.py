@@ -132,10 +132,38 @@ def fig_summary(res: PaperResults) -> Figure:
     return fig
 
 
+def fig_fair(res: PaperResults) -> Figure:
+    """Tuning objective and paper-ramp RMSE, default vs tuned gains (log scale)."""
+    rows = [r for r in res.fair if r.tuned_gains is not None]
+    names = [r.controller for r in rows]
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
+    x = np.arange(len(names))
+    panels = ((axes[0], "tuning objective",
+               [(r.default_objective, r.tuned_objective) for r in rows]),
+              (axes[1], "position RMSE, paper-ramp, ideal [m]",
+               [r.metrics["rmse_pos ideal paper-ramp"] for r in rows]))
+    for ax, label, pairs in panels:
+        d = [np.nan if a is None else a for a, _ in pairs]
+        t = [np.nan if b is None else b for _, b in pairs]
+        ax.bar(x - 0.2, d, 0.4, color="0.7", label="default gains")
+        ax.bar(x + 0.2, t, 0.4, color=[COLORS.get(n, "tab:blue") for n in names],
+               label="tuned gains")
+        ax.set_xticks(x, names, rotation=45, fontsize=8)
+        ax.set_yscale("log")
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3, axis="y")
+    axes[0].legend(fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
 def all_figures(res: PaperResults) -> list[tuple[str, str, Figure]]:
     """Return ``(file stem, caption, figure)`` for every figure of the report."""
     names = list(res.controllers)
     out = [("summary_rmse", "Position RMSE of every controller (log scale).", fig_summary(res))]
+    if any(r.tuned_gains is not None for r in res.fair):
+        out.append(("fair_comparison", "Fair comparison: tuning objective and paper-ramp "
+                    "RMSE with the default and the tuned gains.", fig_fair(res)))
     for setting in ("ideal", "physical"):
         for scn in ("paper-nominal", "paper-ramp"):
             tag = f"{scn}_{setting}"
