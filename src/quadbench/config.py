@@ -19,7 +19,8 @@ from .errors import InvalidParameterError, QuadbenchError
 from .params import PRESETS, QuadParams
 from .scenarios import scenario as get_scenario
 
-__all__ = ["ConfigError", "RunConfig", "SweepFile", "TuneFile", "load_config", "parse_config"]
+__all__ = ["GRID_KEYS", "ConfigError", "RunConfig", "SweepFile", "TuneFile", "load_config",
+           "parse_config"]
 
 Finite = Annotated[float, Field(allow_inf_nan=False)]
 Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
@@ -148,7 +149,7 @@ class RunConfig(_Model):
         return out
 
 
-_GRID = ("disturbance_scale", "mass_error", "inertia_error", "kf_error", "initial_offset",
+GRID_KEYS = ("disturbance_scale", "mass_error", "inertia_error", "kf_error", "initial_offset",
          "wind_scale", "noise_scale")
 Numbers = Annotated[list[Finite], Field(min_length=1)] | Finite
 
@@ -166,7 +167,7 @@ class GridTable(_Model):
 
     @model_validator(mode="after")
     def _ranges(self) -> GridTable:
-        for k in _GRID:
+        for k in GRID_KEYS:
             vals = self.values(k)
             if vals is None:
                 continue
@@ -218,7 +219,7 @@ class SweepFile(_Model):
         if self.mode == "random":
             if self.samples < 1:
                 raise ValueError("samples must be >= 1 with mode = 'random'")
-            for k in _GRID:
+            for k in GRID_KEYS:
                 vals = self.grid.values(k)
                 if vals is not None and (len(vals) != 2 or vals[0] > vals[1]):
                     raise ValueError(f"grid.{k}: random mode needs [low, high], got {list(vals)}")

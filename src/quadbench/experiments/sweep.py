@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 
 from ..atomic import atomic_write_bytes, atomic_write_text
+from ..config import GRID_KEYS as _GRID_KEYS
 from ..config import SweepFile, load_config, parse_config
 from ..control.registry import controller_spec
 from ..engine import run_batch
@@ -37,11 +38,7 @@ from ..simulate import prepare
 
 __all__ = ["SweepSpec", "load_sweep", "run_sweep", "sweep_runs"]
 
-_GRID_KEYS = ("disturbance_scale", "mass_error", "inertia_error", "kf_error", "initial_offset",
-              "wind_scale", "noise_scale")
 _NEUTRAL = {"disturbance_scale": 1.0, "wind_scale": 1.0, "noise_scale": 1.0}
-_TOP_KEYS = ("name", "controllers", "scenarios", "seeds", "duration", "dt", "plant",
-             "actuators", "chunk_size", "grid", "mode", "samples", "sample_seed")
 
 
 @dataclass(frozen=True)
