@@ -12,7 +12,6 @@ from collections.abc import Sequence
 from dataclasses import dataclass, fields
 
 import numpy as np
-from scipy.signal import lfilter
 
 from .errors import InvalidParameterError
 from .layout import D_F, D_TAU, D_WIND, NDIST
@@ -177,6 +176,8 @@ class DrydenWind(Disturbance):
         sig = np.asarray(self.sigma, dtype=float)
         w0 = rng.standard_normal(3)
         # AR(1) w[k] = a w[k-1] + n[k]: exact sampling of the first-order filter
+        from scipy.signal import lfilter  # half a second to import: only when needed
+
         w, _ = lfilter([1.0], [1.0, -a], noise, axis=0, zi=(a * w0)[None, :])
         rows[:, D_WIND:D_WIND + 3] = np.asarray(self.mean, dtype=float) + sig * w
         return rows
