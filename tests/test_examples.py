@@ -28,12 +28,14 @@ def test_quickstart():
 
 def test_custom_controller():
     out = _load("custom_controller").main(duration=15.0)
-    assert out["mine"] < 0.5 and math.isfinite(out["pd"])
+    # the user's PD has acceleration feedforward, the built-in pd has none
+    assert out["mine"] < out["pd"]
 
 
 def test_custom_trajectory():
     out = _load("custom_trajectory").main()
-    assert out["se3"] < 0.1 and all(math.isfinite(v) for v in out.values())
+    # feedforward of the minimum-snap derivatives: se3 tracks better than the plain PD
+    assert out["se3"] < out["pd"] and all(math.isfinite(v) for v in out.values())
 
 
 def test_wind_study():
