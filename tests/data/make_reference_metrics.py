@@ -1,51 +1,68 @@
 """Write tests/data/reference_metrics_pre_issue17.json: metrics of simulate() at commit 9b8b5d1.
 
 Run once, before the engine rebuild of issue 17, from the repository root. Kept so the
-numbers can be traced; the test suite only reads the JSON.
+numbers can be traced; the test suite only reads the JSON (``tests/test_engine_regression.py``
+defines the same cases).
 """
-import json, math, subprocess
+
+import json
+import math
+import subprocess
+from dataclasses import dataclass
+
 import numpy as np
+
 import quadbench as qb
+from quadbench.disturbances import ConstantForce, Impulse, Sinusoid
 from quadbench.trajectories import Trajectory
-from quadbench.disturbances import ConstantForce, DrydenWind, Impulse, PaperRamp, Sinusoid
-from quadbench.scenarios import scenario
-from dataclasses import dataclass, replace
+
 
 @dataclass(frozen=True)
 class Spiral(Trajectory):
-    """A user-written trajectory (numpy only): a rising, tightening spiral."""
-    def _position_derivatives(self, t):
+    """A user-written trajectory (NumPy only): a rising, tightening spiral."""
+
+    def _position_derivatives(self, t: np.ndarray) -> np.ndarray:
         out = np.zeros((5, t.size, 3))
-        r = 2.0 * np.exp(-0.05 * t)
-        w = 0.4
-        # position and derivatives by finite formulas of r(t) e^{i w t}
-        for n in range(5):
-            # d^n/dt^n of 2 exp(-a t) exp(i w t) = 2 (-a + i w)^n exp((-a + i w) t)
-            z = (-0.05 + 1j * w) ** n * 2.0 * np.exp((-0.05 + 1j * w) * t)
+        lam = -0.05 + 0.4j
+        for n in range(5):  # d^n/dt^n of 2 e^{lam t}: x = real part, y = imaginary part
+            z = lam**n * 2.0 * np.exp(lam * t)
             out[n, :, 0] = z.real
             out[n, :, 1] = z.imag
         out[0, :, 2] = 1.0 + 0.1 * t
         out[1, :, 2] = 0.1
         return out
 
-hover = scenario("hover")
-cases = {
-    "custom_trajectory_bsc": dict(controller="bsc", scenario="hover", trajectory=Spiral(), duration=15.0),
-    "custom_trajectory_pd_full": dict(controller="pd", scenario="hover", trajectory=Spiral(), duration=15.0, plant="full", actuators="physical", rotor_reaction=False),
-    "paper_ramp_dobsc": dict(controller="dobsc", scenario="paper-ramp", disturbance_scale=0.05, duration=20.0),
-    "paper_ramp_bsc_full": dict(controller="bsc", scenario="paper-ramp", disturbance_scale=0.03, duration=20.0, plant="full", actuators="physical", rotor_reaction=False),
-    "constant_force_torque_bsc": dict(controller="bsc", scenario="hover", duration=10.0, disturbances=(ConstantForce(force=(0.2, -0.1, 0.05), torque=(1e-4, -2e-4, 5e-5), t0=2.0),)),
-    "impulse_pd": dict(controller="pd", scenario="hover", duration=10.0, disturbances=(Impulse(force=(1.0, 0.5, 0.0), t0=3.0, width=0.05),)),
-    "sinusoid_pid": dict(controller="pid", scenario="hover", duration=10.0, disturbances=(Sinusoid(force=(0.1, 0.05, 0.02), torque=(5e-5, 0, 0), freq=0.7, t0=1.0),)),
-    "dryden_se3_full": dict(controller="se3", scenario="lemniscate-dryden", duration=15.0, plant="full", actuators="physical", rotor_reaction=False),
-    "dryden_bsc_paper": dict(controller="bsc", scenario="lemniscate-dryden", duration=15.0),
+
+FULL = {"plant": "full", "actuators": "physical", "rotor_reaction": False}
+CASES = {
+    "custom_trajectory_bsc": ("bsc", "hover", {"trajectory": Spiral(), "duration": 15.0}),
+    "custom_trajectory_pd_full": ("pd", "hover", {"trajectory": Spiral(), "duration": 15.0,
+                                                  **FULL}),
+    "paper_ramp_dobsc": ("dobsc", "paper-ramp", {"disturbance_scale": 0.05, "duration": 20.0}),
+    "paper_ramp_bsc_full": ("bsc", "paper-ramp", {"disturbance_scale": 0.03, "duration": 20.0,
+                                                  **FULL}),
+    "constant_force_torque_bsc": ("bsc", "hover", {"duration": 10.0, "disturbances": (
+        ConstantForce(force=(0.2, -0.1, 0.05), torque=(1e-4, -2e-4, 5e-5), t0=2.0),)}),
+    "impulse_pd": ("pd", "hover", {"duration": 10.0, "disturbances": (
+        Impulse(force=(1.0, 0.5, 0.0), t0=3.0, width=0.05),)}),
+    "sinusoid_pid": ("pid", "hover", {"duration": 10.0, "disturbances": (
+        Sinusoid(force=(0.1, 0.05, 0.02), torque=(5e-5, 0, 0), freq=0.7, t0=1.0),)}),
+    "dryden_se3_full": ("se3", "lemniscate-dryden", {"duration": 15.0, **FULL}),
+    "dryden_bsc_paper": ("bsc", "lemniscate-dryden", {"duration": 15.0}),
 }
-out = {"commit": subprocess.check_output(["git", "rev-parse", "HEAD"], text=True).strip(), "cases": {}}
-for name, kw in cases.items():
-    kw = dict(kw)
-    c = kw.pop("controller"); s = kw.pop("scenario")
-    res = qb.simulate(c, s, log_every=0, **kw)
-    m = {k: v for k, v in res.metrics.items() if math.isfinite(v) and k != "recovery_time"}
-    out["cases"][name] = {"status": str(res.status), "metrics": m}
-    print(name, res.status, m["rmse_pos"], m["max_roll_pitch_deg"], m.get("sat_fraction"))
-json.dump(out, open("tests/data/reference_metrics_pre_issue17.json", "w"), indent=1)
+
+
+def main() -> None:
+    commit = subprocess.check_output(["git", "rev-parse", "HEAD"], text=True).strip()
+    out: dict = {"commit": commit, "cases": {}}
+    for name, (controller, scn, kw) in CASES.items():
+        res = qb.simulate(controller, scn, log_every=0, **kw)
+        metrics = {k: v for k, v in res.metrics.items()
+                   if math.isfinite(v) and k != "recovery_time"}
+        out["cases"][name] = {"status": str(res.status), "metrics": metrics}
+    with open("tests/data/reference_metrics_pre_issue17.json", "w") as f:
+        json.dump(out, f, indent=1)
+
+
+if __name__ == "__main__":
+    main()
