@@ -178,31 +178,53 @@ def test_se3_tracks_aggressive_lemniscate_better_than_pd(setting):
 
 
 @pytest.mark.parametrize("seed", range(3))
-def test_exact_allocation_matches_trigonometric_form(seed):
-    """allocate() uses sqrt identities for cos(atan2)/cos(atan); check them against the
-    direct trigonometric formulas (SPEC §4), clipped and unclipped."""
+def test_exact_allocation_matches_geometry(seed):
+    """allocate() against the geometry of its targets (SPEC §4), inside and on the tilt cone.
+
+    Independent check: the body z axis of R = Rz(ψ)Ry(θd)Rx(φd), computed from the rotation
+    matrix, must be the commanded direction (ax, ay, az + g) inside the cone; outside it
+    must lie exactly on the cone, with the commanded horizontal heading and the commanded
+    vertical acceleration U1 (R e3)_z/m = az + g.
+    """
     from quadbench.control.allocation import ACC_Z_FLOOR, allocate
-    from quadbench.params import P_TILT
+    from quadbench.params import P_G, P_M, P_TILT
 
     pm = qb.QuadParams.paper().to_array()
-    tilt = pm[P_TILT]
+    tilt, m = pm[P_TILT], pm[P_M]
     rng = np.random.default_rng(seed)
     out = np.zeros(3)
-    clipped = 0
+    on_cone = inside = 0
     for _ in range(400):
         ax, ay = rng.normal(0.0, 8.0, 2)
         az = rng.normal(0.0, 3.0)
         psi = rng.uniform(-math.pi, math.pi)
         allocate(ax, ay, az, psi, pm, out)
-        bz = az + pm[qb.params.P_G]
-        if bz < ACC_Z_FLOOR:  # the floored case is a different formula
-            continue
-        th = float(np.clip(math.atan2(ax * math.cos(psi) + ay * math.sin(psi), bz), -tilt, tilt))
-        ph = float(np.clip(math.atan(math.cos(th) * (ax * math.sin(psi) - ay * math.cos(psi))
-                                     / bz), -tilt, tilt))
-        u1 = pm[qb.params.P_M] * bz / (math.cos(ph) * math.cos(th))
-        clipped += abs(th) == tilt or abs(ph) == tilt
-        assert out[2] == pytest.approx(th, abs=1e-14)
-        assert out[1] == pytest.approx(ph, abs=1e-14)
-        assert out[0] == pytest.approx(u1, rel=1e-13)
-    assert clipped > 10  # both branches were exercised
+        bz = max(az + pm[P_G], ACC_Z_FLOOR)
+        u1, ph, th = out
+        b = (_rz(psi) @ _ry(th) @ _rx(ph))[:, 2]  # body z in the world frame
+        a = np.array([ax, ay, bz])
+        if math.hypot(ax, ay) <= bz * math.tan(tilt):
+            inside += 1
+            assert b == pytest.approx(a / np.linalg.norm(a), abs=1e-14)
+            assert u1 == pytest.approx(m * np.linalg.norm(a), rel=1e-13)
+        else:
+            on_cone += 1
+            assert math.acos(b[2]) == pytest.approx(tilt, abs=1e-12)
+            assert math.atan2(b[1], b[0]) == pytest.approx(math.atan2(ay, ax), abs=1e-12)
+            assert u1 * b[2] / m == pytest.approx(bz, rel=1e-13)
+    assert on_cone > 10 and inside > 10  # both branches were exercised
+
+
+def _rx(a):
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
+
+
+def _ry(a):
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]])
+
+
+def _rz(a):
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])

@@ -1,4 +1,13 @@
-"""Shared allocation: commanded acceleration → thrust and attitude references (SPEC §4)."""
+"""Shared allocation: commanded acceleration → thrust and attitude references (SPEC §4).
+
+The tilt limit is a cone on the real tilt, the angle between body z and world z
+(``cos tilt = cφ cθ``, PX4's meaning of a tilt limit), never a clip of φd and θd one by
+one (that lets the real tilt reach ``acos(cos²α)``, 54° for α = 40°). When the commanded
+thrust direction ``(ax, ay, az + g)`` lies outside the cone its horizontal part is shrunk,
+keeping its heading, until it lies on the cone; thrust and angles are computed from the
+result (SPEC §4). The physical setting uses the vehicle's ``max_tilt`` (40° for the
+``paper`` preset), the ideal setting 80°.
+"""
 
 from __future__ import annotations
 
@@ -8,7 +17,8 @@ from numba import njit
 
 from ..params import P_G, P_M, P_TILT
 
-__all__ = ["ACC_Z_FLOOR", "allocate", "allocate_paper", "wrap_angle"]
+__all__ = ["ACC_Z_FLOOR", "allocate", "allocate_paper", "cone_angles", "cone_horizontal",
+           "wrap_angle"]
 
 ACC_Z_FLOOR = 0.5
 """Floor on az + g [m/s²]: thrust can only push up, and the atan2 form needs a sign."""
@@ -32,8 +42,76 @@ def _clip(v, lim):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
+def cone_horizontal(ax, ay, bz, tilt):
+    """Shrink the horizontal part of ``(ax, ay, bz)`` onto the tilt cone, keeping its heading.
+
+    Parameters
+    ----------
+    ax, ay : float
+        Horizontal part of the commanded thrust direction (acceleration, world frame).
+    bz : float
+        Its vertical part, ``az + g`` floored (> 0).
+    tilt : float
+        Cone half-angle α [rad], in (0, π/2).
+
+    Returns
+    -------
+    (float, float)
+        ``(ax, ay)`` unchanged if ``‖(ax, ay)‖ ≤ bz tan α``, else scaled by
+        ``bz tan α/‖(ax, ay)‖``: the direction then makes exactly the angle α with world z.
+    """
+    lim = bz * math.tan(tilt)
+    h2 = ax * ax + ay * ay
+    if h2 > lim * lim:
+        k = lim / math.sqrt(h2)
+        return ax * k, ay * k
+    return ax, ay
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def cone_angles(phi, theta, tilt):
+    """Bring a roll/pitch target inside the tilt cone ``acos(cos φ cos θ) ≤ α``.
+
+    For laws that produce attitude angles rather than an acceleration (the small-angle
+    allocation of ``pd-hover``, the attitude set-point implied by LQR's gain matrix). The
+    target's thrust direction in the yaw frame, ``(cφ sθ, −sφ, cφ cθ)``, is tilted back
+    onto the cone keeping its heading, and the angles are recomputed from it:
+    ``φ = −asin(d_y)``, ``θ = atan2(d_x, d_z)``. Inside the cone the angles are returned
+    unchanged. Angles past ±90° (possible for a linear law far from hover) are first scaled
+    down together to ±90°, where the heading of the direction is still that of the target.
+
+    Parameters
+    ----------
+    phi, theta : float
+        Roll and pitch target [rad].
+    tilt : float
+        Cone half-angle α [rad], in (0, π/2).
+
+    Returns
+    -------
+    (float, float)
+        Roll and pitch [rad] with ``acos(cos φ cos θ) ≤ α``.
+    """
+    big = max(abs(phi), abs(theta))
+    half_pi = 0.5 * math.pi
+    if big > half_pi:
+        phi *= half_pi / big
+        theta *= half_pi / big
+    cphi = math.cos(phi)
+    ct = math.cos(tilt)
+    if cphi * math.cos(theta) >= ct:
+        return phi, theta
+    hx = cphi * math.sin(theta)
+    hy = -math.sin(phi)
+    hn = math.sqrt(hx * hx + hy * hy)
+    st = math.sin(tilt)
+    dy = st * hy / hn
+    return -math.asin(dy), math.atan2(st * hx / hn, ct)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
 def allocate(ax, ay, az, psi, pm, out):
-    """Exact, asin-free allocation (SPEC §4), written into ``out = [U1, φd, θd]``.
+    """Exact, asin-free allocation with the tilt cone (SPEC §4), into ``out = [U1, φd, θd]``.
 
     Parameters
     ----------
@@ -48,46 +126,38 @@ def allocate(ax, ay, az, psi, pm, out):
 
     Notes
     -----
-    ``θd = atan2(ax cψ + ay sψ, az + g)``, ``φd = atan(cθd (ax sψ − ay cψ)/(az + g))``,
-    both clipped to the tilt limit; ``U1 = m (az + g)/(cφd cθd)``, equal to
-    ``m ‖(ax, ay, az + g)‖`` when nothing is clipped and holding altitude first when a
-    tilt limit bites.
+    With ``bz = max(az + g, ACC_Z_FLOOR)`` the thrust direction ``a = (ax, ay, bz)`` is
+    first brought inside the cone (:func:`cone_horizontal`); then, with
+    ``n = ax cψ + ay sψ`` and ``e = ax sψ − ay cψ``,
+    ``θd = atan2(n, bz)``, ``φd = atan(cθd e/bz) = atan(e/‖(n, bz)‖)`` and
+    ``U1 = m ‖a‖``. The body z axis of (φd, θd, ψ) is exactly ``a/‖a‖``, so the real tilt
+    of the target is ``acos(bz/‖a‖) ≤ max_tilt``; when the cone bites the vertical
+    acceleration is kept (altitude first) and the horizontal one is reduced.
     """
-    g = pm[P_G]
-    tilt = pm[P_TILT]
-    bz = az + g
+    bz = az + pm[P_G]
     if bz < ACC_Z_FLOOR:
         bz = ACC_Z_FLOOR
+    ax, ay = cone_horizontal(ax, ay, bz, pm[P_TILT])
     cpsi = math.cos(psi)
     spsi = math.sin(psi)
     n = ax * cpsi + ay * spsi
-    theta_d = math.atan2(n, bz)
-    # cos(atan2(n, bz)) = bz/|(n, bz)| for bz > 0, and cos(atan q) = 1/sqrt(1 + q²):
-    # a square root instead of a cosine on the unclipped path (the usual one)
-    if abs(theta_d) <= tilt:
-        ctheta = bz / math.sqrt(n * n + bz * bz)
-    else:
-        theta_d = _clip(theta_d, tilt)
-        ctheta = math.cos(theta_d)
-    q = ctheta * (ax * spsi - ay * cpsi) / bz
-    phi_d = math.atan(q)
-    if abs(phi_d) <= tilt:
-        cphi = 1.0 / math.sqrt(1.0 + q * q)
-    else:
-        phi_d = _clip(phi_d, tilt)
-        cphi = math.cos(phi_d)
-    out[0] = pm[P_M] * bz / (cphi * ctheta)
-    out[1] = phi_d
-    out[2] = theta_d
+    e = ax * spsi - ay * cpsi
+    d = math.sqrt(n * n + bz * bz)
+    out[0] = pm[P_M] * math.sqrt(d * d + e * e)
+    out[1] = math.atan(e / d)
+    out[2] = math.atan2(n, bz)
 
 
 @njit(cache=True, inline="always", error_model="numpy")
 def allocate_paper(ax, ay, az, phi, theta, psi, pm, out):
-    """Allocate as the paper does (SPEC §4), writing ``out = [U1, φd, θd]``.
+    """Allocate as the paper does (SPEC §4), with the tilt cone; ``out = [U1, φd, θd]``.
 
     ``U1 = m (az + g)/(cφ cθ)`` with the measured angles, ``Ux = m ax/U1``,
-    ``φd = asin(Ux sψ − Uy cψ)``, ``θd = asin((Ux cψ + Uy sψ)/cφd)``; asin arguments
-    are clipped to [−1, 1] and the angles to the tilt limit.
+    ``Uy = m ay/U1``, ``φd = asin(Ux sψ − Uy cψ)``, ``θd = asin((Ux cψ + Uy sψ)/cφd)``.
+    ``(Ux, Uy)`` is the horizontal part of the unit thrust direction the law asks for
+    (``cos tilt = cφd cθd = √(1 − Ux² − Uy²)``), so the cone is ``‖(Ux, Uy)‖ ≤ sin α``:
+    a longer vector is shrunk keeping its heading. Both asin arguments then lie in
+    [−sin α, sin α] and the target's real tilt is at most α.
     """
     g = pm[P_G]
     m = pm[P_M]
@@ -98,10 +168,18 @@ def allocate_paper(ax, ay, az, phi, theta, psi, pm, out):
     u1 = m * bz / (math.cos(phi) * math.cos(theta))
     ux = m * ax / u1
     uy = m * ay / u1
+    lim = math.sin(tilt)
+    h2 = ux * ux + uy * uy
+    if h2 > lim * lim:
+        k = lim / math.sqrt(h2)
+        ux *= k
+        uy *= k
     cpsi = math.cos(psi)
     spsi = math.sin(psi)
-    phi_d = _clip(math.asin(_clip(ux * spsi - uy * cpsi, 1.0)), tilt)
-    theta_d = _clip(math.asin(_clip((ux * cpsi + uy * spsi) / math.cos(phi_d), 1.0)), tilt)
+    sphi = ux * spsi - uy * cpsi
+    phi_d = math.asin(sphi)
+    # |ux cψ + uy sψ| ≤ √(sin²α − sφd²) ≤ cφd: no clip needed beyond round-off
+    theta_d = math.asin(_clip((ux * cpsi + uy * spsi) / math.sqrt(1.0 - sphi * sphi), 1.0))
     out[0] = u1
     out[1] = phi_d
     out[2] = theta_d

@@ -8,6 +8,22 @@ Model about hover in the yaw-aligned frame, inputs normalised to accelerations
 ``K = R⁻¹BᵀP`` with P from ``scipy.linalg.solve_continuous_are``. The reference state
 comes from differential flatness linearised about hover (``θr = ẍ'd/g``, ``φr = −ÿ'd/g``,
 rates from jerk, feedforward ``v_ff`` from snap), and ``v = v_ff − K (x − x_ref)``.
+
+Tilt cone. LQR has no allocation of its own: its position errors reach the attitude only
+through the roll and pitch rows of K. Those rows are split into an attitude part (the
+angle and its rate) and the rest, which defines the attitude set-point the law is driving
+towards::
+
+    v1 = v1_ff − K_φφ (φ − φ*) − K_φφ̇ (φ̇ − φ̇r),  φ* = φr − (Σ_{j ∉ φ, φ̇} K_1j δx_j)/K_φφ
+
+(and θ* likewise from the pitch row). Written this way the law is unchanged; the cone of
+every other controller is then applied to (φ*, θ*) with
+:func:`~quadbench.control.allocation.cone_angles` (real tilt ``acos(cφ* cθ*) ≤ max_tilt``,
+the set-point's thrust direction tilted back onto the cone with its heading kept) before
+the attitude part acts on it. Inside the cone this is exactly the linear LQR; outside it
+the vehicle leans at most ``max_tilt`` instead of as far as the position error asks
+(which let LQR lean past 40° and "hold" forces beyond the feasibility bound). Thrust
+``g + v0`` is floored at ``ACC_Z_FLOOR`` as in the shared allocation: it pushes up only.
 """
 
 from __future__ import annotations
@@ -44,8 +60,8 @@ from ..layout import (
     X_Y,
     X_Z,
 )
-from ..params import P_G, P_INV_B1, P_INV_B2, P_INV_B3, P_M, QuadParams
-from .allocation import wrap_angle
+from ..params import P_G, P_INV_B1, P_INV_B2, P_INV_B3, P_M, P_TILT, QuadParams
+from .allocation import ACC_Z_FLOOR, cone_angles, wrap_angle
 from .gains import Gains, gain
 
 __all__ = ["LQRGains", "lqr_design", "lqr_compute", "lqr_prepare"]
@@ -131,19 +147,35 @@ def lqr_compute(t, xm, r, g, pm, mem, dtc, u, aux, w):
     w[d + 10] = -s * dx + c * dy
     w[d + 11] = -s * dvx + c * dvy
     v0 = r[R_A + 2]
-    v1 = -sy / grav
-    v2 = sx / grav
     v3 = r[R_DDPSI]
+    o1 = 0.0  # roll row without its angle and rate columns
+    o2 = 0.0  # pitch row likewise
     for j in range(12):
         e = w[d + j]
         v0 -= g[j] * e
-        v1 -= g[12 + j] * e
-        v2 -= g[24 + j] * e
         v3 -= g[36 + j] * e
-    u[0] = pm[P_M] * (grav + v0) / (math.cos(xm[X_PHI]) * math.cos(xm[X_THETA]))
+        if j > 1:
+            o1 += g[12 + j] * e
+        if j < 2 or j > 3:
+            o2 += g[24 + j] * e
+    k_phi = g[12]
+    k_th = g[26]
+    phi_c = phi_r - o1 / k_phi if k_phi > 0.0 else phi_r
+    theta_c = theta_r - o2 / k_th if k_th > 0.0 else theta_r
+    phi_c, theta_c = cone_angles(phi_c, theta_c, pm[P_TILT])
+    v1 = -sy / grav - k_phi * (xm[X_PHI] - phi_c) - g[13] * w[d + 1]
+    v2 = sx / grav - k_th * (xm[X_THETA] - theta_c) - g[27] * w[d + 3]
+    if k_phi <= 0.0:
+        v1 -= o1
+    if k_th <= 0.0:
+        v2 -= o2
+    bz = grav + v0
+    if bz < ACC_Z_FLOOR:
+        bz = ACC_Z_FLOOR
+    u[0] = pm[P_M] * bz / (math.cos(xm[X_PHI]) * math.cos(xm[X_THETA]))
     u[1] = v1 * pm[P_INV_B1]
     u[2] = v2 * pm[P_INV_B2]
     u[3] = v3 * pm[P_INV_B3]
-    aux[A_PHID] = phi_r
-    aux[A_THETAD] = theta_r
+    aux[A_PHID] = phi_c
+    aux[A_THETAD] = theta_c
     aux[A_PSID] = r[R_PSI]

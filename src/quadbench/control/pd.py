@@ -34,7 +34,7 @@ from ..layout import (
     X_Z,
 )
 from ..params import P_G, P_INV_B1, P_INV_B2, P_INV_B3, P_M, P_TILT
-from .allocation import wrap_angle
+from .allocation import cone_angles, wrap_angle
 from .cascade import MODE_EXACT, outer_to_attitude, publish_targets
 from .gains import Gains, gain
 
@@ -86,7 +86,9 @@ def pd_hover_compute(t, xm, r, g, pm, mem, dtc, u, aux, att):
     """Near-hover linear PD (`pd-hover`), the minimal baseline.
 
     Small-angle allocation linearized about hover: ``θd = (ax cψ + ay sψ)/g``,
-    ``φd = (ax sψ − ay cψ)/g`` (clipped to the tilt limit), ``U1 = m (g + az)``; attitude
+    ``φd = (ax sψ − ay cψ)/g``, brought inside the tilt cone ``acos(cφd cθd) ≤ max_tilt``
+    by :func:`~quadbench.control.allocation.cone_angles` (the target's thrust direction is
+    tilted back onto the cone, heading kept), ``U1 = m (g + az)``; attitude
     ``U = (1/b)(Kp e1 − Kd x2)`` with no reference-rate terms.
     """
     ax = g[6] * (r[R_P] - xm[X_X]) + g[7] * (r[R_V] - xm[X_DX])
@@ -95,9 +97,8 @@ def pd_hover_compute(t, xm, r, g, pm, mem, dtc, u, aux, att):
     grav = pm[P_G]
     cpsi = math.cos(xm[X_PSI])
     spsi = math.sin(xm[X_PSI])
-    tilt = pm[P_TILT]
-    theta_d = min(max((ax * cpsi + ay * spsi) / grav, -tilt), tilt)
-    phi_d = min(max((ax * spsi - ay * cpsi) / grav, -tilt), tilt)
+    phi_d, theta_d = cone_angles((ax * spsi - ay * cpsi) / grav, (ax * cpsi + ay * spsi) / grav,
+                                 pm[P_TILT])
     u[0] = pm[P_M] * (grav + az)
     u[1] = (g[0] * (phi_d - xm[X_PHI]) - g[1] * xm[X_DPHI]) * pm[P_INV_B1]
     u[2] = (g[0] * (theta_d - xm[X_THETA]) - g[1] * xm[X_DTHETA]) * pm[P_INV_B2]

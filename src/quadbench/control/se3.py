@@ -9,8 +9,13 @@ Written for z up and acceleration-normalised gains::
 
 The desired body rate Ωd is the flatness feedforward of Mellinger & Kumar (ICRA 2011):
 ``h = (m/‖F‖)(ȷd − (b3d·ȷd) b3d)``, ``Ωd = (−h·b2d, h·b1d, ψ̇d b3d·e3)``; the Ω̇d term is
-omitted. F is tilted at most by the tilt limit (horizontal part scaled down). Measured
-Euler angles and rates are turned into R and Ω exactly (Z-Y-X).
+omitted. Measured Euler angles and rates are turned into R and Ω exactly (Z-Y-X).
+
+Tilt cone: ``F_z`` is floored at ``m·ACC_Z_FLOOR`` and, when ``‖F_h‖ > F_z tan α``, the
+horizontal part of F is scaled down to ``F_z tan α`` keeping its heading. The desired
+body axis ``b3d = F/‖F‖`` then makes at most the angle α with world z, i.e. the real tilt
+``acos(cφd cθd)`` of the target is at most ``max_tilt``: the same cone, applied the same
+way (vertical force kept), as in the shared allocation of the cascade controllers.
 """
 
 from __future__ import annotations
