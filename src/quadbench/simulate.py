@@ -204,7 +204,8 @@ def prepare(controller: str, scenario: str | Scenario, **overrides: Any) -> RunS
     opts[O_COLLAPSE_GRACE] = grace
     opts[O_ONSET] = onset if onset is not None else 1e300
     opts[O_BAND] = _positive("recovery_band", ov.get("recovery_band", 0.05))
-    opts[O_ROTOR_REACTION] = 1.0 if ov.get("rotor_reaction", False) else 0.0
+    # the truth plant includes the yaw reaction of accelerating rotors (docs/model.md §2)
+    opts[O_ROTOR_REACTION] = 1.0 if ov.get("rotor_reaction", plant == "full") else 0.0
     opts[O_SSE_START] = 0.9 * n_steps * dt
     opts[O_COLLAPSE_TILT] = math.radians(_positive("collapse_tilt", ov.get("collapse_tilt", 90.0)))
     config = {
@@ -270,7 +271,8 @@ def simulate(controller: str, scenario: str | Scenario, **overrides: Any) -> Sim
         ``params`` (plant QuadParams; without it the full plant gets the physical drag of
         SPEC §3), ``ctrl_params`` (the controller's model, default the plant's), ``x0``
         (12,), ``trajectory``, ``disturbances``, ``noise_std`` (12,),
-        ``rotor_effectiveness`` (4,), ``rotor_reaction``, ``collapse_radius`` [m],
+        ``rotor_effectiveness`` (4,), ``rotor_reaction`` (yaw reaction −Jr dΩr/dt of
+        accelerating rotors; default on for the full plant), ``collapse_radius`` [m],
         ``collapse_tilt`` (|φ| or |θ| that counts as collapse, default 90) [deg],
         ``collapse_grace`` [s], ``recovery_band`` [m], ``log_every`` (control steps
         between log rows, 0 for none).
