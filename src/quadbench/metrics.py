@@ -50,7 +50,8 @@ O_COLLAPSE_TILT = 6
 NOPT = 8
 
 
-def finalize(acc: np.ndarray, onset: float | None = None) -> dict[str, float]:
+def finalize(acc: np.ndarray, onset: float | None = None, failed: bool = False
+             ) -> dict[str, float]:
     """Return the named metrics from an accumulator array (shape ``(NMET,)``).
 
     Parameters
@@ -59,6 +60,8 @@ def finalize(acc: np.ndarray, onset: float | None = None) -> dict[str, float]:
         Accumulators written by the engine.
     onset : float or None
         Disturbance onset time [s]; enables ``peak_after_onset`` and ``recovery_time``.
+    failed : bool
+        The run collapsed or diverged (it has no recovery time).
 
     Returns
     -------
@@ -69,6 +72,17 @@ def finalize(acc: np.ndarray, onset: float | None = None) -> dict[str, float]:
         ``sat_fraction``, ``nonphysical_steps``, ``u1_negative_steps``,
         ``max_roll_pitch_deg`` (largest |φ| or |θ|),
         ``t_end`` and, with an onset, ``peak_after_onset`` [m] and ``recovery_time`` [s].
+
+    Notes
+    -----
+    ``peak_after_onset`` is the largest position error norm ‖e_pos‖ over the control
+    instants ``t ≥ onset`` (up to the collapse, for a run that collapsed). ``recovery_time``
+    is ``t_r − onset``, where ``t_r`` is the first control instant from which ‖e_pos‖
+    stays within the recovery band (default 0.05 m) at every later control instant up
+    to the end of the run; it is 0 if the error never left the band after the onset, and
+    NaN (null in JSON, empty in CSV) if the run collapsed or diverged, if it is outside
+    the band at its last control instant (it never came back), or if it ended before the
+    onset. ``peak_after_onset`` is NaN in that last case too.
     """
     n = max(acc[M_N], 1.0)
     n_sse = acc[M_SSE_N]
@@ -92,9 +106,19 @@ def finalize(acc: np.ndarray, onset: float | None = None) -> dict[str, float]:
     out["max_roll_pitch_deg"] = math.degrees(acc[M_ANGLE_MAX])
     out["t_end"] = float(acc[M_T_END])
     if onset is not None:
-        out["peak_after_onset"] = float(acc[M_PEAK_ONSET])
-        last = acc[M_LAST_OUT]
-        out["recovery_time"] = float(max(last - onset, 0.0)) if last >= 0 else 0.0
+        t_last = (acc[M_N] - 1.0) * tc  # the last control instant evaluated
+        last = float(acc[M_LAST_OUT])  # last instant outside the band after the onset
+        if acc[M_N] < 1.0 or t_last < onset:
+            out["peak_after_onset"] = math.nan
+            out["recovery_time"] = math.nan
+        else:
+            out["peak_after_onset"] = float(acc[M_PEAK_ONSET])
+            if failed or last >= t_last - 0.5 * tc:
+                out["recovery_time"] = math.nan
+            elif last < 0.0:
+                out["recovery_time"] = 0.0
+            else:
+                out["recovery_time"] = last + tc - onset
     return out
 
 

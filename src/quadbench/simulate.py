@@ -249,7 +249,8 @@ def run_setup(setup: RunSetup, log_every: int = 1) -> SimResult:
     return SimResult(
         controller=setup.controller, scenario=setup.scenario, t=log_t[:n_done],
         x=log_x[:n_done], u=log_u[:n_done], ref=setup.ref[steps], aux=log_aux[:n_done],
-        s=log_s[:n_done], metrics=finalize(acc, setup.onset), status=exit_status,
+        s=log_s[:n_done], metrics=finalize(acc, setup.onset, exit_status.failed),
+        status=exit_status,
         collapse_time=None if exit_status is ExitStatus.OK else float(stop * setup.dt),
         config=setup.config,
     )

@@ -206,7 +206,7 @@ def run_chunk(spec: SweepSpec, runs: Sequence[dict[str, Any]]) -> list[dict[str,
             row["collapse_time"] = None if status[i] == 0 else float(stop[i] * t0.dt)
             # undefined metrics (NaN) are stored as nulls
             row.update({k: (v if math.isfinite(v) else None)
-                        for k, v in finalize(acc[i], t0.onset).items()})
+                        for k, v in finalize(acc[i], t0.onset, status[i] != 0).items()})
             row["config_hash"] = config_hash
             row["version"] = __version__
             row["sweep"] = spec.name

@@ -21,7 +21,7 @@ from ..metrics import NUMERICAL_FLOOR
 from ..params import QuadParams
 from ..simulate import IDEAL_TILT
 
-__all__ = ["write_report"]
+__all__ = ["metrics_csv", "write_report"]
 
 CORRECTIONS = (
     "Eq. 1: R(2,2) = sφsθsψ + cφcψ and R(2,3) = cφsθsψ − sφcψ (printed with cθ, sθ).",
@@ -116,6 +116,25 @@ def _cell(v: float) -> str:
     return f"<td>{v:.4g}</td>"
 
 
+_ID_COLUMNS = ("setting", "scenario", "controller", "status", "collapse_time")
+
+
+def metrics_csv(rows: list[dict[str, Any]]) -> str:
+    """Return ``metrics.csv``: one row per run; an undefined value (None, NaN) is empty.
+
+    Identification columns come first (those present), then the metrics in name order.
+    """
+    first = [c for c in _ID_COLUMNS if any(c in r for r in rows)]
+    names = first + sorted({k for r in rows for k in r} - set(first))
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=names, lineterminator="\n")
+    w.writeheader()
+    for r in rows:
+        w.writerow({k: "" if v is None or (isinstance(v, float) and not math.isfinite(v))
+                    else v for k, v in r.items()})
+    return buf.getvalue()
+
+
 def _rows(res: PaperResults) -> list[dict[str, Any]]:
     rows = []
     for (setting, scn, c), r in res.runs.items():
@@ -154,15 +173,7 @@ def write_report(res: PaperResults, out: Path, figures: list[tuple[str, str, Any
             f'{base64.b64encode(png).decode()}"><figcaption>{e(caption)}</figcaption></figure>')
 
     rows = _rows(res)
-    metric_names = sorted({k for r in rows for k in r} - {"setting", "scenario", "controller",
-                                                           "status", "collapse_time"})
-    buf_csv = io.StringIO()
-    w = csv.DictWriter(buf_csv, fieldnames=["setting", "scenario", "controller", "status",
-                                            "collapse_time", *metric_names])
-    w.writeheader()
-    for r in rows:
-        w.writerow(r)
-    atomic_write_bytes(out / "metrics.csv", buf_csv.getvalue().encode())
+    atomic_write_bytes(out / "metrics.csv", metrics_csv(rows).encode())
 
     def clean(v: Any) -> Any:
         return None if isinstance(v, float) and not math.isfinite(v) else v
