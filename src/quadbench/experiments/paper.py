@@ -1,7 +1,9 @@
 """The paper reproduction: scenarios, settings, breaking points and the paper's claims.
 
-Both paper scenarios for every controller in two settings, breaking points, feasibility,
-and each claim of the paper checked against the numbers.
+Both paper scenarios for every controller in two settings, breaking points with their
+resolution, feasibility bounds, the literal 9 N ramp, and each claim of the paper checked
+against the numbers. Every sentence of the claims table is computed from the results
+(:func:`paper_claims`); a claim checked by reading the equations says "analytical".
 """
 
 from __future__ import annotations
@@ -12,15 +14,21 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
+
 from ..control.gains import Gains
 from ..control.registry import controller_spec, controllers
 from ..metrics import NUMERICAL_FLOOR
 from ..params import QuadParams
 from ..results import SimResult
-from ..simulate import IDEAL_TILT, simulate
-from .breaking import BreakingPoint, breaking_point, feasibility_bound
+from ..simulate import IDEAL_TILT, prepare, simulate
+from .breaking import BreakingPoint, breaking_point, feasibility_bound, tracking_bound
 
-__all__ = ["PAPER_TRIO", "SETTINGS", "Claim", "FairRow", "PaperResults", "run_paper"]
+__all__ = [
+    "ALT_RADII", "COLLAPSE_RADIUS", "LITERAL_LOG_EVERY", "LITERAL_SCALE", "PAPER_TRIO",
+    "SETTINGS", "Claim", "FairRow", "PaperResults", "fmt", "paper_claims", "real_tilt_deg",
+    "run_paper", "setting_tilt",
+]
 
 SETTINGS: dict[str, dict[str, Any]] = {
     "ideal": {"plant": "paper", "actuators": "ideal"},
@@ -35,10 +43,41 @@ SCENARIOS = ("paper-nominal", "paper-ramp")
 RAMP_SCALE = 0.05
 """Disturbance scale of the ramp runs: 0.45 N per axis, feasible within 40° (SPEC §8)."""
 
+COLLAPSE_RADIUS = 2.0
+"""Collapse radius of the breaking points [m] (the default of every run)."""
+
+ALT_RADII = (1.5, 3.0)
+"""Collapse radii [m] the breaking search is repeated with (±50 % around 2 m): the
+breaking scale's sensitivity to the conventional collapse threshold."""
+
+LITERAL_SCALE = 1.0
+"""The paper's literal ramp: 9 N/s from t = 10 s, capped at 9 N on each axis."""
+
+LITERAL_LOG_EVERY = 5
+"""Control steps between log rows of the literal runs (5 ms): enough to plot the first
+second after the onset, where every controller collapses."""
+
+
+def setting_tilt(setting: str) -> float:
+    """Tilt cone of a setting [rad]: 80° (ideal) or the paper vehicle's ``max_tilt``."""
+    return IDEAL_TILT if setting == "ideal" else QuadParams.paper().max_tilt
+
+
+def real_tilt_deg(res: SimResult) -> np.ndarray:
+    """Real tilt ``acos(cos φ cos θ)`` of a logged run [deg], per log row."""
+    c = np.cos(res.x[:, 0]) * np.cos(res.x[:, 2])
+    return np.degrees(np.arccos(np.clip(c, -1.0, 1.0)))
+
 
 @dataclass(frozen=True)
 class Claim:
-    """One claim of the paper, what this run measured, and the verdict."""
+    """One claim of the paper, what this run measured, and the verdict.
+
+    ``verdict`` is one of ``holds``, ``does not hold``, ``indistinguishable`` (the
+    measured difference is within the measurement's resolution), ``not meaningful``
+    (it compares round-off) and ``analytical`` (checked by reading the equations, not by
+    simulation). ``why`` is computed from the same numbers as ``measured``.
+    """
 
     claim: str
     measured: str
@@ -66,103 +105,322 @@ class FairRow:
 
 @dataclass
 class PaperResults:
-    """Everything the report shows."""
+    """Everything the report shows.
+
+    Attributes
+    ----------
+    controllers : tuple of str
+        Controllers compared.
+    runs : dict
+        ``(setting, scenario, controller) -> SimResult`` of the paper scenarios (the ramp
+        at :data:`RAMP_SCALE`), logged every 10 control steps.
+    breaking : dict
+        ``(setting, controller) -> BreakingPoint`` at the 2 m collapse radius, bisection to
+        1 % (5 % in quick mode); ``bracket`` is its resolution.
+    breaking_alt : dict
+        ``(setting, controller, radius) -> BreakingPoint``: the same search with the
+        collapse radii of :data:`ALT_RADII`.
+    feasibility : dict
+        ``setting -> feasibility_bound(...)`` (constant force held at rest).
+    tracking : dict
+        ``setting -> tracking_bound(...)``: the largest scale at which the helix itself
+        can be followed exactly (its acceleration and drag included).
+    literal : dict
+        ``(setting, controller) -> SimResult`` of the literal ramp (:data:`LITERAL_SCALE`,
+        9 N per axis), logged every :data:`LITERAL_LOG_EVERY` control steps until the
+        collapse; ``collapse_time`` is the time it left the 2 m tube.
+    noise : dict
+        ``controller -> {tv_u2_noisy, tv_u2_clean}`` (helix with and without sensor noise).
+    claims : list of Claim
+        The paper's claims with measured verdicts (:func:`paper_claims`).
+    provenance : dict
+        :func:`quadbench.provenance.provenance` of the run.
+    """
 
     controllers: tuple[str, ...]
     runs: dict[tuple[str, str, str], SimResult] = field(default_factory=dict)
     breaking: dict[tuple[str, str], BreakingPoint] = field(default_factory=dict)
+    breaking_alt: dict[tuple[str, str, float], BreakingPoint] = field(default_factory=dict)
     feasibility: dict[str, dict[str, float]] = field(default_factory=dict)
+    tracking: dict[str, float] = field(default_factory=dict)
+    literal: dict[tuple[str, str], SimResult] = field(default_factory=dict)
     noise: dict[str, dict[str, float]] = field(default_factory=dict)
     claims: list[Claim] = field(default_factory=list)
     seconds: float = 0.0
     quick: bool = False
     gains: dict[str, Gains] = field(default_factory=dict)
     fair: list[FairRow] = field(default_factory=list)
+    provenance: dict[str, Any] = field(default_factory=dict)
+
+    def breaking_range(self, setting: str, controller: str) -> tuple[float, float]:
+        """Interval holding the breaking scale under every tried collapse radius.
+
+        The union of the final bisection brackets at 2 m and at :data:`ALT_RADII`: its
+        width is the bisection tolerance plus the sensitivity to the collapse threshold.
+        Two controllers whose ranges overlap are indistinguishable.
+        """
+        bps = [self.breaking[(setting, controller)]] + [
+            b for (s, c, _r), b in self.breaking_alt.items() if s == setting and c == controller]
+        return (min(b.bracket[0] for b in bps), max(b.bracket[1] for b in bps))
+
+    def sensitivity(self, setting: str, controller: str) -> float:
+        """Largest change of the breaking scale when the collapse radius changes [-]."""
+        s0 = self.breaking[(setting, controller)].scale
+        alt = [b.scale for (s, c, _r), b in self.breaking_alt.items()
+               if s == setting and c == controller]
+        return max((abs(a - s0) for a in alt), default=0.0)
 
 
-def _fmt(v: float) -> str:
-    if not math.isfinite(v):
-        return str(v)
-    if 0 < abs(v) < NUMERICAL_FLOOR:
+def fmt(v: float | None, digits: int = 3) -> str:
+    """Format a measured number for a sentence: never a bare 0 for a small value.
+
+    An exact zero is written "exactly 0", values below :data:`NUMERICAL_FLOOR` are marked
+    as round-off, and small values use scientific notation instead of rounding to 0.
+    """
+    if v is None or (isinstance(v, float) and math.isnan(v)):
+        return "–"
+    if math.isinf(v):
+        return "∞" if v > 0 else "−∞"
+    if v == 0:
+        return "exactly 0"
+    if abs(v) < NUMERICAL_FLOOR:
         return f"{v:.1e} (numerical floor)"
-    return f"{v:.3g}"
+    if abs(v) < 1e-3:
+        return f"{v:.{max(digits - 1, 1)}e}"
+    return f"{v:.{digits}g}"
 
 
 def _rank(values: dict[str, float]) -> str:
-    return " < ".join(f"{k} ({_fmt(v)})" for k, v in sorted(values.items(), key=lambda kv: kv[1]))
+    return " < ".join(f"{k} ({fmt(v)})" for k, v in sorted(values.items(), key=lambda kv: kv[1]))
 
 
-def _claims(res: PaperResults) -> list[Claim]:
+def _order_claims(res: PaperResults) -> list[Claim]:
     nom = {c: res.runs[("ideal", "paper-nominal", c)].metrics for c in PAPER_TRIO}
+    bsc = res.runs.get(("ideal", "paper-nominal", "bsc"))
     out: list[Claim] = []
-    for ax, paper_order in (("x", "SMC < PD < BSC"), ("y", "SMC < PD < BSC")):
+    for ax in ("x", "y"):
         vals = {c: nom[c][f"sse_{ax}"] for c in PAPER_TRIO}
         order = sorted(vals, key=vals.__getitem__)
-        holds = order == ["smc", "pd", "bsc-paper"]
-        out.append(Claim(
-            f"No disturbance, steady-state error in {ax}: {paper_order}",
-            _rank(vals), "holds" if holds else "does not hold",
-            "measured as the mean |e| over the last 10 % of the helix (paper model, ideal "
-            "actuators); the paper's BSC has no reference feedforward, hence its offset"))
+        floor = max(vals.values()) < NUMERICAL_FLOOR
+        verdict = "not meaningful" if floor else (
+            "holds" if order == ["smc", "pd", "bsc-paper"] else "does not hold")
+        why = (f"mean |e_{ax}| over the last 10 % of the helix (paper model, ideal actuators): "
+               f"smallest {order[0]} ({fmt(vals[order[0]])} m), largest {order[-1]} "
+               f"({fmt(vals[order[-1]])} m)")
+        if bsc is not None:
+            why += (f"; the same backstepping law with reference feedforward (bsc) gives "
+                    f"{fmt(bsc.metrics[f'sse_{ax}'])} m against bsc-paper's "
+                    f"{fmt(vals['bsc-paper'])} m")
+        out.append(Claim(f"No disturbance, steady-state error in {ax}: SMC < PD < BSC",
+                         _rank(vals), verdict, why))
     z = {c: nom[c]["sse_z"] for c in PAPER_TRIO}
     ratio = z["smc"] / z["bsc-paper"] if z["bsc-paper"] > 0 else math.inf
     floor = min(z["smc"], z["bsc-paper"]) < NUMERICAL_FLOOR
     best = min(z, key=z.__getitem__)
+    g = res.gains.get("bsc-paper") or controller_spec("bsc-paper").default_gains()
+    k1, k2 = g.as_dict()["k1_z"], g.as_dict()["k2_z"]
+    climb = 0.2  # the helix's żd [m/s]
+    offset = (k1 + k2) * climb / (1 + k1 * k2)
     out.append(Claim(
-        "z: SMC 10^12 times worse than BSC, PD best", f"{_rank(z)}; SMC/BSC = {_fmt(ratio)}",
+        "z: SMC 10^12 times worse than BSC, PD best", f"{_rank(z)}; SMC/BSC = {fmt(ratio)}",
         "not meaningful" if floor else ("holds" if ratio > 1e11 and best == "pd"
                                         else "does not hold"),
-        "a ratio of 10^12 would compare errors at round-off" if floor else
-        f"{best} is best; SMC/BSC is {_fmt(ratio)}, not 10^12: the paper-faithful BSC keeps "
-        "the z offset k7 żd/(1 + k7k8) of its missing feedforward"))
+        (f"SMC/BSC = {fmt(ratio)} compares an error at round-off" if floor else
+         f"{best} is best and SMC/BSC = {fmt(ratio)} (claimed 10^12); bsc-paper's z error "
+         f"{fmt(z['bsc-paper'])} m is the ramp offset (k1+k2)żd/(1+k1k2) = {fmt(offset)} m "
+         f"of its missing feedforward (k1 = {k1:g}, k2 = {k2:g}, żd = {climb:g} m/s)")))
     psi = {c: nom[c]["sse_psi"] for c in PAPER_TRIO}
-    out.append(Claim(
-        "yaw: BSC 10^17 better than PD, SMC last", _rank(psi), "not meaningful",
-        f"ψd = 0 and nothing excites yaw: every yaw error is below {NUMERICAL_FLOOR:g} rad, "
-        "i.e. floating-point round-off; a 10^17 ratio of round-off is not a performance "
-        "difference"))
-    for setting in ("ideal", "physical"):
-        bp = {c: res.breaking[(setting, c)].scale for c in PAPER_TRIO}
-        order = sorted(bp, key=bp.__getitem__)
-        out.append(Claim(
-            f"Collapse order under the growing ramp SMC → PD → BSC ({setting} setting)",
-            "breaking scales: " + _rank(bp),
-            "holds" if order == ["smc", "pd", "bsc-paper"] else "does not hold",
-            "breaking scale = smallest ramp scale that drives the position error above 2 m "
-            f"(bisection to 1 %); feasibility bound s ≤ {res.feasibility[setting]['s_max']:.3f}"))
-    out.append(Claim(
-        "The 9 N per axis ramp can be rejected by BSC",
-        f"s = 1 is {1 / res.feasibility['physical']['s_max']:.0f}× the physical bound",
-        "does not hold",
-        "9 N on each axis of a 0.2 kg vehicle (weight 1.96 N) needs ≈ 7.4× its weight in "
-        "thrust and inverted flight: no controller can reject it"))
+    low = min(psi, key=psi.__getitem__)
+    ratio_pd = psi["pd"] / psi["bsc-paper"] if psi["bsc-paper"] > 0 else math.inf
+    at_floor = [c for c in PAPER_TRIO if psi[c] < NUMERICAL_FLOOR]
+    if at_floor:
+        verdict = "not meaningful"
+        why = (f"ψd = 0 and nothing excites yaw in the paper model; {', '.join(at_floor)} "
+               f"{'is' if len(at_floor) == 1 else 'are'} below the numerical floor "
+               f"{NUMERICAL_FLOOR:g} rad (round-off), so PD/BSC = {fmt(ratio_pd)} measures "
+               "floating-point noise, not control")
+    else:
+        verdict = "holds" if ratio_pd >= 1e16 and max(psi, key=psi.__getitem__) == "smc" \
+            else "does not hold"
+        why = f"PD/BSC = {fmt(ratio_pd)} (claimed 10^17); smallest {low}"
+    out.append(Claim("yaw: BSC 10^17 better than PD, SMC last", _rank(psi), verdict, why))
+    return out
+
+
+def _pair_verdict(res: PaperResults, setting: str, first: str, second: str) -> str:
+    """Return whether ``first`` breaks before ``second``, resolution included.
+
+    ``holds`` if provably before, ``does not hold`` if provably after, else
+    ``indistinguishable`` (their breaking ranges overlap).
+    """
+    lo1, hi1 = res.breaking_range(setting, first)
+    lo2, hi2 = res.breaking_range(setting, second)
+    if hi1 < lo2:
+        return "holds"
+    if hi2 < lo1:
+        return "does not hold"
+    return "indistinguishable"
+
+
+def _bp_text(res: PaperResults, setting: str, c: str) -> str:
+    b = res.breaking[(setting, c)]
+    lo, hi = res.breaking_range(setting, c)
+    return (f"{c} {fmt(b.scale, 4)} [{fmt(b.bracket[0], 4)}, {fmt(b.bracket[1], 4)}], "
+            f"range {fmt(lo, 4)}–{fmt(hi, 4)}")
+
+
+def _collapse_claims(res: PaperResults, setting: str) -> list[Claim]:
+    radii = ", ".join(f"{r:g}" for r in (COLLAPSE_RADIUS, *ALT_RADII))
+    tol = "5 %" if res.quick else "1 %"
+    bound = res.feasibility[setting]["s_max"]
+    bp = {c: res.breaking[(setting, c)].scale for c in PAPER_TRIO}
+    order = sorted(bp, key=bp.__getitem__)
+    pairs = [("smc", "pd"), ("pd", "bsc-paper")]
+    verdicts = [_pair_verdict(res, setting, a, b) for a, b in pairs]
+    if "does not hold" in verdicts:
+        verdict = "does not hold"
+    elif all(v == "holds" for v in verdicts):
+        verdict = "holds"
+    else:
+        verdict = "indistinguishable"
+    above = [c for c in PAPER_TRIO if bp[c] > bound]
+    pair_text = "; ".join(
+        f"{a} before {b}: {v}" + (" (ranges overlap)" if v == "indistinguishable" else "")
+        for (a, b), v in zip(pairs, verdicts, strict=True))
+    measured = ("breaking scales [bisection bracket] and their range over collapse radii "
+                f"{radii} m: " + "; ".join(_bp_text(res, setting, c) for c in order))
+    why = (f"breaking scale = smallest ramp scale whose run leaves the 2 m tube (bisection to "
+           f"{tol}); measured order {' → '.join(order)}; {pair_text}; feasibility bound "
+           f"s ≤ {fmt(bound, 4)}: "
+           + ("every breaking scale is at or below it" if not above else
+              f"{', '.join(above)} above it"))
+    out = [Claim(f"Collapse order under the growing ramp SMC → PD → BSC ({setting} setting)",
+                 measured, verdict, why)]
+
+    def ratio_range(num: str, den: str) -> tuple[float, float, float]:
+        lo_n, hi_n = res.breaking_range(setting, num)
+        lo_d, hi_d = res.breaking_range(setting, den)
+        return (bp[num] / bp[den], lo_n / hi_d if hi_d > 0 else 0.0,
+                hi_n / lo_d if lo_d > 0 else math.inf)
+
+    for num, den, claimed, reading, other, text in (
+            ("pd", "smc", (7 / 3, 7 / 3),
+             "s_PD = (1 + 133.33 %) s_SMC = 2.33 s_SMC, SMC being the first to collapse",
+             (4 / 3, "s_PD = 1.33 s_SMC (133.33 % of the force)"),
+             "PD collapsed after adding 133.33 % of the first disturbance force"),
+            ("bsc-paper", "pd", (1.4, 1.6), "s_BSC = 1.5 s_PD (about 50 % more: 40–60 %)", None,
+             "BSC collapsed after adding about 50 % of the previous disturbance force")):
+        r, rlo, rhi = ratio_range(num, den)
+        if rhi < claimed[0] or rlo > claimed[1]:
+            v = "does not hold"
+        elif rlo <= 1.0 <= rhi:
+            v = "indistinguishable"
+        else:
+            v = "holds"
+        why = (f"read as {reading}; measured ratio "
+               f"{fmt(r)} at 2 m, {fmt(rlo)}–{fmt(rhi)} over the breaking ranges")
+        if v == "indistinguishable":
+            why += " (it contains 1: the two collapse at scales that cannot be told apart)"
+        if other is not None:
+            inside = rlo <= other[0] <= rhi
+            why += f"; the other reading, {other[1]}, is {'inside' if inside else 'outside'} it"
+        first = min(bp, key=bp.__getitem__)
+        why += f"; first to collapse here: {first}"
+        out.append(Claim(f"{text} ({setting} setting)",
+                         f"s_{num}/s_{den} = {fmt(r)} (range {fmt(rlo)}–{fmt(rhi)})", v, why))
+    return out
+
+
+def _literal_claim(res: PaperResults) -> Claim:
+    p = QuadParams.paper()
+    w = p.m * p.g
+    force = 9.0 * LITERAL_SCALE
+    thrust = math.sqrt(2 * force**2 + (w - force) ** 2)
+    lean = math.degrees(math.atan2(math.hypot(force, force), w - force))
+    bound = res.feasibility["physical"]["s_max"]
+    parts, held = [], []
+    for setting in SETTINGS:
+        for c in ("bsc-paper", "bsc"):
+            r = res.literal.get((setting, c))
+            if r is None:
+                continue
+            if r.ok:
+                held.append(f"{c} ({setting})")
+                parts.append(f"{c} ({setting}) holds")
+            else:
+                parts.append(f"{c} ({setting}) collapses at t = {fmt(r.collapse_time, 4)} s")
+    n_all = len(res.literal)
+    n_failed = sum(1 for r in res.literal.values() if not r.ok)
+    measured = (f"s = {LITERAL_SCALE:g} (9 N per axis): {'; '.join(parts)}; "
+                f"{n_failed} of {n_all} runs collapse")
+    verdict = "holds" if parts and len(held) == len(parts) else "does not hold"
+    return Claim(
+        "The 9 N per axis ramp can be rejected by BSC", measured, verdict,
+        f"holding 9 N per axis needs a thrust of {fmt(thrust)} N = {fmt(thrust / w)}× the "
+        f"weight ({fmt(w)} N), leaning {fmt(lean)}° from vertical (F_z = 9 N > m g: "
+        f"inverted flight); s = {LITERAL_SCALE:g} is {fmt(LITERAL_SCALE / bound)}× the "
+        f"physical bound {fmt(bound, 4)}")
+
+
+def _input_claims(res: PaperResults) -> list[Claim]:
+    out: list[Claim] = []
     n = res.noise
     if n:
         noisy = {c: n[c]["tv_u2_noisy"] for c in n}
+        gain = {c: n[c]["tv_u2_noisy"] / n[c]["tv_u2_clean"] if n[c]["tv_u2_clean"] > 0
+                else math.inf for c in n}
+        gains_text = ", ".join(f"{c} {fmt(v)}" for c, v in gain.items())
+        top = max(noisy, key=noisy.__getitem__)
         out.append(Claim(
             "PD amplifies measurement noise (derivative term)",
             "U2 total variation with sensor noise: " + _rank(noisy),
-            "holds" if max(noisy, key=noisy.__getitem__) == "pd" else "does not hold",
-            "helix with seeded sensor noise (helix-noise scenario); every controller here "
-            "feeds back measured rates, and the one with the highest effective gains passes "
-            "the most noise to U2"))
-    sat = {c: res.runs[("physical", "paper-nominal", c)].metrics["sat_fraction"]
-           for c in PAPER_TRIO}
+            "holds" if top == "pd" else "does not hold",
+            f"helix with seeded sensor noise (helix-noise) against the clean helix: noise "
+            f"multiplies U2's total variation by {gains_text}"
+            f"; the largest total variation with noise is {top}'s ({fmt(noisy[top])} N)"))
     tv = {c: res.runs[("ideal", "paper-nominal", c)].metrics["tv_u2"] for c in PAPER_TRIO}
+    top = max(tv, key=tv.__getitem__)
+    rest = {c: v for c, v in tv.items() if c != "smc"}
+    nxt = max(rest, key=rest.__getitem__)
     out.append(Claim(
         "SMC is not continuous (chattering)", f"U2 total variation {_rank(tv)}",
-        "holds" if max(tv, key=tv.__getitem__) == "smc" else "does not hold",
-        "sign switching flips U2 every control step"))
+        "holds" if top == "smc" else "does not hold",
+        f"U2 total variation on the clean helix (ideal setting): smc's is "
+        f"{fmt(tv['smc'] / tv[nxt]) if tv[nxt] > 0 else '∞'}× {nxt}'s, the largest of the "
+        f"others"))
+    sat = {c: res.runs[("physical", "paper-nominal", c)].metrics["sat_fraction"]
+           for c in PAPER_TRIO}
+    steps = {c: res.runs[("physical", "paper-nominal", c)].metrics["t_end"] for c in PAPER_TRIO}
+    top = max(sat, key=sat.__getitem__)
+    if max(sat.values()) == 0.0:
+        why = ("no rotor reaches its speed limits on the helix with these gains (physical "
+               "setting): every saturated fraction is exactly 0")
+    else:
+        clipping = [c for c in PAPER_TRIO if sat[c] > 0]
+        why = (f"{top} clips a rotor on {fmt(100 * sat[top])} % of the control steps of the "
+               f"{fmt(steps[top], 4)} s helix, the most of the three; rotors reach their "
+               f"limits for {', '.join(clipping)}")
     out.append(Claim(
         "SMC's gains saturate the actuators",
-        f"fraction of steps with a clipped rotor (physical setting) {_rank(sat)}",
-        "holds" if max(sat.values()) > 0 and max(sat, key=sat.__getitem__) == "smc"
-        else "does not hold",
-        "with the default gains no rotor reaches its speed limits on the helix"))
+        f"fraction of control steps with a clipped rotor (physical setting) {_rank(sat)}",
+        "holds" if max(sat.values()) > 0 and top == "smc" else "does not hold", why))
     out.append(Claim(
         "BSC does not cancel system nonlinearities",
-        "the BSC law contains −f(x)/b (a1θ̇ψ̇ − a2θ̇Ωr, ...): exact cancellation",
-        "does not hold", "contradicted by the paper's own laws (eqs. 19–23); SPEC §5, §9"))
+        "– (read from the equations, not simulated)", "analytical",
+        "the paper's own roll, pitch and yaw laws (eqs. 19–23) subtract the model terms "
+        "a1θ̇ψ̇ − a2θ̇Ωr, a3φ̇ψ̇ + a4φ̇Ωr, a5φ̇θ̇ divided by b: exact cancellation "
+        "(docs/model.md §5, §9)"))
+    return out
+
+
+def paper_claims(res: PaperResults) -> list[Claim]:
+    """Check each claim of the paper against ``res``; every sentence is computed from it."""
+    out = _order_claims(res)
+    for setting in SETTINGS:
+        out.extend(_collapse_claims(res, setting))
+    if res.literal:
+        out.append(_literal_claim(res))
+    out.extend(_input_claims(res))
     return out
 
 
@@ -222,11 +480,14 @@ def run_paper(quick: bool = False, progress: Callable[[str], None] | None = None
         Tuned gains (and their tuning records) for the fair-comparison section: every
         controller's default-gain results next to its tuned-gain results.
     """
+    from ..provenance import provenance
+
     t0 = time.perf_counter()
     names = controller_names or (PAPER_TRIO + ("bsc",) if quick else tuple(controllers()))
     chosen = dict(gains or {})
-    res = PaperResults(controllers=names, quick=quick, gains=chosen)
+    res = PaperResults(controllers=names, quick=quick, gains=chosen, provenance=provenance())
     tick = progress or (lambda _msg: None)
+    rel_tol = 0.05 if quick else 0.01
 
     def gkw(c: str) -> dict[str, Any]:
         return {"gains": chosen[c]} if c in chosen else {}
@@ -239,12 +500,27 @@ def run_paper(quick: bool = False, progress: Callable[[str], None] | None = None
                     else {}
                 res.runs[(setting, scn, c)] = simulate(c, scn, log_every=10, **kw, **extra,
                                                        **gkw(c))
-        tilt = IDEAL_TILT if setting == "ideal" else QuadParams.paper().max_tilt
-        res.feasibility[setting] = feasibility_bound(QuadParams.paper(), tilt)
+        tilt = setting_tilt(setting)
+        physical = kw["actuators"] == "physical"
+        res.feasibility[setting] = feasibility_bound(QuadParams.paper(), tilt,
+                                                     thrust_limit=physical)
+        setup = prepare(names[0], "paper-ramp", **kw)
+        res.tracking[setting] = tracking_bound(
+            QuadParams.from_array(setup.p_plant), tilt, setup.ref[::10], setup.dist[::20, 0:3],
+            kt=float(QuadParams.from_array(setup.p_plant).kt), thrust_limit=physical)
         for c in names:
             tick(f"{setting} breaking point {c}")
             res.breaking[(setting, c)] = breaking_point(
-                c, "paper-ramp", rel_tol=0.05 if quick else 0.01, **kw, **gkw(c))
+                c, "paper-ramp", rel_tol=rel_tol, collapse_radius=COLLAPSE_RADIUS, **kw,
+                **gkw(c))
+            for radius in ALT_RADII:
+                tick(f"{setting} breaking point {c} (collapse radius {radius:g} m)")
+                res.breaking_alt[(setting, c, radius)] = breaking_point(
+                    c, "paper-ramp", rel_tol=rel_tol, collapse_radius=radius, **kw, **gkw(c))
+        for c in names:
+            tick(f"{setting} literal 9 N ramp {c}")
+            res.literal[(setting, c)] = simulate(c, "paper-ramp", disturbance_scale=LITERAL_SCALE,
+                                                 log_every=LITERAL_LOG_EVERY, **kw, **gkw(c))
     for c in PAPER_TRIO + ("bsc",):
         if c in names:
             tick(f"noise {c}")
@@ -252,7 +528,7 @@ def run_paper(quick: bool = False, progress: Callable[[str], None] | None = None
             clean = simulate(c, "paper-nominal", log_every=0, **gkw(c))
             res.noise[c] = {"tv_u2_noisy": noisy.metrics["tv_u2"],
                             "tv_u2_clean": clean.metrics["tv_u2"]}
-    res.claims = _claims(res)
+    res.claims = paper_claims(res)
     if tuned is not None:
         res.fair = _fair(res, tuned, tuning or {}, tick)
     res.seconds = time.perf_counter() - t0

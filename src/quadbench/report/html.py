@@ -8,18 +8,24 @@ import html
 import io
 import json
 import math
-import platform
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from ..atomic import atomic_write_bytes
 from ..control.registry import controller_spec
-from ..experiments.paper import SETTINGS, PaperResults
+from ..experiments.paper import (
+    ALT_RADII,
+    COLLAPSE_RADIUS,
+    LITERAL_SCALE,
+    SETTINGS,
+    PaperResults,
+    fmt,
+    real_tilt_deg,
+    setting_tilt,
+)
 from ..metrics import NUMERICAL_FLOOR
 from ..params import QuadParams
-from ..simulate import IDEAL_TILT
+from ..scenarios import scenario
 
 __all__ = ["metrics_csv", "write_report"]
 
@@ -33,12 +39,13 @@ CORRECTIONS = (
     "divergent. Eqs. 27 and 29: x9 is x (not y) and x11 is y; the −k x7 terms must be "
     "damping on the velocity.",
     "No feedforward of the moving reference anywhere: on the helix this leaves a tracking "
-    "offset (in z about k7 żd/(1 + k7k8)).",
+    "offset (in z (k7 + k8) żd/(1 + k7k8), 0.12 m with the default gains).",
     "The abstract's claim that BSC \"does not cancel nonlinearities\" is contradicted by its "
     "laws.",
 )
-TILT_DEG = {"ideal": math.degrees(IDEAL_TILT),
-            "physical": math.degrees(QuadParams.paper().max_tilt)}
+TILT_DEG = {s: math.degrees(setting_tilt(s)) for s in SETTINGS}
+MODEL_DOC = "docs/model.md"
+"""The model document of the project (equations, corrections, definitions)."""
 KEY_METRICS = ("rmse_x", "rmse_y", "rmse_z", "rmse_psi", "rmse_pos", "max_err_pos", "sse_x",
                "sse_y", "sse_z", "sse_psi", "iae_x", "itae_x", "effort_u1", "tv_u2",
                "sat_fraction", "nonphysical_steps")
@@ -50,7 +57,7 @@ def _num(v: float | None) -> str:
 
 def _ranking(values: dict[str, float | None]) -> str:
     known = {k: v for k, v in values.items() if v is not None and math.isfinite(v)}
-    return " &lt; ".join(f"{html.escape(k)} ({v:.3g})"
+    return " &lt; ".join(f"{html.escape(k)} ({html.escape(fmt(v))})"
                          for k, v in sorted(known.items(), key=lambda kv: kv[1])) or "–"
 
 
@@ -145,6 +152,62 @@ def _rows(res: PaperResults) -> list[dict[str, Any]]:
     return rows
 
 
+def _breaking_json(res: PaperResults, setting: str, c: str, clean: Any) -> dict[str, Any]:
+    b = res.breaking[(setting, c)]
+    lo, hi = res.breaking_range(setting, c)
+    return {"setting": setting, "controller": c, "collapse_radius": COLLAPSE_RADIUS,
+            "scale": clean(b.scale), "bracket": [clean(x) for x in b.bracket], "runs": b.runs,
+            "alternative_radii": [
+                {"collapse_radius": r, "scale": clean(a.scale),
+                 "bracket": [clean(x) for x in a.bracket]}
+                for (s, cc, r), a in res.breaking_alt.items() if s == setting and cc == c],
+            "range": [clean(lo), clean(hi)],
+            "sensitivity": clean(res.sensitivity(setting, c)),
+            "feasibility_bound": clean(res.feasibility[setting]["s_max"])}
+
+
+def _literal_json(res: PaperResults, setting: str, c: str, clean: Any) -> dict[str, Any]:
+    r = res.literal[(setting, c)]
+    return {"setting": setting, "controller": c, "scale": LITERAL_SCALE, "status": str(r.status),
+            "collapse_time": r.collapse_time,
+            "max_real_tilt_deg": clean(float(real_tilt_deg(r).max())) if r.t.size else None}
+
+
+def _breaking_rows(res: PaperResults) -> str:
+    e = html.escape
+    out = []
+    for (s, c), b in res.breaking.items():
+        alt = "".join(f"<td>{e(fmt(res.breaking_alt[(s, c, r)].scale, 4))}</td>"
+                      if (s, c, r) in res.breaking_alt else "<td>–</td>" for r in ALT_RADII)
+        lo, hi = res.breaking_range(s, c)
+        bound = res.feasibility[s]["s_max"]
+        out.append(
+            f"<tr><td>{e(s)}</td><td>{e(c)}</td><td>{e(fmt(b.scale, 4))}</td>"
+            f"<td>[{e(fmt(b.bracket[0], 4))}, {e(fmt(b.bracket[1], 4))}]</td>{alt}"
+            f"<td>{e(fmt(lo, 4))}–{e(fmt(hi, 4))}</td><td>{e(fmt(b.scale * 9))} N</td>"
+            f"<td>{bound:.4g}</td><td>{e(fmt(b.scale / bound))}</td></tr>")
+    return "".join(out)
+
+
+def _literal_rows(res: PaperResults) -> str:
+    e = html.escape
+    out = []
+    for (s, c), r in res.literal.items():
+        onset = min(d.onset for d in scenario(r.scenario).disturbances if d.onset is not None)
+        after = "–" if r.collapse_time is None else fmt(r.collapse_time - onset, 3)
+        tilt = fmt(float(real_tilt_deg(r).max()), 3) if r.t.size else "–"
+        out.append(f"<tr><td>{e(s)}</td><td>{e(c)}</td><td>{e(str(r.status))}</td>"
+                   f"<td>{e(fmt(r.collapse_time, 5))}</td><td>{e(after)}</td>"
+                   f"<td>{e(tilt)}</td></tr>")
+    return "".join(out)
+
+
+def _provenance_rows(prov: dict[str, Any]) -> str:
+    e = html.escape
+    return "".join(f"<tr><td>{e(k)}</td><td><code>{e(str(v) if v is not None else '–')}</code>"
+                   f"</td></tr>" for k, v in prov.items())
+
+
 def write_report(res: PaperResults, out: Path, figures: list[tuple[str, str, Any]],
                  formats: tuple[str, ...] = ("png", "svg"), note: str | None = None) -> Path:
     """Write ``report.html``, ``metrics.csv``, ``metrics.json`` and ``figures/`` into ``out``."""
@@ -162,11 +225,11 @@ def write_report(res: PaperResults, out: Path, figures: list[tuple[str, str, Any
         fig.savefig(buf, format="png", dpi=100)
         png = buf.getvalue()
         atomic_write_bytes(figdir / f"{stem}.png", png)
-        for fmt in formats:
-            if fmt != "png":
+        for ext in formats:
+            if ext != "png":
                 b = io.BytesIO()
-                fig.savefig(b, format=fmt)
-                atomic_write_bytes(figdir / f"{stem}.{fmt}", b.getvalue())
+                fig.savefig(b, format=ext)
+                atomic_write_bytes(figdir / f"{stem}.{ext}", b.getvalue())
         plt.close(fig)
         fig_html.append(
             f'<figure><img alt="{e(stem)}" src="data:image/png;base64,'
@@ -180,15 +243,17 @@ def write_report(res: PaperResults, out: Path, figures: list[tuple[str, str, Any
 
     payload = {
         "runs": [{k: clean(v) for k, v in r.items()} for r in rows],
-        "breaking_points": [{"setting": s, "controller": c, "scale": clean(b.scale),
-                             "bracket": [clean(x) for x in b.bracket], "runs": b.runs}
-                            for (s, c), b in res.breaking.items()],
-        "feasibility": res.feasibility,
+        "breaking_points": [_breaking_json(res, s, c, clean) for (s, c) in res.breaking],
+        "feasibility": {s: {k: clean(v) for k, v in f.items()}
+                        for s, f in res.feasibility.items()},
+        "tracking_bound": {s: clean(v) for s, v in res.tracking.items()},
+        "literal": [_literal_json(res, s, c, clean) for (s, c) in res.literal],
         "claims": [c.__dict__ for c in res.claims],
         "fair": [{k: clean(v) if not isinstance(v, dict) else v for k, v in r.__dict__.items()}
                  for r in res.fair],
         "seconds": res.seconds,
         "version": __version__,
+        "provenance": res.provenance,
     }
     atomic_write_bytes(out / "metrics.json", json.dumps(payload, indent=1).encode())
 
@@ -201,15 +266,23 @@ def write_report(res: PaperResults, out: Path, figures: list[tuple[str, str, Any
         f"<tr><td>{e(r['setting'])}</td><td>{e(r['scenario'])}</td><td>{e(r['controller'])}"
         f"</td><td>{e(r['status'])}</td>" + "".join(_cell(float(r[m])) for m in KEY_METRICS)
         + "</tr>" for r in rows)
-    brows = "".join(
-        f"<tr><td>{e(s)}</td><td>{e(c)}</td><td>{b.scale:.4g}</td>"
-        f"<td>{b.scale * 9:.3g} N</td><td>{res.feasibility[s]['s_max']:.4g}</td></tr>"
-        for (s, c), b in res.breaking.items())
+    brows = _breaking_rows(res)
+    lrows = _literal_rows(res)
     feas = "".join(
         f"<li>{e(s)} setting ({e(SETTINGS[s]['plant'])} plant, {e(SETTINGS[s]['actuators'])} "
-        f"actuators, tilt limit {TILT_DEG[s]:.0f}°): s ≤ "
+        f"actuators, a cone of {TILT_DEG[s]:.0f}° on the real tilt): s ≤ "
         f"{f['s_max']:.4f} (thrust up {f['s_thrust_up']:.3f}, tilt {f['s_tilt']:.4f}, "
-        f"T_max {f['s_thrust_max']:.3f})</li>" for s, f in res.feasibility.items())
+        f"T_max {e(fmt(f['s_thrust_max'], 4))}"
+        f"{'' if SETTINGS[s]['actuators'] == 'physical' else ': ideal actuators have none'}); "
+        f"following the helix exactly under the force: s ≤ {e(fmt(res.tracking.get(s), 4))}"
+        f"</li>" for s, f in res.feasibility.items())
+    above = [f"{c} ({s}, {b.scale / res.feasibility[s]['s_max']:.3f}× the bound)"
+             for (s, c), b in res.breaking.items() if b.scale > res.feasibility[s]["s_max"]]
+    verdict_bound = (
+        "Every breaking scale lies at or below its setting's feasibility bound."
+        if not above else "Above the feasibility bound: " + ", ".join(above) + ".")
+    tilt_lit = [real_tilt_deg(r).max() - TILT_DEG[s] for (s, c), r in res.literal.items()
+                if SETTINGS[s]["actuators"] == "physical" and r.t.size]
     def used(c: str) -> dict[str, float]:
         return (res.gains[c] if c in res.gains else controller_spec(c).default_gains()).as_dict()
 
@@ -229,6 +302,7 @@ td:first-child,th:first-child{{text-align:left}}
 #claims td{{text-align:left;vertical-align:top}}
 .floor{{background:#eee;color:#777}} .v-holds{{background:#d8f0d8}}
 .v-does-not-hold{{background:#f6d6d6}} .v-not-meaningful{{background:#eee}}
+.v-indistinguishable{{background:#fdf3cf}} .v-analytical{{background:#e3ecf8}}
 figure{{display:inline-block;margin:.5em;max-width:48%}} img{{max-width:100%}}
 figcaption{{font-size:12px}}
 </style></head><body>
@@ -236,10 +310,13 @@ figcaption{{font-size:12px}}
 in quadrotors"</h1>
 {f'<p id="note"><b>Note:</b> {e(note)}</p>' if note else ""}
 <p>Both paper scenarios (helix of radius 8 m, one turn, 20π s; with and without the ramp
-force), every controller, in the paper's setting (paper model, ideal actuators, tilt limit
-80°) and a physical one (full rigid body with motor lag, rotor-speed limits, drag, tilt
-limit 40°). RK4 at dt = 1 ms, control every step (zero-order hold). Ramp runs use
-disturbance scale {0.05} (0.45 N per axis); breaking points scan the scale.</p>
+force), every controller, in the paper's setting (paper model, ideal actuators, tilt cone
+80°) and a physical one (full rigid body with motor lag, rotor reaction torque,
+rotor-speed limits, drag, tilt cone 40°). The tilt limit is a cone on the real tilt, the
+angle between body z and world z. RK4 at dt = 1 ms, control every step (zero-order hold).
+Ramp runs use disturbance scale {0.05} (0.45 N per axis); breaking points scan the scale.
+Every equation, correction and definition used here is in the project's model document,
+<code>{MODEL_DOC}</code>.</p>
 <p><b>The paper's 9 N per axis cannot be rejected by a 0.2 kg vehicle with real actuators:</b>
 holding it needs about 7.4× the weight in thrust and inverted flight; the largest
 rejectable scale is s ≤ {res.feasibility['physical']['s_max']:.3f} with a 40° tilt limit and
@@ -253,25 +330,42 @@ below the numerical floor {NUMERICAL_FLOOR:g}: round-off, not control performanc
 <table id="metrics"><tr><th>setting</th><th>scenario</th><th>controller</th><th>status</th>
 {head}</tr>{mrows}</table>
 <h2>Breaking points and physical feasibility</h2>
-<p>The feasibility bound is the largest constant force that can be <i>held</i>. A breaking
-point is where the error first exceeds the 2 m collapse radius within the run, so it can lie
-above the bound: past it the error grows, but gradually (the force ramps, then the vehicle
-drifts). Controllers without a tilt limit in their law (LQR) can also lean past 40°.</p>
+<p>The feasibility bound is the largest constant force that can be <i>held</i> at rest
+within the tilt cone and the thrust limits ({MODEL_DOC} §8); following the helix also needs
+its acceleration and drag, which lowers it slightly (second number). A breaking scale is the
+smallest ramp scale whose run leaves the {COLLAPSE_RADIUS:g} m tube after the first 5 s,
+found by bisection: the true value lies in the bracket. The search is repeated with collapse
+radii {", ".join(f"{r:g}" for r in ALT_RADII)} m; the range is the union of the three
+brackets, i.e. the bisection tolerance plus the sensitivity to the collapse threshold, and
+two controllers whose ranges overlap are indistinguishable. {e(verdict_bound)}</p>
 <ul>{feas}</ul>
 <table id="breaking"><tr><th>setting</th><th>controller</th><th>breaking scale</th>
-<th>force per axis</th><th>feasibility bound</th></tr>{brows}</table>
+<th>bracket</th>{"".join(f"<th>at {r:g} m</th>" for r in ALT_RADII)}<th>range</th>
+<th>force per axis</th><th>feasibility bound</th><th>scale / bound</th></tr>{brows}</table>
+<h3>The literal 9 N ramp (scale {LITERAL_SCALE:g})</h3>
+<p>The paper's own force: 9 N/s on each axis from t = 10 s, capped at 9 N. It passes the
+physical bound {res.feasibility['physical']['s_max'] * 9:.2f} N per axis
+{res.feasibility['physical']['s_max']:.3f} s after the onset. Collapse time = when
+the run leaves the 2 m tube; the real tilt is the largest acos(cos φ cos θ) before it
+{"" if not tilt_lit else f"(physical setting: at most {max(tilt_lit):+.1f}° from the cone)"}.
+Beyond s = {res.feasibility['physical']['s_thrust_up']:.3f} the upward force exceeds the
+weight, thrust falls to its floor and the rotors to their minimum speed, so the attitude
+loop loses authority.</p>
+<table id="literal"><tr><th>setting</th><th>controller</th><th>status</th>
+<th>collapse time [s]</th><th>after onset [s]</th><th>max real tilt [°]</th></tr>
+{lrows}</table>
 {_fair_html(res)}
 <h2>Figures</h2>
 {''.join(fig_html)}
-<h2>Corrections to the paper (SPEC §9)</h2><ol>{corrections}</ol>
+<h2>Corrections to the paper ({MODEL_DOC} §9)</h2><ol>{corrections}</ol>
 <h2>Parameters and gains</h2>
 <p>Vehicle (paper preset): <code>{params}</code>. The physical setting adds drag
 kt = 0.01 N·s/m, kr = 1e-5 N·m·s.</p>
 <table id="gains"><tr><th>controller</th><th>{gains_title}</th></tr>{gains}</table>
 <h2>Provenance</h2>
-<p>quadbench {e(__version__)}, Python {e(platform.python_version())}, numpy
-{e(np.__version__)}; seed 0 (noise runs); run time {res.seconds:.1f} s
-{'(quick mode)' if res.quick else ''}.</p>
+<table id="provenance">{_provenance_rows(res.provenance)}</table>
+<p>Run time {res.seconds:.1f} s {'(quick mode)' if res.quick else ''}; seed 0 (noise
+runs).</p>
 <script>
 // lets a headless browser report that every embedded figure decoded
 window.addEventListener("load", function () {{
