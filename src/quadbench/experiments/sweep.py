@@ -258,8 +258,11 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, scheduler: str | None = None,
             f"{str(out)!r} holds a different sweep (config {stored.get('config_hash')}); "
             "use another --out folder")
     if stored is None:
+        from ..provenance import provenance
+
         atomic_write_text(meta, json.dumps({"config_hash": spec.config_hash(),
-                                             "spec": asdict(spec)}))
+                                             "spec": asdict(spec),
+                                             "provenance": provenance()}))
     chunks = _chunks(spec)
     todo = [i for i in range(len(chunks)) if not (out / f"chunk-{i:06d}.parquet").exists()]
     done = sum(len(chunks[i]) for i in range(len(chunks)) if i not in set(todo))
