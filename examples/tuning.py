@@ -10,6 +10,7 @@ from pathlib import Path
 
 from quadbench.experiments.tune import TuneSpec, tune
 from quadbench.gainsfile import GainsFile, save_gains
+from quadbench.provenance import provenance
 
 
 def main(out: str | Path = "examples-output/tuning", trials: int = 40,
@@ -24,7 +25,8 @@ def main(out: str | Path = "examples-output/tuning", trials: int = 40,
         spec = TuneSpec(name, trials=trials, duration=duration)
         r = tune(spec, storage)
         result[name] = (r.default_objective, r.best_objective)
-        gains = gains.merged(GainsFile({name: r.best_gains}, {name: r.tuning_record(spec)}))
+        gains = gains.merged(GainsFile({name: r.best_gains}, {name: r.tuning_record(spec)},
+                                       {name: provenance()}))
         print(f"{name:4s} objective {r.default_objective:.4g} -> {r.best_objective:.4g} "
               f"in {r.trials} trials")
     save_gains(folder / "gains.toml", gains)

@@ -49,7 +49,8 @@ def _nonneg_int(text: str) -> int:
 def _build_parser() -> _Parser:
     from . import __version__
 
-    p = _Parser(prog="quadbench", description="Quadrotor controller benchmark (see SPEC.md).")
+    p = _Parser(prog="quadbench", description="Quadrotor controller benchmark; the model, its "
+                "corrections of the paper and every definition: docs/model.md.")
     p.add_argument("--version", action="version", version=f"quadbench {__version__}")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
@@ -324,6 +325,7 @@ def _cmd_tune(ns: argparse.Namespace) -> int:
         tune,
     )
     from .gainsfile import GainsFile, load_gains, save_gains
+    from .provenance import provenance
 
     if ns.controller is not None:  # -c wins over the file's controllers
         chosen = ns.controller if ns.controller == "all" else ns.controller.split(",")
@@ -376,7 +378,8 @@ def _cmd_tune(ns: argparse.Namespace) -> int:
             t0 = time.perf_counter()
             r = tune(spec, storage, jobs=jobs, progress=tick)
         existing = existing.merged(GainsFile({spec.controller: r.best_gains},
-                                             {spec.controller: r.tuning_record(spec)}))
+                                             {spec.controller: r.tuning_record(spec)},
+                                             {spec.controller: provenance()}))
         save_gains(gains_path, existing)  # after every controller: finished work is kept
         change = (r.best_objective / r.default_objective - 1) * 100 \
             if r.default_objective > 0 else 0.0

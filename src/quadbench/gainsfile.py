@@ -11,6 +11,11 @@
     default_objective = 2.9e-4
     trials = 40
 
+    [provenance.bsc]       # optional: what wrote them (quadbench.provenance, by tune)
+    quadbench = "0.1.0"
+    git_commit = "..."
+    date = "2025-01-01T12:00:00+00:00"
+
 The file is parsed, never executed; every key is checked against the controller's gains
 dataclass, and a bad key or value raises :class:`InvalidParameterError` naming it.
 """
@@ -31,7 +36,7 @@ from .errors import InvalidParameterError
 
 __all__ = ["GainsFile", "dumps_gains", "gains_for", "load_gains", "parse_gains", "save_gains"]
 
-_TOP = ("gains", "tuning")
+_TOP = ("gains", "tuning", "provenance")
 
 
 @dataclass(frozen=True)
@@ -44,14 +49,20 @@ class GainsFile:
         ``{controller name: Gains}`` (complete objects: unspecified fields are defaults).
     tuning : dict
         ``{controller name: {key: value}}``; scalars and lists of strings only.
+    provenance : dict
+        ``{controller name: {key: text}}``: what wrote those gains
+        (:func:`quadbench.provenance.provenance`: version, commit, date, Python, NumPy,
+        Numba, platform, command line).
     """
 
     gains: dict[str, Gains] = field(default_factory=dict)
     tuning: dict[str, dict[str, Any]] = field(default_factory=dict)
+    provenance: dict[str, dict[str, str | None]] = field(default_factory=dict)
 
     def merged(self, other: GainsFile) -> GainsFile:
         """Return this file updated with ``other``'s controllers (other wins)."""
-        return GainsFile({**self.gains, **other.gains}, {**self.tuning, **other.tuning})
+        return GainsFile({**self.gains, **other.gains}, {**self.tuning, **other.tuning},
+                         {**self.provenance, **other.provenance})
 
 
 def _fail(source: str, key: str, msg: str) -> InvalidParameterError:
@@ -102,7 +113,15 @@ def parse_gains(doc: dict[str, Any], source: str = "<gains>") -> GainsFile:
                 raise _fail(source, f"tuning.{name}.{k}",
                             f"must be a number, string or list of strings, got {v!r}")
         tuning[name] = dict(meta)
-    return GainsFile(gains, tuning)
+    prov: dict[str, dict[str, str | None]] = {}
+    for name, table in _table(source, "provenance", doc.get("provenance", {})).items():
+        _controller(source, f"provenance.{name}", name)
+        meta = _table(source, f"provenance.{name}", table)
+        for k, v in meta.items():
+            if not isinstance(v, str):
+                raise _fail(source, f"provenance.{name}.{k}", f"must be a string, got {v!r}")
+        prov[name] = dict(meta)
+    return GainsFile(gains, tuning, prov)
 
 
 def load_gains(path: str | Path) -> GainsFile:
@@ -151,6 +170,12 @@ def dumps_gains(gf: GainsFile) -> str:
         out.append(f"[tuning.{name}]")
         for k, v in gf.tuning[name].items():
             out.append(f"{k} = {_toml_value(v)}")
+        out.append("")
+    for name in sorted(gf.provenance):
+        out.append(f"[provenance.{name}]")
+        for key, text in gf.provenance[name].items():
+            if text is not None:  # TOML has no null: an unknown commit is left out
+                out.append(f"{key} = {_toml_value(str(text))}")
         out.append("")
     return "\n".join(out)
 

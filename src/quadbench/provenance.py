@@ -71,7 +71,9 @@ def provenance(argv: Sequence[str] | None = None) -> dict[str, str | None]:
 
     args = list(sys.argv if argv is None else argv)
     if args:
-        args[0] = Path(args[0]).name or args[0]
+        name = Path(args[0]).name or args[0]
+        # ``python -m quadbench`` runs quadbench/__main__.py: the same command
+        args[0] = "quadbench" if name == "__main__.py" else name
     return {
         "quadbench": __version__,
         "git_commit": git_commit(),
