@@ -6,6 +6,7 @@ nav:
   - Home: index.md
   - User guide: guide.md
   - Experiment files: files.md
+  - Model: model.md
   - API reference: api.md
 plugins:
   - search

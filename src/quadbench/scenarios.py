@@ -72,9 +72,10 @@ _PAPER_T = 20.0 * math.pi  # one turn of the helix (ω = 0.1 rad/s)
 SCENARIOS: dict[str, Scenario] = {
     s.name: s
     for s in (
-        Scenario("paper-nominal", 1, "paper helix, no disturbance (SPEC §8)", Helix(), _PAPER_T),
+        Scenario("paper-nominal", 1, "paper helix, no disturbance (docs/model.md §8)", Helix(),
+                 _PAPER_T),
         Scenario("paper-ramp", 1, "paper helix + 9 N/s ramp on x, y, z from t = 10 s capped at "
-                 "9 N, times the disturbance scale (SPEC §7-8)", Helix(), _PAPER_T,
+                 "9 N, times the disturbance scale (docs/model.md §7-8)", Helix(), _PAPER_T,
                  disturbances=(PaperRamp(),)),
         Scenario("hover", 1, "hold (0, 0, 1) m for 10 s", Hover(z=1.0), 10.0),
         Scenario("hover-gust", 1, "hold (0, 0, 1) m; 0.3 N side gust (x, y) from t = 5 s",

@@ -92,7 +92,8 @@ _register(ControllerSpec("pd-hover", C_PD_HOVER, PDHoverGains,
 _register(ControllerSpec("pid", C_PID, PIDGains,
                          "PID cascade with clamping anti-windup and feedforward", True))
 _register(ControllerSpec("bsc", C_BSC, BSCGains,
-                         "backstepping with feedforward and model cancellation (SPEC §5)", True))
+                         "backstepping with feedforward and model cancellation "
+                         "(docs/model.md §5)", True))
 _register(ControllerSpec("bsc-paper", C_BSC_PAPER, BSCGains,
                          "the paper's backstepping, signs corrected, no feedforward (Saibi et al.)",
                          False))
