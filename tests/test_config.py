@@ -250,8 +250,9 @@ def test_kill_9_during_paper_leaves_nothing_that_looks_complete(tmp_path):
     assert (out / "metrics.csv").read_bytes() == (ref / "metrics.csv").read_bytes()
     a = json.loads((out / "metrics.json").read_text())
     b = json.loads((ref / "metrics.json").read_text())
-    a.pop("seconds")
-    b.pop("seconds")
+    for key in ("seconds", "provenance"):  # when and by which command: differ by design
+        a.pop(key)
+        b.pop(key)
     assert a == b
 
 

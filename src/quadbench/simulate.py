@@ -38,7 +38,9 @@ __all__ = ["IDEAL_TILT", "PLANTS", "ACTUATORS", "RunSetup", "prepare", "simulate
 PLANTS = ("paper", "full")
 ACTUATORS = ("ideal", "physical")
 IDEAL_TILT = math.radians(80.0)
-"""Tilt limit of the ideal (paper) setting: the paper states none (SPEC §8)."""
+"""Tilt cone of the ideal (paper) setting [rad]: 80° on the real tilt acos(cos φ cos θ),
+applied like the vehicle's max_tilt in the physical setting. The paper states no limit, and
+an Euler-angle allocation cannot pass 90° (docs/model.md §4)."""
 
 _OVERRIDES = (
     "actuators", "collapse_grace", "collapse_radius", "collapse_tilt", "ctrl_every", "ctrl_params",
@@ -212,6 +214,7 @@ def prepare(controller: str, scenario: str | Scenario, **overrides: Any) -> RunS
         "controller": spec.name, "scenario": scn.name, "scenario_version": scn.version,
         "plant": plant, "actuators": actuators, "dt": dt, "duration": n_steps * dt,
         "ctrl_every": int(ctrl_every), "disturbance_scale": scale, "seed": int(seed),
+        "rotor_reaction": bool(opts[O_ROTOR_REACTION]),
         "gains": gains.as_dict(), "params": params.__dict__.copy(),
         "ctrl_params": ctrl_params.__dict__.copy(),
     }
