@@ -62,7 +62,9 @@ def test_csv_parquet_npz_and_pandas_hold_the_same_numbers(tmp_path, run):
     run.save(tmp_path / "r.npz")
     z = load_npz(tmp_path / "r.npz")
     np.testing.assert_array_equal(z["x"], run.x)
-    assert z["metrics"] == run.metrics and z["info"]["status"] == "ok"
+    # NaN metrics (no recovery time: the 8 s run ends before the onset) compare equal here
+    np.testing.assert_equal(z["metrics"], run.metrics)
+    assert z["info"]["status"] == "ok"
     assert json.loads(json.dumps(UNITS)) == UNITS
     with pytest.raises(qb.QuadbenchError, match="suffix"):
         run.save(tmp_path / "r.xlsx")
