@@ -38,7 +38,9 @@ __all__ = ["IDEAL_TILT", "PLANTS", "ACTUATORS", "RunSetup", "prepare", "simulate
 PLANTS = ("paper", "full")
 ACTUATORS = ("ideal", "physical")
 IDEAL_TILT = math.radians(80.0)
-"""Tilt limit of the ideal (paper) setting: the paper states none (SPEC §8)."""
+"""Tilt cone of the ideal (paper) setting [rad]: 80° on the real tilt acos(cos φ cos θ),
+applied like the vehicle's max_tilt in the physical setting. The paper states no limit, and
+an Euler-angle allocation cannot pass 90° (docs/model.md §4)."""
 
 _OVERRIDES = (
     "actuators", "collapse_grace", "collapse_radius", "collapse_tilt", "ctrl_every", "ctrl_params",
@@ -204,13 +206,15 @@ def prepare(controller: str, scenario: str | Scenario, **overrides: Any) -> RunS
     opts[O_COLLAPSE_GRACE] = grace
     opts[O_ONSET] = onset if onset is not None else 1e300
     opts[O_BAND] = _positive("recovery_band", ov.get("recovery_band", 0.05))
-    opts[O_ROTOR_REACTION] = 1.0 if ov.get("rotor_reaction", False) else 0.0
+    # the truth plant includes the yaw reaction of accelerating rotors (docs/model.md §2)
+    opts[O_ROTOR_REACTION] = 1.0 if ov.get("rotor_reaction", plant == "full") else 0.0
     opts[O_SSE_START] = 0.9 * n_steps * dt
     opts[O_COLLAPSE_TILT] = math.radians(_positive("collapse_tilt", ov.get("collapse_tilt", 90.0)))
     config = {
         "controller": spec.name, "scenario": scn.name, "scenario_version": scn.version,
         "plant": plant, "actuators": actuators, "dt": dt, "duration": n_steps * dt,
         "ctrl_every": int(ctrl_every), "disturbance_scale": scale, "seed": int(seed),
+        "rotor_reaction": bool(opts[O_ROTOR_REACTION]),
         "gains": gains.as_dict(), "params": params.__dict__.copy(),
         "ctrl_params": ctrl_params.__dict__.copy(),
     }
@@ -248,7 +252,8 @@ def run_setup(setup: RunSetup, log_every: int = 1) -> SimResult:
     return SimResult(
         controller=setup.controller, scenario=setup.scenario, t=log_t[:n_done],
         x=log_x[:n_done], u=log_u[:n_done], ref=setup.ref[steps], aux=log_aux[:n_done],
-        s=log_s[:n_done], metrics=finalize(acc, setup.onset), status=exit_status,
+        s=log_s[:n_done], metrics=finalize(acc, setup.onset, exit_status.failed),
+        status=exit_status,
         collapse_time=None if exit_status is ExitStatus.OK else float(stop * setup.dt),
         config=setup.config,
     )
@@ -270,7 +275,8 @@ def simulate(controller: str, scenario: str | Scenario, **overrides: Any) -> Sim
         ``params`` (plant QuadParams; without it the full plant gets the physical drag of
         SPEC §3), ``ctrl_params`` (the controller's model, default the plant's), ``x0``
         (12,), ``trajectory``, ``disturbances``, ``noise_std`` (12,),
-        ``rotor_effectiveness`` (4,), ``rotor_reaction``, ``collapse_radius`` [m],
+        ``rotor_effectiveness`` (4,), ``rotor_reaction`` (yaw reaction −Jr dΩr/dt of
+        accelerating rotors; default on for the full plant), ``collapse_radius`` [m],
         ``collapse_tilt`` (|φ| or |θ| that counts as collapse, default 90) [deg],
         ``collapse_grace`` [s], ``recovery_band`` [m], ``log_every`` (control steps
         between log rows, 0 for none).

@@ -206,7 +206,7 @@ def run_chunk(spec: SweepSpec, runs: Sequence[dict[str, Any]]) -> list[dict[str,
             row["collapse_time"] = None if status[i] == 0 else float(stop[i] * t0.dt)
             # undefined metrics (NaN) are stored as nulls
             row.update({k: (v if math.isfinite(v) else None)
-                        for k, v in finalize(acc[i], t0.onset).items()})
+                        for k, v in finalize(acc[i], t0.onset, status[i] != 0).items()})
             row["config_hash"] = config_hash
             row["version"] = __version__
             row["sweep"] = spec.name
@@ -258,8 +258,11 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, scheduler: str | None = None,
             f"{str(out)!r} holds a different sweep (config {stored.get('config_hash')}); "
             "use another --out folder")
     if stored is None:
+        from ..provenance import provenance
+
         atomic_write_text(meta, json.dumps({"config_hash": spec.config_hash(),
-                                             "spec": asdict(spec)}))
+                                             "spec": asdict(spec),
+                                             "provenance": provenance()}))
     chunks = _chunks(spec)
     todo = [i for i in range(len(chunks)) if not (out / f"chunk-{i:06d}.parquet").exists()]
     done = sum(len(chunks[i]) for i in range(len(chunks)) if i not in set(todo))
