@@ -15,9 +15,8 @@ import quadbench as qb
 from conftest import open_loop
 from quadbench.dynamics.mixer import actuate, mix, omega_residual, unmix
 from quadbench.dynamics.rigid_body import full_state_from_paper, paper_state_from_full
-from quadbench.engine import run_batch
 from quadbench.metrics import NMET, finalize
-from quadbench.simulate import prepare, run_setup
+from quadbench.simulate import prepare, run_batch, run_setup
 
 
 def test_hover_is_exactly_constant(paper):
@@ -161,18 +160,10 @@ def test_deterministic_and_batch_matches_single():
 
     setups = [prepare("pd", "paper-ramp", seed=s, disturbance_scale=0.01 * s, **kw)
               for s in range(4)]
-    n = len(setups)
-    acc = np.zeros((n, NMET))
-    status = np.zeros(n, dtype=np.int64)
-    stop = np.zeros(n, dtype=np.int64)
-    s0 = setups[0]
-    run_batch(np.array([s.plant for s in setups]), np.array([s.physical for s in setups]),
-              np.stack([s.p_plant for s in setups]), np.stack([s.eff for s in setups]),
-              np.array([s.cid for s in setups]), np.stack([s.gains for s in setups]),
-              np.stack([s.p_ctrl for s in setups]), np.stack([s.x0 for s in setups]), s0.ref,
-              s0.dist, np.stack([s.dist_scale for s in setups]),
-              np.stack([s.noise_std for s in setups]), np.array([s.seed for s in setups]),
-              s0.dt, s0.n_steps, s0.ctrl_every, s0.opts, acc, status, stop)
+    acc, status, stop = run_batch(
+        setups[0], np.stack([s.gains for s in setups]), np.stack([s.p_ctrl for s in setups]),
+        np.stack([s.x0 for s in setups]), np.stack([s.dist_scale for s in setups]),
+        np.stack([s.noise_std for s in setups]), np.array([s.seed_key for s in setups]))
     for i, s in enumerate(setups):
         single = run_setup(s, log_every=0)
         assert single.metrics == finalize(acc[i], s.onset)

@@ -57,7 +57,8 @@ def test_feasibility_numbers_in_the_page_match_the_code():
                              p.max_tilt)):
         s = prepare("pd", "paper-ramp", **kw)
         pp = qb.QuadParams.from_array(s.p_plant)
-        tb = tracking_bound(pp, tilt, s.ref[::10], s.dist[::20, 0:3], kt=pp.kt,
+        t = s.grid(10)
+        tb = tracking_bound(pp, tilt, s.reference(t), s.disturbance(t)[:, 0:3], kt=pp.kt,
                             thrust_limit=kw["actuators"] == "physical")
         assert float(value) == pytest.approx(tb, abs=5e-5)
     # the paper-faithful altitude offset the page quotes (0.12 m) is the simulated one

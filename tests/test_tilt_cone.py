@@ -133,7 +133,8 @@ def test_ideal_bound_has_no_thrust_limit_and_hover_tracking_matches_the_closed_f
         assert tracking_bound(PAPER, tilt, ref, force, thrust_limit=limit) == pytest.approx(
             closed, rel=1e-12)
     helix = prepare("pd", "paper-ramp", plant="full", actuators="physical")
-    tb = tracking_bound(PAPER, PAPER.max_tilt, helix.ref[::10], helix.dist[::20, 0:3], kt=0.01)
+    tb = tracking_bound(PAPER, PAPER.max_tilt, helix.reference(helix.grid(10)),
+                        helix.disturbance(helix.grid(10))[:, 0:3], kt=0.01)
     assert 0.95 * _bound("physical") < tb < _bound("physical")
 
 

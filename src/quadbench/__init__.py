@@ -10,6 +10,7 @@ Quick start::
 from importlib.metadata import PackageNotFoundError, version
 
 from .control import controller_spec, controllers
+from .control.registry import register_controller
 from .dynamics import full_dynamics, mix, paper_dynamics, unmix
 from .errors import InvalidParameterError, QuadbenchError, UnknownNameError
 from .params import QuadParams
@@ -36,6 +37,7 @@ __all__ = [
     "full_dynamics",
     "mix",
     "paper_dynamics",
+    "register_controller",
     "scenario",
     "scenarios",
     "simulate",

@@ -7,6 +7,7 @@ like.
 
 from __future__ import annotations
 
+import os
 import time
 import types
 from dataclasses import dataclass
@@ -15,12 +16,9 @@ from typing import Any
 import numpy as np
 from numba.core.registry import CPUDispatcher
 
-from .engine import run_batch, run_one
-from .layout import NAUX, NS, NU, NX
-from .metrics import NMET
-from .simulate import RunSetup, prepare
+from .simulate import RunSetup, engine_call, prepare, run_batch
 
-__all__ = ["BenchResult", "dejit", "run_benchmark", "single_run_args"]
+__all__ = ["BenchResult", "dejit", "python_engine_call", "run_benchmark"]
 
 
 def dejit(dispatcher: Any) -> types.FunctionType:
@@ -42,12 +40,29 @@ def dejit(dispatcher: Any) -> types.FunctionType:
     return convert(dispatcher)
 
 
-def single_run_args(s: RunSetup, n_steps: int, acc: np.ndarray) -> tuple[Any, ...]:
-    """Arguments of ``engine.run_one`` for a prepared run, without logging."""
-    return (s.plant, s.physical, s.p_plant, s.eff, s.cid, s.gains, s.p_ctrl, s.x0, s.ref, s.dist,
-            s.dist_scale, s.noise_std, s.seed, s.dt, n_steps, s.ctrl_every, s.opts, acc, 0,
-            np.zeros(0), np.zeros((0, NX)), np.zeros((0, NS)), np.zeros((0, NU)),
-            np.zeros((0, NAUX)))
+def python_engine_call(setup: RunSetup, n_steps: int) -> tuple[Any, tuple[Any, ...]]:
+    """The single-run engine call of :func:`engine_call` as plain Python, for ``n_steps``."""
+    from dataclasses import replace
+
+    from . import _lawcall
+    from .engine import run_impl
+
+    short = replace(setup, n_steps=n_steps)
+    _, args = engine_call(short, 0)
+    py_run = dejit(run_impl)
+    key = -1  # the plain-Python twin of the law, called through the same mechanism
+    _lawcall.PY_LAWS[key] = dejit(setup.spec.law)
+
+    def run(*a: Any) -> None:
+        (law, n_runs, lanes, g0, g1, physical, p_plant, eff, gains, p_ctrl, x0, dist_scale,
+         noise_std, seeds, traj, tdata, ref_table, dprog, dtable, dt, steps, ctrl_every, opts,
+         acc, status, stop, log_every, log_t, log_x, log_s, log_u, log_aux) = a
+        py_run(setup.plant, 1, key, 0, n_runs, physical, p_plant, eff,
+               (gains, p_ctrl, x0, dist_scale, noise_std, seeds), (traj, tdata, ref_table),
+               (dprog, dtable), dt, steps, ctrl_every, opts, (acc, status, stop), log_every,
+               (log_t, log_x, log_s, log_u, log_aux))
+
+    return run, args
 
 
 @dataclass(frozen=True)
@@ -88,19 +103,18 @@ def run_benchmark(controller: str = "pd-hover", scenario: str = "paper-nominal",
         Best-of repeats for the compiled single run (the batch takes the best of three).
     """
     setup = prepare(controller, scenario)
-    acc = np.zeros(NMET)
-    args = single_run_args(setup, setup.n_steps, acc)
-    run_one(*args)  # compile or load from cache
+    run, args = engine_call(setup, 0)
+    run(*args)  # compile or load from cache
     best = float("inf")
     for _ in range(repeats):
         t0 = time.perf_counter()
-        run_one(*args)
+        run(*args)
         best = min(best, time.perf_counter() - t0)
     single_ns = best / setup.n_steps * 1e9
 
-    py_run = dejit(run_one)
+    py_run, py_args = python_engine_call(setup, python_steps)
     t0 = time.perf_counter()
-    py_run(*single_run_args(setup, python_steps, np.zeros(NMET)))
+    py_run(*py_args)
     python_ns = (time.perf_counter() - t0) / python_steps * 1e9
 
     bsetup = prepare(controller, scenario, duration=batch_duration)
@@ -108,30 +122,19 @@ def run_benchmark(controller: str = "pd-hover", scenario: str = "paper-nominal",
     rng = np.random.default_rng(12345)
     x0 = np.tile(bsetup.x0, (n, 1))
     x0[:, [6, 8, 10]] += rng.uniform(-0.5, 0.5, size=(n, 3))
-    acc_b = np.zeros((n, NMET))
-    status = np.zeros(n, dtype=np.int64)
-    stop = np.zeros(n, dtype=np.int64)
-    bargs = (np.full(n, bsetup.plant), np.full(n, bsetup.physical), np.tile(bsetup.p_plant, (n, 1)),
-             np.tile(bsetup.eff, (n, 1)), np.full(n, bsetup.cid), np.tile(bsetup.gains, (n, 1)),
-             np.tile(bsetup.p_ctrl, (n, 1)), x0, bsetup.ref, bsetup.dist,
-             np.tile(bsetup.dist_scale, (n, 1)), np.tile(bsetup.noise_std, (n, 1)),
-             np.arange(n), bsetup.dt, bsetup.n_steps, bsetup.ctrl_every, bsetup.opts, acc_b,
-             status, stop)
-    small = tuple(a[:2] if isinstance(a, np.ndarray) and a.ndim >= 1 and a.shape[0] == n else a
-                  for a in bargs)
-    run_batch(*small)  # compile or load from cache
+    per_run = (np.tile(bsetup.gains, (n, 1)), np.tile(bsetup.p_ctrl, (n, 1)), x0,
+               np.tile(bsetup.dist_scale, (n, 1)), np.tile(bsetup.noise_std, (n, 1)),
+               np.arange(n, dtype=np.int64))
+    run_batch(bsetup, *(a[:2] for a in per_run))  # compile or load from cache
     elapsed = float("inf")
     for _ in range(3):  # best of three: this VM's timings vary by up to 50 %
         t0 = time.perf_counter()
-        run_batch(*bargs)
+        _, _, stop = run_batch(bsetup, *per_run)
         elapsed = min(elapsed, time.perf_counter() - t0)
     total_steps = float(np.sum(stop))
     batch_ns = elapsed / total_steps * 1e9
-    import numba
-
     return BenchResult(
         controller=controller, scenario=scenario, single_ns=single_ns, python_ns=python_ns,
         speedup_vs_python=python_ns / single_ns, batch_runs=n, batch_ns_per_run_step=batch_ns,
-        batch_run_steps_per_s=total_steps / elapsed,
-        threads=int(numba.get_num_threads()),
+        batch_run_steps_per_s=total_steps / elapsed, threads=os.cpu_count() or 1,
     )

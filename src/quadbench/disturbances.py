@@ -1,9 +1,14 @@
-"""Time-dependent disturbances (SPEC §7), sampled on the half-step grid for the engine.
+"""Time-dependent disturbances (SPEC §7), evaluated by the engine at every RK4 half step.
 
-Each disturbance is a frozen dataclass whose :meth:`sample` returns rows of shape
-``(n, NDIST)``: force in the world frame [N], torque in the body frame [N·m] and wind
+Each disturbance is a frozen dataclass whose :meth:`Disturbance.sample` returns rows of
+shape ``(n, NDIST)``: force in the world frame [N], torque in the body frame [N·m] and wind
 velocity in the world frame [m/s] (acting through the drag coefficient ``kt``).
 Disturbances add up. The run's disturbance scale multiplies force and torque columns.
+
+The deterministic ones (ramp, step, impulse, sinusoid) are also a *program* row that the
+compiled engine evaluates itself (:func:`dist_eval`), so a run needs no table for them;
+stochastic wind and a user's own disturbance classes are sampled once on the half-step
+grid into a table that the engine reads.
 """
 
 from __future__ import annotations
@@ -12,6 +17,10 @@ from collections.abc import Sequence
 from dataclasses import dataclass, fields
 
 import numpy as np
+
+import math
+
+from numba import njit
 
 from .errors import InvalidParameterError
 from .layout import D_F, D_TAU, D_WIND, NDIST
@@ -23,8 +32,60 @@ __all__ = [
     "Impulse",
     "PaperRamp",
     "Sinusoid",
+    "dist_eval",
+    "programs",
     "sample_all",
 ]
+
+# program rows: kind, start time, then the kind's parameters
+DK_RAMP, DK_STEP, DK_IMPULSE, DK_SINE = 1, 2, 3, 4
+NDPROG = 10
+
+
+@njit(cache=True, forceinline=True, error_model="numpy")
+def dist_eval(dprog, table, row, t, out, o):
+    """Write the summed disturbance (NDIST values) at half step ``row``, time ``t`` [s].
+
+    Parameters
+    ----------
+    dprog : ndarray (n, NDPROG)
+        Program rows (see :meth:`Disturbance.program`), summed in order.
+    table : ndarray (0 or rows, NDIST)
+        Sampled rows of the disturbances without a program, added last.
+    row : int
+        Half-step index (``t = row · dt/2``) into ``table``.
+    t : float
+        Time [s].
+    out : ndarray
+        Output: ``out[o:o + NDIST]`` (force W [N], torque B [N·m], wind W [m/s]).
+    o : int
+        First output slot.
+    """
+    for i in range(NDIST):
+        out[o + i] = 0.0
+    for j in range(dprog.shape[0]):
+        kind = dprog[j, 0]
+        t0 = dprog[j, 1]
+        if kind == DK_RAMP:
+            f = min(max(dprog[j, 2] * (t - t0), 0.0), dprog[j, 3])
+            for i in range(3):
+                out[o + D_F + i] += f
+        elif kind == DK_STEP:
+            if t >= t0:
+                for i in range(6):
+                    out[o + D_F + i] += dprog[j, 2 + i]
+        elif kind == DK_IMPULSE:
+            if t >= t0 and t < t0 + dprog[j, 2]:
+                for i in range(3):
+                    out[o + D_F + i] += dprog[j, 3 + i]
+        elif kind == DK_SINE:
+            if t >= t0:
+                wave = math.sin(2.0 * math.pi * dprog[j, 2] * (t - t0))
+                for i in range(6):
+                    out[o + D_F + i] += wave * dprog[j, 3 + i]
+    if table.shape[0] > 0:
+        for i in range(NDIST):
+            out[o + i] += table[row, i]
 
 
 @dataclass(frozen=True)
@@ -41,12 +102,33 @@ class Disturbance:
 
     def sample(self, t: np.ndarray) -> np.ndarray:
         """Return disturbance rows at times ``t`` [s], shape ``(len(t), NDIST)``."""
-        raise NotImplementedError
+        prog = self.program()
+        if prog is None:
+            raise NotImplementedError(
+                f"{type(self).__name__} must implement sample(t) -> (len(t), NDIST) rows")
+        t = np.ascontiguousarray(t, dtype=float).reshape(-1)
+        rows = np.zeros((t.size, NDIST))
+        _sample_program(prog.reshape(1, NDPROG), t, rows)
+        return rows
 
     @property
     def onset(self) -> float | None:
         """Time the disturbance starts [s], if it has one."""
         return None
+
+    def program(self) -> np.ndarray | None:
+        """Return the row (NDPROG,) :func:`dist_eval` evaluates, or None (sampled as a table).
+
+        Only the built-in deterministic classes themselves have one; a subclass is sampled
+        from its own :meth:`sample`.
+        """
+        return None
+
+    def _row(self, kind: int, t0: float, *params: float) -> np.ndarray:
+        row = np.zeros(NDPROG)
+        row[0], row[1] = kind, t0
+        row[2:2 + len(params)] = params
+        return row
 
 
 @dataclass(frozen=True)
@@ -60,17 +142,15 @@ class PaperRamp(Disturbance):
     limit: float = 9.0
     t0: float = 10.0
 
-    def sample(self, t: np.ndarray) -> np.ndarray:
-        """Return the ramp force rows."""
-        rows = np.zeros((t.size, NDIST))
-        f = np.clip(self.rate * (t - self.t0), 0.0, self.limit)
-        rows[:, D_F:D_F + 3] = f[:, None]
-        return rows
-
     @property
     def onset(self) -> float | None:
         """Ramp start [s]."""
         return self.t0
+
+    def program(self) -> np.ndarray | None:
+        """Return the program row (see :meth:`Disturbance.program`)."""
+        return self._row(DK_RAMP, self.t0, self.rate, self.limit) \
+            if type(self) is PaperRamp else None
 
 
 @dataclass(frozen=True)
@@ -81,18 +161,22 @@ class ConstantForce(Disturbance):
     torque: tuple[float, float, float] = (0.0, 0.0, 0.0)
     t0: float = 0.0
 
-    def sample(self, t: np.ndarray) -> np.ndarray:
-        """Return the step rows."""
-        rows = np.zeros((t.size, NDIST))
-        on = (t >= self.t0)[:, None]
-        rows[:, D_F:D_F + 3] = np.where(on, np.asarray(self.force, dtype=float), 0.0)
-        rows[:, D_TAU:D_TAU + 3] = np.where(on, np.asarray(self.torque, dtype=float), 0.0)
-        return rows
-
     @property
     def onset(self) -> float | None:
         """Switch-on time [s]."""
         return self.t0
+
+    def program(self) -> np.ndarray | None:
+        """Return the program row (see :meth:`Disturbance.program`)."""
+        return self._row(DK_STEP, self.t0, *self.force, *self.torque) \
+            if type(self) is ConstantForce else None
+
+
+@njit(cache=True, error_model="numpy")
+def _sample_program(dprog, t, rows):
+    empty = np.zeros((0, NDIST))
+    for k in range(t.size):
+        dist_eval(dprog, empty, 0, t[k], rows[k], 0)
 
 
 def sample_all(dists: Sequence[Disturbance], t: np.ndarray) -> np.ndarray:
@@ -103,6 +187,22 @@ def sample_all(dists: Sequence[Disturbance], t: np.ndarray) -> np.ndarray:
     return rows
 
 
+def programs(dists: Sequence[Disturbance], half_steps: int,
+             dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Split disturbances into engine program rows and a table of the others.
+
+    Returns ``(dprog (n, NDPROG), table)``: ``table`` is ``(0, NDIST)`` when every
+    disturbance has a program, else the sum of the others sampled at
+    ``row · dt/2`` for ``row < half_steps``.
+    """
+    rows = [p for d in dists if (p := d.program()) is not None]
+    rest = [d for d in dists if d.program() is None]
+    dprog = np.array(rows, dtype=float).reshape(-1, NDPROG)
+    table = (sample_all(rest, np.arange(half_steps) * (0.5 * dt)) if rest
+             else np.zeros((0, NDIST)))
+    return dprog, np.ascontiguousarray(table)
+
+
 @dataclass(frozen=True)
 class Impulse(Disturbance):
     """A rectangular force pulse [N] (world frame) from ``t0`` lasting ``width`` [s]."""
@@ -111,17 +211,15 @@ class Impulse(Disturbance):
     t0: float = 5.0
     width: float = 0.05
 
-    def sample(self, t: np.ndarray) -> np.ndarray:
-        """Return the pulse rows."""
-        rows = np.zeros((t.size, NDIST))
-        on = ((t >= self.t0) & (t < self.t0 + self.width))[:, None]
-        rows[:, D_F:D_F + 3] = np.where(on, np.asarray(self.force, dtype=float), 0.0)
-        return rows
-
     @property
     def onset(self) -> float | None:
         """Pulse start [s]."""
         return self.t0
+
+    def program(self) -> np.ndarray | None:
+        """Return the program row (see :meth:`Disturbance.program`)."""
+        return self._row(DK_IMPULSE, self.t0, self.width, *self.force) \
+            if type(self) is Impulse else None
 
 
 @dataclass(frozen=True)
@@ -133,18 +231,15 @@ class Sinusoid(Disturbance):
     freq: float = 0.5
     t0: float = 0.0
 
-    def sample(self, t: np.ndarray) -> np.ndarray:
-        """Return the sinusoid rows (zero before ``t0``)."""
-        rows = np.zeros((t.size, NDIST))
-        wave = np.where(t >= self.t0, np.sin(2 * np.pi * self.freq * (t - self.t0)), 0.0)
-        rows[:, D_F:D_F + 3] = wave[:, None] * np.asarray(self.force, dtype=float)
-        rows[:, D_TAU:D_TAU + 3] = wave[:, None] * np.asarray(self.torque, dtype=float)
-        return rows
-
     @property
     def onset(self) -> float | None:
         """Start [s]."""
         return self.t0
+
+    def program(self) -> np.ndarray | None:
+        """Return the program row (see :meth:`Disturbance.program`)."""
+        return self._row(DK_SINE, self.t0, self.freq, *self.force, *self.torque) \
+            if type(self) is Sinusoid else None
 
 
 @dataclass(frozen=True)

@@ -1,10 +1,24 @@
 """The compiled simulation loop: fixed-step RK4, zero-order-hold control, streaming metrics.
 
-Everything here is scalar code over flat float64 arrays so that Numba compiles it (and
-caches it on disk); with ``NUMBA_DISABLE_JIT=1`` the same code runs as plain Python and
-gives the same numbers. Inputs that depend on time only (reference, disturbance force,
-torque and wind) arrive pre-sampled: the reference at every step ``k·dt``, disturbances
-at every half step ``k·dt/2`` as the RK4 stages need.
+One loop body, :func:`run_impl`, simulates a *group* of ``L`` runs ("lanes") that share a
+controller, a plant, a time grid, a reference and a disturbance program, and differ in
+initial state, gains, the controller's model, disturbance scale, noise and seed. The
+plant state of the group is stored structure-of-arrays (slot ``i`` of lane ``l`` at
+``b[offset + i·L + l]``), so the RK4 stages are one instruction stream over the lanes
+that the compiler turns into SIMD code; the control law, the mixer and the metrics run
+lane by lane. With ``L = 1`` the same body is the single-run engine, and because every
+lane performs exactly the operations a single run performs, a batch row equals the single
+run bit for bit.
+
+:mod:`quadbench.kernels` compiles ``run_impl`` once per plant and lane count into a small
+generated entry module (cached on disk, keyed by the source of the kernels). The
+controller law is not compiled into it: it is called through its address (see
+:mod:`quadbench._lawcall`), so each controller compiles on its own.
+
+Everything here is scalar code over flat float64 arrays; with ``NUMBA_DISABLE_JIT=1`` the
+same code runs as plain Python and gives the same numbers. Inputs that depend on time only
+are evaluated in the loop: the reference at each control instant (``ref_eval``, or a row of
+a table for a user's own trajectory), disturbances at each RK4 half step (``dist_eval``).
 """
 
 from __future__ import annotations
@@ -12,16 +26,18 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import literally, njit, types
 
+from ._lawcall import call_law
+from ._kmath import sin_cos, sincos_near
 from ._nrt import unmanaged
 from .control.allocation import wrap_angle
-from .control.cascade import NMEM
-from .control.dispatch import NWORK, control_step
+from .control.contract import NMEM, NWORK
+from .disturbances import dist_eval
 from .dynamics.mixer import FLAG_NONPHYSICAL, FLAG_SATURATED, actuate
-from .dynamics.paper import paper_rhs
-from .dynamics.rigid_body import full_rhs, paper_to_state, state_to_paper
-from .layout import NAUX, NS, NU, NX, R_P, R_PSI
+from .dynamics.paper import paper_rhs_lane
+from .dynamics.rigid_body import full_rhs_lane, paper_to_state_lane, state_to_paper_lane
+from .layout import NAUX, NDIST, NREF, NS, NU, NX, R_P, R_PSI
 from .metrics import (
     M_ANGLE_MAX,
     M_EFFORT,
@@ -50,11 +66,12 @@ from .metrics import (
     O_ROTOR_REACTION,
     O_SSE_START,
 )
-from .params import P_KT, P_TAUM
+from .params import NP, P_KT, P_TAUM
 from .rng import rng_init, rng_normal
+from .trajectories import ref_eval
 
-__all__ = ["PLANT_FULL", "PLANT_PAPER", "ST_COLLAPSED", "ST_DIVERGED", "ST_OK", "run_batch",
-           "run_one", "step_plant"]
+__all__ = ["ENTRY_SIGNATURE", "PLANT_FULL", "PLANT_PAPER", "ST_COLLAPSED", "ST_DIVERGED",
+           "ST_LAW_ERROR", "ST_OK", "run_impl", "step_lanes"]
 
 PLANT_PAPER = 0
 PLANT_FULL = 1
@@ -62,400 +79,580 @@ PLANT_FULL = 1
 ST_OK = 0
 ST_COLLAPSED = 1
 ST_DIVERGED = 2
+ST_LAW_ERROR = 3
 
-# length of the engine's scratch buffer (see _run_impl)
-_NBUF = NMET + 6 * NS + 2 * NX + 3 * NU + 8 + NAUX + NWORK + NMEM + 18 + 1
-
-@njit(cache=True, inline="always", error_model="numpy")
-def _rhs(plant, s, u_act, omega_r, w_cmd, f, p, eff, rotor_reaction, out):
-    if plant == PLANT_PAPER:
-        paper_rhs(s, u_act[0], u_act[1], u_act[2], u_act[3], omega_r, f[0], f[1], f[2], f[3],
-                  f[4], f[5], p, out)
-    else:
-        full_rhs(s, w_cmd, f[0], f[1], f[2], f[3], f[4], f[5], p, eff, rotor_reaction, out)
-
-
-@njit(cache=True, inline="always", error_model="numpy")
-def _rk4(plant, s, stmp, k1, k2, k3, k4, u_act, omega_r, w_cmd, f0, f1, f2, p, eff,
-         rotor_reaction, dt, ns):
-    # one RK4 step of the first ``ns`` slots of ``s``; U, Ωr and rotor commands are held
-    h = 0.5 * dt
-    _rhs(plant, s, u_act, omega_r, w_cmd, f0, p, eff, rotor_reaction, k1)
-    for i in range(ns):
-        stmp[i] = s[i] + h * k1[i]
-    _rhs(plant, stmp, u_act, omega_r, w_cmd, f1, p, eff, rotor_reaction, k2)
-    for i in range(ns):
-        stmp[i] = s[i] + h * k2[i]
-    _rhs(plant, stmp, u_act, omega_r, w_cmd, f1, p, eff, rotor_reaction, k3)
-    for i in range(ns):
-        stmp[i] = s[i] + dt * k3[i]
-    _rhs(plant, stmp, u_act, omega_r, w_cmd, f2, p, eff, rotor_reaction, k4)
-    dt6 = dt / 6.0
-    for i in range(ns):
-        s[i] += dt6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-    if plant == PLANT_FULL:
-        qn = math.sqrt(s[6] * s[6] + s[7] * s[7] + s[8] * s[8] + s[9] * s[9])
-        if qn > 0.0:
-            for i in range(6, 10):
-                s[i] /= qn
+_F64 = types.float64
+_A1 = types.float64[::1]
+_A2 = types.float64[:, ::1]
+ENTRY_SIGNATURE = types.void(
+    types.int64, types.int64, types.int64, types.int64, types.int64,  # law, runs, lanes, groups
+    types.boolean,
+    _A1, _A1,  # plant parameters, rotor effectiveness (shared)
+    _A2, _A2, _A2, _A2, _A2, types.int64[::1],  # per run: gains, model, x0, scale, noise, seed
+    _A1, _A1, _A2, _A2, _A2,  # reference program, data, table; disturbance program, table
+    _F64, types.int64, types.int64, _A1,  # dt, n_steps, ctrl_every, opts
+    _A2, types.int64[::1], types.int64[::1],  # outputs: metrics, status, stop step
+    types.int64, _A1, _A2, _A2, _A2, _A2)  # logging (first run only)
+"""Signature of every generated engine entry (see :func:`run_impl` for the arguments)."""
 
 
-@njit(cache=True, inline="always", error_model="numpy")
-def _load_dist(dist, row, scale, kt, f):
-    # Force [N] (wind acts through drag: -kt (v - v_wind) = -kt v + kt v_wind) and torque.
-    f[0] = scale[0] * dist[row, 0] + kt * scale[6] * dist[row, 6]
-    f[1] = scale[1] * dist[row, 1] + kt * scale[7] * dist[row, 7]
-    f[2] = scale[2] * dist[row, 2] + kt * scale[8] * dist[row, 8]
-    f[3] = scale[3] * dist[row, 3]
-    f[4] = scale[4] * dist[row, 4]
-    f[5] = scale[5] * dist[row, 5]
+@njit(forceinline=True, error_model="numpy")
+def _offsets(ns, L):
+    # the structure-of-arrays buffer of a lane group: state, RK4 stage state and slopes,
+    # inputs U1..U4 and the residual rotor speed (paper plant), rotor speed commands (full
+    # plant), forces of the three half steps, the lanes' disturbance scales, the shared
+    # disturbance rows of the half steps, plant parameters and rotor effectiveness. One
+    # base pointer with constant offsets lets the compiler prove the blocks disjoint.
+    S = 0
+    T = S + ns * L
+    K1 = T + ns * L
+    K2 = K1 + ns * L
+    K3 = K2 + ns * L
+    K4 = K3 + ns * L
+    U = K4 + ns * L
+    W = U + 5 * L
+    F0 = W + 4 * L
+    F1 = F0 + 6 * L
+    F2 = F1 + 6 * L
+    DS = F2 + 6 * L
+    DB = DS + NDIST * L
+    P = DB + 3 * NDIST
+    EF = P + NP
+    return S, T, K1, K2, K3, K4, U, W, F0, F1, F2, DS, DB, P, EF, EF + 4
 
 
-@njit(cache=True, inline="always", error_model="numpy")
-def _take(buf, o, n):
-    # the next ``n`` slots of a scratch buffer, and the offset after them
-    return buf[o:o + n], o + n
+# rows of the angles φ, θ, ψ in the paper state
+S_ANGLE = (0, 2, 4)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
-def _finite(x, n):
+@njit(forceinline=True, error_model="numpy")
+def _finite_lane(b, so, ns, L, l):
     # One test on the sum: a NaN or infinity anywhere makes the sum non-finite.
     total = 0.0
-    for i in range(n):
-        total += x[i]
+    for i in range(ns):
+        total += b[so + i * L + l]
     return math.isfinite(total)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
-def _run_impl(plant, physical, p_plant, eff, cid, gains, p_ctrl, x0, ref, dist, dist_scale,
-              noise_std, seed, dt, n_steps, ctrl_every, opts, acc,
-              log_every, log_t, log_x, log_s, log_u, log_aux):
-    # The loop body, inlined into one compiled function per plant so that the branches on
-    # ``plant`` fold away: with both plants live the paper path ran ~30 % slower.
-    # Metrics accumulate in a local slice and are copied out at the end. All scratch
-    # arrays are unmanaged views (see ``_nrt``: no atomic reference counts in the loop) of
-    # one owned buffer; the arguments are held by the caller, so views of them are safe.
-    own = np.zeros(_NBUF)
-    buf = unmanaged(own)
-    a, o = _take(buf, 0, NMET)
-    s, o = _take(buf, o, NS)
-    stmp, o = _take(buf, o, NS)
-    k1, o = _take(buf, o, NS)
-    k2, o = _take(buf, o, NS)
-    k3, o = _take(buf, o, NS)
-    k4, o = _take(buf, o, NS)
-    xt_full, o = _take(buf, o, NX)
-    xm, o = _take(buf, o, NX)
-    u_cmd, o = _take(buf, o, NU)
-    u_prev, o = _take(buf, o, NU)
-    u_act, o = _take(buf, o, NU)
-    w2, o = _take(buf, o, 4)
-    w_cmd, o = _take(buf, o, 4)
-    aux, o = _take(buf, o, NAUX)
-    work, o = _take(buf, o, NWORK)
-    mem, o = _take(buf, o, NMEM)
-    f0, o = _take(buf, o, 6)
-    f1, o = _take(buf, o, 6)
-    f2, o = _take(buf, o, 6)
-    spare, o = _take(buf, o, 1)
-    a[M_LAST_OUT] = -1.0
-    rng_own = np.zeros(4, dtype=np.int64)
-    rng_state = unmanaged(rng_own)
-    p_plant = unmanaged(p_plant)
-    eff = unmanaged(eff)
-    gains = unmanaged(gains)
-    p_ctrl = unmanaged(p_ctrl)
-    ref = unmanaged(ref)
-    dist = unmanaged(dist)
-    dist_scale = unmanaged(dist_scale)
-    noise_std = unmanaged(noise_std)
-    opts = unmanaged(opts)
-    kt = p_plant[P_KT]
-    rng_init(seed, rng_state)
-    noisy = False
-    for i in range(NX):
-        if noise_std[i] != 0.0:
-            noisy = True
-    ns = NX
-    # the true state in paper order: the plant state itself, or its Euler conversion
-    xt = s if plant == PLANT_PAPER else xt_full
-    if plant == PLANT_PAPER:
-        for i in range(NX):
-            s[i] = x0[i]
+@njit(forceinline=True, error_model="numpy")
+def _disturbances(b, ns, L, k, dprog, dtable, dt, kt, first_only):
+    # forces of the step's three half steps: the shared rows (the first is the previous
+    # step's last, the same half-step row), then each lane's scale; wind acts through drag:
+    # −kt (v − v_wind) = −kt v + kt v_wind. ``first_only``: recompute all three rows.
+    S, T, K1, K2, K3, K4, U, W, F0, F1, F2, DS, DB, P, EF, NB = _offsets(ns, L)
+    half = 0.5 * dt
+    row = 2 * k
+    if k == 0 or first_only:
+        dist_eval(dprog, dtable, row, row * half, b, DB)
     else:
-        ns = NS
-        paper_to_state(x0, s)
-    rotor_reaction = opts[O_ROTOR_REACTION] != 0.0
-    radius = opts[O_COLLAPSE_RADIUS]
-    max_tilt = opts[O_COLLAPSE_TILT]
-    grace = opts[O_COLLAPSE_GRACE]
-    onset = opts[O_ONSET]
-    band = opts[O_BAND]
-    sse_start = opts[O_SSE_START]
-    tc = dt * ctrl_every
-    countdown = 0  # steps until the next control instant (avoids an integer modulo)
-    omega_r = 0.0
-    status = ST_OK
-    stop = n_steps
-    li = 0
-    c = 0
-    n_log = log_t.shape[0]
-    for k in range(n_steps + 1):
-        t = k * dt
-        if countdown == 0 or k == n_steps:
-            countdown = ctrl_every
-            if plant == PLANT_FULL:
-                state_to_paper(s, xt)
-            if not _finite(s, ns) or (plant == PLANT_FULL and not _finite(xt, NX)):
-                status = ST_DIVERGED
-                stop = k
-                break
-            r = ref[k]
-            ex = r[R_P] - xt[8]
-            ey = r[R_P + 1] - xt[10]
-            ez = r[R_P + 2] - xt[6]
-            en = math.sqrt(ex * ex + ey * ey + ez * ez)
-            if abs(xt[0]) >= max_tilt or abs(xt[2]) >= max_tilt or (t >= grace and en > radius):
-                status = ST_COLLAPSED
-                stop = k
-                break
-            if k == n_steps:
-                break
-            for i in range(NX):
-                xm[i] = xt[i]
-            if noisy:
-                for i in range(NX):
-                    if noise_std[i] != 0.0:
-                        xm[i] += noise_std[i] * rng_normal(rng_state, spare)
-            control_step(cid, t, xm, r, gains, p_ctrl, mem, tc, u_cmd, aux, work)
-            flags = actuate(u_cmd, p_plant, physical, eff, w2, u_act)
-            omega_r = (math.sqrt(max(w2[0], 0.0)) - math.sqrt(max(w2[1], 0.0))
-                       + math.sqrt(max(w2[2], 0.0)) - math.sqrt(max(w2[3], 0.0)))
-            if plant == PLANT_FULL:
-                for i in range(4):
-                    w_cmd[i] = math.copysign(math.sqrt(abs(w2[i])), w2[i])
-                if k == 0 or p_plant[P_TAUM] == 0.0:
-                    # start on the commanded speeds; tau_m = 0 means algebraic motors
-                    for i in range(4):
-                        s[13 + i] = w_cmd[i]
-            # streaming metrics over the control steps: plain sums here, the factors
-            # Tc (integrals) are applied once in metrics.finalize
-            epsi = wrap_angle(r[R_PSI] - xt[4])
-            a[M_N] += 1.0
-            late = t >= sse_start
-            if late:
-                a[M_SSE_N] += 1.0
-            for j in range(4):
-                if j == 0:
-                    e = ex
-                elif j == 1:
-                    e = ey
-                elif j == 2:
-                    e = ez
-                else:
-                    e = epsi
-                ae = abs(e)
-                a[M_SUMSQ + j] += e * e
-                a[M_IAE + j] += ae
-                a[M_ITAE + j] += t * ae
-                if ae > a[M_MAX + j]:
-                    a[M_MAX + j] = ae
-                if late:
-                    a[M_SSE + j] += ae
-                a[M_EFFORT + j] += u_cmd[j] * u_cmd[j]
-                if c > 0:
-                    a[M_TV + j] += abs(u_cmd[j] - u_prev[j])
-                u_prev[j] = u_cmd[j]
-            if en > a[M_POS_MAX]:
-                a[M_POS_MAX] = en
-            if t >= onset:
-                if en > a[M_PEAK_ONSET]:
-                    a[M_PEAK_ONSET] = en
-                if en > band:
-                    a[M_LAST_OUT] = t
-            ang = max(abs(xt[0]), abs(xt[2]))
-            if ang > a[M_ANGLE_MAX]:
-                a[M_ANGLE_MAX] = ang
-            if flags & FLAG_SATURATED:
-                a[M_SAT] += 1.0
-            if flags & FLAG_NONPHYSICAL:
-                a[M_NONPHYS] += 1.0
-            if u_cmd[0] < 0.0:
-                a[M_U1_NEG] += 1.0
-            if log_every > 0 and c % log_every == 0 and li < n_log:
-                log_t[li] = t
-                for i in range(NX):
-                    log_x[li, i] = xt[i]
-                for i in range(ns):
-                    log_s[li, i] = s[i]
-                for i in range(NU):
-                    log_u[li, i] = u_cmd[i]
-                for i in range(NAUX):
-                    log_aux[li, i] = aux[i]
-                li += 1
-            c += 1
-        countdown -= 1
-        # RK4 over one step; U, Ωr and rotor commands are held (zero-order hold)
-        # f0 is the previous step's f2 (the same half-step row) after the first step
-        row = 2 * k
-        if k == 0:
-            _load_dist(dist, row, dist_scale, kt, f0)
+        for i in range(NDIST):
+            b[DB + i] = b[DB + 2 * NDIST + i]
+    dist_eval(dprog, dtable, row + 1, (row + 1) * half, b, DB + NDIST)
+    dist_eval(dprog, dtable, row + 2, (row + 2) * half, b, DB + 2 * NDIST)
+    for h in range(3):
+        fo = F0 + 6 * L * h
+        do = DB + NDIST * h
+        for i in range(3):
+            for l in range(L):
+                b[fo + i * L + l] = (b[DS + i * L + l] * b[do + i]
+                                     + kt * b[DS + (6 + i) * L + l] * b[do + 6 + i])
+        for i in range(3, 6):
+            for l in range(L):
+                b[fo + i * L + l] = b[DS + i * L + l] * b[do + i]
+
+
+@njit(forceinline=True, error_model="numpy")
+def _paper_stage(b, L, src, dst, U, fo, P, TR, first):
+    # one right-hand side per lane; the stage's sines and cosines come from the step's
+    # start (TR block, library calls on the first stage) by angle addition
+    for l in range(L):
+        if first:
+            for a in range(3):
+                sa, ca = sin_cos(b[S_ANGLE[a] * L + l])
+                b[TR + (2 * a) * L + l] = sa
+                b[TR + (2 * a + 1) * L + l] = ca
+            sphi = b[TR + l]
+            cphi = b[TR + L + l]
+            sth = b[TR + 2 * L + l]
+            cth = b[TR + 3 * L + l]
+            spsi = b[TR + 4 * L + l]
+            cpsi = b[TR + 5 * L + l]
         else:
-            for i in range(6):
-                f0[i] = f2[i]
-        _load_dist(dist, row + 1, dist_scale, kt, f1)
-        _load_dist(dist, row + 2, dist_scale, kt, f2)
-        _rk4(plant, s, stmp, k1, k2, k3, k4, u_act, omega_r, w_cmd, f0, f1, f2, p_plant, eff,
-             rotor_reaction, dt, ns)
-    a[M_T_END] = stop * dt
-    a[M_TC] = tc
-    for i in range(NMET):
-        acc[i] = a[i]
-    # the owners are used here, after every use of their views, so they outlive them
-    own[0] = own[0]
-    rng_own[0] = rng_own[0]
-    return status, stop
+            x = b[src + l]
+            sphi, cphi = sincos_near(x, b[TR + l], b[TR + L + l], x - b[l])
+            x = b[src + 2 * L + l]
+            sth, cth = sincos_near(x, b[TR + 2 * L + l], b[TR + 3 * L + l], x - b[2 * L + l])
+            x = b[src + 4 * L + l]
+            spsi, cpsi = sincos_near(x, b[TR + 4 * L + l], b[TR + 5 * L + l], x - b[4 * L + l])
+        paper_rhs_lane(b, src, dst, U, fo, P, l, L, sphi, cphi, sth, cth, spsi, cpsi)
 
 
+@njit(forceinline=True, error_model="numpy")
+def _rk4_paper(L, b, dt):
+    # one RK4 step of every lane of the paper plant (U, Ωr and forces held); the state
+    # block starts at 0
+    S, T, K1, K2, K3, K4, U, W, F0, F1, F2, DS, DB, P, EF, NB = _offsets(NX, L)
+    TR = NB  # sines and cosines of the step's start, 6 rows
+    h = 0.5 * dt
+    n = NX * L
+    _paper_stage(b, L, S, K1, U, F0, P, TR, True)
+    for j in range(n):
+        b[T + j] = b[S + j] + h * b[K1 + j]
+    _paper_stage(b, L, T, K2, U, F1, P, TR, False)
+    for j in range(n):
+        b[T + j] = b[S + j] + h * b[K2 + j]
+    _paper_stage(b, L, T, K3, U, F1, P, TR, False)
+    for j in range(n):
+        b[T + j] = b[S + j] + dt * b[K3 + j]
+    _paper_stage(b, L, T, K4, U, F2, P, TR, False)
+    dt6 = dt / 6.0
+    for j in range(n):
+        b[S + j] += dt6 * (b[K1 + j] + 2.0 * b[K2 + j] + 2.0 * b[K3 + j] + b[K4 + j])
 
-@njit(cache=True, nogil=True, error_model="numpy")
-def _run_paper(physical, p_plant, eff, cid, gains, p_ctrl, x0, ref, dist, dist_scale,
-               noise_std, seed, dt, n_steps, ctrl_every, opts, acc,
-               log_every, log_t, log_x, log_s, log_u, log_aux):
-    return _run_impl(PLANT_PAPER, physical, p_plant, eff, cid, gains, p_ctrl, x0, ref, dist,
-                     dist_scale, noise_std, seed, dt, n_steps, ctrl_every, opts, acc,
-                     log_every, log_t, log_x, log_s, log_u, log_aux)
+
+@njit(forceinline=True, error_model="numpy")
+def _rk4_full(L, b, rotor_reaction, dt):
+    # as _rk4_paper for the full plant (rotor commands and forces held), then the
+    # quaternions are renormalised
+    S, T, K1, K2, K3, K4, U, W, F0, F1, F2, DS, DB, P, EF, NB = _offsets(NS, L)
+    h = 0.5 * dt
+    n = NS * L
+    for l in range(L):
+        full_rhs_lane(b, S, K1, W, F0, P, EF, l, L, rotor_reaction)
+    for j in range(n):
+        b[T + j] = b[S + j] + h * b[K1 + j]
+    for l in range(L):
+        full_rhs_lane(b, T, K2, W, F1, P, EF, l, L, rotor_reaction)
+    for j in range(n):
+        b[T + j] = b[S + j] + h * b[K2 + j]
+    for l in range(L):
+        full_rhs_lane(b, T, K3, W, F1, P, EF, l, L, rotor_reaction)
+    for j in range(n):
+        b[T + j] = b[S + j] + dt * b[K3 + j]
+    for l in range(L):
+        full_rhs_lane(b, T, K4, W, F2, P, EF, l, L, rotor_reaction)
+    dt6 = dt / 6.0
+    for j in range(n):
+        b[S + j] += dt6 * (b[K1 + j] + 2.0 * b[K2 + j] + 2.0 * b[K3 + j] + b[K4 + j])
+    for l in range(L):
+        qw = b[S + 6 * L + l]
+        qx = b[S + 7 * L + l]
+        qy = b[S + 8 * L + l]
+        qz = b[S + 9 * L + l]
+        qn = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
+        d = qn if qn > 0.0 else 1.0
+        b[S + 6 * L + l] = qw / d
+        b[S + 7 * L + l] = qx / d
+        b[S + 8 * L + l] = qy / d
+        b[S + 9 * L + l] = qz / d
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
-def _run_full(physical, p_plant, eff, cid, gains, p_ctrl, x0, ref, dist, dist_scale,
-              noise_std, seed, dt, n_steps, ctrl_every, opts, acc,
-              log_every, log_t, log_x, log_s, log_u, log_aux):
-    return _run_impl(PLANT_FULL, physical, p_plant, eff, cid, gains, p_ctrl, x0, ref, dist,
-                     dist_scale, noise_std, seed, dt, n_steps, ctrl_every, opts, acc,
-                     log_every, log_t, log_x, log_s, log_u, log_aux)
+@njit(forceinline=True, error_model="numpy")
+def _actuate_lane(plant, L, l, b, ul, p_plant, physical, eff, wl, ua, first):
+    # the mixer, then the held inputs of lane l: U and Ωr (paper) or rotor commands (full)
+    S, T, K1, K2, K3, K4, U, W, F0, F1, F2, DS, DB, P, EF, NB = _offsets(
+        NX if plant == PLANT_PAPER else NS, L)
+    flags = actuate(ul, p_plant, physical, eff, wl, ua)
+    if plant == PLANT_PAPER:
+        for i in range(4):
+            b[U + i * L + l] = ua[i]
+        b[U + 4 * L + l] = (math.sqrt(max(wl[0], 0.0)) - math.sqrt(max(wl[1], 0.0))
+                            + math.sqrt(max(wl[2], 0.0)) - math.sqrt(max(wl[3], 0.0)))
+    else:
+        for i in range(4):
+            wc = math.copysign(math.sqrt(abs(wl[i])), wl[i])
+            b[W + i * L + l] = wc
+            if first or p_plant[P_TAUM] == 0.0:
+                # start on the commanded speeds; tau_m = 0 means algebraic motors
+                b[S + (13 + i) * L + l] = wc
+    return flags
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
-def run_one(plant, physical, p_plant, eff, cid, gains, p_ctrl, x0, ref, dist, dist_scale,
-            noise_std, seed, dt, n_steps, ctrl_every, opts, acc,
-            log_every, log_t, log_x, log_s, log_u, log_aux):
-    """Simulate one run; return ``(status, stop_step)``. Never raises on divergence.
+@njit(forceinline=True, error_model="numpy")
+def _accumulate(al, up, r, xl, ul, t, c, flags, opts):
+    # streaming metrics of one control step: plain sums here, the factors Tc
+    # (integrals) are applied once in metrics.finalize
+    ex = r[R_P] - xl[8]
+    ey = r[R_P + 1] - xl[10]
+    ez = r[R_P + 2] - xl[6]
+    en = math.sqrt(ex * ex + ey * ey + ez * ez)
+    epsi = wrap_angle(r[R_PSI] - xl[4])
+    al[M_N] += 1.0
+    late = t >= opts[O_SSE_START]
+    if late:
+        al[M_SSE_N] += 1.0
+    for j in range(4):
+        if j == 0:
+            e = ex
+        elif j == 1:
+            e = ey
+        elif j == 2:
+            e = ez
+        else:
+            e = epsi
+        ae = abs(e)
+        al[M_SUMSQ + j] += e * e
+        al[M_IAE + j] += ae
+        al[M_ITAE + j] += t * ae
+        if ae > al[M_MAX + j]:
+            al[M_MAX + j] = ae
+        if late:
+            al[M_SSE + j] += ae
+        al[M_EFFORT + j] += ul[j] * ul[j]
+        if c > 0:
+            al[M_TV + j] += abs(ul[j] - up[j])
+        up[j] = ul[j]
+    if en > al[M_POS_MAX]:
+        al[M_POS_MAX] = en
+    if t >= opts[O_ONSET]:
+        if en > al[M_PEAK_ONSET]:
+            al[M_PEAK_ONSET] = en
+        if en > opts[O_BAND]:
+            al[M_LAST_OUT] = t
+    ang = max(abs(xl[0]), abs(xl[2]))
+    if ang > al[M_ANGLE_MAX]:
+        al[M_ANGLE_MAX] = ang
+    if flags & FLAG_SATURATED:
+        al[M_SAT] += 1.0
+    if flags & FLAG_NONPHYSICAL:
+        al[M_NONPHYS] += 1.0
+    if ul[0] < 0.0:
+        al[M_U1_NEG] += 1.0
+
+
+@njit(forceinline=True, error_model="numpy")
+def _control_lanes(plant, L, law, base, n_runs, k, t, n_steps, c, tc, physical, b, lane, ints,
+                   per_run, p_plant, eff, r, opts, status, stop, logs, li, log_every):
+    # one control instant of every active lane: state, checks, measurement, the law, the
+    # mixer, metrics and (first lane) the log. Returns (lanes that ended, log rows written).
+    xt, xm, ucmd, uprev, uact, w2, aux, work, mem, a, spare = lane
+    rng, act, noisy = ints
+    gains, p_ctrl, x0, dist_scale, noise_std, seeds = per_run
+    log_t, log_x, log_s, log_u, log_aux = logs
+    ns = NX if plant == PLANT_PAPER else NS
+    ended = 0
+    for l in range(L):
+        if act[l] == 0:
+            continue
+        run = base + l
+        xl = xt[l]
+        if plant == PLANT_FULL:
+            state_to_paper_lane(b, 0, L, l, xl)
+        else:
+            for i in range(NX):
+                xl[i] = b[i * L + l]
+        ex = r[R_P] - xl[8]
+        ey = r[R_P + 1] - xl[10]
+        ez = r[R_P + 2] - xl[6]
+        en = math.sqrt(ex * ex + ey * ey + ez * ez)
+        end = ST_OK
+        if not _finite_lane(b, 0, ns, L, l) or (plant == PLANT_FULL
+                                                and not _finite_lane(xl, 0, NX, 1, 0)):
+            end = ST_DIVERGED
+        elif (abs(xl[0]) >= opts[O_COLLAPSE_TILT] or abs(xl[2]) >= opts[O_COLLAPSE_TILT]
+              or (t >= opts[O_COLLAPSE_GRACE] and en > opts[O_COLLAPSE_RADIUS])):
+            end = ST_COLLAPSED
+        if end != ST_OK or k == n_steps:
+            status[run] = end
+            stop[run] = k
+            act[l] = 0
+            ended += 1
+            continue
+        xml = xm[l]
+        for i in range(NX):
+            xml[i] = xl[i]
+        if noisy[l] != 0:
+            sp = spare[l]
+            for i in range(NX):
+                if noise_std[run, i] != 0.0:
+                    xml[i] += noise_std[run, i] * rng_normal(rng[l], sp)
+        ul = ucmd[l]
+        if call_law(law, t, xml, r, gains[run], p_ctrl[run], mem[l], tc, ul, aux[l],
+                    work[l]) != 0:
+            status[run] = ST_LAW_ERROR
+            stop[run] = k
+            act[l] = 0
+            ended += 1
+            continue
+        flags = _actuate_lane(plant, L, l, b, ul, p_plant, physical, eff, w2[l], uact[l],
+                              k == 0)
+        _accumulate(a[l], uprev[l], r, xl, ul, t, c, flags, opts)
+        if l == 0 and log_every > 0 and c % log_every == 0 and li < log_t.shape[0]:
+            log_t[li] = t
+            for i in range(NX):
+                log_x[li, i] = xl[i]
+            if plant == PLANT_FULL:
+                for i in range(NS):
+                    log_s[li, i] = b[i * L]
+            for i in range(NU):
+                log_u[li, i] = ul[i]
+            for i in range(NAUX):
+                log_aux[li, i] = aux[0, i]
+            li += 1
+    return ended, li
+
+
+@njit(forceinline=True, error_model="numpy")
+def _carve2(buf, o, rows, cols):
+    # a (rows, cols) view of the next slots of a flat scratch buffer, and the next offset
+    return buf[o:o + rows * cols].reshape((rows, cols)), o + rows * cols
+
+
+@njit(error_model="numpy")
+def run_impl(plant, L, law, grp, n_runs, physical, p_plant, eff, per_run, reference, disturbance,
+             dt, n_steps, ctrl_every, opts, outputs, log_every, logs):
+    """Simulate lane group ``grp``: runs ``grp·L .. grp·L + L − 1`` (those below ``n_runs``).
+
+    Compiled per plant and lane count (literal arguments: the offsets of the lane
+    blocks are then constants).
+    Arrays travel in tuples (``per_run``, ``reference``, ``disturbance``, ``outputs``,
+    ``logs``, in the order below). Never raises on divergence: a run ends with a status.
 
     Parameters
     ----------
     plant : int
         ``PLANT_PAPER`` (12-state model, SPEC §1) or ``PLANT_FULL`` (SPEC §2).
+    L : int
+        Lanes per group.
+    law : int
+        Address of the controller's compiled law (:mod:`quadbench._lawcall`).
+    grp, n_runs : int
+        Group index and total number of runs in the per-run arrays.
     physical : bool
         Physical actuators (rotor-speed clipping) instead of ideal ones.
-    p_plant, p_ctrl : ndarray (NP,)
-        Plant parameters and the controller's model of them.
-    eff : ndarray (4,)
-        Rotor effectiveness (1 = healthy).
-    cid : int
-        Controller id; ``gains`` its gains array.
-    x0 : ndarray (12,)
-        Initial paper-order state.
-    ref : ndarray (>= n_steps + 1, NREF)
-        Reference rows at ``k·dt``.
-    dist : ndarray (2 n_steps + 1, NDIST)
-        Disturbance rows at ``k·dt/2`` (force W [N], torque B [N·m], wind W [m/s]).
-    dist_scale : ndarray (NDIST,)
-        Per-column multiplier of ``dist``.
-    noise_std : ndarray (12,)
-        Standard deviation of white measurement noise per state, seeded by ``seed``.
+    p_plant, eff : ndarray (NP,), (4,)
+        Plant parameters and rotor effectiveness (1 = healthy), shared.
+    per_run : tuple
+        ``gains, p_ctrl, x0, dist_scale, noise_std`` (n_runs, ·): gains array, the
+        controller's model (NP), initial paper-order state (12), disturbance column
+        multipliers (NDIST), measurement-noise standard deviations (12); and ``seeds``
+        (n_runs,) int64, the noise generator keys (:func:`quadbench.rng.rng_init`).
+    reference : tuple
+        ``traj, tdata, ref_table``: reference program, its data and (for a table program)
+        rows at the control instants (:func:`quadbench.trajectories.ref_eval`).
+    disturbance : tuple
+        ``dprog, dtable``: program rows and the table of the other disturbances at the half
+        steps (:func:`quadbench.disturbances.dist_eval`).
     dt : float
-        Integration step [s]; control period is ``ctrl_every · dt``.
+        Integration step [s]; the control period is ``ctrl_every · dt``.
     n_steps : int
         Number of integration steps.
     opts : ndarray (NOPT,)
-        Collapse radius [m], grace time [s], onset [s], recovery band [m],
-        rotor-reaction flag, start of the steady-state window [s], collapse angle [rad].
-    acc : ndarray (NMET,)
-        Metric accumulators, overwritten.
+        Collapse radius [m], grace time [s], onset [s], recovery band [m], rotor-reaction
+        flag, start of the steady-state window [s], collapse angle [rad].
+    outputs : tuple
+        ``acc`` (n_runs, NMET) metric accumulators, ``status`` and ``stop`` (n_runs,)
+        int64: ``ST_*`` and the step at which each run ended. Overwritten.
     log_every : int
-        Log every ``log_every``-th control step into ``log_*`` while rows remain.
+        Log every ``log_every``-th control step of the group's first run into ``logs``
+        (``log_t, log_x, log_s, log_u, log_aux``; ``log_s`` only for the full plant) while
+        rows remain; 0 for no log.
     """
-    if plant == PLANT_PAPER:
-        return _run_paper(physical, p_plant, eff, cid, gains, p_ctrl, x0, ref, dist, dist_scale,
-                          noise_std, seed, dt, n_steps, ctrl_every, opts, acc,
-                          log_every, log_t, log_x, log_s, log_u, log_aux)
-    return _run_full(physical, p_plant, eff, cid, gains, p_ctrl, x0, ref, dist, dist_scale,
-                     noise_std, seed, dt, n_steps, ctrl_every, opts, acc,
-                     log_every, log_t, log_x, log_s, log_u, log_aux)
+    literally(plant)
+    literally(L)
+    # unmanaged views of every array (see ``_nrt``): no atomic reference counts in the
+    # loop; the caller holds the arrays, so views of them are safe
+    gains, p_ctrl, x0, dist_scale, noise_std, seeds = per_run
+    per_run = (unmanaged(gains), unmanaged(p_ctrl), unmanaged(x0), unmanaged(dist_scale),
+               unmanaged(noise_std), unmanaged(seeds))
+    gains, p_ctrl, x0, dist_scale, noise_std, seeds = per_run
+    traj, tdata, ref_table = reference
+    traj, tdata, ref_table = unmanaged(traj), unmanaged(tdata), unmanaged(ref_table)
+    dprog, dtable = disturbance
+    dprog, dtable = unmanaged(dprog), unmanaged(dtable)
+    acc, status, stop = outputs
+    acc, status, stop = unmanaged(acc), unmanaged(status), unmanaged(stop)
+    log_t, log_x, log_s, log_u, log_aux = logs
+    logs = (unmanaged(log_t), unmanaged(log_x), unmanaged(log_s), unmanaged(log_u),
+            unmanaged(log_aux))
+    p_plant = unmanaged(p_plant)
+    eff = unmanaged(eff)
+    opts = unmanaged(opts)
+    ns = NX if plant == PLANT_PAPER else NS
+    base = grp * L
+    S, T, K1, K2, K3, K4, U, W, F0, F1, F2, DS, DB, P, EF, NB = _offsets(ns, L)
+    own = np.zeros(NB + 6 * L)  # and the RK4's sines and cosines
+    b = unmanaged(own)
+    # per-lane arrays of the control section
+    own_a = np.zeros(L * (2 * NX + 3 * NU + 4 + NAUX + NWORK + NMEM + NMET + 1) + NREF)
+    ba = unmanaged(own_a)
+    xt, o = _carve2(ba, 0, L, NX)
+    xm, o = _carve2(ba, o, L, NX)
+    ucmd, o = _carve2(ba, o, L, NU)
+    uprev, o = _carve2(ba, o, L, NU)
+    uact, o = _carve2(ba, o, L, NU)
+    w2, o = _carve2(ba, o, L, 4)
+    aux, o = _carve2(ba, o, L, NAUX)
+    work, o = _carve2(ba, o, L, NWORK)
+    mem, o = _carve2(ba, o, L, NMEM)
+    a, o = _carve2(ba, o, L, NMET)
+    spare, o = _carve2(ba, o, L, 1)  # the normal generator's cached second variate
+    r = ba[o:o + NREF]
+    own_i = np.zeros(6 * L, dtype=np.int64)
+    bi = unmanaged(own_i)
+    rng = bi[0:4 * L].reshape((L, 4))
+    act = bi[4 * L:5 * L]
+    noisy = bi[5 * L:6 * L]
+    for i in range(NP):
+        b[P + i] = p_plant[i]
+    for i in range(4):
+        b[EF + i] = eff[i]
+    kt = p_plant[P_KT]
+    n_active = 0
+    for l in range(L):
+        run = base + l
+        if run >= n_runs:  # padding of the last group: integrated, never controlled
+            continue
+        act[l] = 1
+        n_active += 1
+        a[l, M_LAST_OUT] = -1.0
+        status[run] = ST_OK
+        stop[run] = n_steps
+        rng_init(seeds[run], rng[l])
+        for i in range(NX):
+            if noise_std[run, i] != 0.0:
+                noisy[l] = 1
+        for i in range(NDIST):
+            b[DS + i * L + l] = dist_scale[run, i]
+        if plant == PLANT_PAPER:
+            for i in range(NX):
+                b[S + i * L + l] = x0[run, i]
+        else:
+            paper_to_state_lane(x0[run], b, S, L, l)
+    rotor_reaction = opts[O_ROTOR_REACTION] != 0.0
+    tc = dt * ctrl_every
+    countdown = 0  # steps until the next control instant (avoids an integer modulo)
+    li = 0
+    c = 0  # control steps evaluated
+    ci = 0  # control instants (table rows of a sampled reference)
+    lane = (xt, xm, ucmd, uprev, uact, w2, aux, work, mem, a, spare)
+    ints = (rng, act, noisy)
+    # plain (not literal) copies for the helpers compiled once for every plant and width
+    kind = plant + 0
+    lanes = L + 0
+    for k in range(n_steps + 1):
+        if countdown == 0 or k == n_steps:
+            countdown = ctrl_every
+            ref_eval(traj, tdata, ref_table, ci, k * dt, r)
+            ci += 1
+            ended, li = _control_lanes(kind, lanes, law, base, n_runs, k, k * dt, n_steps, c, tc,
+                                       physical, b, lane, ints, per_run, p_plant, eff, r, opts,
+                                       status, stop, logs, li, log_every)
+            c += 1
+            n_active -= ended
+            if n_active == 0:
+                break
+        countdown -= 1
+        _disturbances(b, ns + 0, lanes, k, dprog, dtable, dt, kt, False)
+        if plant == PLANT_PAPER:
+            _rk4_paper(L, b, dt)
+        else:
+            _rk4_full(L, b, rotor_reaction, dt)
+    for l in range(L):
+        run = base + l
+        if run >= n_runs:
+            continue
+        a[l, M_T_END] = stop[run] * dt
+        a[l, M_TC] = tc
+        for i in range(NMET):
+            acc[run, i] = a[l, i]
+    # the owners are used here, after every use of their views, so they outlive them
+    own[0] = own[0]
+    own_a[0] = own_a[0]
+    own_i[0] = own_i[0]
 
-@njit(cache=True, nogil=True, error_model="numpy")
-def step_plant(plant, physical, p_plant, eff, s, u_cmd, dist, row0, dist_scale, dt, n_sub,
-               rotor_reaction, first, work):
-    """Advance the plant ``n_sub`` RK4 steps with ``u_cmd`` held; return actuator flags.
 
-    The single-step counterpart of :func:`run_one` for Python-side controllers (the
-    Gymnasium environment, user callbacks): same mixer, same right-hand sides, same
-    disturbance rows (``dist`` row ``row0`` is the first step's start).
+@njit(nogil=True, error_model="numpy")
+def _step_lanes(plant, L, physical, p_plant, eff, s, u_cmd, dprog, dtable, row0, dist_scale,
+                dt, n_sub, rotor_reaction, first, flags):
+    """Advance ``N`` plants ``n_sub`` RK4 steps with their commands held (no controller).
+
+    The counterpart of :func:`run_impl` for Python-side controllers (the Gymnasium
+    environments, user policies): the same mixer, right-hand sides, RK4 and disturbance
+    program, for plants that share parameters and the disturbance, in groups of ``L``
+    lanes (a literal: 1, or :data:`quadbench.kernels.LANES`).
 
     Parameters
     ----------
-    s : ndarray (NS,)
-        Plant state (paper: first 12 slots), advanced in place.
-    u_cmd : ndarray (4,)
-        Commanded U [N, N, N, N·m].
+    s : ndarray (N, NS)
+        Plant states (paper plant: first 12 slots), advanced in place.
+    u_cmd : ndarray (N, 4)
+        Commanded U [N, N, N, N·m] per plant.
+    dprog, dtable : ndarray
+        Disturbance program and table (half-step row ``row0`` starts the first step).
+    dist_scale : ndarray (N, NDIST)
+        Per-plant disturbance column multipliers.
     first : bool
-        First call of a run: rotor speeds of the full plant start at the commanded ones.
-    work : ndarray (>= 5 NS + 30,)
-        Scratch space.
+        First call of the runs: rotor speeds of the full plant start at the commanded ones.
+    flags : ndarray (N,) int64
+        Output: actuator flags (``FLAG_*`` of :mod:`quadbench.dynamics.mixer`).
     """
-    stmp, o = _take(work, 0, NS)
-    k1, o = _take(work, o, NS)
-    k2, o = _take(work, o, NS)
-    k3, o = _take(work, o, NS)
-    k4, o = _take(work, o, NS)
-    u_act, o = _take(work, o, 4)
-    w2, o = _take(work, o, 4)
-    w_cmd, o = _take(work, o, 4)
-    f0, o = _take(work, o, 6)
-    f1, o = _take(work, o, 6)
-    f2, o = _take(work, o, 6)
-    flags = actuate(u_cmd, p_plant, physical, eff, w2, u_act)
-    omega_r = (math.sqrt(max(w2[0], 0.0)) - math.sqrt(max(w2[1], 0.0))
-               + math.sqrt(max(w2[2], 0.0)) - math.sqrt(max(w2[3], 0.0)))
-    ns = NX
-    if plant == PLANT_FULL:
-        ns = NS
-        for i in range(4):
-            w_cmd[i] = math.copysign(math.sqrt(abs(w2[i])), w2[i])
-        if first or p_plant[P_TAUM] == 0.0:
-            for i in range(4):
-                s[13 + i] = w_cmd[i]
+    literally(plant)
+    ns = NX if plant == PLANT_PAPER else NS
+    S, T, K1, K2, K3, K4, U, W, F0, F1, F2, DS, DB, P, EF, NB = _offsets(ns, L)
+    own = np.zeros(NB + 6 * L + 8)
+    b = unmanaged(own)
+    w2 = b[NB + 6 * L:NB + 6 * L + 4]
+    ua = b[NB + 6 * L + 4:NB + 6 * L + 8]
+    for i in range(NP):
+        b[P + i] = p_plant[i]
+    for i in range(4):
+        b[EF + i] = eff[i]
     kt = p_plant[P_KT]
-    for j in range(n_sub):
-        row = row0 + 2 * j
-        _load_dist(dist, row, dist_scale, kt, f0)
-        _load_dist(dist, row + 1, dist_scale, kt, f1)
-        _load_dist(dist, row + 2, dist_scale, kt, f2)
-        _rk4(plant, s, stmp, k1, k2, k3, k4, u_act, omega_r, w_cmd, f0, f1, f2, p_plant, eff,
-             rotor_reaction, dt, ns)
-    return flags
+    n = s.shape[0]
+    for g0 in range(0, n, L):
+        for l in range(L):
+            w = min(g0 + l, n - 1)  # padding lanes repeat the last plant
+            for i in range(ns):
+                b[S + i * L + l] = s[w, i]
+            for i in range(NDIST):
+                b[DS + i * L + l] = dist_scale[w, i]
+            f = _actuate_lane(plant + 0, L + 0, l, b, u_cmd[w], p_plant, physical, eff, w2, ua,
+                              first)
+            if g0 + l < n:
+                flags[w] = f
+        for j in range(n_sub):
+            # the table rows of step j start at half step row0 + 2 j
+            _disturbances(b, ns + 0, L + 0, (row0 // 2) + j, dprog, dtable, dt, kt, True)
+            if plant == PLANT_PAPER:
+                _rk4_paper(L, b, dt)
+            else:
+                _rk4_full(L, b, rotor_reaction, dt)
+        for l in range(L):
+            if g0 + l < n:
+                for i in range(ns):
+                    s[g0 + l, i] = b[S + i * L + l]
+    own[0] = own[0]
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
-def run_batch(plants, physicals, p_plant, eff, cids, gains, p_ctrl, x0, ref, dist, dist_scale,
-              noise_std, seeds, dt, n_steps, ctrl_every, opts, acc, status, stop):
-    """Run ``N`` simulations in parallel (``prange``) sharing reference and disturbance.
+def step_lanes(plant, physical, p_plant, eff, s, u_cmd, dprog, dtable, row0, dist_scale, dt,
+               n_sub, rotor_reaction, first, flags):  # noqa: D417
+    """Advance ``N`` plants ``n_sub`` RK4 steps with their commands held (no controller).
 
-    Per-run inputs are the leading dimension ``N`` of ``plants, physicals, p_plant, eff,
-    cids, gains, p_ctrl, x0, dist_scale, noise_std, seeds``; outputs ``acc (N, NMET)``,
-    ``status (N,)`` and ``stop (N,)``. No logs are kept.
+    The counterpart of :func:`run_impl` for Python-side controllers (user policies, see
+    :mod:`quadbench.stepper`): the same mixer, right-hand sides, RK4 and disturbance
+    program, one plant after the other.
+
+    Parameters
+    ----------
+    plant : int
+        ``PLANT_PAPER`` or ``PLANT_FULL``.
+    s : ndarray (N, NS)
+        Plant states (paper plant: first 12 slots), advanced in place.
+    u_cmd : ndarray (N, 4)
+        Commanded U [N, N, N, N·m] per plant.
+    dprog, dtable : ndarray
+        Disturbance program and table (half-step row ``row0`` starts the first step).
+    dist_scale : ndarray (N, NDIST)
+        Per-plant disturbance column multipliers.
+    first : bool
+        First call of the runs: rotor speeds of the full plant start at the commanded ones.
+    flags : ndarray (N,) int64
+        Output: actuator flags (``FLAG_*`` of :mod:`quadbench.dynamics.mixer`).
     """
-    n = cids.shape[0]
-    for i in prange(n):
-        lt = np.zeros(0)
-        lx = np.zeros((0, NX))
-        ls = np.zeros((0, NS))
-        lu = np.zeros((0, NU))
-        la = np.zeros((0, NAUX))
-        st, sp = run_one(plants[i], physicals[i], p_plant[i], eff[i], cids[i], gains[i],
-                         p_ctrl[i], x0[i], ref, dist, dist_scale[i], noise_std[i], seeds[i],
-                         dt, n_steps, ctrl_every, opts, acc[i], 0, lt, lx, ls, lu, la)
-        status[i] = st
-        stop[i] = sp
+    from .kernels import wrapped
 
+    # a compiled entry per plant: a literal argument passed from Python would re-dispatch
+    # on every call
+    wrapped("step", plant, 1)(physical, p_plant, eff, s, u_cmd, dprog, dtable, row0,
+                              dist_scale, dt, n_sub, rotor_reaction, first, flags)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import enum
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -43,11 +44,13 @@ class SimResult:
     u : ndarray (n, 4)
         Commanded U [N, N, N, N·m].
     ref : ndarray (n, NREF)
-        Reference rows at ``t`` (see :mod:`quadbench.layout`).
+        Reference rows at ``t`` (see :mod:`quadbench.layout`); evaluated on first access
+        (the run itself does not log them).
     aux : ndarray (n, NAUX)
         Controller extras: attitude references φd, θd, ψd [rad], sliding surface, ...
-    s : ndarray (n, 17)
-        Raw plant state (paper: first 12 slots; full: p, v, q, ω, Ω).
+    s : ndarray (n, 17) or (n, 12)
+        Raw plant state: the full plant's p, v, q, ω, Ω; for the paper plant its state is
+        ``x`` itself (the same array).
     metrics : dict
         SPEC §8 metrics (see :func:`quadbench.metrics.finalize`).
     status : ExitStatus
@@ -63,13 +66,22 @@ class SimResult:
     t: np.ndarray
     x: np.ndarray
     u: np.ndarray
-    ref: np.ndarray
+    _ref: np.ndarray | Callable[[], np.ndarray] = field(repr=False)
     aux: np.ndarray
     s: np.ndarray
     metrics: dict[str, float]
     status: ExitStatus
     collapse_time: float | None
     config: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def ref(self) -> np.ndarray:
+        """Reference rows at ``t`` (n, NREF), evaluated once on first access."""
+        rows = self._ref
+        if callable(rows):
+            rows = rows()
+            object.__setattr__(self, "_ref", rows)
+        return rows
 
     def to_pandas(self) -> Any:
         """Return the log as a pandas DataFrame (columns named as in :mod:`quadbench.export`)."""

@@ -11,7 +11,7 @@ import math
 
 from numba import njit
 
-__all__ = ["rng_init", "rng_normal", "rng_uniform"]
+__all__ = ["rng_init", "rng_normal", "rng_uniform", "seed_key"]
 
 _M1 = 2147483563
 _A1 = 40014
@@ -19,7 +19,12 @@ _M2 = 2147483399
 _A2 = 40692
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+def seed_key(seed: int) -> int:
+    """Return the kernel's int64 generator key of a user seed."""
+    return int(seed)
+
+
+@njit(cache=True, forceinline=True, error_model="numpy")
 def rng_init(seed, state):
     """Seed ``state`` (int64 array of 4: two LCG states, spare flag, spare bits)."""
     s = seed % 2147483647
@@ -33,7 +38,7 @@ def rng_init(seed, state):
         rng_uniform(state)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, forceinline=True, error_model="numpy")
 def rng_uniform(state):
     """Return a uniform variate in (0, 1) and advance ``state``."""
     state[0] = (_A1 * state[0]) % _M1
@@ -44,7 +49,7 @@ def rng_uniform(state):
     return z / _M1
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, forceinline=True, error_model="numpy")
 def rng_normal(state, spare):
     """Return a standard normal variate (Box–Muller); ``spare`` (float array of 1) caches one."""
     if state[2] == 1:

@@ -11,10 +11,10 @@ import numpy as np
 
 from .control.gains import Gains
 from .control.registry import ControllerSpec, controller_spec
-from .disturbances import Disturbance, sample_all
-from .engine import PLANT_FULL, PLANT_PAPER, ST_COLLAPSED, ST_DIVERGED, run_one
+from .disturbances import Disturbance, programs, sample_all
+from .engine import PLANT_FULL, PLANT_PAPER, ST_COLLAPSED, ST_DIVERGED, ST_LAW_ERROR
 from .errors import InvalidParameterError
-from .layout import NAUX, NDIST, NS, NU, NX, R_P, R_PSI, X_PSI, X_X, X_Y, X_Z
+from .layout import NAUX, NDIST, NREF, NS, NU, NX, R_P, R_PSI, X_PSI, X_X, X_Y, X_Z
 from .metrics import (
     NMET,
     NOPT,
@@ -31,9 +31,11 @@ from .params import QuadParams
 from .results import ExitStatus, SimResult
 from .scenarios import Scenario
 from .scenarios import scenario as get_scenario
-from .trajectories import Trajectory
+from .rng import seed_key
+from .trajectories import NTRAJ, Trajectory
 
-__all__ = ["IDEAL_TILT", "PLANTS", "ACTUATORS", "RunSetup", "prepare", "simulate"]
+__all__ = ["IDEAL_TILT", "PLANTS", "ACTUATORS", "RunSetup", "engine_call", "prepare", "run_batch",
+           "run_setup", "simulate"]
 
 PLANTS = ("paper", "full")
 ACTUATORS = ("ideal", "physical")
@@ -52,29 +54,58 @@ _OVERRIDES = (
 
 @dataclass(frozen=True)
 class RunSetup:
-    """A run reduced to the flat arrays the engine takes (see :func:`engine.run_one`)."""
+    """A run reduced to the flat arrays the engine takes (see :func:`engine.run_impl`).
+
+    ``traj``/``tdata``/``ref_table`` are the reference program (a table only for a
+    trajectory without one), ``dprog``/``dtable`` the disturbance program and the table of
+    the disturbances without one; ``seed_key`` is the noise generator's key.
+    """
 
     controller: str
     scenario: str
+    spec: ControllerSpec
     plant: int
     physical: bool
     p_plant: np.ndarray
     eff: np.ndarray
-    cid: int
     gains: np.ndarray
     p_ctrl: np.ndarray
     x0: np.ndarray
-    ref: np.ndarray
-    dist: np.ndarray
+    trajectory: Trajectory
+    disturbances: tuple[Disturbance, ...]
+    traj: np.ndarray
+    tdata: np.ndarray
+    ref_table: np.ndarray
+    dprog: np.ndarray
+    dtable: np.ndarray
     dist_scale: np.ndarray
     noise_std: np.ndarray
     seed: int
+    seed_key: int
     dt: float
     n_steps: int
     ctrl_every: int
     opts: np.ndarray
     onset: float | None
     config: dict[str, Any]
+
+    @property
+    def n_control(self) -> int:
+        """Control instants of the run: every ``ctrl_every`` steps, and the end."""
+        return self.n_steps // self.ctrl_every + 1 + (1 if self.n_steps % self.ctrl_every
+                                                      else 0)
+
+    def reference(self, t: np.ndarray) -> np.ndarray:
+        """Reference rows (len(t), NREF) at times ``t`` [s], as the engine sees them."""
+        return self.trajectory.sample(t)
+
+    def disturbance(self, t: np.ndarray) -> np.ndarray:
+        """Disturbance rows (len(t), NDIST) at times ``t`` [s], at disturbance scale 1."""
+        return sample_all(self.disturbances, np.asarray(t, dtype=float))
+
+    def grid(self, every: int = 1) -> np.ndarray:
+        """Times [s] of every ``every``-th integration step, ``k·dt``."""
+        return np.arange(0, self.n_steps + 1, every) * self.dt
 
 
 def _positive(name: str, value: Any) -> float:
@@ -183,15 +214,29 @@ def prepare(controller: str, scenario: str | Scenario, **overrides: Any) -> RunS
     if np.any(eff < 0) or np.any(eff > 1):
         raise InvalidParameterError(f"rotor_effectiveness must be in [0, 1], got {eff.tolist()}")
 
-    t_grid = np.arange(n_steps + 1) * dt
-    ref = traj.sample(t_grid)
+    prog = traj.program()
+    if prog is None:  # a user's trajectory: sampled once, at the control instants
+        inst = np.minimum(np.arange(n_steps // int(ctrl_every) + 2) * int(ctrl_every), n_steps)
+        if n_steps % int(ctrl_every) == 0:
+            inst = inst[:-1]
+        ref_table = np.ascontiguousarray(traj.sample(inst * dt), dtype=float)
+        if ref_table.shape != (inst.size, NREF) or not np.all(np.isfinite(ref_table)):
+            raise InvalidParameterError(
+                f"trajectory {type(traj).__name__}.sample must return finite rows of shape "
+                f"({inst.size}, {NREF}), got {ref_table.shape}")
+        traj_arr, tdata = np.zeros(NTRAJ), np.zeros(1)
+        r0 = ref_table[0]
+    else:
+        traj_arr, tdata = prog
+        ref_table = np.zeros((0, NREF))
+        r0 = traj.sample(np.zeros(1))[0]
     if "x0" in ov:
         x0 = _vec("x0", ov["x0"], NX)
     else:  # at rest and level on the reference start point (SPEC §8)
         x0 = np.zeros(NX)
-        x0[X_X], x0[X_Y], x0[X_Z] = ref[0, R_P], ref[0, R_P + 1], ref[0, R_P + 2]
-        x0[X_PSI] = ref[0, R_PSI]
-    dist = sample_all(dists, np.arange(2 * n_steps + 1) * (0.5 * dt))
+        x0[X_X], x0[X_Y], x0[X_Z] = r0[R_P], r0[R_P + 1], r0[R_P + 2]
+        x0[X_PSI] = r0[R_PSI]
+    dprog, dtable = programs(dists, 2 * n_steps + 1, dt)
     dist_scale = np.ones(NDIST)
     dist_scale[0:6] = scale
     onsets = [d.onset for d in dists if d.onset is not None]
@@ -219,44 +264,143 @@ def prepare(controller: str, scenario: str | Scenario, **overrides: Any) -> RunS
         "ctrl_params": ctrl_params.__dict__.copy(),
     }
     return RunSetup(
-        controller=spec.name, scenario=scn.name,
+        controller=spec.name, scenario=scn.name, spec=spec,
         plant=PLANT_PAPER if plant == "paper" else PLANT_FULL,
-        physical=actuators == "physical", p_plant=params.to_array(), eff=eff, cid=spec.cid,
-        gains=spec.prepare(gains, ctrl_params), p_ctrl=ctrl_params.to_array(), x0=x0, ref=ref,
-        dist=dist, dist_scale=dist_scale, noise_std=noise, seed=int(seed), dt=dt,
+        physical=actuators == "physical", p_plant=params.to_array(), eff=eff,
+        gains=np.ascontiguousarray(spec.prepare(gains, ctrl_params), dtype=float),
+        p_ctrl=ctrl_params.to_array(), x0=x0, trajectory=traj, disturbances=dists,
+        traj=traj_arr, tdata=tdata,
+        ref_table=ref_table, dprog=dprog, dtable=dtable, dist_scale=dist_scale,
+        noise_std=noise, seed=int(seed), seed_key=seed_key(int(seed)), dt=dt,
         n_steps=n_steps, ctrl_every=int(ctrl_every), opts=opts, onset=onset, config=config,
     )
 
 
-def run_setup(setup: RunSetup, log_every: int = 1) -> SimResult:
-    """Execute a prepared run, logging every ``log_every``-th control step (0: no log)."""
+_EXIT = {ST_COLLAPSED: ExitStatus.COLLAPSED, ST_DIVERGED: ExitStatus.DIVERGED}
+
+
+def law_failure(setup: RunSetup, stop: int) -> InvalidParameterError:
+    """The error for a controller law that raised at step ``stop`` (one line)."""
+    from .control.registry import PluginError
+
+    return PluginError(f"plugin {setup.spec.origin}: controller {setup.controller!r} raised an "
+                       f"exception at t = {stop * setup.dt:.6g} s (run it with "
+                       "NUMBA_DISABLE_JIT=1 to see the Python traceback)")
+
+
+def engine_call(setup: RunSetup, log_every: int = 1) -> tuple[Any, tuple[Any, ...]]:
+    """Return the compiled single-run engine and its arguments for ``setup``.
+
+    Calling ``run(*args)`` runs the simulation and fills the output arrays inside
+    ``args`` (see :func:`run_setup`, which reads them back); ``log_every`` control steps
+    between log rows (0: none).
+    """
+    from .kernels import engine, law_address
+
     n_ctrl = setup.n_steps // setup.ctrl_every + 1
     n_log = 0 if log_every <= 0 else (n_ctrl + log_every - 1) // log_every
-    log_t = np.zeros(n_log)
-    log_x = np.zeros((n_log, NX))
-    log_s = np.zeros((n_log, NS))
-    log_u = np.zeros((n_log, NU))
-    log_aux = np.zeros((n_log, NAUX))
-    acc = np.zeros(NMET)
-    status, stop = run_one(
-        setup.plant, setup.physical, setup.p_plant, setup.eff, setup.cid, setup.gains,
-        setup.p_ctrl, setup.x0, setup.ref, setup.dist, setup.dist_scale, setup.noise_std,
-        setup.seed, setup.dt, setup.n_steps, setup.ctrl_every, setup.opts, acc,
-        max(log_every, 0), log_t, log_x, log_s, log_u, log_aux,
-    )
-    n_ctrl_done = int(stop // setup.ctrl_every) + (1 if stop % setup.ctrl_every else 0)
-    n_done = 0 if log_every <= 0 else min(n_log, (n_ctrl_done + log_every - 1) // log_every)
-    steps = np.rint(log_t[:n_done] / setup.dt).astype(int)
-    exit_status = {ST_COLLAPSED: ExitStatus.COLLAPSED, ST_DIVERGED: ExitStatus.DIVERGED}.get(
-        int(status), ExitStatus.OK)
+    full = setup.plant == PLANT_FULL
+    args = (law_address(setup.spec), 1, 1, 0, 1, setup.physical, setup.p_plant, setup.eff,
+            setup.gains[None, :], setup.p_ctrl[None, :], setup.x0[None, :],
+            setup.dist_scale[None, :], setup.noise_std[None, :],
+            np.array([setup.seed_key], dtype=np.int64), setup.traj, setup.tdata,
+            setup.ref_table, setup.dprog, setup.dtable, setup.dt, setup.n_steps,
+            setup.ctrl_every, setup.opts, np.zeros((1, NMET)), np.zeros(1, dtype=np.int64),
+            np.zeros(1, dtype=np.int64), max(log_every, 0), np.empty(n_log),
+            np.empty((n_log, NX)), np.empty((n_log if full else 0, NS)), np.empty((n_log, NU)),
+            np.empty((n_log, NAUX)))
+    return engine(setup.plant, 1), args
+
+
+def run_setup(setup: RunSetup, log_every: int = 1) -> SimResult:
+    """Execute a prepared run, logging every ``log_every``-th control step (0: no log)."""
+    run, args = engine_call(setup, log_every)
+    run(*args)
+    acc, status, stop = args[23:26]
+    log_t, log_x, log_s, log_u, log_aux = args[27:32]
+    st, sp = int(status[0]), int(stop[0])
+    if st == ST_LAW_ERROR:
+        raise law_failure(setup, sp)
+    n_ctrl_done = sp // setup.ctrl_every + (1 if sp % setup.ctrl_every else 0)
+    n_done = 0 if log_every <= 0 else min(log_t.size, (n_ctrl_done + log_every - 1) // log_every)
+    exit_status = _EXIT.get(st, ExitStatus.OK)
+    t = log_t[:n_done]
+    x = log_x[:n_done]
     return SimResult(
-        controller=setup.controller, scenario=setup.scenario, t=log_t[:n_done],
-        x=log_x[:n_done], u=log_u[:n_done], ref=setup.ref[steps], aux=log_aux[:n_done],
-        s=log_s[:n_done], metrics=finalize(acc, setup.onset, exit_status.failed),
-        status=exit_status,
-        collapse_time=None if exit_status is ExitStatus.OK else float(stop * setup.dt),
+        controller=setup.controller, scenario=setup.scenario, t=t, x=x, u=log_u[:n_done],
+        _ref=lambda: setup.reference(t), aux=log_aux[:n_done],
+        s=log_s[:n_done] if setup.plant == PLANT_FULL else x,
+        metrics=finalize(acc[0], setup.onset, exit_status.failed), status=exit_status,
+        collapse_time=None if exit_status is ExitStatus.OK else float(sp * setup.dt),
         config=setup.config,
     )
+
+
+def run_batch(setup: RunSetup, gains: np.ndarray, p_ctrl: np.ndarray, x0: np.ndarray,
+              dist_scale: np.ndarray, noise_std: np.ndarray, seed_keys: np.ndarray,
+              threads: int | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Run ``n`` variations of a prepared run in compiled lane groups; no logs.
+
+    Every run shares the controller, plant, time grid, reference and disturbances of
+    ``setup``; the arrays give each run its own gains, controller model, initial state,
+    disturbance scales, noise and generator key. Each row equals the single run
+    (:func:`run_setup`) with the same values bit for bit.
+
+    Parameters
+    ----------
+    setup : RunSetup
+        The template (its per-run fields are not used).
+    gains, p_ctrl, x0, dist_scale, noise_std : ndarray (n, ·)
+        Gains arrays (padded to one width), controller models (NP), initial paper-order
+        states (12), disturbance column multipliers (NDIST), noise standard deviations (12).
+    seed_keys : ndarray (n,) int64
+        Generator keys (:func:`quadbench.rng.seed_key`).
+    threads : int or None
+        Worker threads (the compiled loop releases the GIL); default: one per core.
+
+    Returns
+    -------
+    acc : ndarray (n, NMET)
+        Metric accumulators (:func:`quadbench.metrics.finalize`).
+    status, stop : ndarray (n,) int64
+        Engine status (``ST_*``) and the step at which each run ended.
+    """
+    import os
+    from concurrent.futures import ThreadPoolExecutor
+
+    from .kernels import LANES, engine, law_address
+
+    n = int(np.shape(x0)[0])
+    acc = np.zeros((n, NMET))
+    status = np.zeros(n, dtype=np.int64)
+    stop = np.zeros(n, dtype=np.int64)
+    if n == 0:
+        return acc, status, stop
+    arrays = [np.ascontiguousarray(a, dtype=float) for a in (gains, p_ctrl, x0, dist_scale,
+                                                              noise_std)]
+    keys = np.ascontiguousarray(seed_keys, dtype=np.int64)
+    run = engine(setup.plant, LANES)
+    law = law_address(setup.spec)
+    none = (np.zeros(0), np.zeros((0, NX)), np.zeros((0, NS)), np.zeros((0, NU)),
+            np.zeros((0, NAUX)))
+    groups = (n + LANES - 1) // LANES
+    workers = max(1, min(threads or os.cpu_count() or 1, groups))
+
+    def part(g0: int, g1: int) -> None:
+        run(law, n, LANES, g0, g1, setup.physical, setup.p_plant, setup.eff, *arrays, keys,
+            setup.traj, setup.tdata, setup.ref_table, setup.dprog, setup.dtable, setup.dt,
+            setup.n_steps, setup.ctrl_every, setup.opts, acc, status, stop, 0, *none)
+
+    if workers == 1:
+        part(0, groups)
+    else:
+        # interleaved group ranges balance runs that end early (collapses) across threads
+        edges = np.linspace(0, groups, workers + 1).round().astype(int)
+        with ThreadPoolExecutor(workers) as pool:
+            list(pool.map(part, edges[:-1], edges[1:]))
+    if np.any(status == ST_LAW_ERROR):
+        raise law_failure(setup, int(stop[np.argmax(status == ST_LAW_ERROR)]))
+    return acc, status, stop
 
 
 def simulate(controller: str, scenario: str | Scenario, **overrides: Any) -> SimResult:

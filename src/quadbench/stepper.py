@@ -1,7 +1,7 @@
 """Drive the compiled plant from Python: user-written controllers and the Gymnasium env.
 
 :class:`PlantStepper` advances a prepared run's plant one control period at a time with the
-same compiled mixer, RK4 and disturbance rows as :func:`quadbench.engine.run_one`;
+same compiled mixer, RK4 and disturbances as :func:`quadbench.engine.run_impl`;
 :func:`simulate_policy` runs a Python callable as the controller and returns a
 :class:`SimResult` with the usual metrics, so a controller written by a user is scored
 exactly like the built-in ones.
@@ -17,7 +17,7 @@ import numpy as np
 
 from .control.allocation import wrap_angle
 from .dynamics.rigid_body import paper_to_state, state_to_paper
-from .engine import PLANT_FULL, PLANT_PAPER, step_plant
+from .engine import PLANT_FULL, PLANT_PAPER, step_lanes
 from .errors import InvalidParameterError
 from .layout import NAUX, NS, NU, NX, R_P, R_PSI, X_PHI, X_PSI, X_THETA, X_X, X_Y, X_Z
 from .metrics import (
@@ -48,10 +48,12 @@ class PlantStepper:
 
     def __init__(self, setup: RunSetup) -> None:
         self.setup = setup
-        self._s = np.zeros(NS)
+        self._s2 = np.zeros((1, NS))
+        self._s = self._s2[0]
         self._x = np.zeros(NX)
-        self._u = np.zeros(NU)
-        self._work = np.zeros(8 * NS + 32)
+        self._u2 = np.zeros((1, NU))
+        self._scale2 = setup.dist_scale[None, :].copy()
+        self._flags = np.zeros(1, dtype=np.int64)
         self.k = 0
         self._first = True
         self.reset()
@@ -86,7 +88,7 @@ class PlantStepper:
     @property
     def reference(self) -> np.ndarray:
         """Reference row (NREF,) at the current time."""
-        return self.setup.ref[self.k]
+        return self.setup.reference(np.array([self.t]))[0]
 
     @property
     def done(self) -> bool:
@@ -95,18 +97,18 @@ class PlantStepper:
 
     def step(self, u: Sequence[float] | np.ndarray) -> int:
         """Hold ``u`` for one control period (or up to the end); return actuator flags."""
-        self._u[:] = np.asarray(u, dtype=float).reshape(NU)
+        self._u2[0] = np.asarray(u, dtype=float).reshape(NU)
         n = min(self.setup.ctrl_every, self.setup.n_steps - self.k)
         if n <= 0:
             raise InvalidParameterError("the run is over; call reset()")
         st = self.setup
         reaction = bool(st.opts[O_ROTOR_REACTION] != 0.0)
-        flags = step_plant(st.plant, st.physical, st.p_plant, st.eff, self._s, self._u, st.dist,
-                           2 * self.k, st.dist_scale, st.dt, n, reaction, self._first,
-                           self._work)
+        step_lanes(st.plant, st.physical, st.p_plant, st.eff, self._s2, self._u2, st.dprog,
+                   st.dtable, 2 * self.k, self._scale2, st.dt, n, reaction, self._first,
+                   self._flags)
         self._first = False
         self.k += n
-        return int(flags)
+        return int(self._flags[0])
 
     def finite(self) -> bool:
         """Return whether the plant state is still finite."""
@@ -168,8 +170,7 @@ def simulate_policy(policy: Policy, scenario: str | Scenario, *, name: str = "cu
     t_arr = np.array(ts)
     x_arr = np.array(xs).reshape(-1, NX)
     u_arr = np.array(us).reshape(-1, NU)
-    steps = np.rint(t_arr / setup.dt).astype(int)
-    ref = setup.ref[steps]
+    ref = setup.reference(t_arr)
     err = np.column_stack([ref[:, R_P] - x_arr[:, X_X], ref[:, R_P + 1] - x_arr[:, X_Y],
                            ref[:, R_P + 2] - x_arr[:, X_Z],
                            [wrap_angle(v) for v in ref[:, R_PSI] - x_arr[:, X_PSI]]])
@@ -177,7 +178,7 @@ def simulate_policy(policy: Policy, scenario: str | Scenario, *, name: str = "cu
                                0.9 * setup.n_steps * setup.dt) if t_arr.size else {}
     config = {**setup.config, "controller": name, "gains": {}}
     return SimResult(controller=name, scenario=setup.scenario, t=t_arr, x=x_arr, u=u_arr,
-                     ref=ref, aux=np.zeros((t_arr.size, NAUX)), s=np.zeros((t_arr.size, NS)),
+                     _ref=ref, aux=np.zeros((t_arr.size, NAUX)), s=np.zeros((t_arr.size, NS)),
                      metrics=metrics, status=status,
                      collapse_time=None if status is ExitStatus.OK else stop * setup.dt,
                      config=config)

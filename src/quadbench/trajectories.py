@@ -1,10 +1,15 @@
 """Reference trajectories with analytic derivatives (SPEC §6).
 
-Each trajectory is a frozen dataclass whose :meth:`sample` returns reference rows
+Each trajectory is a frozen dataclass whose :meth:`Trajectory.sample` returns reference rows
 (shape ``(n, NREF)``, world frame, z up): position [m], velocity [m/s], acceleration
-[m/s²], jerk [m/s³], snap [m/s⁴], yaw ψd [rad] and its derivatives. Sampling happens
-once per run, outside the compiled loop, so any trajectory (analytic, polynomial or
-loaded from a file) runs at full speed.
+[m/s²], jerk [m/s³], snap [m/s⁴], yaw ψd [rad] and its derivatives.
+
+The built-in trajectories are also a *program*: a short float64 vector (and, for
+waypoints, the polynomial coefficients) that the compiled engine evaluates itself at
+each control instant with :func:`ref_eval`, so a run needs no reference table at all.
+A user's own trajectory (a subclass that implements ``_position_derivatives`` in NumPy)
+has no program; the engine then reads a table sampled once at the control instants.
+Both paths give the engine the same rows as :meth:`Trajectory.sample`.
 """
 
 from __future__ import annotations
@@ -14,6 +19,8 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, fields
 
 import numpy as np
+
+from numba import njit
 
 from .errors import InvalidParameterError, UnknownNameError
 from .layout import NREF, R_A, R_ATT_MODE, R_J, R_P, R_PHI, R_PSI, R_S, R_THETA, R_V
@@ -28,8 +35,115 @@ __all__ = [
     "TRAJECTORIES",
     "Trajectory",
     "Waypoints",
+    "ref_eval",
     "trajectory",
 ]
+
+# trajectory program: kind, then yaw and the attitude-mode block, then the kind's
+# parameters (TERMS: per axis c, v, and two sinusoids A, ω, φ: p = c + v t + Σ A sin(ωt + φ);
+# STEP: start xyz, end xyz, switch time; POLY: the segment count, with times and
+# coefficients in the data vector)
+TK_TABLE, TK_TERMS, TK_STEP, TK_POLY = 0, 1, 2, 3
+T_KIND, T_PSI, T_ATT, T_PHI, T_THETA, T_PAR = 0, 1, 2, 3, 4, 5
+NTRAJ = T_PAR + 24
+_DEG = 7  # minimum snap: Euler–Lagrange gives degree-7 polynomials, C⁶ at waypoints
+
+
+@njit(cache=True, forceinline=True, error_model="numpy")
+def ref_eval(traj, tdata, table, c, t, r):
+    """Write the reference row (NREF,) at time ``t`` [s] into ``r``.
+
+    Parameters
+    ----------
+    traj : ndarray (NTRAJ,)
+        Trajectory program (see :meth:`Trajectory.program`); ``traj[T_KIND] == TK_TABLE``
+        reads row ``c`` of ``table`` instead.
+    tdata : ndarray
+        Waypoint times, then polynomial coefficients (segment, power, axis), for
+        ``TK_POLY``.
+    table : ndarray (rows, NREF)
+        Reference rows at the control instants (table kind only).
+    c : int
+        Index of the control instant (table kind only).
+    t : float
+        Time [s].
+    r : ndarray (NREF,)
+        Output row.
+    """
+    kind = traj[T_KIND]
+    if kind == TK_TABLE:
+        for i in range(NREF):
+            r[i] = table[c, i]
+        return
+    for i in range(NREF):
+        r[i] = 0.0
+    if kind == TK_TERMS:
+        for a in range(3):
+            o = T_PAR + 8 * a
+            pos = traj[o] + traj[o + 1] * t
+            vel = traj[o + 1]
+            acc = 0.0
+            jerk = 0.0
+            snap = 0.0
+            for term in range(2):
+                amp = traj[o + 2 + 3 * term]
+                if amp != 0.0:
+                    w = traj[o + 3 + 3 * term]
+                    arg = w * t + traj[o + 4 + 3 * term]
+                    sn = math.sin(arg)
+                    cs = math.cos(arg)
+                    aw = amp * w
+                    aw2 = aw * w
+                    aw3 = aw2 * w
+                    pos += amp * sn
+                    vel += aw * cs
+                    acc -= aw2 * sn
+                    jerk -= aw3 * cs
+                    snap += aw3 * w * sn
+            r[R_P + a] = pos
+            r[R_V + a] = vel
+            r[R_A + a] = acc
+            r[R_J + a] = jerk
+            r[R_S + a] = snap
+    elif kind == TK_STEP:
+        o = T_PAR if t < traj[T_PAR + 6] else T_PAR + 3
+        for a in range(3):
+            r[R_P + a] = traj[o + a]
+    elif kind == TK_POLY:
+        nseg = int(traj[T_PAR])
+        t0 = tdata[0]
+        t1 = tdata[nseg]
+        tc = min(max(t, t0), t1)
+        seg = 0
+        while seg < nseg - 1 and tc >= tdata[seg + 1]:
+            seg += 1
+        tau = tc - tdata[seg]
+        held = t < t0 or t > t1
+        base = nseg + 1 + seg * (_DEG + 1) * 3
+        for order in range(5):
+            if held and order > 0:
+                break
+            for a in range(3):
+                v = 0.0
+                pw = 1.0
+                for i in range(order, _DEG + 1):
+                    fac = 1.0
+                    for f in range(i - order + 1, i + 1):
+                        fac *= f
+                    v += fac * pw * tdata[base + i * 3 + a]
+                    pw *= tau
+                r[R_P + 3 * order + a] = v
+    r[R_PSI] = traj[T_PSI]
+    r[R_ATT_MODE] = traj[T_ATT]
+    r[R_PHI] = traj[T_PHI]
+    r[R_THETA] = traj[T_THETA]
+
+
+@njit(cache=True, error_model="numpy")
+def _sample_program(traj, tdata, t, rows):
+    empty = np.zeros((0, NREF))
+    for k in range(t.size):
+        ref_eval(traj, tdata, empty, 0, t[k], rows[k])
 
 
 def _finite(obj: object) -> None:
@@ -51,21 +165,45 @@ class Trajectory:
 
     def sample(self, t: np.ndarray) -> np.ndarray:
         """Return reference rows at times ``t`` [s] (shape ``(len(t), NREF)``)."""
-        t = np.asarray(t, dtype=float)
+        t = np.ascontiguousarray(t, dtype=float).reshape(-1)
+        prog = self.program()
         rows = np.zeros((t.size, NREF))
+        if prog is not None:
+            _sample_program(prog[0], prog[1], t, rows)
+            return rows
         derivs = self._position_derivatives(t)  # (5, n, 3)
         for d, slot in enumerate((R_P, R_V, R_A, R_J, R_S)):
             rows[:, slot:slot + 3] = derivs[d]
         rows[:, R_PSI] = self.psi
         return rows
 
+    def program(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """Return ``(traj, tdata)`` for :func:`ref_eval`, or None (sampled as a table).
+
+        Only the built-in classes themselves have a program: a subclass that overrides
+        ``_position_derivatives`` is sampled from its own NumPy code.
+        """
+        return None
+
     def _position_derivatives(self, t: np.ndarray) -> np.ndarray:
-        raise NotImplementedError
+        raise NotImplementedError(
+            f"{type(self).__name__} must implement _position_derivatives(t) -> (5, n, 3)")
+
+    def _program(self, kind: int, params: Sequence[float] = (),
+                 tdata: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        traj = np.zeros(NTRAJ)
+        traj[T_KIND] = kind
+        traj[T_PSI] = self.psi
+        traj[T_PAR:T_PAR + len(params)] = params
+        return traj, (np.zeros(1) if tdata is None else tdata)
 
 
-def _sinusoid(t: np.ndarray, amp: float, w: float, phase: float) -> np.ndarray:
-    """Return derivatives 0..4 of ``amp sin(w t + phase)``, shape (5, n)."""
-    return np.array([amp * w**n * np.sin(w * t + phase + n * math.pi / 2) for n in range(5)])
+def _terms(x: Sequence[float], y: Sequence[float], z: Sequence[float]) -> list[float]:
+    """Program parameters of three axes given as (c, v, A1, ω1, φ1[, A2, ω2, φ2])."""
+    out: list[float] = []
+    for axis in (x, y, z):
+        out.extend(list(axis) + [0.0] * (8 - len(axis)))
+    return out
 
 
 @dataclass(frozen=True)
@@ -76,13 +214,13 @@ class Helix(Trajectory):
     omega: float = 0.1
     climb: float = 0.2
 
-    def _position_derivatives(self, t: np.ndarray) -> np.ndarray:
-        out = np.zeros((5, t.size, 3))
-        out[:, :, 0] = _sinusoid(t, self.radius, self.omega, 0.0)
-        out[:, :, 1] = _sinusoid(t, self.radius, self.omega, math.pi / 2)
-        out[0, :, 2] = self.climb * t
-        out[1, :, 2] = self.climb
-        return out
+    def program(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """Return the trajectory program (see :meth:`Trajectory.program`)."""
+        if type(self) is not Helix:
+            return None
+        return self._program(TK_TERMS, _terms((0.0, 0.0, self.radius, self.omega, 0.0),
+                                              (0.0, 0.0, self.radius, self.omega, math.pi / 2),
+                                              (0.0, self.climb)))
 
 
 @dataclass(frozen=True)
@@ -93,10 +231,11 @@ class Hover(Trajectory):
     y: float = 0.0
     z: float = 0.0
 
-    def _position_derivatives(self, t: np.ndarray) -> np.ndarray:
-        out = np.zeros((5, t.size, 3))
-        out[0] = (self.x, self.y, self.z)
-        return out
+    def program(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """Return the trajectory program (see :meth:`Trajectory.program`)."""
+        if type(self) is not Hover:
+            return None
+        return self._program(TK_TERMS, _terms((self.x,), (self.y,), (self.z,)))
 
 
 @dataclass(frozen=True)
@@ -107,11 +246,11 @@ class Step(Trajectory):
     end_point: tuple[float, float, float] = (1.0, 1.0, 1.0)
     t_step: float = 1.0
 
-    def _position_derivatives(self, t: np.ndarray) -> np.ndarray:
-        out = np.zeros((5, t.size, 3))
-        after = t >= self.t_step
-        out[0] = np.where(after[:, None], np.asarray(self.end_point), np.asarray(self.start_point))
-        return out
+    def program(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """Return the trajectory program (see :meth:`Trajectory.program`)."""
+        if type(self) is not Step:
+            return None
+        return self._program(TK_STEP, (*self.start_point, *self.end_point, self.t_step))
 
 
 @dataclass(frozen=True)
@@ -127,14 +266,13 @@ class Circle(Trajectory):
     cy: float = 0.0
     z: float = 1.0
 
-    def _position_derivatives(self, t: np.ndarray) -> np.ndarray:
-        out = np.zeros((5, t.size, 3))
-        out[:, :, 0] = _sinusoid(t, self.radius, self.omega, math.pi / 2)
-        out[:, :, 1] = _sinusoid(t, self.radius, self.omega, 0.0)
-        out[0, :, 0] += self.cx
-        out[0, :, 1] += self.cy
-        out[0, :, 2] = self.z
-        return out
+    def program(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """Return the trajectory program (see :meth:`Trajectory.program`)."""
+        if type(self) is not Circle:
+            return None
+        return self._program(TK_TERMS, _terms(
+            (self.cx, 0.0, self.radius, self.omega, math.pi / 2),
+            (self.cy, 0.0, self.radius, self.omega, 0.0), (self.z,)))
 
 
 @dataclass(frozen=True)
@@ -145,12 +283,13 @@ class Lemniscate(Trajectory):
     omega: float = 0.5
     z: float = 1.0
 
-    def _position_derivatives(self, t: np.ndarray) -> np.ndarray:
-        out = np.zeros((5, t.size, 3))
-        out[:, :, 0] = _sinusoid(t, self.amplitude, self.omega, 0.0)
-        out[:, :, 1] = _sinusoid(t, 0.5 * self.amplitude, 2.0 * self.omega, 0.0)
-        out[0, :, 2] = self.z
-        return out
+    def program(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """Return the trajectory program (see :meth:`Trajectory.program`)."""
+        if type(self) is not Lemniscate:
+            return None
+        return self._program(TK_TERMS, _terms(
+            (0.0, 0.0, self.amplitude, self.omega, 0.0),
+            (0.0, 0.0, 0.5 * self.amplitude, 2.0 * self.omega, 0.0), (self.z,)))
 
 
 @dataclass(frozen=True)
@@ -165,21 +304,15 @@ class AttitudeHold(Trajectory):
     theta: float = 0.0
     z: float = 0.0
 
-    def _position_derivatives(self, t: np.ndarray) -> np.ndarray:
-        out = np.zeros((5, t.size, 3))
-        out[0, :, 2] = self.z
-        return out
-
-    def sample(self, t: np.ndarray) -> np.ndarray:
-        """Return attitude-mode reference rows."""
-        rows = super().sample(t)
-        rows[:, R_ATT_MODE] = 1.0
-        rows[:, R_PHI] = self.phi
-        rows[:, R_THETA] = self.theta
-        return rows
-
-
-_DEG = 7  # minimum snap: Euler–Lagrange gives degree-7 polynomials, C⁶ at waypoints
+    def program(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """Return the trajectory program (see :meth:`Trajectory.program`)."""
+        if type(self) is not AttitudeHold:
+            return None
+        traj, tdata = self._program(TK_TERMS, _terms((0.0,), (0.0,), (self.z,)))
+        traj[T_ATT] = 1.0
+        traj[T_PHI] = self.phi
+        traj[T_THETA] = self.theta
+        return traj, tdata
 
 
 def _deriv_row(tau: float, order: int) -> np.ndarray:
@@ -265,24 +398,13 @@ class Waypoints(Trajectory):
             total += float(np.trapezoid(np.sum(snap**2, axis=1), tau))
         return total
 
-    def _position_derivatives(self, t: np.ndarray) -> np.ndarray:
-        ts = np.asarray(self.times, dtype=float)
-        tc = np.clip(t, ts[0], ts[-1])
-        seg = np.clip(np.searchsorted(ts, tc, side="right") - 1, 0, len(ts) - 2)
-        tau = tc - ts[seg]
-        out = np.zeros((5, t.size, 3))
-        powers = np.arange(_DEG + 1)
-        held = (t < ts[0]) | (t > ts[-1])
-        for order in range(5):
-            fac = np.array([math.factorial(i) / math.factorial(i - order) if i >= order else 0.0
-                            for i in powers])
-            expo = np.clip(powers - order, 0, None)
-            basis = fac[None, :] * tau[:, None] ** expo[None, :]  # (n, 8)
-            vals = np.einsum("nk,nkd->nd", basis, self.coeffs[seg])
-            if order > 0:
-                vals[held] = 0.0
-            out[order] = vals
-        return out
+    def program(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """Return the trajectory program (see :meth:`Trajectory.program`)."""
+        if type(self) is not Waypoints:
+            return None
+        tdata = np.concatenate([np.asarray(self.times, dtype=float),
+                                np.ascontiguousarray(self.coeffs, dtype=float).reshape(-1)])
+        return self._program(TK_POLY, (float(self.coeffs.shape[0]),), tdata)
 
 
 TRAJECTORIES: dict[str, Callable[..., Trajectory]] = {

@@ -24,7 +24,7 @@ ACC_Z_FLOOR = 0.5
 """Floor on az + g [m/s²]: thrust can only push up, and the atan2 form needs a sign."""
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, forceinline=True, error_model="numpy")
 def wrap_angle(a):
     """Wrap an angle difference to [−π, π) [rad]."""
     if -math.pi <= a < math.pi:  # the usual case, without a float modulo
@@ -32,7 +32,7 @@ def wrap_angle(a):
     return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, forceinline=True, error_model="numpy")
 def _clip(v, lim):
     if v > lim:
         return lim
@@ -41,7 +41,7 @@ def _clip(v, lim):
     return v
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, forceinline=True, error_model="numpy")
 def cone_horizontal(ax, ay, bz, tilt):
     """Shrink the horizontal part of ``(ax, ay, bz)`` onto the tilt cone, keeping its heading.
 
@@ -68,7 +68,7 @@ def cone_horizontal(ax, ay, bz, tilt):
     return ax, ay
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, forceinline=True, error_model="numpy")
 def cone_angles(phi, theta, tilt):
     """Bring a roll/pitch target inside the tilt cone ``acos(cos φ cos θ) ≤ α``.
 
@@ -109,7 +109,7 @@ def cone_angles(phi, theta, tilt):
     return -math.asin(dy), math.atan2(st * hx / hn, ct)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, forceinline=True, error_model="numpy")
 def allocate(ax, ay, az, psi, pm, out):
     """Exact, asin-free allocation with the tilt cone (SPEC §4), into ``out = [U1, φd, θd]``.
 
@@ -148,7 +148,7 @@ def allocate(ax, ay, az, psi, pm, out):
     out[2] = math.atan2(n, bz)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, forceinline=True, error_model="numpy")
 def allocate_paper(ax, ay, az, phi, theta, psi, pm, out):
     """Allocate as the paper does (SPEC §4), with the tilt cone; ``out = [U1, φd, θd]``.
 

@@ -77,7 +77,7 @@ class BSCGains(Gains):
                 max(self.k1_z, self.k2_z, self.k1_xy, self.k2_xy))
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, forceinline=True, error_model="numpy")
 def attitude_bs(xm, att, dpsid, ddpsid, psid, k1a, k2a, k1y, k2y, pm, mem, u):
     """Backstepping attitude laws with model cancellation; writes U2, U3, U4 into ``u``."""
     f_phi, f_th, f_psi = attitude_model(xm, pm, mem)
@@ -89,7 +89,7 @@ def attitude_bs(xm, att, dpsid, ddpsid, psid, k1a, k2a, k1y, k2y, pm, mem, u):
     u[3] = (v - f_psi) * pm[P_INV_B3]
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, forceinline=True, error_model="numpy")
 def _bsc(xm, r, g, pm, mem, dtc, u, aux, att, ff, mode):
     ax = bs_channel(r[R_P] - xm[X_X], ff * r[R_V], ff * r[R_A], xm[X_DX], g[6], g[7])
     ay = bs_channel(r[R_P + 1] - xm[X_Y], ff * r[R_V + 1], ff * r[R_A + 1], xm[X_DY], g[6], g[7])
@@ -102,13 +102,13 @@ def _bsc(xm, r, g, pm, mem, dtc, u, aux, att, ff, mode):
     remember_input(u, pm, mem)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, forceinline=True, error_model="numpy")
 def bsc_compute(t, xm, r, g, pm, mem, dtc, u, aux, att):
     """Backstepping with reference feedforward and exact allocation."""
     _bsc(xm, r, g, pm, mem, dtc, u, aux, att, 1.0, MODE_EXACT)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, forceinline=True, error_model="numpy")
 def bsc_paper_compute(t, xm, r, g, pm, mem, dtc, u, aux, att):
     """Paper-faithful backstepping: no feedforward, asin allocation, zero reference rates."""
     _bsc(xm, r, g, pm, mem, dtc, u, aux, att, 0.0, MODE_PAPER)

@@ -44,7 +44,7 @@ MODE_EXACT = 0
 MODE_PAPER = 1
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, forceinline=True, error_model="numpy")
 def outer_to_attitude(ax, ay, az, xm, r, pm, mem, dtc, wn, mode, att):
     """Turn a commanded acceleration into thrust and filtered attitude targets.
 
@@ -99,7 +99,7 @@ def outer_to_attitude(ax, ay, az, xm, r, pm, mem, dtc, wn, mode, att):
     command_filter(theta_raw, wn, dtc, mem, M_FILT_THETA, att, 4)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, forceinline=True, error_model="numpy")
 def remember_input(u, pm, mem):
     """Store the residual rotor speed [rad/s] the model predicts for command ``u``."""
     ikf = pm[P_INV_KF]
@@ -112,7 +112,7 @@ def remember_input(u, pm, mem):
                   + math.sqrt(max(a - c - d, 0.0)) - math.sqrt(max(a + b + d, 0.0)))
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, forceinline=True, error_model="numpy")
 def attitude_model(xm, pm, mem):
     """Return the model terms f(x) of roll, pitch and yaw [rad/s²] (SPEC §1, §5).
 
@@ -128,7 +128,7 @@ def attitude_model(xm, pm, mem):
             pm[P_A5] * dphi * dth)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, forceinline=True, error_model="numpy")
 def publish_targets(aux, att, r):
     """Log the attitude targets φd, θd (from ``outer_to_attitude``) and ψd in ``aux``."""
     aux[A_PHID] = att[1]

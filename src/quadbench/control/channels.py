@@ -19,7 +19,7 @@ SW_SAT = 1
 SW_TANH = 2
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, forceinline=True, error_model="numpy")
 def bs_channel(e1, dx1d, ddx1d, x2, k1, k2):
     """Backstepping: ``v = e1 + k2 e2 + ẍ1d + k1 (ẋ1d − x2)``, ``e2 = ẋ1d + k1 e1 − x2``.
 
@@ -30,7 +30,7 @@ def bs_channel(e1, dx1d, ddx1d, x2, k1, k2):
     return e1 + k2 * e2 + ddx1d + k1 * (dx1d - x2)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, forceinline=True, error_model="numpy")
 def switch(s, phi, mode):
     """Switching function: sign, sat(s/Φ) or tanh(s/Φ)."""
     if mode == SW_SAT:
@@ -49,7 +49,7 @@ def switch(s, phi, mode):
     return 0.0
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, forceinline=True, error_model="numpy")
 def smc_channel(e1, dx1d, ddx1d, x2, lam, k, eta, phi, mode):
     """Sliding mode: ``s = ė1 + λ e1``, ``v = ẍ1d + λ(ẋ1d − x2) + K sw(s) + η s``.
 
@@ -59,7 +59,7 @@ def smc_channel(e1, dx1d, ddx1d, x2, lam, k, eta, phi, mode):
     return ddx1d + lam * (dx1d - x2) + k * switch(s, phi, mode) + eta * s, s
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, forceinline=True, error_model="numpy")
 def ibs_channel(e1, chi, dx1d, ddx1d, x2, c1, c2, lam):
     """Integral backstepping (Bouabdallah & Siegwart 2007).
 

@@ -65,7 +65,7 @@ class DOBSCGains(BSCGains):
     wo_att: float = gain(40.0, "rad/s", tune=(5.0, 150.0))
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, forceinline=True, error_model="numpy")
 def _eso_update(mem, i, err, w, wo, dtc):
     """Advance one channel's observer by ``dtc`` (forward Euler; ωo·dtc ≪ 1)."""
     x2 = mem[i + 1]
@@ -75,7 +75,7 @@ def _eso_update(mem, i, err, w, wo, dtc):
     mem[i + 2] += dtc * (wo * wo * wo * err)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, forceinline=True, error_model="numpy")
 def dobsc_compute(t, xm, r, g, pm, mem, dtc, u, aux, att):
     """Backstepping with ESO compensation; observer i at ``mem[M_FREE + 3i : +3]``.
 

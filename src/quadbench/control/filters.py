@@ -9,7 +9,7 @@ from numba import njit
 __all__ = ["command_filter"]
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, forceinline=True, error_model="numpy")
 def command_filter(target, wn, dt, mem, i, out, j):
     """Advance a critically damped 2nd-order filter and write value, rate, acceleration.
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections import namedtuple
 from dataclasses import dataclass, field, fields, replace
 from typing import Any, Self
 
@@ -10,7 +11,7 @@ import numpy as np
 
 from ..errors import InvalidParameterError
 
-__all__ = ["Gains", "gain"]
+__all__ = ["Gains", "gain", "slots"]
 
 
 def gain(default: float, unit: str, *, minimum: float = 0.0, strict: bool = True,
@@ -76,3 +77,18 @@ class Gains:
                     f"valid: {', '.join(sorted(names))}"
                 )
         return replace(self, **values)
+
+
+def slots(gains_type: type[Gains]) -> Any:
+    """Return the slot of every gain in the kernel's gains array, by name.
+
+    A law reads ``g[G.k1_xy]`` with ``G = slots(MyGains)`` (a module-level constant, so
+    the compiler folds it): the index follows the dataclass's field order, which no law
+    then has to repeat.
+
+    >>> from quadbench.control.bsc import BSCGains
+    >>> slots(BSCGains).k1_xy
+    6
+    """
+    names = [f.name for f in fields(gains_type)]
+    return namedtuple(f"{gains_type.__name__}Slots", names)(*range(len(names)))

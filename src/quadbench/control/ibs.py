@@ -75,14 +75,14 @@ class IBSGains(Gains):
                 max(self.c1_z, self.c2_z, self.c1_xy, self.c2_xy))
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, forceinline=True, error_model="numpy")
 def _channel(mem, i, e1, dx1d, ddx1d, x2, c1, c2, lam, dtc):
     v = ibs_channel(e1, mem[i], dx1d, ddx1d, x2, c1, c2, lam)
     mem[i] += e1 * dtc
     return v
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, forceinline=True, error_model="numpy")
 def ibs_compute(t, xm, r, g, pm, mem, dtc, u, aux, att):
     """Integral backstepping on all six channels (integrals in ``mem[M_FREE:M_FREE+6]``)."""
     m0 = M_FREE

@@ -114,7 +114,7 @@ def lqr_prepare(gains: Gains, params: QuadParams) -> np.ndarray:
     return lqr_design(gains, params)["K"].reshape(-1).copy()
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, forceinline=True, error_model="numpy")
 def lqr_compute(t, xm, r, g, pm, mem, dtc, u, aux, w):
     """LQR law; ``g`` is K (4×12) row-major; scratch ``w[16:32]`` holds δx and v."""
     grav = pm[P_G]

@@ -21,7 +21,7 @@ class OpenLoopInput(Gains):
     u4: float = gain(0.0, "N·m", minimum=-1e300)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, forceinline=True, error_model="numpy")
 def openloop_compute(t, xm, r, g, pm, mem, dtc, u, aux, att):
     """Write the constant input ``g[0:4]`` into ``u``."""
     for i in range(4):

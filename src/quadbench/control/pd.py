@@ -66,7 +66,7 @@ class PDGains(PDHoverGains):
     filter_wn: float = gain(50.0, "rad/s")
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, forceinline=True, error_model="numpy")
 def pd_compute(t, xm, r, g, pm, mem, dtc, u, aux, att):
     """PD law; see the module docstring. Writes ``u`` (4,) and ``aux``."""
     ax = g[6] * (r[R_P] - xm[X_X]) + g[7] * (r[R_V] - xm[X_DX])
@@ -81,7 +81,7 @@ def pd_compute(t, xm, r, g, pm, mem, dtc, u, aux, att):
     publish_targets(aux, att, r)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, forceinline=True, error_model="numpy")
 def pd_hover_compute(t, xm, r, g, pm, mem, dtc, u, aux, att):
     """Near-hover linear PD (`pd-hover`), the minimal baseline.
 

@@ -63,7 +63,7 @@ class PIDGains(Gains):
         return math.sqrt(self.kp_att), math.sqrt(max(self.kp_z, self.kp_xy))
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, forceinline=True, error_model="numpy")
 def _integrate(mem, i, e, ki, dtc, lim):
     # Clamp the integral so its contribution ki·χ stays within ±lim (no windup).
     chi = mem[i] + e * dtc
@@ -77,7 +77,7 @@ def _integrate(mem, i, e, ki, dtc, lim):
     return ki * chi
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, forceinline=True, error_model="numpy")
 def pid_compute(t, xm, r, g, pm, mem, dtc, u, aux, att):
     """PID law; integrators live in ``mem[M_FREE:M_FREE+4]`` (x, y, z, ψ)."""
     lim = g[11]

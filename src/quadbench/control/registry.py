@@ -1,39 +1,45 @@
-"""Registry of controllers: name → kernel id, gains dataclass and description."""
+"""Registry of controllers: name → compiled law, gains dataclass and description.
+
+Built-in controllers are registered here; plugins (a file given with ``--plugin`` or in
+``QUADBENCH_PLUGINS``, an installed package's ``quadbench.controllers`` entry point, or a
+call from Python) register with :func:`register_controller`. A registered plugin is a
+controller like any other: :func:`controller_spec` finds it, and the engine compiles its
+law on its own (:mod:`quadbench.kernels`).
+"""
 
 from __future__ import annotations
 
+import inspect
+import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 
-from ..errors import UnknownNameError
+from ..errors import InvalidParameterError, UnknownNameError
 from ..params import QuadParams
-from .bsc import BSCGains
-from .dispatch import (
-    C_BSC,
-    C_BSC_PAPER,
-    C_DOBSC,
-    C_IBS,
-    C_LQR,
-    C_OPEN_LOOP,
-    C_PD,
-    C_PD_HOVER,
-    C_PID,
-    C_SE3,
-    C_SMC,
-)
-from .dobsc import DOBSCGains
+from .bsc import BSCGains, bsc_compute, bsc_paper_compute
+from .contract import LAW_ARGS, LAW_SIGNATURE
+from .dobsc import DOBSCGains, dobsc_compute
 from .gains import Gains
-from .ibs import IBSGains
-from .lqr import LQRGains, lqr_prepare
-from .openloop import OpenLoopInput
-from .pd import PDGains, PDHoverGains
-from .pid import PIDGains
-from .se3 import SE3Gains
-from .smc import SMCGains
+from .ibs import IBSGains, ibs_compute
+from .lqr import LQRGains, lqr_compute, lqr_prepare
+from .openloop import OpenLoopInput, openloop_compute
+from .pd import PDGains, PDHoverGains, pd_compute, pd_hover_compute
+from .pid import PIDGains, pid_compute
+from .se3 import SE3Gains, se3_compute
+from .smc import SMCGains, smc_compute
 
-__all__ = ["CONTROLLERS", "ControllerSpec", "controller_spec", "controllers"]
+__all__ = ["BUILTIN", "CONTROLLERS", "ControllerSpec", "PluginError", "controller_spec",
+           "controllers", "register_controller"]
+
+BUILTIN = "built-in"
+
+
+class PluginError(InvalidParameterError):
+    """A plugin controller is malformed (the message names its file and the problem)."""
 
 
 def _plain(gains: Gains, model: QuadParams) -> np.ndarray:
@@ -48,8 +54,8 @@ class ControllerSpec:
     ----------
     name : str
         Registry name (CLI ``-c``).
-    cid : int
-        Kernel id in :func:`quadbench.control.dispatch.control_step`.
+    law : numba dispatcher
+        The compiled law (see :mod:`quadbench.control.contract`).
     gains_type : type
         Its gains dataclass; ``gains_type()`` gives the defaults.
     summary : str
@@ -61,19 +67,47 @@ class ControllerSpec:
         equation here, once per run).
     public : bool
         Listed by :func:`controllers` (test-only inputs are not).
+    origin : str
+        ``"built-in"``, or where a plugin came from (its file, entry point or module).
+    source : Path or None
+        The file that defines the law (its bytes key the compiled kernel's cache).
+    portable : bool
+        Whether another process can load it (a file or an installed package), so its law
+        may compile in a worker process.
     """
 
     name: str
-    cid: int
+    law: Any
     gains_type: type[Gains]
     summary: str
     feedforward: bool
     prepare: Callable[[Gains, QuadParams], np.ndarray] = _plain
     public: bool = True
+    origin: str = BUILTIN
+    source: Path | None = None
+    portable: bool = True
 
     def default_gains(self) -> Gains:
         """Return the default gains."""
         return self.gains_type()
+
+    @property
+    def builtin(self) -> bool:
+        """True for the controllers that ship with quadbench."""
+        return self.origin == BUILTIN
+
+    @property
+    def cacheable(self) -> bool:
+        """Whether its compiled kernel may be cached on disk (its source is a file)."""
+        return self.builtin or self.source is not None
+
+    def source_key(self) -> bytes:
+        """Bytes that identify the law's source (the kernel cache is keyed by them)."""
+        if self.builtin:
+            return f"built-in {self.name}".encode()  # control/*.py is in the core hash
+        text = self.source.read_bytes() if self.source is not None else repr(
+            id(self.law)).encode()
+        return f"plugin {self.name} {self.origin}\n".encode() + text
 
 
 CONTROLLERS: dict[str, ControllerSpec] = {}
@@ -83,41 +117,166 @@ def _register(spec: ControllerSpec) -> None:
     CONTROLLERS[spec.name] = spec
 
 
-_register(ControllerSpec("open-loop", C_OPEN_LOOP, OpenLoopInput,
+def _law_source(law: Any) -> Path | None:
+    try:
+        path = Path(inspect.getfile(law.py_func))
+    except (TypeError, OSError, AttributeError):
+        return None
+    return path if path.is_file() else None
+
+
+def register_controller(name: str, law: Any, gains_type: type[Gains], *, summary: str = "",
+                        feedforward: bool = False,
+                        prepare: Callable[[Gains, QuadParams], np.ndarray] | None = None,
+                        origin: str | None = None, portable: bool | None = None,
+                        check: bool = True) -> ControllerSpec:
+    """Register a controller written outside quadbench (a plugin).
+
+    Parameters
+    ----------
+    name : str
+        Registry name (``-c NAME``); must not clash with a built-in or another plugin.
+    law : numba dispatcher
+        A ``numba.njit`` function with the law contract's arguments
+        ``(t, x, r, g, pm, mem, dtc, u, aux, work)`` (:mod:`quadbench.control.contract`).
+    gains_type : type
+        A frozen dataclass subclassing :class:`quadbench.control.gains.Gains` whose fields
+        are declared with :func:`quadbench.control.gains.gain` (unit, bound, tuning range).
+    summary : str
+        One line for ``quadbench list``.
+    feedforward : bool
+        Whether the law uses the reference's derivatives.
+    prepare : callable, optional
+        ``(gains, model params) -> gains array`` if the law needs more than the gains in
+        field order (default: ``gains.to_array()``).
+    origin : str, optional
+        Where it comes from (a file, an entry point); shown in errors. Default: the file
+        that defines the law.
+    portable : bool, optional
+        Whether other processes can load it (set by the plugin loaders); default: False
+        (laws registered from a running script compile in that process).
+    check : bool
+        Compile the law against the contract now, so a wrong law fails here in one line.
+
+    Returns
+    -------
+    ControllerSpec
+        The registered controller.
+
+    Raises
+    ------
+    PluginError
+        For a name clash, a law that is not compiled with ``numba.njit``, wrong arguments,
+        a law that does not compile, or gains that are not a ``Gains`` dataclass.
+    """
+    from ..plugins import current_origin
+
+    loading = current_origin()  # set while a plugin file or entry point is imported
+    source = _law_source(law)
+    where = origin or loading or (str(source) if source is not None else "<python>")
+    if portable is None:
+        portable = loading is not None
+
+    def fail(msg: str) -> PluginError:
+        return PluginError(f"plugin {where}: {msg}")
+
+    if not isinstance(name, str) or not name.strip() or len(name) > 64 or any(
+            c.isspace() or c in ",:" for c in name):
+        raise fail(f"controller name {str(name)[:80]!r} must be a short word without spaces, "
+                   "commas or colons")
+    if name in CONTROLLERS:
+        what = "a built-in controller" if CONTROLLERS[name].builtin else "already registered"
+        raise fail(f"controller name {name!r} is {what}; choose another name")
+    if not (isinstance(gains_type, type) and issubclass(gains_type, Gains)):
+        raise fail(f"controller {name!r}: gains must be a Gains dataclass (subclass of "
+                   f"quadbench.control.gains.Gains), got {gains_type!r}")
+    try:
+        defaults = gains_type()
+    except Exception as exc:  # a dataclass without defaults, or defaults out of bounds
+        raise fail(f"controller {name!r}: {gains_type.__name__}() must build the default "
+                   f"gains: {exc}") from None
+    if not all(isinstance(getattr(defaults, f.name), float) and math.isfinite(
+            getattr(defaults, f.name)) for f in fields(defaults)):
+        raise fail(f"controller {name!r}: every field of {gains_type.__name__} must be a gain")
+    if not hasattr(law, "py_func") or not hasattr(law, "compile"):
+        if not callable(law):
+            raise fail(f"controller {name!r}: the law {law!r} is not a function")
+        import numba
+
+        if not numba.config.DISABLE_JIT:
+            raise fail(f"controller {name!r}: the law {getattr(law, '__name__', law)!r} is not "
+                       "compiled; decorate it with @numba.njit")
+        py = law
+    else:
+        py = law.py_func
+    params = list(inspect.signature(py).parameters.values())
+    if len(params) != len(LAW_ARGS) or any(p.kind not in (p.POSITIONAL_ONLY,
+                                                          p.POSITIONAL_OR_KEYWORD)
+                                           for p in params):
+        got = ", ".join(p.name for p in params)
+        raise fail(f"controller {name!r}: the law takes ({got}) but must take "
+                   f"({', '.join(LAW_ARGS)}) (see quadbench.control.contract)")
+    if check and hasattr(law, "compile"):
+        try:
+            law.compile(LAW_SIGNATURE)
+        except Exception as exc:
+            from ..kernels import _first_line
+
+            raise fail(f"controller {name!r}: the law does not compile: "
+                       f"{_first_line(exc)}") from None
+    spec = ControllerSpec(name=name, law=law, gains_type=gains_type, summary=summary or
+                          f"plugin ({where})", feedforward=feedforward,
+                          prepare=prepare or _plain, origin=where, source=source,
+                          portable=bool(portable))
+    _register(spec)
+    return spec
+
+
+_register(ControllerSpec("open-loop", openloop_compute, OpenLoopInput,
                          "constant U, for model tests", False, public=False))
-_register(ControllerSpec("pd", C_PD, PDGains,
+_register(ControllerSpec("pd", pd_compute, PDGains,
                          "PD cascade, no cancellation or feedforward (the paper's PDC)", False))
-_register(ControllerSpec("pd-hover", C_PD_HOVER, PDHoverGains,
+_register(ControllerSpec("pd-hover", pd_hover_compute, PDHoverGains,
                          "near-hover linear PD, small-angle allocation (minimal baseline)", False))
-_register(ControllerSpec("pid", C_PID, PIDGains,
+_register(ControllerSpec("pid", pid_compute, PIDGains,
                          "PID cascade with clamping anti-windup and feedforward", True))
-_register(ControllerSpec("bsc", C_BSC, BSCGains,
+_register(ControllerSpec("bsc", bsc_compute, BSCGains,
                          "backstepping with feedforward and model cancellation "
                          "(docs/model.md §5)", True))
-_register(ControllerSpec("bsc-paper", C_BSC_PAPER, BSCGains,
+_register(ControllerSpec("bsc-paper", bsc_paper_compute, BSCGains,
                          "the paper's backstepping, signs corrected, no feedforward (Saibi et al.)",
                          False))
-_register(ControllerSpec("smc", C_SMC, SMCGains,
+_register(ControllerSpec("smc", smc_compute, SMCGains,
                          "sliding mode, sign/sat/tanh switching (the paper's SMC)", True))
-_register(ControllerSpec("ibs", C_IBS, IBSGains,
+_register(ControllerSpec("ibs", ibs_compute, IBSGains,
                          "integral backstepping (Bouabdallah & Siegwart 2007)", True))
-_register(ControllerSpec("dobsc", C_DOBSC, DOBSCGains,
+_register(ControllerSpec("dobsc", dobsc_compute, DOBSCGains,
                          "backstepping + linear extended state observer per channel", True))
-_register(ControllerSpec("se3", C_SE3, SE3Gains,
+_register(ControllerSpec("se3", se3_compute, SE3Gains,
                          "geometric tracking on SE(3) (Lee, Leok & McClamroch 2010)", True))
-_register(ControllerSpec("lqr", C_LQR, LQRGains,
+_register(ControllerSpec("lqr", lqr_compute, LQRGains,
                          "hover-linearised LQR with flatness feedforward", True,
                          prepare=lqr_prepare))
 
 
+def _discover() -> None:
+    from ..plugins import discover
+
+    discover()
+
+
 def controller_spec(name: str) -> ControllerSpec:
-    """Return the spec of controller ``name``."""
-    try:
-        return CONTROLLERS[name]
-    except KeyError:
-        raise UnknownNameError("controller", name, controllers()) from None
+    """Return the spec of controller ``name`` (plugins from the environment included)."""
+    spec = CONTROLLERS.get(name)
+    if spec is None:
+        _discover()
+        spec = CONTROLLERS.get(name)
+    if spec is None:
+        raise UnknownNameError("controller", name, controllers())
+    return spec
 
 
 def controllers() -> list[str]:
-    """Return the names of the public controllers, in registry order."""
+    """Return the names of the public controllers, in registry order (plugins last)."""
+    _discover()
     return [n for n, s in CONTROLLERS.items() if s.public]

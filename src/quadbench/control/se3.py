@@ -73,7 +73,7 @@ class SE3Gains(Gains):
         return math.sqrt(self.kr_att), math.sqrt(max(self.kx_z, self.kx_xy))
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, forceinline=True, error_model="numpy")
 def _rot_zyx(phi, theta, psi, w, o):
     """Write R = Rz(ψ)Ry(θ)Rx(φ) row-major into ``w[o:o+9]``."""
     cf = math.cos(phi)
@@ -93,7 +93,7 @@ def _rot_zyx(phi, theta, psi, w, o):
     w[o + 8] = ct * cf
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, forceinline=True, error_model="numpy")
 def se3_compute(t, xm, r, g, pm, mem, dtc, u, aux, w):
     """Geometric SE(3) law; scratch ``w[16:43]`` holds R, Rd and RᵀRd (row-major)."""
     m = pm[P_M]

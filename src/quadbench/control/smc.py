@@ -83,7 +83,7 @@ class SMCGains(Gains):
             )
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, forceinline=True, error_model="numpy")
 def smc_compute(t, xm, r, g, pm, mem, dtc, u, aux, att):
     """Sliding-mode law on all six channels; ``aux[A_S]`` is the roll surface s [rad/s]."""
     mode = int(g[14])

@@ -20,7 +20,7 @@ FLAG_SATURATED = 1
 FLAG_NONPHYSICAL = 2
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, forceinline=True, error_model="numpy")
 def mix_sq(u1, u2, u3, u4, inv_kf, inv_km, w2):
     """Write the squared rotor speeds [rad²/s²] that realise U into ``w2`` (shape (4,)).
 
@@ -36,7 +36,7 @@ def mix_sq(u1, u2, u3, u4, inv_kf, inv_km, w2):
     w2[3] = a + b + d
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, forceinline=True, error_model="numpy")
 def unmix_sq(w2, kf, km, u):
     """Write U = [U1 N, U2 N, U3 N, U4 N·m] produced by squared speeds ``w2`` into ``u``."""
     u[0] = kf * (w2[0] + w2[1] + w2[2] + w2[3])
@@ -45,14 +45,14 @@ def unmix_sq(w2, kf, km, u):
     u[3] = km * (-w2[0] + w2[1] - w2[2] + w2[3])
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, forceinline=True, error_model="numpy")
 def omega_residual(w2):
     """Residual rotor speed Ω1 − Ω2 + Ω3 − Ω4 [rad/s] from squared speeds (negatives as 0)."""
     return (math.sqrt(max(w2[0], 0.0)) - math.sqrt(max(w2[1], 0.0))
             + math.sqrt(max(w2[2], 0.0)) - math.sqrt(max(w2[3], 0.0)))
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, forceinline=True, error_model="numpy")
 def actuate(u_cmd, p, physical, eff, w2, u_out):
     """Turn commanded U into rotor speeds² and the U actually produced.
 

@@ -30,54 +30,96 @@ from ..params import (
     QuadParams,
 )
 
-__all__ = ["paper_dynamics", "paper_rhs"]
+__all__ = ["paper_dynamics", "paper_rhs_lane"]
 
 
-@njit(cache=True, inline="always", error_model="numpy")
-def paper_rhs(x, u1, u2, u3, u4, omega_r, fx, fy, fz, tx, ty, tz, p, out):  # noqa: D417
-    """Write dx/dt of the paper model into ``out`` (shape (12,)).
+@njit(cache=True, forceinline=True, error_model="numpy")
+def paper_rhs_lane(b, xo, ko, uo, fo, po, l, L, sphi, cphi, sth, cth, spsi, cpsi):  # noqa: D417
+    """Write dx/dt of the paper model for lane ``l`` of a structure-of-arrays buffer.
+
+    Every quantity of lane ``l`` lives at ``b[offset + i·L + l]`` (row ``i`` of a block of
+    ``L`` lanes); with ``L = 1`` a block is a plain vector. The sines and cosines of the
+    lane's angles are arguments, so the RK4 stages can share them (see
+    :func:`quadbench._kmath.sincos_near`).
 
     Parameters
     ----------
-    x : ndarray (12,)
-        Paper state (``layout`` order).
-    u1, u2, u3, u4 : float
-        Thrust [N], roll and pitch force differences [N], yaw torque [N·m].
-    omega_r : float
-        Residual rotor speed Ω1 − Ω2 + Ω3 − Ω4 [rad/s].
-    fx, fy, fz : float
-        External force, world frame [N].
-    tx, ty, tz : float
-        External torque about the body axes [N·m], entering as +τ/I.
-    p : ndarray (NP,)
-        Parameter array (``QuadParams.to_array``).
+    b : ndarray (float64)
+        The buffer.
+    xo : int
+        Offset of the state block (12 rows, ``layout`` order).
+    ko : int
+        Offset of the output block (12 rows): dx/dt.
+    uo : int
+        Offset of the input block: U1 [N], U2, U3 [N], U4 [N·m], then the residual rotor
+        speed Ω1 − Ω2 + Ω3 − Ω4 [rad/s] (5 rows).
+    fo : int
+        Offset of the disturbance block: force, world frame [N] (3 rows), then torque about
+        the body axes [N·m] (3 rows), entering as +τ/I.
+    po : int
+        Offset of the parameter vector (``QuadParams.to_array``; shared by all lanes).
+    l, L : int
+        Lane and number of lanes.
+    sphi, cphi, sth, cth, spsi, cpsi : float
+        sin and cos of φ, θ, ψ of this state.
     """
-    phi, dphi, theta, dtheta, psi, dpsi = x[0], x[1], x[2], x[3], x[4], x[5]
-    m = p[P_M]
-    im = p[P_INV_M]
-    kt = p[P_KT]
-    kr = p[P_KR]
-    cphi = math.cos(phi)
-    sphi = math.sin(phi)
-    cth = math.cos(theta)
-    sth = math.sin(theta)
-    cpsi = math.cos(psi)
-    spsi = math.sin(psi)
-    out[0] = dphi
-    out[1] = (p[P_A1] * dtheta * dpsi - p[P_A2] * dtheta * omega_r + p[P_B1] * u2
-              + (tx - kr * dphi) * p[P_INV_IXX])
-    out[2] = dtheta
-    out[3] = (p[P_A3] * dphi * dpsi + p[P_A4] * dphi * omega_r + p[P_B2] * u3
-              + (ty - kr * dtheta) * p[P_INV_IYY])
-    out[4] = dpsi
-    out[5] = p[P_A5] * dphi * dtheta + p[P_B3] * u4 + (tz - kr * dpsi) * p[P_INV_IZZ]
+    dphi = b[xo + L + l]
+    dtheta = b[xo + 3 * L + l]
+    dpsi = b[xo + 5 * L + l]
+    u1 = b[uo + l]
+    u2 = b[uo + L + l]
+    u3 = b[uo + 2 * L + l]
+    u4 = b[uo + 3 * L + l]
+    omega_r = b[uo + 4 * L + l]
+    fx = b[fo + l]
+    fy = b[fo + L + l]
+    fz = b[fo + 2 * L + l]
+    tx = b[fo + 3 * L + l]
+    ty = b[fo + 4 * L + l]
+    tz = b[fo + 5 * L + l]
+    m = b[po + P_M]
+    im = b[po + P_INV_M]
+    kt = b[po + P_KT]
+    kr = b[po + P_KR]
+    b[ko + l] = dphi
+    b[ko + L + l] = (b[po + P_A1] * dtheta * dpsi - b[po + P_A2] * dtheta * omega_r
+                     + b[po + P_B1] * u2 + (tx - kr * dphi) * b[po + P_INV_IXX])
+    b[ko + 2 * L + l] = dtheta
+    b[ko + 3 * L + l] = (b[po + P_A3] * dphi * dpsi + b[po + P_A4] * dphi * omega_r
+                         + b[po + P_B2] * u3 + (ty - kr * dtheta) * b[po + P_INV_IYY])
+    b[ko + 4 * L + l] = dpsi
+    b[ko + 5 * L + l] = (b[po + P_A5] * dphi * dtheta + b[po + P_B3] * u4
+                         + (tz - kr * dpsi) * b[po + P_INV_IZZ])
     # Written as (thrust - weight)/m so that U1 = m g holds hover bit-exactly.
-    out[6] = x[7]
-    out[7] = (cphi * cth * u1 - m * p[P_G] - kt * x[7] + fz) * im
-    out[8] = x[9]
-    out[9] = ((cphi * sth * cpsi + sphi * spsi) * u1 - kt * x[9] + fx) * im
-    out[10] = x[11]
-    out[11] = ((cphi * sth * spsi - sphi * cpsi) * u1 - kt * x[11] + fy) * im
+    vz = b[xo + 7 * L + l]
+    vx = b[xo + 9 * L + l]
+    vy = b[xo + 11 * L + l]
+    b[ko + 6 * L + l] = vz
+    b[ko + 7 * L + l] = (cphi * cth * u1 - m * b[po + P_G] - kt * vz + fz) * im
+    b[ko + 8 * L + l] = vx
+    b[ko + 9 * L + l] = ((cphi * sth * cpsi + sphi * spsi) * u1 - kt * vx + fx) * im
+    b[ko + 10 * L + l] = vy
+    b[ko + 11 * L + l] = ((cphi * sth * spsi - sphi * cpsi) * u1 - kt * vy + fy) * im
+
+
+@njit(cache=True, error_model="numpy")
+def _paper_eval(x, u, omega_r, f, p, out):
+    # one lane: the buffer holds state, derivative, inputs, disturbance and parameters
+    b = np.empty(2 * NX + 5 + 6 + p.size)
+    for i in range(NX):
+        b[i] = x[i]
+    for i in range(4):
+        b[2 * NX + i] = u[i]
+    b[2 * NX + 4] = omega_r
+    for i in range(6):
+        b[2 * NX + 5 + i] = f[i]
+    for i in range(p.size):
+        b[2 * NX + 11 + i] = p[i]
+    paper_rhs_lane(b, 0, NX, 2 * NX, 2 * NX + 5, 2 * NX + 11, 0, 1, math.sin(x[0]),
+                   math.cos(x[0]), math.sin(x[2]), math.cos(x[2]), math.sin(x[4]),
+                   math.cos(x[4]))
+    for i in range(NX):
+        out[i] = b[NX + i]
 
 
 def _vector(name: str, value: Sequence[float] | np.ndarray, n: int) -> np.ndarray:
@@ -122,6 +164,7 @@ def paper_dynamics(
     if not math.isfinite(float(omega_r)):
         raise InvalidParameterError(f"omega_r must be finite, got {omega_r!r}")
     out = np.empty(NX)
-    paper_rhs(xs, us[0], us[1], us[2], us[3], float(omega_r), fs[0], fs[1], fs[2],
-              0.0, 0.0, 0.0, params.to_array(), out)
+    f6 = np.zeros(6)
+    f6[:3] = fs
+    _paper_eval(xs, us, float(omega_r), f6, params.to_array(), out)
     return out

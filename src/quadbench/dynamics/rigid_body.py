@@ -39,14 +39,17 @@ from ..params import (
 __all__ = [
     "euler_to_quat",
     "full_dynamics",
-    "full_rhs",
+    "full_rhs_lane",
     "full_state_from_paper",
     "paper_state_from_full",
+    "paper_to_state",
+    "paper_to_state_lane",
     "state_to_paper",
+    "state_to_paper_lane",
 ]
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, forceinline=True, error_model="numpy")
 def euler_to_quat(phi, theta, psi, q):
     """Write the unit quaternion (w, x, y, z) of R = Rz(ψ) Ry(θ) Rx(φ) into ``q``."""
     cr = math.cos(0.5 * phi)
@@ -61,14 +64,18 @@ def euler_to_quat(phi, theta, psi, q):
     q[3] = cr * cp * sy - sr * sp * cy
 
 
-@njit(cache=True, inline="always", error_model="numpy")
-def state_to_paper(s, x):
-    """Write the paper-order Euler state (12,) seen by controllers from full state ``s``.
+@njit(cache=True, forceinline=True, error_model="numpy")
+def state_to_paper_lane(b, so, L, l, x):
+    """Write the paper-order Euler state (12,) of lane ``l`` of a full-state block.
 
-    Uses the exact Z-Y-X conversion: angles from the rotation matrix and
-    ``η̇ = W(η)⁻¹ ω`` (SPEC §2).
+    The full state of lane ``l`` is ``b[so + i·L + l]`` for slot ``i`` (see
+    :func:`full_rhs_lane`). Uses the exact Z-Y-X conversion: angles from the rotation
+    matrix and ``η̇ = W(η)⁻¹ ω`` (SPEC §2).
     """
-    qw, qx, qy, qz = s[6], s[7], s[8], s[9]
+    qw = b[so + 6 * L + l]
+    qx = b[so + 7 * L + l]
+    qy = b[so + 8 * L + l]
+    qz = b[so + 9 * L + l]
     r11 = 1.0 - 2.0 * (qy * qy + qz * qz)
     r21 = 2.0 * (qx * qy + qw * qz)
     r31 = 2.0 * (qx * qz - qw * qy)
@@ -82,7 +89,9 @@ def state_to_paper(s, x):
         st = -1.0
     theta = math.asin(st)
     psi = math.atan2(r21, r11)
-    p, q, r = s[10], s[11], s[12]
+    p = b[so + 10 * L + l]
+    q = b[so + 11 * L + l]
+    r = b[so + 12 * L + l]
     cphi = math.cos(phi)
     sphi = math.sin(phi)
     cth = math.cos(theta)
@@ -93,108 +102,172 @@ def state_to_paper(s, x):
     x[3] = cphi * q - sphi * r
     x[4] = psi
     x[5] = a / cth
-    x[6] = s[2]
-    x[7] = s[5]
-    x[8] = s[0]
-    x[9] = s[3]
-    x[10] = s[1]
-    x[11] = s[4]
+    x[6] = b[so + 2 * L + l]
+    x[7] = b[so + 5 * L + l]
+    x[8] = b[so + l]
+    x[9] = b[so + 3 * L + l]
+    x[10] = b[so + L + l]
+    x[11] = b[so + 4 * L + l]
 
 
-@njit(cache=True, inline="always", error_model="numpy")
-def paper_to_state(x, s):
-    """Write the full state for paper state ``x`` (rotor speeds left untouched)."""
-    s[0] = x[8]
-    s[1] = x[10]
-    s[2] = x[6]
-    s[3] = x[9]
-    s[4] = x[11]
-    s[5] = x[7]
-    q = np.empty(4)
-    euler_to_quat(x[0], x[2], x[4], q)
-    for i in range(4):
-        s[6 + i] = q[i]
+@njit(cache=True, forceinline=True, error_model="numpy")
+def state_to_paper(s, x):
+    """Write the paper-order Euler state (12,) seen by controllers from full state ``s``."""
+    state_to_paper_lane(s, 0, 1, 0, x)
+
+
+@njit(cache=True, forceinline=True, error_model="numpy")
+def paper_to_state_lane(x, b, so, L, l):
+    """Write the full state of lane ``l`` for paper state ``x`` (rotor speeds untouched)."""
+    b[so + l] = x[8]
+    b[so + L + l] = x[10]
+    b[so + 2 * L + l] = x[6]
+    b[so + 3 * L + l] = x[9]
+    b[so + 4 * L + l] = x[11]
+    b[so + 5 * L + l] = x[7]
+    cr = math.cos(0.5 * x[0])
+    sr = math.sin(0.5 * x[0])
+    cp = math.cos(0.5 * x[2])
+    sp = math.sin(0.5 * x[2])
+    cy = math.cos(0.5 * x[4])
+    sy = math.sin(0.5 * x[4])
+    # the quaternion of R = Rz(ψ) Ry(θ) Rx(φ), as in euler_to_quat
+    b[so + 6 * L + l] = cr * cp * cy + sr * sp * sy
+    b[so + 7 * L + l] = sr * cp * cy - cr * sp * sy
+    b[so + 8 * L + l] = cr * sp * cy + sr * cp * sy
+    b[so + 9 * L + l] = cr * cp * sy - sr * sp * cy
     phi, theta = x[0], x[2]
     dphi, dtheta, dpsi = x[1], x[3], x[5]
     # ω = W(η) η̇ for Z-Y-X angles (SPEC §2).
-    s[10] = dphi - math.sin(theta) * dpsi
-    s[11] = math.cos(phi) * dtheta + math.sin(phi) * math.cos(theta) * dpsi
-    s[12] = -math.sin(phi) * dtheta + math.cos(phi) * math.cos(theta) * dpsi
+    b[so + 10 * L + l] = dphi - math.sin(theta) * dpsi
+    b[so + 11 * L + l] = math.cos(phi) * dtheta + math.sin(phi) * math.cos(theta) * dpsi
+    b[so + 12 * L + l] = -math.sin(phi) * dtheta + math.cos(phi) * math.cos(theta) * dpsi
 
 
-@njit(cache=True, inline="always", error_model="numpy")
-def full_rhs(s, w_cmd, fx, fy, fz, tx, ty, tz, p, eff, rotor_reaction, out):  # noqa: D417
-    """Write ds/dt of the full rigid-body model into ``out`` (shape (17,)).
+@njit(cache=True, forceinline=True, error_model="numpy")
+def paper_to_state(x, s):
+    """Write the full state for paper state ``x`` (rotor speeds left untouched)."""
+    paper_to_state_lane(x, s, 0, 1, 0)
+
+
+@njit(cache=True, forceinline=True, error_model="numpy")
+def full_rhs_lane(b, so, ko, wo, fo, po, eo, l, L, rotor_reaction):  # noqa: D417
+    """Write ds/dt of the full rigid-body model for lane ``l`` of a structure-of-arrays buffer.
+
+    Every quantity of lane ``l`` lives at ``b[offset + i·L + l]`` (see
+    :func:`quadbench.dynamics.paper.paper_rhs_lane`); with ``L = 1`` blocks are vectors.
 
     Parameters
     ----------
-    s : ndarray (17,)
-        Full state (see :mod:`quadbench.layout`).
-    w_cmd : ndarray (4,)
-        Commanded rotor speeds [rad/s]; with ``tau_m = 0`` the engine holds the rotor
-        states equal to it and their derivative is zero.
-    fx, fy, fz : float
-        External force, world frame [N].
-    tx, ty, tz : float
-        External torque, body frame [N·m].
-    p : ndarray (NP,)
-        Plant parameters.
-    eff : ndarray (4,)
-        Rotor effectiveness factors (1 = healthy).
+    b : ndarray (float64)
+        The buffer.
+    so, ko : int
+        Offsets of the state block (17 rows, see :mod:`quadbench.layout`) and of its
+        derivative.
+    wo : int
+        Offset of the commanded rotor speeds [rad/s] (4 rows); with ``tau_m = 0`` the
+        engine holds the rotor states equal to them and their derivative is zero.
+    fo : int
+        Offset of the disturbance block: force, world frame [N] (3 rows), then torque, body
+        frame [N·m] (3 rows).
+    po, eo : int
+        Offsets of the plant parameters (``QuadParams.to_array``) and of the four rotor
+        effectiveness factors (1 = healthy), shared by all lanes.
+    l, L : int
+        Lane and number of lanes.
     rotor_reaction : bool
         Include the yaw reaction −Jr dΩr/dt of accelerating rotors.
     """
-    m = p[P_M]
-    kf = p[P_KF]
-    km = p[P_KM]
-    l = p[P_L]
-    jr = p[P_JR]
-    kt = p[P_KT]
-    kr = p[P_KR]
-    ixx = p[P_IXX]
-    iyy = p[P_IYY]
-    izz = p[P_IZZ]
-    tau_m = p[P_TAUM]
-    w1, w2, w3, w4 = s[13], s[14], s[15], s[16]
-    t1 = eff[0] * kf * w1 * abs(w1)
-    t2 = eff[1] * kf * w2 * abs(w2)
-    t3 = eff[2] * kf * w3 * abs(w3)
-    t4 = eff[3] * kf * w4 * abs(w4)
-    ratio = km * p[P_INV_KF]
-    im = p[P_INV_M]
+    m = b[po + P_M]
+    kf = b[po + P_KF]
+    km = b[po + P_KM]
+    arm = b[po + P_L]
+    jr = b[po + P_JR]
+    kt = b[po + P_KT]
+    kr = b[po + P_KR]
+    ixx = b[po + P_IXX]
+    iyy = b[po + P_IYY]
+    izz = b[po + P_IZZ]
+    tau_m = b[po + P_TAUM]
+    w1 = b[so + 13 * L + l]
+    w2 = b[so + 14 * L + l]
+    w3 = b[so + 15 * L + l]
+    w4 = b[so + 16 * L + l]
+    t1 = b[eo] * kf * w1 * abs(w1)
+    t2 = b[eo + 1] * kf * w2 * abs(w2)
+    t3 = b[eo + 2] * kf * w3 * abs(w3)
+    t4 = b[eo + 3] * kf * w4 * abs(w4)
+    ratio = km * b[po + P_INV_KF]
+    im = b[po + P_INV_M]
     thrust = t1 + t2 + t3 + t4
-    qw, qx, qy, qz = s[6], s[7], s[8], s[9]
+    qw = b[so + 6 * L + l]
+    qx = b[so + 7 * L + l]
+    qy = b[so + 8 * L + l]
+    qz = b[so + 9 * L + l]
+    vx = b[so + 3 * L + l]
+    vy = b[so + 4 * L + l]
+    vz = b[so + 5 * L + l]
     bx = 2.0 * (qx * qz + qw * qy)
     by = 2.0 * (qy * qz - qw * qx)
     bz = 1.0 - 2.0 * (qx * qx + qy * qy)
-    out[0] = s[3]
-    out[1] = s[4]
-    out[2] = s[5]
-    out[3] = (bx * thrust - kt * s[3] + fx) * im
-    out[4] = (by * thrust - kt * s[4] + fy) * im
-    out[5] = (bz * thrust - m * p[P_G] - kt * s[5] + fz) * im
-    wp, wq, wr = s[10], s[11], s[12]
-    out[6] = -0.5 * (qx * wp + qy * wq + qz * wr)
-    out[7] = 0.5 * (qw * wp + qy * wr - qz * wq)
-    out[8] = 0.5 * (qw * wq - qx * wr + qz * wp)
-    out[9] = 0.5 * (qw * wr + qx * wq - qy * wp)
-    mx = l * (t4 - t2)
-    my = l * (t1 - t3)
+    b[ko + l] = vx
+    b[ko + L + l] = vy
+    b[ko + 2 * L + l] = vz
+    b[ko + 3 * L + l] = (bx * thrust - kt * vx + b[fo + l]) * im
+    b[ko + 4 * L + l] = (by * thrust - kt * vy + b[fo + L + l]) * im
+    b[ko + 5 * L + l] = (bz * thrust - m * b[po + P_G] - kt * vz + b[fo + 2 * L + l]) * im
+    wp = b[so + 10 * L + l]
+    wq = b[so + 11 * L + l]
+    wr = b[so + 12 * L + l]
+    b[ko + 6 * L + l] = -0.5 * (qx * wp + qy * wq + qz * wr)
+    b[ko + 7 * L + l] = 0.5 * (qw * wp + qy * wr - qz * wq)
+    b[ko + 8 * L + l] = 0.5 * (qw * wq - qx * wr + qz * wp)
+    b[ko + 9 * L + l] = 0.5 * (qw * wr + qx * wq - qy * wp)
+    mx = arm * (t4 - t2)
+    my = arm * (t1 - t3)
     mz = ratio * (-t1 + t2 - t3 + t4)
     h = jr * (w1 - w2 + w3 - w4)
     if tau_m > 0.0:
-        inv_tau = p[P_INV_TAUM]
-        for i in range(4):
-            out[13 + i] = (w_cmd[i] - s[13 + i]) * inv_tau
+        inv_tau = b[po + P_INV_TAUM]
+        d1 = (b[wo + l] - w1) * inv_tau
+        d2 = (b[wo + L + l] - w2) * inv_tau
+        d3 = (b[wo + 2 * L + l] - w3) * inv_tau
+        d4 = (b[wo + 3 * L + l] - w4) * inv_tau
         if rotor_reaction:
-            mz -= jr * (out[13] - out[14] + out[15] - out[16])
+            mz -= jr * (d1 - d2 + d3 - d4)
     else:
-        for i in range(4):
-            out[13 + i] = 0.0
+        d1 = d2 = d3 = d4 = 0.0
+    b[ko + 13 * L + l] = d1
+    b[ko + 14 * L + l] = d2
+    b[ko + 15 * L + l] = d3
+    b[ko + 16 * L + l] = d4
     # I ω̇ = M − ω×Iω − ω×h − Kr ω + τ_d with h = Jr Ωr e3 (SPEC §2).
-    out[10] = (mx - (izz - iyy) * wq * wr - wq * h - kr * wp + tx) * p[P_INV_IXX]
-    out[11] = (my - (ixx - izz) * wr * wp + wp * h - kr * wq + ty) * p[P_INV_IYY]
-    out[12] = (mz - (iyy - ixx) * wp * wq - kr * wr + tz) * p[P_INV_IZZ]
+    b[ko + 10 * L + l] = (mx - (izz - iyy) * wq * wr - wq * h - kr * wp
+                          + b[fo + 3 * L + l]) * b[po + P_INV_IXX]
+    b[ko + 11 * L + l] = (my - (ixx - izz) * wr * wp + wp * h - kr * wq
+                          + b[fo + 4 * L + l]) * b[po + P_INV_IYY]
+    b[ko + 12 * L + l] = (mz - (iyy - ixx) * wp * wq - kr * wr
+                          + b[fo + 5 * L + l]) * b[po + P_INV_IZZ]
+
+
+@njit(cache=True, error_model="numpy")
+def _full_eval(s, w_cmd, f, p, eff, rotor_reaction, out):
+    # one lane: state, derivative, rotor commands, disturbance, parameters, effectiveness
+    b = np.empty(2 * NS + 4 + 6 + p.size + 4)
+    for i in range(NS):
+        b[i] = s[i]
+    for i in range(4):
+        b[2 * NS + i] = w_cmd[i]
+    for i in range(6):
+        b[2 * NS + 4 + i] = f[i]
+    po = 2 * NS + 10
+    for i in range(p.size):
+        b[po + i] = p[i]
+    for i in range(4):
+        b[po + p.size + i] = eff[i]
+    full_rhs_lane(b, 0, NS, 2 * NS, 2 * NS + 4, po, po + p.size, 0, 1, rotor_reaction)
+    for i in range(NS):
+        out[i] = b[NS + i]
 
 
 def full_state_from_paper(
@@ -250,6 +323,6 @@ def full_dynamics(
     f = np.asarray(force, dtype=float).reshape(3)
     t = np.asarray(torque, dtype=float).reshape(3)
     out = np.empty(NS)
-    full_rhs(ss, wc, f[0], f[1], f[2], t[0], t[1], t[2], params.to_array(), np.ones(4),
-             rotor_reaction, out)
+    _full_eval(ss, wc, np.concatenate([f, t]), params.to_array(), np.ones(4),
+               bool(rotor_reaction), out)
     return out

@@ -473,7 +473,8 @@ def run_paper(quick: bool = False, progress: Callable[[str], None] | None = None
     progress : callable or None
         Called with a short description before each step.
     controller_names : tuple of str or None
-        Controllers to compare (default: all, or the quick set).
+        Controllers to compare (default: all, or the quick set); the paper's three
+        (:data:`PAPER_TRIO`) are always included, since the claims are about them.
     gains : dict or None
         ``{controller: Gains}`` used instead of the defaults everywhere.
     tuned, tuning : dict or None
@@ -482,11 +483,18 @@ def run_paper(quick: bool = False, progress: Callable[[str], None] | None = None
     """
     from ..provenance import provenance
 
+    from ..kernels import Task, ensure
+
     t0 = time.perf_counter()
     names = controller_names or (PAPER_TRIO + ("bsc",) if quick else tuple(controllers()))
+    names = tuple(dict.fromkeys((*names, *PAPER_TRIO)))
+    for c in names:
+        controller_spec(c)  # an unknown name is reported before anything runs
+    tick = progress or (lambda _msg: None)
+    # every kernel the reproduction needs, compiled in parallel processes the first time
+    ensure([Task(plant=0), Task(plant=1), *(Task(controller=c) for c in names)], tick)
     chosen = dict(gains or {})
     res = PaperResults(controllers=names, quick=quick, gains=chosen, provenance=provenance())
-    tick = progress or (lambda _msg: None)
     rel_tol = 0.05 if quick else 0.01
 
     def gkw(c: str) -> dict[str, Any]:
@@ -506,7 +514,8 @@ def run_paper(quick: bool = False, progress: Callable[[str], None] | None = None
                                                      thrust_limit=physical)
         setup = prepare(names[0], "paper-ramp", **kw)
         res.tracking[setting] = tracking_bound(
-            QuadParams.from_array(setup.p_plant), tilt, setup.ref[::10], setup.dist[::20, 0:3],
+            QuadParams.from_array(setup.p_plant), tilt, setup.reference(setup.grid(10)),
+            setup.disturbance(setup.grid(10))[:, 0:3],
             kt=float(QuadParams.from_array(setup.p_plant).kt), thrust_limit=physical)
         for c in names:
             tick(f"{setting} breaking point {c}")

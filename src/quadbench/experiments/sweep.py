@@ -29,12 +29,12 @@ from ..atomic import atomic_write_bytes, atomic_write_text
 from ..config import GRID_KEYS as _GRID_KEYS
 from ..config import SweepFile, load_config, parse_config
 from ..control.registry import controller_spec
-from ..engine import run_batch
 from ..errors import InvalidParameterError
 from ..metrics import NMET, finalize
 from ..params import QuadParams
 from ..results import ExitStatus
-from ..simulate import prepare
+from ..rng import seed_key
+from ..simulate import prepare, run_batch
 
 __all__ = ["SweepSpec", "load_sweep", "run_sweep", "sweep_runs"]
 
@@ -155,33 +155,29 @@ def run_chunk(spec: SweepSpec, runs: Sequence[dict[str, Any]]) -> list[dict[str,
         base["dt"] = spec.dt
     config_hash = spec.config_hash()
     rows: list[dict[str, Any]] = []
-    by_scn: dict[str, list[dict[str, Any]]] = {}
+    chosen = {c: dict(g) for c, g in spec.gains}
+    groups: dict[tuple[str, str], list[dict[str, Any]]] = {}
     for r in runs:
-        by_scn.setdefault(r["scenario"], []).append(r)
-    for scn, group in by_scn.items():
-        chosen = {c: dict(g) for c, g in spec.gains}
-        templates = {c: prepare(c, scn, **base, **({"gains": chosen[c]} if c in chosen else {}))
-                     for c in sorted({r["controller"] for r in group})}
-        t0 = next(iter(templates.values()))
+        groups.setdefault((r["scenario"], r["controller"]), []).append(r)
+    for (scn, ctrl), group in sorted(groups.items()):
+        t = prepare(ctrl, scn, **base, **({"gains": chosen[ctrl]} if ctrl in chosen else {}))
         n = len(group)
-        p_ctrl = np.empty((n, t0.p_ctrl.size))
-        gains_w = max(t.gains.size for t in templates.values())
-        gains = np.zeros((n, gains_w))
-        x0 = np.empty((n, t0.x0.size))
-        dscale = np.empty((n, t0.dist_scale.size))
-        noise = np.empty((n, t0.noise_std.size))
+        spec_c = t.spec
+        p_ctrl = np.empty((n, t.p_ctrl.size))
+        gains = np.empty((n, t.gains.size))
+        x0 = np.empty((n, t.x0.size))
+        dscale = np.empty((n, t.dist_scale.size))
+        noise = np.empty((n, t.noise_std.size))
+        base_model = QuadParams.from_array(t.p_ctrl)
+        gains_obj = spec_c.gains_type(**t.config["gains"])
         for i, r in enumerate(group):
-            t = templates[r["controller"]]
-            spec_c = controller_spec(r["controller"])
-            model = QuadParams.from_array(t.p_ctrl)
-            model = replace(model, m=model.m * (1 + r["mass_error"]),
-                            Ixx=model.Ixx * (1 + r["inertia_error"]),
-                            Iyy=model.Iyy * (1 + r["inertia_error"]),
-                            Izz=model.Izz * (1 + r["inertia_error"]),
-                            kf=model.kf * (1 + r["kf_error"]))
+            model = replace(base_model, m=base_model.m * (1 + r["mass_error"]),
+                            Ixx=base_model.Ixx * (1 + r["inertia_error"]),
+                            Iyy=base_model.Iyy * (1 + r["inertia_error"]),
+                            Izz=base_model.Izz * (1 + r["inertia_error"]),
+                            kf=base_model.kf * (1 + r["kf_error"]))
             p_ctrl[i] = model.to_array()
-            g = spec_c.prepare(spec_c.gains_type(**t.config["gains"]), model)
-            gains[i, :g.size] = g
+            gains[i] = spec_c.prepare(gains_obj, model)
             x0[i] = t.x0
             if r["initial_offset"] > 0:  # a seeded random direction, fixed length
                 d = np.random.default_rng(r["seed"]).standard_normal(3)
@@ -190,23 +186,16 @@ def run_chunk(spec: SweepSpec, runs: Sequence[dict[str, Any]]) -> list[dict[str,
             dscale[i, 0:6] = r["disturbance_scale"]
             dscale[i, 6:9] = r["wind_scale"]
             noise[i] = t.noise_std * r["noise_scale"]
-        acc = np.zeros((n, NMET))
-        status = np.zeros(n, dtype=np.int64)
-        stop = np.zeros(n, dtype=np.int64)
-        tp = [templates[r["controller"]] for r in group]
-        run_batch(np.array([t.plant for t in tp]), np.array([t.physical for t in tp]),
-                  np.stack([t.p_plant for t in tp]), np.stack([t.eff for t in tp]),
-                  np.array([t.cid for t in tp]), gains, p_ctrl, x0, t0.ref, t0.dist, dscale,
-                  noise, np.array([r["seed"] for r in group]),
-                  t0.dt, t0.n_steps, t0.ctrl_every, t0.opts, acc, status, stop)
+        keys = np.array([seed_key(r["seed"]) for r in group], dtype=np.int64)
+        acc, status, stop = run_batch(t, gains, p_ctrl, x0, dscale, noise, keys)
         names = {0: ExitStatus.OK, 1: ExitStatus.COLLAPSED, 2: ExitStatus.DIVERGED}
         for i, r in enumerate(group):
             row = dict(r)
             row["status"] = str(names[int(status[i])])
-            row["collapse_time"] = None if status[i] == 0 else float(stop[i] * t0.dt)
+            row["collapse_time"] = None if status[i] == 0 else float(stop[i] * t.dt)
             # undefined metrics (NaN) are stored as nulls
             row.update({k: (v if math.isfinite(v) else None)
-                        for k, v in finalize(acc[i], t0.onset, status[i] != 0).items()})
+                        for k, v in finalize(acc[i], t.onset, status[i] != 0).items()})
             row["config_hash"] = config_hash
             row["version"] = __version__
             row["sweep"] = spec.name

@@ -1,0 +1,75 @@
+"""Calling a controller law through its address from the compiled engine.
+
+Each law is compiled on its own into a C-callable kernel (see :mod:`quadbench.kernels`)
+with the signature::
+
+    int32 law_c(float64 t, float64* x, float64* r, float64* g, int64 ng, float64* pm,
+                float64* mem, float64 dtc, float64* u, float64* aux, float64* work)
+
+returning 0, or 1 when the law raised. The engine receives the kernel's address as an
+integer and calls it with :func:`call_law`, so one compiled engine serves every
+controller and a controller compiles (and is cached) without the engine. In plain
+Python (``NUMBA_DISABLE_JIT=1``) the "address" is a key of :data:`PY_LAWS`, and the call
+is an ordinary Python call.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from llvmlite import ir
+from numba import types
+from numba.extending import intrinsic, overload
+
+__all__ = ["PY_LAWS", "call_law"]
+
+PY_LAWS: dict[int, Any] = {}
+"""Laws by key, for the plain-Python engine (``NUMBA_DISABLE_JIT=1``)."""
+
+
+def call_law(law: int, t: float, x: Any, r: Any, g: Any, pm: Any, mem: Any, dtc: float, u: Any,
+             aux: Any, work: Any) -> int:
+    """Call the law ``law`` (an address, compiled; a :data:`PY_LAWS` key, plain Python).
+
+    Returns 0, or 1 if the law raised an exception.
+    """
+    try:
+        PY_LAWS[law](t, x, r, g, pm, mem, dtc, u, aux, work)
+    except Exception:  # the compiled wrapper reports a raising law the same way
+        return 1
+    return 0
+
+
+@intrinsic
+def _call_addr(typingctx: Any, addr: Any, t: Any, x: Any, r: Any, g: Any, pm: Any, mem: Any,
+               dtc: Any, u: Any, aux: Any, work: Any) -> Any:
+    sig = types.int32(addr, t, x, r, g, pm, mem, dtc, u, aux, work)
+
+    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
+        dbl = ir.DoubleType()
+        ptr = dbl.as_pointer()
+        i64 = ir.IntType(64)
+        fnty = ir.FunctionType(ir.IntType(32), [dbl, ptr, ptr, ptr, i64, ptr, ptr, dbl, ptr,
+                                                ptr, ptr])
+
+        def data(i: int) -> Any:
+            return context.make_array(signature.args[i])(context, builder, args[i]).data
+
+        def length(i: int) -> Any:
+            arr = context.make_array(signature.args[i])(context, builder, args[i])
+            return builder.extract_value(arr.shape, 0)
+
+        fn = builder.inttoptr(args[0], fnty.as_pointer())
+        return builder.call(fn, [args[1], data(2), data(3), data(4), length(4), data(5),
+                                 data(6), args[7], data(8), data(9), data(10)])
+
+    return sig, codegen
+
+
+@overload(call_law, inline="always")
+def _call_law_overload(law: Any, t: Any, x: Any, r: Any, g: Any, pm: Any, mem: Any, dtc: Any,
+                       u: Any, aux: Any, work: Any) -> Any:
+    def impl(law: Any, t: Any, x: Any, r: Any, g: Any, pm: Any, mem: Any, dtc: Any, u: Any,
+             aux: Any, work: Any) -> Any:
+        return _call_addr(law, t, x, r, g, pm, mem, dtc, u, aux, work)  # type: ignore[call-arg]
+    return impl

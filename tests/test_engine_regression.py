@@ -1,0 +1,94 @@
+"""The rebuilt engine (issues 16, 17): same numbers as before, batches equal single runs.
+
+``tests/data/reference_metrics_pre_issue17.json`` holds metrics of ``simulate`` computed
+at commit 9b8b5d1 (the engine before the rebuild, with the reference and disturbances
+sampled into tables in NumPy) by ``tests/data/make_reference_metrics.py``.
+"""
+
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import quadbench as qb
+from quadbench.metrics import finalize
+from quadbench.simulate import prepare, run_batch, run_setup
+
+DATA = Path(__file__).parent / "data"
+sys.path.insert(0, str(DATA))
+from make_reference_metrics import CASES  # noqa: E402
+
+REF = json.loads((DATA / "reference_metrics_pre_issue17.json").read_text())
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_same_numbers_as_before_the_rebuild(name):
+    # The reference and the disturbances are now evaluated in the loop (a user's trajectory
+    # still from its own NumPy code, Dryden wind from its table) and the RK4 stages share
+    # their sines and cosines by angle addition: the numbers agree to round-off, not bit
+    # for bit (the stored metrics are sums over up to 20 000 steps).
+    controller, scn, kw = CASES[name]
+    res = qb.simulate(controller, scn, log_every=0, **kw)
+    old = REF["cases"][name]
+    assert str(res.status) == old["status"]
+    assert old["metrics"], name
+    for k, v in old["metrics"].items():
+        assert res.metrics[k] == pytest.approx(v, rel=1e-7, abs=1e-13), k
+
+
+def _variations(controller, scn, plant, n, **kw):
+    rng = np.random.default_rng(5)
+    setups = [prepare(controller, scn, plant=plant,
+                      actuators="physical" if plant == "full" else "ideal",
+                      disturbance_scale=float(s), seed=int(seed), **kw)
+              for s, seed in zip(rng.uniform(0.0, 0.15, n), rng.integers(0, 2**40, n),
+                                 strict=True)]
+    x0 = np.stack([s.x0 for s in setups])
+    x0[:, [8, 10, 6]] += rng.uniform(-0.3, 0.3, (n, 3))
+    return setups, x0
+
+
+@pytest.mark.parametrize("plant", ["paper", "full"])
+@pytest.mark.parametrize("controller", ["bsc", "smc", "lqr"])
+def test_batch_rows_equal_single_runs_bit_for_bit(controller, plant):
+    # 11 runs: one full lane group and a partial one; sensor noise, different disturbance
+    # scales and initial offsets, so some lanes collapse while the others go on
+    setups, x0 = _variations(controller, "paper-ramp", plant, 11, duration=15.0,
+                             noise_std=(1e-3,) * 12)
+    acc, status, stop = run_batch(
+        setups[0], np.stack([s.gains for s in setups]), np.stack([s.p_ctrl for s in setups]),
+        x0, np.stack([s.dist_scale for s in setups]), np.stack([s.noise_std for s in setups]),
+        np.array([s.seed_key for s in setups]))
+    assert len(set(status.tolist())) > 1  # collapsed and finished lanes side by side
+    for i, s in enumerate(setups):
+        single = run_setup(prepare(controller, "paper-ramp", plant=plant,
+                                   actuators="physical" if plant == "full" else "ideal",
+                                   disturbance_scale=s.config["disturbance_scale"],
+                                   seed=s.seed, duration=15.0, noise_std=(1e-3,) * 12,
+                                   x0=x0[i]), log_every=0)
+        assert single.metrics == finalize(acc[i], s.onset, status[i] != 0), i
+        assert (single.collapse_time is None) == (status[i] == 0)
+
+
+def test_a_batch_is_the_same_with_one_thread_or_two():
+    setups, x0 = _variations("pid", "paper-ramp", "paper", 20, duration=8.0)
+    args = (np.stack([s.gains for s in setups]), np.stack([s.p_ctrl for s in setups]), x0,
+            np.stack([s.dist_scale for s in setups]), np.stack([s.noise_std for s in setups]),
+            np.array([s.seed_key for s in setups]))
+    one = run_batch(setups[0], *args, threads=1)
+    two = run_batch(setups[0], *args, threads=2)
+    for a, b in zip(one, two, strict=True):
+        np.testing.assert_array_equal(a, b)
+
+
+def test_log_is_what_the_run_saw():
+    res = qb.simulate("bsc", "paper-ramp", disturbance_scale=0.05, duration=5.0)
+    # the reference rows are those of the trajectory at the logged instants
+    np.testing.assert_array_equal(res.ref, qb.scenario("paper-ramp").trajectory.sample(res.t))
+    assert res.s is res.x  # the paper plant's state is the paper state
+    full = qb.simulate("bsc", "paper-nominal", plant="full", duration=2.0)
+    assert full.s.shape == (full.t.size, 17)
+    # position of the full state and of the Euler state agree
+    np.testing.assert_array_equal(full.s[:, 0], full.x[:, 8])
