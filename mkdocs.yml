@@ -7,6 +7,7 @@ nav:
   - User guide: guide.md
   - Experiment files: files.md
   - Model: model.md
+  - Write your own controller: plugins.md
   - API reference: api.md
 plugins:
   - search

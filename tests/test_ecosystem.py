@@ -152,8 +152,7 @@ def test_env_hover_action_holds_hover_and_options_switch_the_scenario():
 ])
 def test_python_policy_on_the_compiled_plant_matches_the_engine(ctrl, scn, kw):
     """A Python policy that calls a built-in law reproduces the compiled run."""
-    from quadbench.control.cascade import NMEM
-    from quadbench.control.dispatch import NWORK, control_step
+    from quadbench.control.contract import NMEM, NWORK
     from quadbench.layout import NAUX
     from quadbench.simulate import prepare
     from quadbench.stepper import simulate_policy
@@ -162,7 +161,7 @@ def test_python_policy_on_the_compiled_plant_matches_the_engine(ctrl, scn, kw):
     mem, aux, work, u = np.zeros(NMEM), np.zeros(NAUX), np.zeros(NWORK), np.zeros(4)
 
     def policy(t, x, r):
-        control_step(s.cid, t, x, r, s.gains, s.p_ctrl, mem, s.dt * s.ctrl_every, u, aux, work)
+        s.spec.law(t, x, r, s.gains, s.p_ctrl, mem, s.dt * s.ctrl_every, u, aux, work)
         return u.copy()
 
     a = simulate_policy(policy, scn, **kw)

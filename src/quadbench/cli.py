@@ -52,9 +52,14 @@ def _build_parser() -> _Parser:
     p = _Parser(prog="quadbench", description="Quadrotor controller benchmark; the model, its "
                 "corrections of the paper and every definition: docs/model.md.")
     p.add_argument("--version", action="version", version=f"quadbench {__version__}")
+    plug = argparse.ArgumentParser(add_help=False)
+    plug.add_argument("--plugin", action="append", default=[], metavar="FILE.py",
+                      help="load controllers from a plugin file (repeatable; also the "
+                      "QUADBENCH_PLUGINS variable, paths separated by ':')")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
-    r = sub.add_parser("run", help="simulate one controller on one scenario")
+    r = sub.add_parser("run", parents=[plug],
+                       help="simulate one controller on one scenario")
     r.add_argument("-c", "--controller", help="controller name (or in --config)")
     r.add_argument("-s", "--scenario", help="scenario name (or in --config)")
     r.add_argument("--config", metavar="FILE", help="experiment file (TOML); flags override it")
@@ -69,7 +74,8 @@ def _build_parser() -> _Parser:
                    ".parquet, .mat (MATLAB) or .npz")
     r.add_argument("--json", action="store_true", help="print one JSON object")
 
-    pp = sub.add_parser("paper", help="reproduce the paper and write the report")
+    pp = sub.add_parser("paper", parents=[plug],
+                       help="reproduce the paper and write the report")
     pp.add_argument("--out", default="report", help="output folder (default: report)")
     pp.add_argument("--quick", action="store_true", help="the paper's controllers only, "
                     "coarser breaking points, PNG figures only")
@@ -78,8 +84,11 @@ def _build_parser() -> _Parser:
     pp.add_argument("--note", help="a note shown at the top of the report")
     pp.add_argument("--tuned", metavar="DIR", help="add a fair-comparison section: default vs "
                     "the tuned gains in DIR/gains.toml (from quadbench tune --out DIR)")
+    pp.add_argument("--controllers", metavar="NAME,...", help="the report's controller set, "
+                    "comma-separated (default: every registered controller)")
 
-    sw = sub.add_parser("sweep", help="run a sweep (a TOML file, or flags for a simple grid)")
+    sw = sub.add_parser("sweep", parents=[plug],
+                       help="run a sweep (a TOML file, or flags for a simple grid)")
     sw.add_argument("file", nargs="?", help="sweep description (TOML)")
     sw.add_argument("--controllers", help="comma-separated names (instead of a file)")
     sw.add_argument("--scenarios", default="paper-ramp", help="comma-separated names")
@@ -97,7 +106,8 @@ def _build_parser() -> _Parser:
     sw.add_argument("--force", action="store_true",
                     help="delete an existing dataset in --out and start again")
 
-    tu = sub.add_parser("tune", help="tune a controller's gains (Optuna), resumable")
+    tu = sub.add_parser("tune", parents=[plug],
+                       help="tune a controller's gains (Optuna), resumable")
     tu.add_argument("-c", "--controller", help="name, comma-separated names, or 'all'")
     tu.add_argument("--config", metavar="FILE", help="tuning file (TOML); flags override it")
     tu.add_argument("--force", action="store_true",
@@ -115,7 +125,8 @@ def _build_parser() -> _Parser:
     tu.add_argument("--storage", help="Optuna storage URL (default: sqlite:///OUT/study.db)")
     tu.add_argument("--jobs", type=_nonneg_int, help="parallel trials (threads, default 1)")
 
-    an = sub.add_parser("animate", help="3D animation of a run (GIF, or MP4 with ffmpeg)")
+    an = sub.add_parser("animate", parents=[plug],
+                       help="3D animation of a run (GIF, or MP4 with ffmpeg)")
     an.add_argument("run", metavar="RUN_OR_SCENARIO",
                     help="a run saved with run --save FILE.npz, or a scenario name (with -c)")
     an.add_argument("-c", "--controller", help="controller to simulate (scenario input)")
@@ -125,9 +136,11 @@ def _build_parser() -> _Parser:
     an.add_argument("--fps", type=_nonneg_int, default=20)
     an.add_argument("--frames", type=_nonneg_int, default=150, help="most frames")
 
-    sub.add_parser("list", help="list controllers, scenarios, trajectories, presets")
+    sub.add_parser("list", parents=[plug],
+                   help="list controllers, scenarios, trajectories, presets")
 
-    b = sub.add_parser("bench", help="measure engine speed (ns per run-step)")
+    b = sub.add_parser("bench", parents=[plug],
+                       help="measure engine speed (ns per run-step)")
     b.add_argument("--json", action="store_true")
     b.add_argument("--runs", type=_nonneg_int, default=1000, help="runs in the batch")
     return p
@@ -222,8 +235,14 @@ def _cmd_paper(ns: argparse.Namespace) -> int:
         tuned, tuning = gf.gains, gf.tuning
     with Progress(transient=True) as bar:
         task = bar.add_task("paper", total=None)
+        names = None
+        if ns.controllers is not None:
+            names = tuple(c.strip() for c in ns.controllers.split(",") if c.strip())
+            if not names:
+                raise QuadbenchError(f"--controllers {ns.controllers!r}: give at least one "
+                                     "controller name")
         res = run_paper(quick=ns.quick, progress=lambda msg: bar.update(task, description=msg),
-                        gains=gains, tuned=tuned, tuning=tuning)
+                        controller_names=names, gains=gains, tuned=tuned, tuning=tuning)
         bar.update(task, description="figures")
         from .report.figures import all_figures
         from .report.html import write_report
@@ -433,7 +452,7 @@ def _cmd_list(ns: argparse.Namespace) -> int:
     from rich.console import Console
     from rich.table import Table
 
-    from .control.registry import CONTROLLERS
+    from .control.registry import CONTROLLERS, controllers
     from .params import PRESETS
     from .scenarios import SCENARIOS
     from .trajectories import TRAJECTORIES
@@ -442,9 +461,10 @@ def _cmd_list(ns: argparse.Namespace) -> int:
     t = Table(title="controllers")
     t.add_column("name")
     t.add_column("law")
-    for name, spec in CONTROLLERS.items():
-        if spec.public:
-            t.add_row(name, spec.summary)
+    t.add_column("from")
+    for name in controllers():  # plugins from the environment and packages included
+        spec = CONTROLLERS[name]
+        t.add_row(name, spec.summary, spec.origin)
     con.print(t)
     t = Table(title="scenarios")
     t.add_column("name")
@@ -483,6 +503,10 @@ def main(argv: Sequence[str] | None = None) -> int:
                "paper": _cmd_paper, "sweep": _cmd_sweep, "tune": _cmd_tune,
                "animate": _cmd_animate}[ns.command]
     try:
+        if ns.plugin:
+            from .plugins import load_plugins
+
+            load_plugins(ns.plugin)
         return handler(ns)
     except QuadbenchError as exc:
         sys.stderr.write(f"quadbench: error: {exc}\n")

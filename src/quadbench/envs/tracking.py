@@ -1,44 +1,152 @@
-"""Trajectory tracking as a Gymnasium environment, stepping the compiled plant.
+"""Trajectory tracking as Gymnasium environments, stepping the compiled plant.
+
+:class:`TrackingEnv` is one world; :class:`TrackingVectorEnv` steps ``num_envs`` worlds in
+one compiled call per step (a ``gymnasium.vector.VectorEnv``, autoreset on the next step
+like Gymnasium's own vector environments). Both run the same compiled step
+(:mod:`quadbench.envs.kernel`), so the vector environment equals ``num_envs`` single ones
+seeded ``seed, seed + 1, ...``, step for step.
 
 Observation (float32, 18): position error ``p_ref − p`` [m] and velocity error
-``v_ref − v`` [m/s] (world frame), roll, pitch and yaw error ``wrap(ψ_ref − ψ)`` [rad],
-body rates ``φ̇, θ̇, ψ̇`` [rad/s], position and velocity [m, m/s]; measured, i.e. with the
+``v_ref − v`` [m/s] (world frame), roll, pitch and yaw error ``wrap(ψ_ref − ψ)`` [rad], body
+Euler rates ``φ̇, θ̇, ψ̇`` [rad/s], position and velocity [m, m/s]; measured, i.e. with the
 scenario's sensor noise.
 
 Action (float32, 4, in [−1, 1]):
 
 - ``action_mode="u"``: normalised U. ``U1 = m g (1 + a0)`` [N], ``U2, U3 = a·u_rp`` [N],
-  ``U4 = a·u_yaw`` [N·m] (``u_rp = m g / 4``, ``u_yaw = u_rp · l``).
+  ``U4 = a·u_rp·l`` [N·m] (``u_rp = m g / 4``).
 - ``action_mode="attitude"``: thrust ``U1 = m g (1 + a0)``, roll and pitch targets
   ``a·max_tilt`` [rad] and a yaw-rate target ``2 a3`` [rad/s], tracked by a PD attitude loop
-  (ωn 10 rad/s, critically damped) evaluated every step.
+  (ωn 10 rad/s, critically damped) that runs at every physics step on the true attitude.
 
 Reward: ``−(‖e_p‖² + 0.1 e_ψ² + 0.001 ‖a‖²)`` per step, and −100 on collapse (tilt past the
-collapse angle, or the position error above the collapse radius after the grace time),
-which also terminates the episode. The episode is truncated at the scenario's end.
+collapse angle, or the position error above the collapse radius after the grace time, or a
+non-finite state), which also terminates the episode. The episode is truncated at the
+scenario's end.
 """
 
 from __future__ import annotations
 
 import math
+import os
+from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
+from gymnasium.vector import AutoresetMode, VectorEnv
 
 from ..errors import InvalidParameterError
-from ..layout import NX, R_P, R_PSI, R_V, X_DPHI, X_DPSI, X_DTHETA, X_PHI, X_PSI, X_THETA
-from ..metrics import O_COLLAPSE_GRACE, O_COLLAPSE_RADIUS, O_COLLAPSE_TILT
-from ..params import P_G, P_IXX, P_IYY, P_IZZ, P_L, P_M, P_TILT
+from ..layout import NS, NX
+from ..metrics import O_ROTOR_REACTION
 from ..simulate import prepare
-from ..stepper import PlantStepper
+from .kernel import MODE_ATTITUDE, MODE_U, NOBS, OBS_BOUND, env_seed, reset_state
 
-__all__ = ["TrackingEnv"]
+__all__ = ["ACTION_MODES", "TrackingEnv", "TrackingVectorEnv"]
 
-ACTION_MODES = ("u", "attitude")
-_POS = (8, 10, 6)  # x, y, z slots of the paper state
-_VEL = (9, 11, 7)
-_OBS_BOUND = 1e6
+ACTION_MODES = {"u": MODE_U, "attitude": MODE_ATTITUDE}
+_POS = [8, 10, 6]  # x, y, z slots of the paper state
+_OPTIONS = ("scenario", "disturbance_scale")
+
+
+class _Worlds:
+    """The arrays of ``n`` worlds of one scenario and the compiled calls that step them."""
+
+    def __init__(self, n: int, scenario: str, action_mode: str, control_period: float,
+                 kw: dict[str, Any], initial_offset: float) -> None:
+        from ..kernels import wrapped
+        from ..scenarios import scenario as get_scenario
+
+        if action_mode not in ACTION_MODES:
+            raise InvalidParameterError(
+                f"action_mode must be one of {', '.join(ACTION_MODES)}, got {action_mode!r}")
+        if not (isinstance(initial_offset, int | float) and math.isfinite(initial_offset)
+                and initial_offset >= 0):
+            raise InvalidParameterError(f"initial_offset must be >= 0 m, got {initial_offset!r}")
+        if not isinstance(control_period, int | float) or not math.isfinite(control_period):
+            raise InvalidParameterError(f"control_period must be a number [s], got "
+                                        f"{control_period!r}")
+        dt = kw.get("dt", get_scenario(scenario).dt)
+        ratio = control_period / dt
+        if not (ratio >= 1 and abs(ratio - round(ratio)) < 1e-9):
+            raise InvalidParameterError(f"control_period {control_period!r} s must be a "
+                                        f"whole multiple of dt = {dt!r} s")
+        self.scenario = scenario
+        self.mode = ACTION_MODES[action_mode]
+        self.offset = float(initial_offset)
+        self.setup = st = prepare("open-loop", scenario, ctrl_every=int(round(ratio)), **kw)
+        self.n = n
+        self.s = np.zeros((n, NS))
+        self.k = np.zeros(n, dtype=np.int64)
+        self.first = np.ones(n, dtype=np.bool_)
+        self.scale = np.tile(st.dist_scale, (n, 1))
+        self.rng = np.zeros((n, 4), dtype=np.int64)
+        self.spare = np.zeros((n, 1))
+        self.obs = np.zeros((n, NOBS), dtype=np.float32)
+        self.reward = np.zeros(n)
+        self.terminated = np.zeros(n, dtype=np.bool_)
+        self.truncated = np.zeros(n, dtype=np.bool_)
+        self.err = np.zeros(n)
+        self.flags = np.zeros(n, dtype=np.int64)
+        self._step = wrapped("env_step", st.plant)
+        self._observe = wrapped("env_observe", st.plant)
+        self._reaction = bool(st.opts[O_ROTOR_REACTION] != 0.0)
+        self._threads = min(2, os.cpu_count() or 1) if n >= 64 else 1
+
+    def reset(self, w: int, generator: np.random.Generator) -> None:
+        """Start world ``w`` again: initial offset and noise key from ``generator``."""
+        x0 = self.setup.x0.copy()
+        x0[_POS] += generator.uniform(-self.offset, self.offset, 3)
+        reset_state(self.setup.plant, x0, self.s[w])
+        self.k[w] = 0
+        self.first[w] = True
+        key = np.array([generator.integers(0, 2**63 - 1, dtype=np.int64)])
+        env_seed(key, self.rng[w:w + 1])
+        st = self.setup
+        self._observe(self.s[w:w + 1], self.k[w:w + 1], st.dt, st.traj, st.tdata, st.ref_table,
+                      st.ctrl_every, st.noise_std, self.rng[w:w + 1], self.spare[w:w + 1],
+                      self.obs[w:w + 1])
+
+    def step(self, actions: np.ndarray, w0: int = 0, w1: int | None = None) -> None:
+        """Step worlds ``w0 .. w1 − 1`` with ``actions`` (n, 4); results in the arrays."""
+        st = self.setup
+        w1 = self.n if w1 is None else w1
+
+        def part(a: int, b: int) -> None:
+            self._step(st.physical, self.mode, st.p_plant, st.eff, self.s, actions, self.k,
+                       self.first, self.scale, st.dprog, st.dtable, st.traj, st.tdata,
+                       st.ref_table, st.dt, st.ctrl_every, st.n_steps, self._reaction,
+                       st.noise_std, self.rng, self.spare, st.opts, a, b, self.obs,
+                       self.reward, self.terminated, self.truncated, self.err, self.flags)
+
+        if self._threads > 1 and w1 - w0 >= 64:
+            mid = (w0 + w1) // 2
+            with ThreadPoolExecutor(2) as pool:
+                list(pool.map(part, (w0, mid), (mid, w1)))
+        else:
+            part(w0, w1)
+
+    @property
+    def t(self) -> np.ndarray:
+        """Time of every world [s]."""
+        return self.k * self.setup.dt
+
+
+def _spaces(n: int | None = None) -> tuple[gym.spaces.Box, gym.spaces.Box]:
+    shape_o = (NOBS,) if n is None else (n, NOBS)
+    shape_a = (4,) if n is None else (n, 4)
+    # finite bounds (clipped to): a collapse ends the episode long before them
+    return (gym.spaces.Box(-OBS_BOUND, OBS_BOUND, shape=shape_o, dtype=np.float32),
+            gym.spaces.Box(-1.0, 1.0, shape=shape_a, dtype=np.float32))
+
+
+def _options(options: dict[str, Any] | None, scenario: str, scale: float) -> tuple[str, float]:
+    opts = dict(options or {})
+    unknown = set(opts) - set(_OPTIONS)
+    if unknown:
+        raise InvalidParameterError(f"unknown reset option {sorted(unknown)[0]!r}; valid: "
+                                    f"{', '.join(_OPTIONS)}")
+    return opts.get("scenario", scenario), opts.get("disturbance_scale", scale)
 
 
 class TrackingEnv(gym.Env[np.ndarray, np.ndarray]):
@@ -68,113 +176,129 @@ class TrackingEnv(gym.Env[np.ndarray, np.ndarray]):
                  control_period: float = 0.01, disturbance_scale: float = 1.0,
                  plant: str | None = None, actuators: str | None = None,
                  duration: float | None = None, initial_offset: float = 0.1) -> None:
-        if action_mode not in ACTION_MODES:
-            raise InvalidParameterError(f"action_mode must be one of {', '.join(ACTION_MODES)}, "
-                                        f"got {action_mode!r}")
-        if not (math.isfinite(initial_offset) and initial_offset >= 0):
-            raise InvalidParameterError(f"initial_offset must be >= 0 m, got {initial_offset!r}")
         self.action_mode = action_mode
         self.control_period = control_period
         self.initial_offset = initial_offset
-        self._kw: dict[str, Any] = {"disturbance_scale": disturbance_scale}
+        self._kw: dict[str, Any] = {}
         for k, v in (("plant", plant), ("actuators", actuators), ("duration", duration)):
             if v is not None:
                 self._kw[k] = v
+        self._scale = disturbance_scale
         self._build(scenario, disturbance_scale)
-        # finite bounds (clipped to): a collapse ends the episode long before them
-        self.observation_space = gym.spaces.Box(-_OBS_BOUND, _OBS_BOUND, shape=(18,),
-                                                dtype=np.float32)
-        self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(4,), dtype=np.float32)
+        self.observation_space, self.action_space = _spaces()
+        self._a = np.zeros((1, 4))
 
     def _build(self, scenario: str, scale: float) -> None:
-        from ..scenarios import scenario as get_scenario
-
-        dt = self._kw.get("dt", get_scenario(scenario).dt)
-        ratio = self.control_period / dt
-        if not (math.isfinite(ratio) and ratio >= 1 and abs(ratio - round(ratio)) < 1e-9):
-            raise InvalidParameterError(f"control_period {self.control_period!r} s must be a "
-                                        f"whole multiple of dt = {dt!r} s")
-        self._kw["disturbance_scale"] = scale
+        self._w = _Worlds(1, scenario, self.action_mode, self.control_period,
+                          {**self._kw, "disturbance_scale": scale}, self.initial_offset)
         self.scenario = scenario
-        self._setup = prepare("open-loop", scenario, ctrl_every=int(round(ratio)), **self._kw)
-        self._stepper = PlantStepper(self._setup)
-        p = self._setup.p_plant
-        self._mg = p[P_M] * p[P_G]
-        self._u_rp = 0.25 * self._mg
-        self._u_yaw = self._u_rp * p[P_L]
-        self._p = p
-        self._noise = self._setup.noise_std
-
-    def _measure(self, x: np.ndarray) -> np.ndarray:
-        if np.any(self._noise):
-            return x + self._noise * self.np_random.standard_normal(NX)
-        return x
-
-    def _obs(self, xm: np.ndarray) -> np.ndarray:
-        r = self._stepper.reference
-        pos = xm[list(_POS)]
-        vel = xm[list(_VEL)]
-        epsi = (r[R_PSI] - xm[X_PSI] + math.pi) % (2 * math.pi) - math.pi
-        return np.concatenate([r[R_P:R_P + 3] - pos, r[R_V:R_V + 3] - vel,
-                               [xm[X_PHI], xm[X_THETA], epsi, xm[X_DPHI], xm[X_DTHETA],
-                                xm[X_DPSI]], pos, vel]).clip(-_OBS_BOUND, _OBS_BOUND).astype(
-                                    np.float32)
-
-    def _command(self, a: np.ndarray, xm: np.ndarray) -> np.ndarray:
-        u1 = self._mg * (1.0 + float(a[0]))
-        if self.action_mode == "u":
-            return np.array([u1, a[1] * self._u_rp, a[2] * self._u_rp, a[3] * self._u_yaw])
-        wn, zeta = 10.0, 1.0
-        kp, kd = wn * wn, 2 * zeta * wn
-        tilt = self._p[P_TILT]
-        p = self._p
-        # U2 = Ixx/l · φ̈_cmd, U3 = Iyy/l · θ̈_cmd, U4 = Izz · ψ̈_cmd (paper model, SPEC §1)
-        phi_acc = kp * (a[1] * tilt - xm[X_PHI]) - kd * xm[X_DPHI]
-        th_acc = kp * (a[2] * tilt - xm[X_THETA]) - kd * xm[X_DTHETA]
-        psi_acc = kd * (2.0 * a[3] - xm[X_DPSI])
-        return np.array([u1, phi_acc * p[P_IXX] / p[P_L], th_acc * p[P_IYY] / p[P_L],
-                         psi_acc * p[P_IZZ]])
+        self._scale = scale
 
     def reset(self, *, seed: int | None = None,
               options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
         """Start an episode; ``options`` may set ``scenario`` and ``disturbance_scale``."""
         super().reset(seed=seed)
-        opts = dict(options or {})
-        unknown = set(opts) - {"scenario", "disturbance_scale"}
-        if unknown:
-            raise InvalidParameterError(f"unknown reset option {sorted(unknown)[0]!r}; valid: "
-                                        "scenario, disturbance_scale")
-        scn = opts.get("scenario", self.scenario)
-        scale = opts.get("disturbance_scale", self._kw["disturbance_scale"])
-        if scn != self.scenario or scale != self._kw["disturbance_scale"]:
+        scn, scale = _options(options, self.scenario, self._scale)
+        if scn != self.scenario or scale != self._scale:
             self._build(scn, scale)
-        x0 = self._setup.x0.copy()
-        x0[list(_POS)] += self.np_random.uniform(-self.initial_offset, self.initial_offset, 3)
-        x = self._stepper.reset(x0)
-        return self._obs(self._measure(x)), {"t": 0.0}
+        self._w.reset(0, self.np_random)
+        return self._w.obs[0].copy(), {"t": 0.0}
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """Hold the action for one control period."""
-        a = np.clip(np.asarray(action, dtype=float).reshape(4), -1.0, 1.0)
-        xm = self._measure(self._stepper.state)
-        flags = self._stepper.step(self._command(a, xm))
-        x = self._stepper.state
-        r = self._stepper.reference
-        e = r[R_P:R_P + 3] - x[list(_POS)]
-        epsi = (r[R_PSI] - x[X_PSI] + math.pi) % (2 * math.pi) - math.pi
-        opts = self._setup.opts
-        err = float(np.linalg.norm(e))
-        collapsed = (not self._stepper.finite() or not np.all(np.isfinite(x))
-                     or max(abs(x[X_PHI]), abs(x[X_THETA])) >= opts[O_COLLAPSE_TILT]
-                     or (self._stepper.t >= opts[O_COLLAPSE_GRACE]
-                         and err > opts[O_COLLAPSE_RADIUS]))
-        reward = -(err * err + 0.1 * epsi * epsi + 1e-3 * float(a @ a))
-        if collapsed:
-            reward -= 100.0
-            obs = np.zeros(18, dtype=np.float32) if not np.all(np.isfinite(x)) else \
-                self._obs(x)
+        w = self._w
+        if w.k[0] >= w.setup.n_steps:
+            raise InvalidParameterError("the episode is over; call reset()")
+        self._a[0] = np.asarray(action, dtype=float).reshape(4)
+        w.step(self._a)
+        info = {"t": float(w.k[0] * w.setup.dt), "position_error": float(w.err[0]),
+                "actuator_flags": int(w.flags[0])}
+        return (w.obs[0].copy(), float(w.reward[0]), bool(w.terminated[0]),
+                bool(w.truncated[0]), info)
+
+
+class TrackingVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
+    """``num_envs`` tracking worlds stepped in one compiled call (see module doc).
+
+    Same parameters as :class:`TrackingEnv`, plus ``num_envs``. After a world terminates
+    or is truncated, the next :meth:`step` resets it instead of stepping it (reward 0,
+    flags False), as ``gymnasium.vector.SyncVectorEnv`` does (``AutoresetMode.NEXT_STEP``).
+    World ``i`` draws its initial offsets and noise from a generator seeded ``seed + i``.
+    """
+
+    metadata: dict[str, Any] = {"render_modes": [], "autoreset_mode": AutoresetMode.NEXT_STEP}
+
+    def __init__(self, num_envs: int = 16, scenario: str = "hover", action_mode: str = "u",
+                 control_period: float = 0.01, disturbance_scale: float = 1.0,
+                 plant: str | None = None, actuators: str | None = None,
+                 duration: float | None = None, initial_offset: float = 0.1) -> None:
+        if isinstance(num_envs, bool) or not isinstance(num_envs, int | np.integer) or \
+                not 1 <= num_envs <= 1_000_000:
+            raise InvalidParameterError(f"num_envs must be an integer in [1, 1e6], got "
+                                        f"{num_envs!r}")
+        self.num_envs = int(num_envs)
+        self.action_mode = action_mode
+        self.control_period = control_period
+        self.initial_offset = initial_offset
+        self._kw: dict[str, Any] = {}
+        for k, v in (("plant", plant), ("actuators", actuators), ("duration", duration)):
+            if v is not None:
+                self._kw[k] = v
+        self._scale = disturbance_scale
+        self.scenario = scenario
+        self._build(scenario, disturbance_scale)
+        self.single_observation_space, self.single_action_space = _spaces()
+        self.observation_space, self.action_space = _spaces(self.num_envs)
+        self._gens: list[np.random.Generator] = [np.random.default_rng() for _ in
+                                                 range(self.num_envs)]
+        self._autoreset = np.zeros(self.num_envs, dtype=np.bool_)
+        self._a = np.zeros((self.num_envs, 4))
+
+    def _build(self, scenario: str, scale: float) -> None:
+        self._w = _Worlds(self.num_envs, scenario, self.action_mode, self.control_period,
+                          {**self._kw, "disturbance_scale": scale}, self.initial_offset)
+        self.scenario = scenario
+        self._scale = scale
+
+    def reset(self, *, seed: int | list[int | None] | None = None,
+              options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
+        """Reset every world; ``seed`` (an int or one per world) seeds world i with seed + i."""
+        from gymnasium.utils import seeding
+
+        scn, scale = _options(options, self.scenario, self._scale)
+        if scn != self.scenario or scale != self._scale:
+            self._build(scn, scale)
+        if seed is not None:
+            seeds = [seed + i for i in range(self.num_envs)] if isinstance(seed, int) \
+                else list(seed)
+            if len(seeds) != self.num_envs:
+                raise InvalidParameterError(f"seed must be an int or {self.num_envs} seeds, "
+                                            f"got {len(seeds)}")
+            self._gens = [seeding.np_random(s)[0] for s in seeds]
+        for i in range(self.num_envs):
+            self._w.reset(i, self._gens[i])
+        self._autoreset[:] = False
+        return self._w.obs.copy(), {}
+
+    def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray,
+                                                 np.ndarray, dict[str, Any]]:
+        """Step every world with its action (worlds that ended last step are reset)."""
+        w = self._w
+        self._a[:] = np.asarray(actions, dtype=float).reshape(self.num_envs, 4)
+        done = np.flatnonzero(self._autoreset)
+        if done.size == 0:
+            w.step(self._a)
         else:
-            obs = self._obs(self._measure(x))
-        truncated = self._stepper.done and not collapsed
-        info = {"t": self._stepper.t, "position_error": err, "actuator_flags": flags}
-        return obs, float(reward), bool(collapsed), bool(truncated), info
+            # step the others in contiguous runs, then reset the ended ones
+            live = ~self._autoreset
+            edges = np.flatnonzero(np.diff(np.concatenate([[0], live.view(np.int8), [0]])))
+            for a, b in zip(edges[::2], edges[1::2], strict=True):
+                w.step(self._a, int(a), int(b))
+            for i in done:
+                w.reset(int(i), self._gens[i])
+            w.reward[done] = 0.0
+            w.terminated[done] = False
+            w.truncated[done] = False
+        self._autoreset = w.terminated | w.truncated
+        return (w.obs.copy(), w.reward.copy(), w.terminated.copy(), w.truncated.copy(),
+                {"t": w.t.astype(float), "position_error": w.err.copy()})
