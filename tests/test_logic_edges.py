@@ -1,0 +1,469 @@
+"""Issue 14, item 3 (phase 1 part): logic at its edges, in runs constructed so that the
+expected outcome is known exactly.
+
+Open-loop inputs on the paper model give polynomial motions that RK4 integrates exactly: a
+constant roll (pitch) torque from rest gives φ = ½ b1 U2 t² (θ = ½ b2 U3 t²), zero thrust
+gives free fall, hover thrust holds any offset. From those the collapse step, the metrics,
+the tuning objective and the breaking scale follow by hand.
+"""
+
+import math
+import os
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+import quadbench as qb
+from quadbench.control.openloop import OpenLoopInput
+from quadbench.disturbances import ConstantForce
+from quadbench.experiments.breaking import breaking_point, feasibility_bound
+from quadbench.experiments.summary import load_rows
+from quadbench.experiments.sweep import SweepSpec, run_sweep
+from quadbench.experiments.tune import (
+    CONSTRAINT_PENALTY,
+    TuneObjective,
+    TuneSpec,
+    evaluate,
+    parse_scenarios,
+    tune,
+)
+from quadbench.scenarios import Scenario
+from quadbench.trajectories import Hover
+
+P = qb.QuadParams.paper()
+DT = 1.0 / 1024.0  # binary step: k·dt is exact, so are grace instants
+REF = (0.0, 0.0, 1.0)
+HOVER = Hover(x=REF[0], y=REF[1], z=REF[2])
+
+
+def _open(u, x0=None, duration=1.0, dt=DT, params=P, **kw):
+    if x0 is None:
+        x0 = np.zeros(12)
+        x0[[8, 10, 6]] = REF
+    return qb.simulate("open-loop", "hover", gains=OpenLoopInput(*map(float, u)),
+                       trajectory=HOVER, x0=np.asarray(x0, dtype=float), dt=dt,
+                       duration=duration, params=params, **kw)
+
+
+def _first_step_at_or_above(t_cross, dt=DT):
+    k = math.ceil(t_cross / dt)
+    frac = t_cross / dt - math.floor(t_cross / dt)
+    assert 0.05 < frac < 0.95, "the crossing must not sit on a step: pick other numbers"
+    return k * dt
+
+
+# -- collapse -----------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("axis", ["roll", "pitch"])
+@pytest.mark.parametrize("tilt_deg", [None, 30.0, 61.0])
+def test_tilt_collapse_at_the_exact_step_for_roll_and_for_pitch(axis, tilt_deg):
+    torque = 5.85e-3  # U2 or U3 [N]; every crossing falls mid-step
+    if axis == "roll":
+        u, acc = (P.m * P.g, torque, 0.0, 0.0), P.l * torque / P.Ixx
+    else:
+        u, acc = (P.m * P.g, 0.0, torque, 0.0), P.l * torque / P.Iyy
+    kw = {} if tilt_deg is None else {"collapse_tilt": tilt_deg}
+    limit = math.radians(90.0 if tilt_deg is None else tilt_deg)
+    t_cross = math.sqrt(2.0 * limit / acc)
+    res = _open(u, duration=2.0, collapse_radius=1e9, **kw)
+    assert res.status is qb.ExitStatus.COLLAPSED
+    assert res.collapse_time == _first_step_at_or_above(t_cross)
+    angle = res.x[:, 0 if axis == "roll" else 2]
+    assert np.max(np.abs(angle)) < limit <= abs(0.5 * acc * res.collapse_time**2)
+    # the other angle moves only through the gyroscopic coupling (Ωr ≠ 0): the collapse
+    # is this axis's alone
+    assert np.max(np.abs(res.x[:, 2 if axis == "roll" else 0])) < 1e-3
+
+
+def test_tilt_below_the_threshold_is_no_collapse():
+    acc = P.l * 2e-3 / P.Ixx
+    t_end = 1.0
+    peak = 0.5 * acc * t_end**2  # largest roll reached [rad]
+    res = _open((P.m * P.g, 2e-3, 0, 0), duration=t_end, collapse_radius=1e9,
+                collapse_tilt=math.degrees(peak) * 1.01)
+    assert res.ok and res.collapse_time is None
+
+
+@pytest.mark.parametrize("axis", ["roll", "pitch"])
+def test_full_plant_tilt_collapse_at_the_exact_step(axis):
+    # rotor speeds give the torque; without motor lag or drag the rate grows linearly
+    p = replace(P, tau_m=0.0)
+    torque = 2e-3
+    u = (p.m * p.g, torque, 0.0, 0.0) if axis == "roll" else (p.m * p.g, 0.0, torque, 0.0)
+    acc = p.l * torque / (p.Ixx if axis == "roll" else p.Iyy)
+    t_cross = math.sqrt(2.0 * math.radians(45.0) / acc)
+    res = _open(u, duration=2.0, plant="full", params=p, collapse_radius=1e9,
+                collapse_tilt=45.0)
+    assert res.status is qb.ExitStatus.COLLAPSED
+    assert res.collapse_time == _first_step_at_or_above(t_cross)
+
+
+def test_radius_collapse_in_free_fall_at_the_exact_step():
+    # U1 = 0 from rest on the reference: the error is ½ g t²
+    radius = 0.3
+    res = _open((0, 0, 0, 0), collapse_grace=0.0, collapse_radius=radius)
+    assert res.status is qb.ExitStatus.COLLAPSED
+    assert res.collapse_time == _first_step_at_or_above(math.sqrt(2 * radius / P.g))
+
+
+@pytest.mark.parametrize(("grace", "expected"), [(0.25, 0.25), (0.3, 308 / 1024)])
+def test_radius_collapse_waits_for_the_grace_period(grace, expected):
+    x0 = np.zeros(12)
+    x0[[8, 10, 6]] = (REF[0] + 3.0, REF[1], REF[2])  # 3 m off, held there by hover thrust
+    res = _open((P.m * P.g, 0, 0, 0), x0=x0, collapse_grace=grace)
+    assert res.status is qb.ExitStatus.COLLAPSED and res.collapse_time == expected
+    early = _open((P.m * P.g, 0, 0, 0), x0=x0, collapse_grace=grace, duration=0.2)
+    assert early.ok
+
+
+def test_default_radius_and_grace_are_2_m_and_5_s():
+    x0 = np.zeros(12)
+    x0[[8, 10, 6]] = (REF[0] + 1.5, REF[1] + 1.5, REF[2])  # ‖e‖ = 2.12 m > 2 m
+    res = _open((P.m * P.g, 0, 0, 0), x0=x0, duration=6.0, dt=1e-3)
+    assert res.status is qb.ExitStatus.COLLAPSED and res.collapse_time == 5.0
+    x0[[8, 10]] = (REF[0] + 1.4, REF[1] + 1.4)  # ‖e‖ = 1.98 m: inside, although |ex| + |ey| > 2
+    assert _open((P.m * P.g, 0, 0, 0), x0=x0, duration=6.0, dt=1e-3).ok
+
+
+# -- metrics of a run whose errors are known in closed form --------------------------------
+
+
+def test_metrics_of_free_fall_and_a_yaw_spin_by_hand():
+    u4 = 2e-6
+    n = 640
+    t_end = n * DT
+    res = _open((0, 0, 0, u4), duration=t_end, collapse_grace=1e9, collapse_radius=1e9)
+    t = np.arange(n) * DT  # the control instants, all of which enter the metrics
+    e = np.zeros((n, 4))
+    e[:, 2] = 0.5 * P.g * t**2  # z falls below the reference
+    e[:, 3] = -0.5 * (u4 / P.Izz) * t**2  # ψ grows past ψd = 0
+    m = res.metrics
+    for i, ax in enumerate(("x", "y", "z", "psi")):
+        a = np.abs(e[:, i])
+        assert m[f"rmse_{ax}"] == pytest.approx(math.sqrt(np.mean(a**2)), rel=1e-9, abs=1e-15)
+        assert m[f"iae_{ax}"] == pytest.approx(np.sum(a) * DT, rel=1e-9, abs=1e-15)
+        assert m[f"ise_{ax}"] == pytest.approx(np.sum(a**2) * DT, rel=1e-9, abs=1e-15)
+        assert m[f"itae_{ax}"] == pytest.approx(np.sum(t * a) * DT, rel=1e-9, abs=1e-15)
+        assert m[f"max_err_{ax}"] == pytest.approx(a.max(), rel=1e-9, abs=1e-15)
+        late = t >= 0.9 * t_end
+        assert m[f"sse_{ax}"] == pytest.approx(a[late].mean(), rel=1e-9, abs=1e-15)
+    assert m["rmse_pos"] == pytest.approx(m["rmse_z"], rel=1e-12)
+    assert m["max_err_pos"] == pytest.approx(m["max_err_z"], rel=1e-12)
+    assert m["effort_u1"] == 0.0 and m["effort_u4"] == pytest.approx(u4**2 * t_end, rel=1e-12)
+    assert m["tv_u4"] == 0.0 and m["t_end"] == t_end
+    assert m["max_roll_pitch_deg"] == 0.0 and m["sat_fraction"] == 0.0
+
+
+def test_negative_thrust_and_saturation_counts():
+    res = _open((-0.1, 0, 0, 0), duration=100 * DT, collapse_grace=1e9)
+    assert res.metrics["u1_negative_steps"] == res.metrics["nonphysical_steps"] == 100
+    assert res.metrics["effort_u1"] == pytest.approx(0.01 * 100 * DT, rel=1e-12)
+    hover = _open((P.m * P.g, 0, 0, 0), duration=100 * DT, actuators="physical")
+    assert hover.metrics["sat_fraction"] == 0.0 and hover.metrics["nonphysical_steps"] == 0
+    sat = _open((P.m * P.g, 3.0, 0, 0), duration=100 * DT, actuators="physical",
+                collapse_tilt=1e6, collapse_radius=1e9)
+    assert sat.metrics["sat_fraction"] == 1.0
+
+
+def test_peak_after_onset_and_steady_error_window():
+    # hover at the reference; a constant down force from t0: e_z = ½ a (t − t0)² afterwards
+    f = 0.02
+    t0 = 128 * DT
+    n = 512
+    res = _open((P.m * P.g, 0, 0, 0), duration=n * DT, collapse_grace=1e9,
+                disturbances=(ConstantForce(force=(0.0, 0.0, -f), t0=t0),),
+                recovery_band=10.0)
+    t_last = (n - 1) * DT
+    a = f / P.m
+    # (rel 2e-3: RK4's last stage before t0 already samples the force at t0)
+    assert res.metrics["peak_after_onset"] == pytest.approx(0.5 * a * (t_last - t0) ** 2,
+                                                            rel=2e-3)
+    assert res.metrics["recovery_time"] == 0.0  # never left the (wide) band
+    assert res.metrics["max_err_z"] == pytest.approx(res.metrics["peak_after_onset"], rel=1e-12)
+    # a collapse before the final 10 % leaves sse undefined
+    crash = _open((0, 0, 0, 0), collapse_grace=0.0, collapse_radius=0.3)
+    assert all(math.isnan(crash.metrics[f"sse_{ax}"]) for ax in ("x", "y", "z", "psi"))
+    assert crash.metrics["t_end"] == crash.collapse_time
+
+
+# -- tuning objective ----------------------------------------------------------------------
+
+
+def _objective_spec(**w):
+    base = {"w_ise": 0.0, "w_itae": 0.0, "w_yaw": 0.0, "w_effort": 0.0, "collapse_penalty": 0.0}
+    base.update(w)
+    return TuneObjective(**base)
+
+
+def test_tune_objective_terms_by_hand_for_a_held_offset():
+    # hover thrust holds x0 = ref + (ex, ey, ez) and ψ0: every error is constant
+    ex, ey, ez, epsi = 0.1, -0.2, 0.05, 0.03
+    x0 = np.zeros(12)
+    x0[[8, 10, 6]] = (REF[0] - ex, REF[1] - ey, REF[2] - ez)
+    x0[4] = -epsi
+    n = 400
+    res = _open((P.m * P.g, 0, 0, 0), x0=x0, duration=n * DT)
+    t_end = n * DT
+    assert res.ok
+    pos = ex**2 + ey**2 + ez**2
+    itae = (abs(ex) + abs(ey) + abs(ez)) * (n - 1) / (2 * n)  # Σ k dt·dt / T² = (n−1)/2n
+    assert _objective_spec(w_ise=2.0).of_run(res, t_end) == pytest.approx(2 * pos, rel=1e-12)
+    assert _objective_spec(w_itae=0.5).of_run(res, t_end) == pytest.approx(0.5 * itae,
+                                                                           rel=1e-12)
+    assert _objective_spec(w_yaw=3.0).of_run(res, t_end) == pytest.approx(3 * epsi**2,
+                                                                          rel=1e-12)
+    w = TuneObjective(w_ise=2.0, w_itae=0.5, w_yaw=3.0, w_effort=7.0, collapse_penalty=1e3)
+    assert w.of_run(res, t_end) == pytest.approx(2 * pos + 0.5 * itae + 3 * epsi**2,
+                                                 rel=1e-12)
+
+
+def test_tune_objective_effort_term_by_hand():
+    u2, u3, u4 = 1e-5, -2e-5, 3e-7  # tiny: a short run stays far from any collapse
+    n = 64
+    res = _open((P.m * P.g, u2, u3, u4), duration=n * DT)
+    assert res.ok
+    want = 0.01 * (u2**2 + u3**2 + u4**2)  # E/T = U² for a constant input
+    assert _objective_spec(w_effort=0.01).of_run(res, n * DT) == pytest.approx(want, rel=1e-12)
+
+
+@pytest.mark.parametrize("penalty", [100.0, 37.5])
+def test_tune_collapse_penalty_is_penalty_times_one_plus_the_unflown_fraction(penalty):
+    radius = 0.3
+    duration = 1.0
+    res = _open((0, 0, 0, 0), duration=duration, collapse_grace=0.0, collapse_radius=radius)
+    t_c = _first_step_at_or_above(math.sqrt(2 * radius / P.g))
+    assert res.collapse_time == t_c
+    obj = _objective_spec(collapse_penalty=penalty)
+    assert obj.of_run(res, duration) == pytest.approx(penalty * (1 + (duration - t_c) / duration),
+                                                      rel=1e-12)
+    # the default penalty is 100
+    assert TuneObjective().collapse_penalty == 100.0
+    full = TuneObjective(collapse_penalty=penalty)
+    tracking = TuneObjective(collapse_penalty=0.0).of_run(res, duration)
+    assert full.of_run(res, duration) == pytest.approx(
+        tracking + penalty * (2 - t_c / duration), rel=1e-12)
+
+
+def _quick_spec(controller="bsc", **kw):
+    kw.setdefault("scenarios", (("hover", 1.0),))
+    kw.setdefault("duration", 0.5)
+    return TuneSpec(controller, **kw)
+
+
+def test_tune_cascade_rule_penalty_value_and_boundary():
+    spec = _quick_spec(separation=3.0)
+    base = qb.controller_spec("bsc").default_gains()
+    slow = base.with_values(k1_att=5.0, k2_att=6.0)  # bandwidths (5, 3): 5 < 3·3
+    assert evaluate(spec, slow) == pytest.approx(CONSTRAINT_PENALTY * (2 - 5.0 / 9.0),
+                                                 rel=1e-12)
+    edge = base.with_values(k1_att=9.0, k2_att=9.0)  # exactly 3 × 3: allowed, simulated
+    assert evaluate(spec, edge) < 1.0
+
+
+def test_tune_evaluate_adds_the_scenarios_and_passes_their_scales():
+    g = qb.controller_spec("bsc").default_gains()
+    a = evaluate(_quick_spec(scenarios=(("hover-gust", 1.0),), duration=6.0), g)
+    b = evaluate(_quick_spec(scenarios=(("hover", 1.0),), duration=6.0), g)
+    both = evaluate(_quick_spec(scenarios=(("hover-gust", 1.0), ("hover", 1.0)),
+                                duration=6.0), g)
+    assert both == pytest.approx(a + b, rel=1e-12)
+    # hover-gust scaled to zero is plain hover (same trajectory and length)
+    zero = evaluate(_quick_spec(scenarios=(("hover-gust", 0.0),), duration=6.0), g)
+    assert zero == pytest.approx(b, rel=1e-12) and a > 2 * b
+    # the physical setting runs the full plant: another number
+    phys = evaluate(_quick_spec(scenarios=(("hover-gust", 1.0),), duration=6.0,
+                                setting="physical"), g)
+    assert phys != a
+
+
+def test_tune_spec_and_scenario_list_reject_bad_values():
+    for kw in ({"trials": 0}, {"trials": True}, {"sampler": "grid"}, {"setting": "real"},
+               {"separation": 0.5}, {"duration": -1.0}, {"scenarios": ()}):
+        with pytest.raises(qb.QuadbenchError):
+            _quick_spec(**kw)
+    with pytest.raises(qb.QuadbenchError):
+        TuneSpec("open-loop")  # nothing to tune
+    for text in ("hover:-1", "hover:inf", "hover:nan"):
+        with pytest.raises(qb.QuadbenchError, match="scale"):
+            parse_scenarios(text)
+    assert parse_scenarios("hover, hover-gust:0") == (("hover", 1.0), ("hover-gust", 0.0))
+    with pytest.raises(qb.QuadbenchError):
+        TuneObjective(w_ise=-1.0)
+
+
+def test_tune_runs_the_defaults_first_and_reports_the_best_trial(tmp_path):
+    spec = _quick_spec("pd", trials=4, seed=3)
+    r = tune(spec, f"sqlite:///{tmp_path / 's.db'}")
+    import optuna
+
+    study = optuna.load_study(study_name="pd", storage=f"sqlite:///{tmp_path / 's.db'}")
+    trials = sorted(study.get_trials(), key=lambda t: t.number)
+    assert len(trials) == 4 and r.trials == 4
+    defaults = qb.controller_spec("pd").default_gains()
+    assert trials[0].params == {k: getattr(defaults, k) for k in defaults.search_space()}
+    assert r.default_objective == trials[0].value
+    assert r.best_objective == min(t.value for t in trials)
+    assert r.best_gains == defaults.with_values(**min(trials, key=lambda t: t.value).params)
+    # the stored study refuses another objective
+    with pytest.raises(qb.QuadbenchError, match="other settings"):
+        tune(_quick_spec("pd", trials=4, duration=0.25), f"sqlite:///{tmp_path / 's.db'}")
+    # and a finished budget adds nothing
+    assert tune(spec, f"sqlite:///{tmp_path / 's.db'}").trials == 4
+
+
+# -- breaking point ------------------------------------------------------------------------
+
+
+def _sinking_scenario(force):
+    return Scenario("sinking", 1, "hover thrust, a constant down force", HOVER, 1.0,
+                    disturbances=(ConstantForce(force=(0.0, 0.0, -force)),))
+
+
+def test_breaking_point_brackets_the_analytic_scale():
+    # hover thrust and a down force s·F: e_z(T) = ½ (s F/m) T² crosses the radius R at
+    # s* = 2 R m / (F T²) (the last collapse check is at T itself)
+    force, radius, t_end = 0.5, 0.31, 0.5
+    s_star = 2 * radius * P.m / (force * t_end**2)
+    kw = dict(gains=OpenLoopInput(P.m * P.g, 0, 0, 0), params=P, duration=t_end, dt=DT,
+              collapse_grace=0.0, collapse_radius=radius)
+    for s_start in (0.01, 5.0):  # doubling up, or halving down
+        bp = breaking_point("open-loop", _sinking_scenario(force), rel_tol=0.01,
+                            s_start=s_start, **kw)
+        lo, hi = bp.bracket
+        assert lo < s_star <= hi and bp.scale == hi
+        assert hi - lo <= 0.01 * hi
+        assert bp.runs <= 2 + math.ceil(math.log2(max(s_star, s_start) / min(s_star, s_start))
+                                        ) + math.ceil(math.log2(100))
+    capped = breaking_point("open-loop", _sinking_scenario(force), s_cap=s_star / 2, **kw)
+    assert capped.scale == math.inf and capped.bracket[1] == math.inf
+    assert capped.bracket[0] < s_star / 2
+    with pytest.raises(qb.QuadbenchError):
+        breaking_point("open-loop", _sinking_scenario(force), rel_tol=1.5, **kw)
+
+
+def test_feasibility_bound_of_a_horizontal_force_by_hand():
+    w = P.m * P.g
+    alpha = math.radians(30.0)
+    b = feasibility_bound(P, alpha, (3.0, 4.0, 0.0))  # |F_h| = 5 N per unit scale
+    assert b["s_thrust_up"] == math.inf
+    assert b["s_tilt"] == pytest.approx(w * math.tan(alpha) / 5.0, rel=1e-12)
+    assert b["s_thrust_max"] == pytest.approx(math.sqrt(P.thrust_max**2 - w**2) / 5.0,
+                                              rel=1e-12)
+    assert b["s_max"] == min(b["s_tilt"], b["s_thrust_max"])
+    up = feasibility_bound(P, alpha, (0.0, 0.0, 1.0))  # pure lift: limited by weight
+    assert up["s_thrust_up"] == pytest.approx(w, rel=1e-12)
+    assert up["s_tilt"] == pytest.approx(w, rel=1e-12)
+    assert up["s_max"] == pytest.approx(w, rel=1e-12)
+    down = feasibility_bound(P, alpha, (0.0, 0.0, -1.0))  # pushes down: thrust limit only
+    assert down["s_thrust_up"] == math.inf and down["s_tilt"] == math.inf
+    assert down["s_thrust_max"] == pytest.approx(P.thrust_max - w, rel=1e-12)
+
+
+# -- sweep resume and its guard --------------------------------------------------------------
+
+
+def _spec(**kw):
+    base = dict(name="edges", controllers=("bsc", "pd"), scenarios=("hover",), seeds=2,
+                duration=0.5, chunk_size=4,
+                grid=(("disturbance_scale", (0.0, 1.0)), ("mass_error", (-0.2, 0.2))))
+    base.update(kw)
+    return SweepSpec(**base)
+
+
+def _files(folder):
+    return {p: (p.stat().st_mtime_ns, p.read_bytes()) for p in sorted(folder.rglob("*"))
+            if p.is_file()}
+
+
+def _age(folder):
+    # push every file's time into the past, so that any rewrite shows in its mtime
+    for p in folder.rglob("*"):
+        if p.is_file():
+            os.utime(p, ns=(1_000_000_000, 1_000_000_000))
+
+
+def test_sweep_resume_skips_finished_chunks(tmp_path):
+    spec = _spec()
+    out = tmp_path / "s"
+    ticks = []
+    run_sweep(spec, out, progress=lambda d, t: ticks.append((d, t)))
+    assert ticks[0] == (0, 16) and ticks[-1] == (16, 16)
+    rows = load_rows(out)
+    assert [r["run_id"] for r in rows] == list(range(16))
+    _age(out)
+    before = _files(out)
+    assert sum(p.suffix == ".parquet" for p in before) == 4
+    ticks.clear()
+    run_sweep(spec, out, progress=lambda d, t: ticks.append((d, t)))
+    assert _files(out) == before  # nothing recomputed, nothing rewritten
+    assert ticks == [(16, 16)]
+    # lose one chunk: only that one is computed again, and it is the same
+    victim = sorted(p for p in before if p.suffix == ".parquet")[2]
+    victim.unlink()
+    ticks.clear()
+    run_sweep(spec, out, progress=lambda d, t: ticks.append((d, t)))
+    after = _files(out)
+    assert after[victim][1] == before[victim][1] and after[victim][0] != before[victim][0]
+    assert {p: v for p, v in after.items() if p != victim} == {
+        p: v for p, v in before.items() if p != victim}
+    assert ticks == [(12, 16), (16, 16)]
+    assert load_rows(out) == rows
+
+
+def test_sweep_refuses_a_folder_holding_another_sweep(tmp_path):
+    out = tmp_path / "s"
+    run_sweep(_spec(), out)
+    _age(out)
+    before = _files(out)
+    for other in (_spec(controllers=("bsc",)), _spec(duration=0.25), _spec(seeds=3)):
+        with pytest.raises(qb.QuadbenchError):
+            run_sweep(other, out)
+        assert _files(out) == before
+
+
+def test_sweep_rows_are_the_runs_that_simulate_gives(tmp_path):
+    spec = _spec(controllers=("bsc",), seeds=1,
+                 grid=(("mass_error", (-0.2, 0.2)), ("inertia_error", (0.0, 0.5)),
+                       ("kf_error", (0.0, -0.3)), ("disturbance_scale", (0.0, 3.0))),
+                 scenarios=("hover-gust",), duration=6.0, chunk_size=5)
+    rows = load_rows(run_sweep(spec, tmp_path / "s"))
+    assert len(rows) == 16
+    base = qb.scenario("hover-gust").params
+    for r in rows:
+        model = replace(base, m=base.m * (1 + r["mass_error"]),
+                        Ixx=base.Ixx * (1 + r["inertia_error"]),
+                        Iyy=base.Iyy * (1 + r["inertia_error"]),
+                        Izz=base.Izz * (1 + r["inertia_error"]), kf=base.kf * (1 + r["kf_error"]))
+        res = qb.simulate("bsc", "hover-gust", duration=6.0, ctrl_params=model,
+                          disturbance_scale=r["disturbance_scale"], log_every=0)
+        assert r["status"] == str(res.status)
+        assert r["collapse_time"] == res.collapse_time
+        for k in ("rmse_pos", "itae_z", "effort_u1", "max_err_pos"):
+            assert r[k] == pytest.approx(res.metrics[k], rel=1e-12), (r, k)
+    pushed = [r["rmse_pos"] for r in rows if r["disturbance_scale"] > 0]
+    assert len(set(pushed)) == 8  # every model error changes the run
+
+
+def test_sweep_initial_offset_has_the_swept_length(tmp_path):
+    spec = _spec(controllers=("bsc",), seeds=3, grid=(("initial_offset", (0.0, 0.3)),))
+    rows = load_rows(run_sweep(spec, tmp_path / "s"))
+    on = [r for r in rows if r["initial_offset"] == 0.3]
+    # the largest position error is the initial one: bsc's altitude and position loops
+    # (poles −3 ± 1j) barely overshoot
+    assert all(r["max_err_pos"] == pytest.approx(0.3, rel=1e-9) for r in on)
+    assert len({r["rmse_x"] for r in on}) == 3  # seeds pick different directions
+    assert all(r["max_err_pos"] == 0.0 for r in rows if r["initial_offset"] == 0.0)
+
+
+def test_sweep_collapsed_runs_are_rows_with_status_and_time(tmp_path):
+    spec = _spec(controllers=("pd",), scenarios=("paper-ramp",), seeds=1, duration=14.0,
+                 grid=(("disturbance_scale", (0.02, 1.0)),))
+    rows = load_rows(run_sweep(spec, tmp_path / "s"))
+    ok, crash = rows
+    direct = qb.simulate("pd", "paper-ramp", duration=14.0, disturbance_scale=1.0, log_every=0)
+    assert ok["status"] == "ok" and ok["collapse_time"] is None
+    assert crash["status"] == "collapsed" == str(direct.status)
+    assert crash["collapse_time"] == direct.collapse_time and 10.0 < crash["collapse_time"] < 14
+    assert crash["sse_x"] is None  # NaN metrics are stored as nulls
