@@ -100,7 +100,9 @@ def test_run_files_either_run_or_are_rejected_naming_the_key(doc):
         assert "\n" not in str(exc)
         return
     event(f"ran: {res.status}")
-    assert res.status in tuple(qb.ExitStatus)
+    # the run reached its end, or stopped at the time it reports
+    end = res.collapse_time if res.status.failed else res.config["duration"]
+    assert res.metrics["t_end"] == end
 
 
 _SWEEP_KEYS = ["name", "controllers", "scenarios", "seeds", "duration", "dt", "plant",
@@ -187,7 +189,9 @@ def test_initial_states_are_rejected_or_end_with_a_status(x0, poison, ctrl):
         return
     event(f"ran: {res.status}")
     assert all(math.isfinite(v) for v in x0)
-    assert res.status in tuple(qb.ExitStatus)
+    # the run reached its end, or stopped at the time it reports
+    end = res.collapse_time if res.status.failed else res.config["duration"]
+    assert res.metrics["t_end"] == end
 
 
 def test_huge_gains_end_as_diverged_not_as_an_exception():

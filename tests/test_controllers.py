@@ -1,5 +1,6 @@
 """Issue 3 acceptance: every controller on every trajectory, offsets against theory,
-Lyapunov decrease, chattering, disturbance rejection, LQR and SE(3) checks.
+Lyapunov decrease, chattering, disturbance rejection, SE(3) tracking (the laws' own
+closed-loop theory, LQR included, is in test_law_theory.py).
 
 Checks 2-6 run on the paper plant with ideal actuators and again on the full plant with
 physical actuators (issue 3, item 7); where the paper-model theory needs lag-free motors
@@ -13,7 +14,6 @@ import numpy as np
 import pytest
 
 import quadbench as qb
-from quadbench.control.lqr import LQRGains, lqr_design
 from quadbench.disturbances import ConstantForce
 from quadbench.trajectories import (
     AttitudeHold,
@@ -151,14 +151,6 @@ def test_dobsc_rejects_feasible_ramp_bsc_shows_offset(setting):
     theory = -(9.0 * 0.05 / 0.2) / (1 + g.k1_xy * g.k2_xy)
     e = _tail_error(qb.simulate("bsc", "paper-ramp", **kw))
     assert np.all(np.abs(e / theory - 1) < 0.03), (e, theory)
-
-
-def test_lqr_gains_solve_the_riccati_equation():
-    d = lqr_design(LQRGains(), qb.QuadParams.paper())
-    a, b, q, r, p = d["A"], d["B"], d["Q"], d["R"], d["P"]
-    residual = a.T @ p + p @ a - p @ b @ np.linalg.solve(r, b.T @ p) + q
-    assert np.linalg.norm(residual) / np.linalg.norm(q) < 1e-8
-    assert np.all(np.linalg.eigvals(a - b @ d["K"]).real < 0)
 
 
 @pytest.mark.parametrize("setting", list(SETTINGS))

@@ -13,7 +13,8 @@ from scipy.integrate import solve_ivp
 
 import quadbench as qb
 from conftest import open_loop
-from quadbench.dynamics.mixer import actuate, mix, omega_residual, unmix
+from newton_euler import SPIN, geometry_matrix, paper_rhs_ref, rotation_of
+from quadbench.dynamics.mixer import actuate, mix, unmix
 from quadbench.dynamics.rigid_body import full_state_from_paper, paper_state_from_full
 from quadbench.engine import run_batch
 from quadbench.metrics import NMET, finalize
@@ -63,8 +64,11 @@ def test_rk4_fourth_order_and_matches_dop853(paper):
     for r in ratios:
         assert 13.0 <= r <= 19.0, ratios
 
-    omega_r = omega_residual(mix(u, paper))
-    sol = solve_ivp(lambda t, x: qb.paper_dynamics(x, u, paper, omega_r=omega_r), (0, 5.0), x0,
+    # DOP853 on the Newton-Euler equations written out by hand (not on the code's own
+    # right-hand side), with Ωr from the rotor speeds computed from the geometry matrix
+    w2 = np.linalg.solve(geometry_matrix(paper), u)
+    omega_r = float(SPIN @ np.sqrt(w2))
+    sol = solve_ivp(lambda t, x: paper_rhs_ref(x, u, paper, omega_r=omega_r), (0, 5.0), x0,
                     method="DOP853", rtol=1e-11, atol=1e-13)
     ours = _final_state(u, x0, 1e-3, 5.0)
     assert np.max(np.abs(ours - sol.y[:, -1])) < 1e-6
@@ -101,15 +105,23 @@ def test_full_model_reduces_to_paper_model():
 
 
 def test_state_conversion_round_trip():
+    # a round trip alone would hide a convention error shared by both directions: the
+    # quaternion is checked against scipy's Z-Y-X rotation (more in test_physics_independent)
+    from scipy.spatial.transform import Rotation
+
     x = np.array([0.3, 0.2, -0.4, 0.1, 2.0, -0.3, 1, 2, 3, 4, 5, 6.0])
-    assert np.allclose(paper_state_from_full(full_state_from_paper(x)), x, atol=1e-12)
+    s = full_state_from_paper(x)
+    want = Rotation.from_euler("ZYX", [x[4], x[2], x[0]]).as_matrix()
+    assert np.allclose(rotation_of(s[6:10]), want, atol=1e-14)
+    assert np.allclose(s[[0, 1, 2, 3, 4, 5]], x[[8, 10, 6, 9, 11, 7]])
+    assert np.allclose(paper_state_from_full(s), x, atol=1e-12)
 
 
 def test_mixer_round_trip_and_flags(paper):
     pa = paper.to_array()
     u = np.array([2.5, 0.05, -0.03, 0.002])
-    back = unmix(mix(u, paper), paper)
-    assert np.allclose(back, u, rtol=1e-12, atol=0)
+    # against the matrix built from the rotor geometry, not a round trip
+    assert np.allclose(mix(u, paper), np.linalg.solve(geometry_matrix(paper), u), rtol=1e-9)
     w2 = np.zeros(4)
     out = np.zeros(4)
     # physical clipping: a huge roll command saturates, and U is recomputed from clipped speeds

@@ -46,16 +46,37 @@ def test_wind_study():
 
 
 def test_sweep_example(tmp_path):
+    from quadbench.experiments.summary import load_rows
+
     rates = _load("sweep").main(out=tmp_path / "s", seeds=2, duration=12.0)
-    assert set(rates) == {"bsc", "dobsc", "pd"} and all(0 <= r <= 1 for r in rates.values())
+    assert set(rates) == {"bsc", "dobsc", "pd"}
+    rows = load_rows(tmp_path / "s")
+    for c, rate in rates.items():  # the printed rate is the share of runs that flew
+        mine = [r for r in rows if r["controller"] == c]
+        assert len(mine) == 24 and rate == sum(r["status"] == "ok" for r in mine) / 24
     assert (tmp_path / "s" / "summary.html").exists()
 
 
 def test_tuning_example(tmp_path):
+    from quadbench.experiments.tune import TuneSpec, evaluate
+    from quadbench.gainsfile import load_gains
+
     out = _load("tuning").main(out=tmp_path / "t", trials=12, duration=10.0)
-    for default, tuned in out.values():
-        assert tuned <= default
-    assert (tmp_path / "t" / "gains.toml").exists()
+    saved = load_gains(tmp_path / "t" / "gains.toml")
+    for name, (default, tuned) in out.items():
+        # (tuned <= default holds by construction: the defaults are trial 0.) The gains
+        # file holds the gains that scored the reported objective, and they differ from
+        # the defaults whenever the study found better ones.
+        spec = TuneSpec(name, trials=12, duration=10.0)
+        assert evaluate(spec, saved.gains[name]) == tuned
+        assert saved.tuning[name]["objective"] == tuned
+        assert (saved.gains[name] != spec_defaults(name)) == (tuned < default)
+
+
+def spec_defaults(name):
+    from quadbench.control.registry import controller_spec
+
+    return controller_spec(name).default_gains()
 
 
 @pytest.mark.parametrize("name", ["quickstart", "custom_controller", "custom_trajectory",

@@ -76,8 +76,12 @@ def test_dask_local_cluster_gives_the_same_rows(tmp_path):
     run_sweep(spec, tmp_path / "local")
     run_sweep(spec, tmp_path / "dask", dask_local=2)
     assert load_rows(tmp_path / "local") == load_rows(tmp_path / "dask")
-    s = summarize(load_rows(tmp_path / "local"))
-    assert set(s) == {"bsc", "pd"} and all(0 <= v["success"] <= 1 for v in s.values())
+    rows = load_rows(tmp_path / "local")
+    s = summarize(rows)
+    assert set(s) == {"bsc", "pd"}
+    for c, v in s.items():  # the success rate is the share of rows that flew to the end
+        mine = [r for r in rows if r["controller"] == c]
+        assert v["success"] == sum(r["status"] == "ok" for r in mine) / len(mine)
 
 
 @pytest.mark.parametrize(("text", "key"), [

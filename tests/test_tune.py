@@ -30,7 +30,7 @@ def test_40_trials_lower_the_objective_below_the_defaults(controller):
     spec = TuneSpec(controller, trials=40, seed=0)
     r = tune(spec, None)
     assert r.trials == 40
-    assert r.default_objective == pytest.approx(evaluate(spec, r.default_gains), rel=0, abs=0)
+    assert r.default_gains == controller_spec(controller).default_gains()
     assert r.best_objective < 0.9 * r.default_objective
     # the reported best is reproducible and respects the search space and the cascade rule
     assert evaluate(spec, r.best_gains) == r.best_objective
@@ -40,17 +40,16 @@ def test_40_trials_lower_the_objective_below_the_defaults(controller):
     assert att >= spec.separation * pos
 
 
-def test_objective_matches_a_hand_computation_and_penalises_collapse():
-    w = TuneObjective(w_ise=2.0, w_itae=0.5, w_yaw=3.0, w_effort=0.1, collapse_penalty=50.0)
-    res = qb.simulate("bsc", "paper-nominal", log_every=0)
-    m, t = res.metrics, res.config["duration"]
-    hand = (2.0 * (m["ise_x"] + m["ise_y"] + m["ise_z"]) / t
-            + 0.5 * (m["itae_x"] + m["itae_y"] + m["itae_z"]) / t ** 2
-            + 3.0 * m["ise_psi"] / t + 0.1 * (m["effort_u2"] + m["effort_u3"] + m["effort_u4"]) / t)
-    assert w.of_run(res, t) == pytest.approx(hand, rel=1e-12)
+def test_objective_penalises_a_collapse_of_the_paper_ramp():
+    # the objective's terms and its penalty are checked by hand, on runs whose errors are
+    # known in closed form, in test_logic_edges.py; here: the penalty of a real collapse
+    w = TuneObjective(collapse_penalty=50.0)
+    t = 20.0 * math.pi
     crash = qb.simulate("pd", "paper-ramp", disturbance_scale=1.0, log_every=0)
-    assert crash.status.failed
-    assert w.of_run(crash, t) > 50.0  # the penalty dominates any tracking term
+    assert crash.status.failed and 10.0 < crash.collapse_time < 20.0
+    tracking = TuneObjective(collapse_penalty=0.0).of_run(crash, t)
+    assert w.of_run(crash, t) == pytest.approx(tracking + 50.0 * (2 - crash.collapse_time / t),
+                                               rel=1e-12)
 
 
 def test_cascade_rule_scores_a_penalty_without_simulating():

@@ -47,7 +47,10 @@ def test_simulate_rejects_bad_time_grid_or_runs(dt, duration):
     except qb.QuadbenchError as exc:
         assert "dt" in str(exc) or "duration" in str(exc)
     else:
-        assert dt > 0 and duration > 0 and res.status in tuple(qb.ExitStatus)
+        assert dt > 0 and duration > 0
+        # the run reached its end, or stopped at the time it reports
+        end = res.collapse_time if res.status.failed else res.config["duration"]
+        assert res.metrics["t_end"] == pytest.approx(end, rel=1e-12)
 
 
 def test_unknown_option_is_named():
