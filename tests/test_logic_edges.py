@@ -341,6 +341,8 @@ def test_breaking_point_brackets_the_analytic_scale():
     assert capped.bracket[0] < s_star / 2
     with pytest.raises(qb.QuadbenchError):
         breaking_point("open-loop", _sinking_scenario(force), rel_tol=1.5, **kw)
+    with pytest.raises(qb.QuadbenchError):
+        breaking_point("open-loop", _sinking_scenario(force), rel_tol=0.0, **kw)
 
 
 def test_feasibility_bound_of_a_horizontal_force_by_hand():
@@ -356,6 +358,12 @@ def test_feasibility_bound_of_a_horizontal_force_by_hand():
     assert up["s_thrust_up"] == pytest.approx(w, rel=1e-12)
     assert up["s_tilt"] == pytest.approx(w, rel=1e-12)
     assert up["s_max"] == pytest.approx(w, rel=1e-12)
+    assert up["s_thrust_max"] == pytest.approx(w + P.thrust_max, rel=1e-12)
+    # down and sideways: tilting into the push helps, the tilt bound is
+    # 2 s <= (w + 3 s) tan α
+    side = feasibility_bound(P, alpha, (2.0, 0.0, -3.0))
+    assert side["s_tilt"] == pytest.approx(w * math.tan(alpha) / (2 - 3 * math.tan(alpha)),
+                                           rel=1e-12)
     down = feasibility_bound(P, alpha, (0.0, 0.0, -1.0))  # pushes down: thrust limit only
     assert down["s_thrust_up"] == math.inf and down["s_tilt"] == math.inf
     assert down["s_thrust_max"] == pytest.approx(P.thrust_max - w, rel=1e-12)
