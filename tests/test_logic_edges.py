@@ -165,6 +165,8 @@ def test_negative_thrust_and_saturation_counts():
     sat = _open((P.m * P.g, 3.0, 0, 0), duration=100 * DT, actuators="physical",
                 collapse_tilt=1e6, collapse_radius=1e9)
     assert sat.metrics["sat_fraction"] == 1.0
+    assert sat.metrics["nonphysical_steps"] == 0 and sat.metrics["tv_u4"] == 0.0
+    assert res.metrics["sat_fraction"] == 0.0
 
 
 def test_peak_after_onset_and_steady_error_window():
@@ -186,6 +188,54 @@ def test_peak_after_onset_and_steady_error_window():
     crash = _open((0, 0, 0, 0), collapse_grace=0.0, collapse_radius=0.3)
     assert all(math.isnan(crash.metrics[f"sse_{ax}"]) for ax in ("x", "y", "z", "psi"))
     assert crash.metrics["t_end"] == crash.collapse_time
+
+
+def test_peak_and_recovery_after_a_force_pulse_follow_the_closed_loop():
+    # PD altitude loop (poles −1, −4: no overshoot) and a 0.2 s force pulse from t0 = 1 s:
+    # the error is the loop's response to the pulse; peak and last exit from the band
+    # follow from that response
+    from scipy import signal
+
+    from quadbench.disturbances import Impulse
+
+    kp, kd, f, t0, width, band = 4.0, 5.0, 0.5, 1.0, 0.2, 0.05
+    x0 = np.zeros(12)
+    x0[6] = 1.0
+    res = qb.simulate("pd", "hover", gains={"kp_z": kp, "kd_z": kd}, x0=x0, duration=8.0,
+                      disturbances=(Impulse(force=(0.0, 0.0, f), t0=t0, width=width),),
+                      recovery_band=band)
+    d = np.where((res.t >= t0) & (res.t < t0 + width), f / P.m, 0.0)
+    _, e, _ = signal.lsim(([-1.0], [1.0, kd, kp]), d, res.t)
+    peak = np.max(np.abs(e))
+    last_out = res.t[np.nonzero(np.abs(e) > band)[0][-1]]
+    assert res.metrics["peak_after_onset"] == pytest.approx(peak, rel=3e-3)
+    assert res.metrics["recovery_time"] == pytest.approx(last_out - t0, abs=5e-3)
+    assert 0.5 < res.metrics["recovery_time"] < 6.0  # it left the band, and came back
+
+
+def test_metric_names_are_the_documented_ones():
+    axes = ("x", "y", "z", "psi")
+    want = {f"{m}_{a}" for m in ("rmse", "iae", "ise", "itae", "max_err", "sse") for a in axes}
+    want |= {f"{m}_u{i}" for m in ("effort", "tv") for i in range(1, 5)}
+    want |= {"rmse_pos", "max_err_pos", "sat_fraction", "nonphysical_steps",
+             "u1_negative_steps", "max_roll_pitch_deg", "t_end"}
+    assert set(_open((P.m * P.g, 0, 0, 0), duration=0.1).metrics) == want
+    with_onset = _open((P.m * P.g, 0, 0, 0), duration=0.1,
+                       disturbances=(ConstantForce(t0=0.05),))
+    assert set(with_onset.metrics) == want | {"peak_after_onset", "recovery_time"}
+
+
+def test_rotor_reaction_is_off_by_default_and_reaches_the_full_plant():
+    # motors with lag and a controller that changes the rotor speeds: the reaction of the
+    # accelerating rotors turns the body about z
+    x0 = np.zeros(12)
+    x0[[4, 6]] = (0.3, 1.0)
+    kw = dict(plant="full", actuators="physical", x0=x0, duration=1.0, log_every=0)
+    default = qb.simulate("bsc", "hover", **kw)
+    off = qb.simulate("bsc", "hover", rotor_reaction=False, **kw)
+    on = qb.simulate("bsc", "hover", rotor_reaction=True, **kw)
+    assert default.metrics == off.metrics
+    assert on.metrics["rmse_psi"] != off.metrics["rmse_psi"]
 
 
 # -- tuning objective ----------------------------------------------------------------------

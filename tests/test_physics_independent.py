@@ -36,7 +36,8 @@ from quadbench.dynamics import (
 from quadbench.dynamics.mixer import omega_residual
 
 PARAMS = {"paper": qb.QuadParams.paper().with_physical_drag(),
-          "os4": replace(qb.QuadParams.os4(), kt=0.05, kr=2e-4)}
+          "os4": replace(qb.QuadParams.os4(), kt=0.05, kr=2e-4),
+          "no-lag": replace(qb.QuadParams.crazyflie(), tau_m=0.0, kt=0.002, kr=1e-6)}
 
 
 def _random_paper_state(rng):
@@ -214,6 +215,12 @@ def test_euler_and_quaternion_conventions_match_scipy():
         s2[6:10] = [q[3], q[0], q[1], q[2]]
         back = paper_state_from_full(s2)
         np.testing.assert_allclose(back[[0, 2, 4]], [phi, theta, psi], atol=1e-10)
+    # nose straight up or down: sin θ = −R31 rounds just past ±1 and is clamped, sign kept
+    c = math.sqrt(0.5)
+    for sign in (1.0, -1.0):
+        s = np.zeros(17)
+        s[6:10] = [c, 0.0, sign * c, 0.0]
+        assert paper_state_from_full(s)[2] == sign * math.pi / 2
 
 
 def test_body_rates_from_euler_rates_match_the_rotation_derivative():
@@ -252,6 +259,24 @@ def test_mixer_matches_the_matrix_written_from_the_rotor_geometry(paper):
         u = np.array([rng.uniform(1, 4), *rng.normal(0, 0.05, 2), rng.normal(0, 1e-3)])
         np.testing.assert_allclose(mix(u, paper), np.linalg.solve(a, u), rtol=1e-9)
         assert omega_residual(w2) == pytest.approx(SPIN @ np.sqrt(w2), rel=1e-12)
+
+
+def test_rotor_loss_of_effectiveness_scales_each_rotor_in_the_geometry_matrix(paper):
+    from quadbench.dynamics.mixer import actuate
+
+    a = geometry_matrix(paper)
+    pa = paper.to_array()
+    rng = np.random.default_rng(9)
+    for physical in (False, True):
+        for _ in range(20):
+            eff = rng.uniform(0.3, 1.0, 4)
+            u = np.array([paper.m * paper.g * rng.uniform(0.5, 1.5), *rng.normal(0, 0.02, 2),
+                          rng.normal(0, 5e-4)])
+            w2, out = np.zeros(4), np.zeros(4)
+            flags = actuate(u, pa, physical, eff, w2, out)
+            np.testing.assert_allclose(w2, np.linalg.solve(a, u), rtol=1e-9)
+            np.testing.assert_allclose(out, a @ (eff * w2), rtol=1e-9, atol=1e-15)
+            assert flags == 0
 
 
 def _wind(v):
