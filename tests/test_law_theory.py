@@ -41,6 +41,16 @@ def _response(num, den, t, kind="step"):
     return y
 
 
+def _free_response(a, x0, t):
+    """States of ẋ = A x from x0 at the uniform times t (rows)."""
+    step = scipy.linalg.expm(np.asarray(a) * (t[1] - t[0]))
+    out = np.empty((len(t), len(x0)))
+    out[0] = x0
+    for i in range(1, len(t)):
+        out[i] = step @ out[i - 1]
+    return out
+
+
 def _assert_follows(sim, theory, rel):
     peak = np.max(np.abs(theory))
     assert peak > 1e-3
@@ -147,7 +157,7 @@ def test_pd_attitude_loop_is_the_second_order_system_of_its_gains(controller):
     phi0 = 0.2
     res = _roll_regulation(controller, {"kp_att": kp, "kd_att": kd}, phi0)
     a = np.array([[0.0, 1.0], [-kp, -kd]])
-    theory = np.array([(scipy.linalg.expm(a * t) @ [phi0, 0.0])[0] for t in res.t])
+    theory = _free_response(a, [phi0, 0.0], res.t)[:, 0]
     _assert_follows(res.x[:, 0], theory, 0.004)
 
 
@@ -223,7 +233,7 @@ def test_se3_roll_error_decays_at_the_rate_of_kr_and_kw():
     res = qb.simulate("se3", "hover", gains={"kr_att": kr, "kw_att": kw, **tiny}, x0=x0,
                       duration=0.6, dt=2.5e-4)
     a = np.array([[0.0, 1.0], [-kr, -kw]])
-    theory = np.array([(scipy.linalg.expm(a * t) @ [phi0, 0.0])[0] for t in res.t])
+    theory = _free_response(a, [phi0, 0.0], res.t)[:, 0]
     _assert_follows(res.x[:, 0], theory, 0.004)
 
 
@@ -236,7 +246,7 @@ def test_se3_yaw_error_decays_at_the_rate_of_its_yaw_gains():
     res = qb.simulate("se3", "hover", gains={"kr_yaw": kr, "kw_yaw": kw}, x0=x0,
                       duration=1.0, dt=2.5e-4)
     a = np.array([[0.0, 1.0], [-kr, -kw]])
-    theory = np.array([(scipy.linalg.expm(a * t) @ [psi0, 0.0])[0] for t in res.t])
+    theory = _free_response(a, [psi0, 0.0], res.t)[:, 0]
     _assert_follows(res.x[:, 4], theory, 0.004)
     assert np.max(np.abs(res.x[:, [0, 2]])) < 1e-12  # yaw alone: no roll or pitch
 
@@ -312,3 +322,230 @@ def test_lqr_jacobian_has_the_hover_couplings_g_theta_and_minus_g_phi():
     assert a[9, 2] == pytest.approx(9.81, rel=1e-8)  # ẍ = g θ
     assert a[11, 0] == pytest.approx(-9.81, rel=1e-8)  # ÿ = −g φ
     np.testing.assert_allclose(b[[7, 1, 3, 5]], np.eye(4), atol=1e-8)
+
+
+# -- more channels: altitude of se3 and lqr, yaw of every law, attitude under a torque ------
+
+
+def _lqr_double_integrator(q1, q2, r):
+    """Closed-form LQR gains of ẍ = u with cost q1 x² + q2 ẋ² + r u²."""
+    k1 = math.sqrt(q1 / r)
+    return k1, math.sqrt(q2 / r + 2.0 * k1)
+
+
+@pytest.mark.parametrize("controller", ["se3", "lqr"])
+def test_se3_and_lqr_altitude_step_responses(controller):
+    fz = 0.2
+    if controller == "se3":
+        kp, kd = 5.0, 3.0
+        gains = {"kx_z": kp, "kv_z": kd}
+    else:
+        gains = {"q_z": 30.0, "q_vz": 4.0, "r_z": 2.0}
+        kp, kd = _lqr_double_integrator(30.0, 4.0, 2.0)
+    res = _altitude_run(controller, gains, force_z=fz, duration=8.0)
+    e = Z_REF - res.x[:, 6]
+    theory = -(fz / P.m) * _response([1.0], [1.0, kd, kp], res.t)
+    _assert_follows(e, theory, 0.003)
+
+
+def _companion(den):
+    """State matrix of y^(n) + den[1] y^(n-1) + ... = 0 on (y, ẏ, ...)."""
+    n = len(den) - 1
+    a = np.zeros((n, n))
+    a[:-1, 1:] = np.eye(n - 1)
+    a[-1] = -np.asarray(den[:0:-1], dtype=float)
+    return a
+
+
+def _yaw_run(controller, gains, psi0, torque_z=0.0, duration=1.5, dt=2.5e-4):
+    x0 = np.zeros(12)
+    x0[4] = psi0
+    x0[6] = Z_REF
+    return qb.simulate(controller, "hover", gains=gains, x0=x0, duration=duration, dt=dt,
+                       trajectory=Hover(z=Z_REF),
+                       disturbances=(ConstantForce(torque=(0.0, 0.0, torque_z)),))
+
+
+# yaw regulation from ψ0: each law's closed loop on (ψ, ψ̇) or, with an integral, on
+# (∫ψ, ψ, ψ̇): initial state and state matrix from the gains
+def _yaw_theory(controller, g, psi0):
+    if controller in ("bsc", "dobsc"):
+        k1, k2 = g["k1_yaw"], g["k2_yaw"]
+        return _companion([1.0, k1 + k2, 1.0 + k1 * k2]), [psi0, 0.0], 0
+    if controller == "pd":
+        return _companion([1.0, g["kd_yaw"], g["kp_yaw"]]), [psi0, 0.0], 0
+    if controller == "pid":
+        den = [1.0, g["kd_yaw"], g["kp_yaw"], g["ki_yaw"]]
+        return _companion(den), [0.0, psi0, 0.0], 1
+    if controller == "lqr":
+        k1, k2 = _lqr_double_integrator(g["q_yaw"], g["q_yaw_rate"], g["r_yaw"])
+        return _companion([1.0, k2, k1]), [psi0, 0.0], 0
+    if controller == "smc":  # inside the boundary layer: poles −λ and −(K/Φ + η)
+        kappa = g["k_yaw"] / g["phi_att"] + g["eta_yaw"]
+        lam = g["lam_yaw"]
+        return _companion([1.0, lam + kappa, lam * kappa]), [psi0, 0.0], 0
+    # ibs, on (χ, e1, e2) with e1 = −ψ, e2 = c1 e1 + λχ − ψ̇
+    c1, c2, lam = g["c1_yaw"], g["c2_yaw"], g["lam_yaw"]
+    a = np.array([[0.0, 1.0, 0.0], [-lam, -c1, 1.0], [0.0, -1.0, -c2]])
+    return -a, [0.0, -psi0, -c1 * psi0], -1
+
+
+YAW_GAINS = {
+    "bsc": {"k1_yaw": 6.0, "k2_yaw": 9.0},
+    "dobsc": {"k1_yaw": 6.0, "k2_yaw": 9.0, "wo_att": 30.0},
+    "pd": {"kp_yaw": 80.0, "kd_yaw": 15.0},
+    "pid": {"kp_yaw": 80.0, "kd_yaw": 15.0, "ki_yaw": 30.0},
+    "lqr": {"q_yaw": 5000.0, "q_yaw_rate": 50.0, "r_yaw": 0.5},
+    "smc": {"lam_yaw": 8.0, "k_yaw": 1.0, "eta_yaw": 6.0, "phi_att": 2.0, "switching": 1.0},
+    "ibs": {"c1_yaw": 6.0, "c2_yaw": 9.0, "lam_yaw": 15.0},
+}
+
+
+@pytest.mark.parametrize("controller", list(YAW_GAINS))
+def test_yaw_regulation_is_the_closed_loop_of_the_yaw_gains(controller):
+    g = YAW_GAINS[controller]
+    psi0 = 0.05
+    res = _yaw_run(controller, g, psi0)
+    a, x0, slot = _yaw_theory(controller, g, psi0)
+    if slot == -1:  # ibs: a holds −A, the state is (χ, e1, e2), ψ = −e1
+        traj = -_free_response(-a, x0, res.t)[:, 1]
+    else:
+        traj = _free_response(a, x0, res.t)[:, slot]
+    _assert_follows(res.x[:, 4], traj, 0.004)
+    assert np.max(np.abs(res.x[:, [0, 2]])) < 1e-12
+
+
+def _attitude_torque_run(controller, gains, axis, tau, duration=1.0, dt=2.5e-4):
+    torque = [0.0, 0.0, 0.0]
+    torque[axis] = tau
+    x0 = np.zeros(12)
+    x0[6] = Z_REF
+    return qb.simulate(controller, "hover", trajectory=AttitudeHold(z=Z_REF), x0=x0,
+                       gains=gains, duration=duration, dt=dt,
+                       disturbances=(ConstantForce(torque=tuple(torque)),))
+
+
+ATT_GAINS = {
+    "bsc": {"k1_att": 15.0, "k2_att": 25.0, "k1_yaw": 6.0, "k2_yaw": 9.0},
+    "ibs": {"c1_att": 15.0, "c2_att": 25.0, "lam_att": 60.0, "c1_yaw": 6.0, "c2_yaw": 9.0,
+            "lam_yaw": 15.0},
+    "dobsc": {"k1_att": 15.0, "k2_att": 25.0, "wo_att": 30.0, "k1_yaw": 6.0, "k2_yaw": 9.0},
+    "pd": {"kp_att": 300.0, "kd_att": 25.0, "kp_yaw": 80.0, "kd_yaw": 15.0},
+}
+
+
+@pytest.mark.parametrize("axis", [0, 1, 2])
+@pytest.mark.parametrize("controller", list(ATT_GAINS))
+def test_attitude_loops_reject_a_torque_step_as_their_gains_predict(controller, axis):
+    # d = τ/I in the angle's second derivative; E(s) for a step D = d/s:
+    # bsc −d/(s Q), Q = s² + (k1+k2) s + 1 + k1k2;  pd −d/(s (s² + kd s + kp));
+    # ibs −d/P (P its cubic);  dobsc −d (s² + 3ωo s + 3ωo²)/((s + ωo)³ Q)
+    g = ATT_GAINS[controller]
+    inertia = (P.Ixx, P.Iyy, P.Izz)[axis]
+    tau = 4e-4
+    d = tau / inertia
+    yaw = axis == 2
+    sfx = "yaw" if yaw else "att"
+    res = _attitude_torque_run(controller, g, axis, tau)
+    e = -res.x[:, (0, 2, 4)[axis]]
+    if controller in ("bsc", "dobsc"):
+        k1, k2 = g[f"k1_{sfx}"], g[f"k2_{sfx}"]
+        q = [1.0, k1 + k2, 1.0 + k1 * k2]
+        if controller == "bsc":
+            theory = -d * _response([1.0], q, res.t)
+        else:
+            wo = g["wo_att"]
+            den = np.polymul(np.poly([-wo, -wo, -wo]), q)
+            theory = -d * _response([1.0, 3 * wo, 3 * wo**2], den, res.t, "impulse")
+    elif controller == "pd":
+        theory = -d * _response([1.0], [1.0, g[f"kd_{sfx}"], g[f"kp_{sfx}"]], res.t)
+    else:
+        c1, c2, lam = g[f"c1_{sfx}"], g[f"c2_{sfx}"], g[f"lam_{sfx}"]
+        den = [1.0, c1 + c2, c1 * c2 + 1.0 + lam, lam * c2]
+        theory = -d * _response([1.0], den, res.t, "impulse")
+    _assert_follows(e, theory, 0.006)
+
+
+@pytest.mark.parametrize("switching", [1.0, 2.0])
+def test_smc_boundary_layer_makes_the_surface_decay_at_k_over_phi_plus_eta(switching):
+    # inside |s| < Φ, sat(s/Φ) = s/Φ (tanh ≈ s/Φ for small s): ṡ = −(K/Φ + η) s
+    lam, k, eta, phi = 3.0, 0.8, 1.5, 0.05
+    e0 = 0.2 * phi / lam  # s0 = λ e0 = 0.2 Φ
+    res = _altitude_run("smc", {"lam_z": lam, "k_z": k, "eta_z": eta, "phi_pos": phi,
+                                "switching": switching}, z0=Z_REF - e0, duration=0.3)
+    e = Z_REF - res.x[:, 6]
+    s = -res.x[:, 7] + lam * e
+    rate = k / phi + eta
+    np.testing.assert_allclose(s, lam * e0 * np.exp(-rate * res.t), atol=0.01 * lam * e0)
+
+
+def test_command_filter_is_the_exact_critically_damped_step_response():
+    from quadbench.control.filters import command_filter
+
+    wn, dt, u = 40.0, 1e-3, 0.3
+    mem = np.zeros(4)
+    out = np.zeros(3)
+    command_filter(0.0, wn, dt, mem, 0, out, 0)  # starts at rest on the first target
+    assert tuple(out) == (0.0, 0.0, 0.0)
+    rows = []
+    for _ in range(200):
+        command_filter(u, wn, dt, mem, 0, out, 0)
+        rows.append(out.copy())
+    rows = np.array(rows)
+    t = dt * np.arange(1, 201) - dt  # the outputs hold the values before each step
+    wt = wn * t
+    np.testing.assert_allclose(rows[:, 0], u * (1 - (1 + wt) * np.exp(-wt)), atol=1e-14)
+    np.testing.assert_allclose(rows[:, 1], u * wn * wt * np.exp(-wt), atol=1e-12)
+    np.testing.assert_allclose(rows[:, 2], u * wn**2 * (1 - wt) * np.exp(-wt), atol=1e-10)
+
+
+@pytest.mark.parametrize("form", ["exact", "paper"])
+def test_allocation_reproduces_the_commanded_acceleration_below_the_tilt_limit(form):
+    # the thrust U1 along R(φd, θd, ψ) e3 (scipy's Z-Y-X rotation) gives m (a + g e3); the
+    # paper's form uses the measured angles for U1, so it is exact at its fixed point
+    from newton_euler import rot_zyx
+    from quadbench.control.allocation import allocate, allocate_paper
+
+    pm = P.to_array()
+    rng = np.random.default_rng(8)
+    out = np.zeros(3)
+    for _ in range(200):
+        ax, ay = rng.normal(0.0, 2.0, 2)
+        az = rng.normal(0.0, 1.5)
+        psi = rng.uniform(-math.pi, math.pi)
+        if form == "exact":
+            allocate(ax, ay, az, psi, pm, out)
+        else:
+            phi = theta = 0.0
+            for _ in range(60):
+                allocate_paper(ax, ay, az, phi, theta, psi, pm, out)
+                phi, theta = out[1], out[2]
+        if max(abs(out[1]), abs(out[2])) > 0.9 * P.max_tilt:
+            continue  # the limit is another test's (issue 13)
+        thrust = out[0] * rot_zyx(out[1], out[2], psi)[:, 2]
+        np.testing.assert_allclose(thrust, P.m * np.array([ax, ay, az + P.g]), atol=1e-9)
+
+
+def test_backstepping_lyapunov_decrease_with_gyroscopic_coupling():
+    # roll, pitch and yaw at once: the model terms a1 θ̇ψ̇ − a2 θ̇ Ωr, ... (Ωr of the held
+    # command) are cancelled, so V = Σ ½(e1² + e2²) over the three channels has
+    # V̇ = −Σ (k1 e1² + k2 e2²)
+    k1, k2, k1y, k2y = 15.0, 25.0, 6.0, 9.0
+    x0 = np.zeros(12)
+    x0[[0, 2, 4, 5]] = (math.radians(20), math.radians(-15), 0.3, 2.0)
+    dt = 2.5e-4
+    res = qb.simulate("bsc", "hover", trajectory=AttitudeHold(), x0=x0, duration=0.5, dt=dt,
+                      gains={"k1_att": k1, "k2_att": k2, "k1_yaw": k1y, "k2_yaw": k2y})
+    ks = [(k1, k2, 0), (k1, k2, 2), (k1y, k2y, 4)]
+    v = np.zeros(len(res.t))
+    pred = np.zeros(len(res.t))
+    for a, b, i in ks:
+        e1 = -res.x[:, i]
+        e2 = a * e1 - res.x[:, i + 1]
+        v += 0.5 * (e1**2 + e2**2)
+        pred -= a * e1**2 + b * e2**2
+    dv = np.diff(v) / dt
+    mid = 0.5 * (pred[1:] + pred[:-1])
+    live = v[:-1] > 1e-4 * v[0]
+    assert live.sum() > 500
+    assert np.max(np.abs(dv[live] / mid[live] - 1)) < 0.02
