@@ -525,3 +525,62 @@ def test_sweep_collapsed_runs_are_rows_with_status_and_time(tmp_path):
     assert crash["status"] == "collapsed" == str(direct.status)
     assert crash["collapse_time"] == direct.collapse_time and 10.0 < crash["collapse_time"] < 14
     assert crash["sse_x"] is None  # NaN metrics are stored as nulls
+
+
+# -- the Gymnasium environment: action scaling, reward, terminated and truncated -------------
+
+
+def _env(**kw):
+    from quadbench.envs import TrackingEnv
+
+    kw.setdefault("initial_offset", 0.0)
+    env = TrackingEnv(**kw)
+    env.reset(seed=0)
+    return env
+
+
+def test_env_u_actions_scale_to_the_documented_inputs():
+    # one control period of the env equals the open-loop run of U = (m g (1 + a0),
+    # a1 m g/4, a2 m g/4, a3 (m g/4) l)
+    a = np.array([0.1, 0.2, -0.3, 0.4], dtype=np.float32)
+    env = _env(scenario="hover", control_period=0.01)
+    obs, *_ = env.step(a)
+    mg = P.m * P.g
+    u = (mg * (1 + float(a[0])), float(a[1]) * mg / 4, float(a[2]) * mg / 4,
+         float(a[3]) * mg / 4 * P.l)
+    ref = qb.simulate("open-loop", "hover", gains=OpenLoopInput(*u), duration=0.011,
+                      collapse_radius=1e9)
+    x = ref.x[np.argmin(np.abs(ref.t - 0.01))]
+    np.testing.assert_allclose(obs[6:9], x[[0, 2, 4]] * [1, 1, -1], rtol=1e-5, atol=1e-9)
+    np.testing.assert_allclose(obs[9:12], x[[1, 3, 5]], rtol=1e-5, atol=1e-9)
+    np.testing.assert_allclose(obs[12:15], x[[8, 10, 6]], rtol=1e-6, atol=1e-9)
+
+
+def test_env_reward_is_the_documented_sum_and_the_episode_truncates_at_the_end():
+    env = _env(scenario="hover", control_period=0.01, duration=0.1, initial_offset=0.3)
+    env.reset(seed=5)
+    flags = []
+    for _ in range(10):
+        a = np.array([0.05, 0.01, -0.02, 0.03], dtype=np.float32)
+        obs, r, term, trunc, info = env.step(a)
+        err = info["position_error"]
+        assert err == pytest.approx(float(np.linalg.norm(obs[0:3])), rel=1e-6)
+        want = -(err**2 + 0.1 * float(obs[8]) ** 2 + 1e-3 * float(a @ a))
+        assert r == pytest.approx(want, rel=1e-6, abs=1e-12)
+        flags.append((term, trunc))
+    assert flags == [(False, False)] * 9 + [(False, True)]
+
+
+def test_env_terminates_on_a_tilt_collapse_with_the_penalty():
+    # full roll action: φ = ½ (l m g/4 / Ixx) t², past 90° within the 14th period of 10 ms
+    env = _env(scenario="hover", control_period=0.01)
+    acc = P.l * (P.m * P.g / 4) / P.Ixx
+    k_cross = math.ceil(math.sqrt(2 * (math.pi / 2) / acc) / 0.01)
+    a = np.array([0.0, 1.0, 0.0, 0.0], dtype=np.float32)
+    for k in range(1, k_cross + 1):
+        obs, r, term, trunc, info = env.step(a)
+        if k < k_cross:
+            assert not term and r > -100.0
+    assert term and not trunc and r < -100.0
+    assert r == pytest.approx(-100.0 - (info["position_error"] ** 2 + 0.1 * float(obs[8]) ** 2
+                                        + 1e-3), rel=1e-6)
