@@ -549,3 +549,111 @@ def test_backstepping_lyapunov_decrease_with_gyroscopic_coupling():
     live = v[:-1] > 1e-4 * v[0]
     assert live.sum() > 500
     assert np.max(np.abs(dv[live] / mid[live] - 1)) < 0.02
+
+
+# -- horizontal loops through the cascade: steady offsets under a constant force ------------
+
+PSI_HOLD = 0.7  # a yawed vehicle: the allocation must rotate the commands
+F_H = np.array([0.03, -0.04, 0.0])  # [N]; F/m = (0.15, −0.2) m/s², below smc's K = 0.5
+
+
+def _lqr_offset(gains, d_world):
+    # steady state of the FD-linearised closed loop with d' = Rz(−ψ) d in the yaw frame
+    _, a, b = _fd_hover_model(P)
+    k = qb.controller_spec("lqr").prepare(gains, P).reshape(4, 12)
+    c, s = math.cos(PSI_HOLD), math.sin(PSI_HOLD)
+    forcing = np.zeros(12)
+    forcing[9] = c * d_world[0] + s * d_world[1]
+    forcing[11] = -s * d_world[0] + c * d_world[1]
+    x_ss = -np.linalg.solve(a - b @ k, forcing)
+    dx, dy = x_ss[8], x_ss[10]
+    return -np.array([c * dx - s * dy, s * dx + c * dy])  # error = reference − position
+
+
+OFFSETS = {
+    "bsc": ({"k1_xy": 2.0, "k2_xy": 4.0}, lambda g, d: -d / (1 + g["k1_xy"] * g["k2_xy"])),
+    "pd": ({"kp_xy": 4.0, "kd_xy": 4.0}, lambda g, d: -d / g["kp_xy"]),
+    "pd-hover": ({"kp_xy": 4.0, "kd_xy": 4.0}, lambda g, d: -d / g["kp_xy"]),
+    "se3": ({"kx_xy": 6.0, "kv_xy": 5.0}, lambda g, d: -d / g["kx_xy"]),
+    "lqr": ({"q_xy": 60.0}, None),
+    "pid": ({}, lambda g, d: 0 * d),
+    "ibs": ({}, lambda g, d: 0 * d),
+    "dobsc": ({}, lambda g, d: 0 * d),
+    # boundary layer: ṡ = −(K/Φ + η) s − d inside it, so s → −d/(K/Φ + η) and e = s/λ
+    "smc": ({"switching": 1.0, "lam_xy": 2.5},
+            lambda g, d: -d / (g["lam_xy"] * (g["k_xy"] / g["phi_pos"] + g["eta_xy"]))),
+}
+
+
+@pytest.mark.parametrize("controller", list(OFFSETS))
+def test_horizontal_force_leaves_the_offset_of_the_position_loop(controller):
+    g, rule = OFFSETS[controller]
+    x0 = np.zeros(12)
+    x0[[4, 6]] = (PSI_HOLD, Z_REF)
+    res = qb.simulate(controller, "hover", gains=g, x0=x0, duration=15.0, log_every=0,
+                      trajectory=Hover(z=Z_REF, psi=PSI_HOLD),
+                      disturbances=(ConstantForce(force=tuple(F_H)),))
+    assert res.ok
+    d = F_H[:2] / P.m
+    full = qb.controller_spec(controller).gains_type().with_values(**g)
+    want = _lqr_offset(full, d) if rule is None else rule(full.as_dict(), d)
+    got = np.array([res.metrics["sse_x"], res.metrics["sse_y"]])  # mean |e| over the tail
+    np.testing.assert_allclose(got, np.abs(want), rtol=2e-3, atol=2e-4 * np.abs(d).max())
+
+
+# -- gains and registry ------------------------------------------------------------------
+
+
+def test_default_gains_keep_attitude_well_above_position_bandwidth():
+    for name in qb.controllers():
+        bw = qb.controller_spec(name).default_gains().bandwidths()
+        if bw is not None:
+            assert bw[0] >= 3.0 * bw[1], (name, bw)
+    g = qb.controller_spec("bsc").gains_type(k1_att=30.0, k2_att=25.0, k1_z=2.0, k2_z=4.5,
+                                              k1_xy=3.5, k2_xy=1.0)
+    assert g.bandwidths() == (25.0, 4.5)  # slowest attitude, fastest position pole
+
+
+def test_gain_bounds_units_and_search_space():
+    from quadbench.control.gains import gain
+    from quadbench.control.ibs import IBSGains
+    from quadbench.control.smc import SMCGains
+
+    bsc = qb.controller_spec("bsc").gains_type
+    with pytest.raises(qb.InvalidParameterError, match=r"BSCGains\.k1_att must be > 0"):
+        bsc(k1_att=0.0)
+    assert IBSGains(lam_z=0.0).lam_z == 0.0  # non-strict: 0 allowed
+    with pytest.raises(qb.InvalidParameterError, match=r"IBSGains\.lam_z must be >= 0"):
+        IBSGains(lam_z=-1e-9)
+    for bad in (0.5, 3.0, -1.0):
+        with pytest.raises(qb.InvalidParameterError, match="switching"):
+            SMCGains(switching=bad)
+    assert SMCGains(switching=2.0).switching == 2.0
+    with pytest.raises(ValueError, match="tune bounds"):
+        gain(5.0, "1/s", tune=(6.0, 10.0))
+    with pytest.raises(ValueError, match="tune bounds"):
+        gain(5.0, "1/s", tune=(0.0, 10.0))
+    space = bsc.search_space()
+    assert space["k1_att"] == (3.0, 80.0) and "filter_wn" not in space
+    g = bsc().with_values(k1_z=2.5)
+    assert g.k1_z == 2.5 and g.to_array()[4] == 2.5 and g.as_dict()["k1_z"] == 2.5
+    np.testing.assert_array_equal(g.to_array(), list(g.as_dict().values()))
+    with pytest.raises(qb.InvalidParameterError, match="unknown gain 'k9'.*k1_att"):
+        g.with_values(k9=1.0)
+
+
+def test_registry_names_and_kernel_arrays():
+    names = qb.controllers()
+    assert "open-loop" not in names and len(names) == len(set(names)) == 10
+    with pytest.raises(qb.QuadbenchError, match="nope.*bsc"):
+        qb.controller_spec("nope")
+    for name in names:
+        spec = qb.controller_spec(name)
+        assert type(spec.default_gains()) is spec.gains_type and spec.name == name
+        arr = spec.prepare(spec.default_gains(), P)
+        if name == "lqr":
+            assert arr.shape == (48,)
+        else:
+            np.testing.assert_array_equal(arr, spec.default_gains().to_array())
+    with pytest.raises(TypeError):
+        qb.controller_spec("lqr").prepare(qb.controller_spec("bsc").default_gains(), P)

@@ -259,6 +259,9 @@ def test_mixer_matches_the_matrix_written_from_the_rotor_geometry(paper):
         u = np.array([rng.uniform(1, 4), *rng.normal(0, 0.05, 2), rng.normal(0, 1e-3)])
         np.testing.assert_allclose(mix(u, paper), np.linalg.solve(a, u), rtol=1e-9)
         assert omega_residual(w2) == pytest.approx(SPIN @ np.sqrt(w2), rel=1e-12)
+    # a stopped or "negative" rotor (ideal actuators) contributes nothing to Ωr
+    assert omega_residual(np.array([0.25, 0.0, 4.0, -1.0])) == 2.5
+    assert omega_residual(np.array([0.0, 0.36, -4.0, 0.0])) == -0.6
 
 
 def test_rotor_loss_of_effectiveness_scales_each_rotor_in_the_geometry_matrix(paper):
@@ -269,7 +272,7 @@ def test_rotor_loss_of_effectiveness_scales_each_rotor_in_the_geometry_matrix(pa
     rng = np.random.default_rng(9)
     for physical in (False, True):
         for _ in range(20):
-            eff = rng.uniform(0.3, 1.0, 4)
+            eff = np.where(rng.uniform(size=4) < 0.5, 1.0, rng.uniform(0.3, 1.0, 4))
             u = np.array([paper.m * paper.g * rng.uniform(0.5, 1.5), *rng.normal(0, 0.02, 2),
                           rng.normal(0, 5e-4)])
             w2, out = np.zeros(4), np.zeros(4)
@@ -277,6 +280,29 @@ def test_rotor_loss_of_effectiveness_scales_each_rotor_in_the_geometry_matrix(pa
             np.testing.assert_allclose(w2, np.linalg.solve(a, u), rtol=1e-9)
             np.testing.assert_allclose(out, a @ (eff * w2), rtol=1e-9, atol=1e-15)
             assert flags == 0
+
+
+def test_paper_dynamics_rejects_bad_input_naming_it(paper):
+    ok = (np.zeros(12), (paper.m * paper.g, 0, 0, 0))
+    for x, u, kw, name in [
+        (np.zeros(11), ok[1], {}, "x"), (ok[0], (1.0, 0, 0), {}, "u"),
+        (np.full(12, np.nan), ok[1], {}, "x"), (ok[0], (np.inf, 0, 0, 0), {}, "u"),
+        (ok[0], ok[1], {"force": (0, 0)}, "force"), (ok[0], ok[1], {"force": (0, 0, np.nan)},
+                                                      "force"),
+        (ok[0], ok[1], {"omega_r": np.nan}, "omega_r"),
+    ]:
+        with pytest.raises(qb.InvalidParameterError, match=name):
+            qb.paper_dynamics(x, u, paper, **kw)
+
+
+def test_full_state_conversion_keeps_the_rotor_speeds_and_positions():
+    x = np.arange(12.0) * 0.1
+    s = full_state_from_paper(x, omega=[1.0, 2.0, 3.0, 4.0])
+    assert list(s[13:17]) == [1.0, 2.0, 3.0, 4.0]
+    assert list(full_state_from_paper(x)[13:17]) == [0.0] * 4
+    np.testing.assert_array_equal(s[0:6], x[[8, 10, 6, 9, 11, 7]])
+    back = paper_state_from_full(s)
+    np.testing.assert_array_equal(back[6:12], x[6:12])
 
 
 def _wind(v):
