@@ -584,3 +584,113 @@ def test_env_terminates_on_a_tilt_collapse_with_the_penalty():
     assert term and not trunc and r < -100.0
     assert r == pytest.approx(-100.0 - (info["position_error"] ** 2 + 0.1 * float(obs[8]) ** 2
                                         + 1e-3), rel=1e-6)
+
+
+# -- sweep expansion, file parsing, axes that reach the engine ---------------------------------
+
+
+def test_sweep_file_maps_every_key_and_the_grid_expands_in_order():
+    from quadbench.experiments.sweep import parse_sweep, sweep_runs
+
+    spec = parse_sweep({"name": "n", "controllers": ["pd", "bsc"], "scenarios": ["hover"],
+                        "seeds": 2, "duration": 0.5, "dt": 2e-3, "plant": "full",
+                        "actuators": "physical", "chunk_size": 7,
+                        "grid": {"mass_error": [-0.1, 0.1], "disturbance_scale": 2.0}})
+    assert (spec.name, spec.controllers, spec.scenarios, spec.seeds, spec.duration, spec.dt,
+            spec.plant, spec.actuators, spec.chunk_size, spec.mode) == (
+        "n", ("pd", "bsc"), ("hover",), 2, 0.5, 2e-3, "full", "physical", 7, "grid")
+    runs = list(sweep_runs(spec))
+    assert spec.n_runs == len(runs) == 8
+    assert [r["run_id"] for r in runs] == list(range(8))
+    # scenario, controller, grid cell, seed: the seed varies fastest
+    assert [(r["controller"], r["mass_error"], r["seed"]) for r in runs] == [
+        (c, m, s) for c in ("pd", "bsc") for m in (-0.1, 0.1) for s in (0, 1)]
+    # unswept axes take their neutral values
+    assert all(r["disturbance_scale"] == 2.0 and r["wind_scale"] == 1.0
+               and r["noise_scale"] == 1.0 and r["inertia_error"] == 0.0
+               and r["kf_error"] == 0.0 and r["initial_offset"] == 0.0 for r in runs)
+    rand = parse_sweep({"controllers": ["bsc"], "scenarios": ["hover", "hover-gust"],
+                        "mode": "random", "samples": 5, "sample_seed": 4, "seeds": 3,
+                        "grid": {"wind_scale": [0.5, 2.0]}})
+    runs = list(sweep_runs(rand))
+    assert rand.n_runs == len(runs) == 2 * 5 * 3
+    assert all(0.5 <= r["wind_scale"] <= 2.0 and r["mass_error"] == 0.0 for r in runs)
+    assert len({r["wind_scale"] for r in runs}) == 5  # 5 draws, shared by scenarios and seeds
+    again = list(sweep_runs(rand))
+    assert runs == again
+    other = list(sweep_runs(replace(rand, sample_seed=5)))
+    assert [r["wind_scale"] for r in other] != [r["wind_scale"] for r in runs]
+
+
+def test_sweep_chunks_hold_chunk_size_runs_and_a_last_short_one(tmp_path):
+    import pyarrow.parquet as pq
+
+    spec = _spec(chunk_size=5)  # 16 runs: 5 + 5 + 5 + 1
+    out = run_sweep(spec, tmp_path / "s")
+    files = sorted(out.glob("*.parquet"))
+    sizes = [pq.read_table(f).num_rows for f in files]
+    assert sizes == [5, 5, 5, 1]
+    ids = [pq.read_table(f).to_pydict()["run_id"] for f in files]
+    assert ids == [[0, 1, 2, 3, 4], [5, 6, 7, 8, 9], [10, 11, 12, 13, 14], [15]]
+    rows = load_rows(out)
+    assert {r["sweep"] for r in rows} == {"edges"}
+    assert {r["config_hash"] for r in rows} == {spec.config_hash()}
+    assert {r["version"] for r in rows} == {qb.__version__}
+
+
+def test_sweep_wind_noise_and_gains_axes_are_the_runs_they_name(tmp_path):
+    from quadbench.disturbances import DrydenWind
+
+    spec = _spec(controllers=("bsc",), scenarios=("lemniscate-dryden",), seeds=1,
+                 duration=3.0, grid=(("wind_scale", (0.0, 2.0)),),
+                 gains=(("bsc", (("k1_xy", 4.0),)),))
+    calm, windy = load_rows(run_sweep(spec, tmp_path / "w"))
+    scn = qb.scenario("lemniscate-dryden")
+    (wind,) = scn.disturbances
+    kw = dict(duration=3.0, gains={"k1_xy": 4.0}, log_every=0)
+    still = qb.simulate("bsc", scn, disturbances=(), **kw)
+    double = qb.simulate("bsc", scn, disturbances=(replace(
+        wind, mean=tuple(2 * np.asarray(wind.mean)), sigma=tuple(2 * np.asarray(wind.sigma))),),
+        **kw)
+    assert isinstance(wind, DrydenWind)
+    assert calm["rmse_pos"] == pytest.approx(still.metrics["rmse_pos"], rel=1e-12)
+    assert windy["rmse_pos"] == pytest.approx(double.metrics["rmse_pos"], rel=1e-12)
+    spec = _spec(controllers=("pd",), scenarios=("helix-noise",), seeds=1, duration=2.0,
+                 grid=(("noise_scale", (0.5,)),))
+    (row,) = load_rows(run_sweep(spec, tmp_path / "n"))
+    half = qb.simulate("pd", "helix-noise", duration=2.0, log_every=0,
+                       noise_std=tuple(0.5 * np.asarray(qb.scenario("helix-noise").noise_std)))
+    assert row["tv_u2"] == pytest.approx(half.metrics["tv_u2"], rel=1e-12)
+
+
+# -- tune: parallel trials, samplers, storage, provenance ----------------------------------
+
+
+def test_tune_jobs_samplers_and_progress():
+    seen = []
+    r = tune(_quick_spec("pd", trials=3, sampler="cmaes"), None,
+             progress=lambda d, t, b: seen.append((d, t, b)))
+    assert r.trials == 3 and [s[:2] for s in seen] == [(1, 3), (2, 3), (3, 3)]
+    assert seen[-1][2] == r.best_objective and seen[0][2] == r.default_objective
+    assert tune(_quick_spec("pd", trials=3), None, jobs=2).trials == 3
+    for bad in (0, True, 1.5):
+        with pytest.raises(qb.QuadbenchError, match="jobs"):
+            tune(_quick_spec("pd", trials=1), None, jobs=bad)
+    with pytest.raises(qb.QuadbenchError, match="cannot be opened"):
+        tune(_quick_spec("pd", trials=1), "nosuchdb://x")
+
+
+def test_tune_record_and_fingerprint_name_what_was_tuned():
+    spec = _quick_spec("bsc", trials=2, seed=7, sampler="tpe", separation=4.0)
+    r = tune(spec, None)
+    rec = r.tuning_record(spec)
+    assert rec["trials"] == 2 and rec["seed"] == 7 and rec["sampler"] == "tpe"
+    assert rec["separation"] == 4.0 and rec["scenarios"] == ["hover:1.0"]
+    assert rec["objective"] == r.best_objective and rec["default_objective"] == r.default_objective
+    assert rec["setting"] == "ideal" and rec["study"] == "bsc" and rec["version"] == qb.__version__
+    fp = spec.fingerprint()
+    for other in (replace(spec, separation=5.0), replace(spec, setting="physical"),
+                  replace(spec, scenarios=(("hover", 0.5),)), replace(spec, duration=0.25),
+                  replace(spec, objective=TuneObjective(w_yaw=2.0))):
+        assert other.fingerprint() != fp
+    assert replace(spec, trials=9, seed=1, sampler="cmaes").fingerprint() == fp
