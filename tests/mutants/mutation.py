@@ -25,6 +25,7 @@ import argparse
 import os
 import random
 import re
+import shlex
 import shutil
 import subprocess
 import sys
@@ -164,6 +165,15 @@ def main(argv: list[str] | None = None) -> int:
         _write_config(conf, g["paths"], test_args, g.get("timeout", cfg["timeout"]))
         subprocess.run(["cosmic-ray", "init", str(conf), str(session)], cwd=tree, env=env,
                        check=True)
+        # the unmutated tree must pass, or every mutant would count as killed
+        base = subprocess.run([sys.executable, "-m", "pytest", "-x", "-q", "-p",
+                               "no:cacheprovider", *shlex.split(test_args)], cwd=tree,
+                              env=env, capture_output=True, text=True)
+        if base.returncode != 0:
+            tail = base.stdout.strip().splitlines()[-1:] or ["(no output)"]
+            print(f"[{name}] the tests fail on the unmutated tree: {tail[0]}",
+                  file=sys.stderr)
+            return 1
         run, eligible, total = _filter(session, tree, cfg["operators"], g.get("lines", {}),
                                        args.sample, args.seed)
         print(f"[{name}] {total} mutants, {eligible} of kept operators/lines, running {run}",
