@@ -118,6 +118,44 @@ def test_radius_collapse_waits_for_the_grace_period(grace, expected):
     assert early.ok
 
 
+@pytest.mark.parametrize("axis", [0, 2])
+def test_tilt_collapse_at_exactly_the_threshold(axis):
+    # |φ| or |θ| >= the collapse angle collapses, at the first check
+    x0 = np.zeros(12)
+    x0[[8, 10, 6]] = REF
+    x0[axis] = math.radians(30.0)
+    res = _open((P.m * P.g, 0, 0, 0), x0=x0, collapse_tilt=30.0, collapse_radius=1e9)
+    assert res.status is qb.ExitStatus.COLLAPSED and res.collapse_time == 0.0
+    x0[axis] = np.nextafter(math.radians(30.0), 0.0)
+    res = _open((P.m * P.g, 0, 0, 0), x0=x0, collapse_tilt=30.0, collapse_radius=1e9,
+                duration=2 * DT)
+    assert res.ok
+
+
+def test_radius_collapse_needs_the_error_strictly_above_the_radius():
+    x0 = np.zeros(12)
+    x0[[8, 10, 6]] = (REF[0] + 2.0, REF[1], REF[2])  # held exactly on the 2 m radius
+    assert _open((P.m * P.g, 0, 0, 0), x0=x0, collapse_grace=0.0, duration=0.1).ok
+    x0[8] = REF[0] + np.nextafter(2.0, 3.0)
+    res = _open((P.m * P.g, 0, 0, 0), x0=x0, collapse_grace=0.0, duration=0.1)
+    assert res.status is qb.ExitStatus.COLLAPSED and res.collapse_time == 0.0
+
+
+def test_diverged_run_collapse_status_in_simulate_and_in_a_sweep(tmp_path):
+    # gains far too large blow the state up to infinity: "diverged", never an exception
+    gains = (("bsc", (("k1_att", 1e150), ("k2_att", 1e150))),)
+    spec = _spec(controllers=("bsc",), seeds=1, grid=(("initial_offset", (0.5,)),),
+                 gains=gains)
+    (row,) = load_rows(run_sweep(spec, tmp_path / "s"))
+    assert row["status"] == "diverged" and 0.0 <= row["collapse_time"] < 0.5
+    x0 = np.zeros(12)
+    x0[[0, 6]] = (0.1, 1.0)
+    res = qb.simulate("bsc", "hover", gains={"k1_att": 1e150, "k2_att": 1e150}, x0=x0,
+                      duration=0.5)
+    assert res.status is qb.ExitStatus.DIVERGED and res.status.failed
+    assert np.all(np.isfinite(res.x)) and res.collapse_time == res.metrics["t_end"]
+
+
 def test_default_radius_and_grace_are_2_m_and_5_s():
     x0 = np.zeros(12)
     x0[[8, 10, 6]] = (REF[0] + 1.5, REF[1] + 1.5, REF[2])  # ‖e‖ = 2.12 m > 2 m
