@@ -420,7 +420,7 @@ def test_breaking_point_brackets_the_analytic_scale():
         bp = breaking_point("open-loop", _sinking_scenario(force), rel_tol=0.01,
                             s_start=s_start, **kw)
         lo, hi = bp.bracket
-        assert lo < s_star <= hi and bp.scale == hi
+        assert math.isfinite(hi) and lo < s_star <= hi and bp.scale == hi
         assert hi - lo <= 0.01 * hi
         assert bp.runs <= 2 + math.ceil(math.log2(max(s_star, s_start) / min(s_star, s_start))
                                         ) + math.ceil(math.log2(100))
