@@ -64,6 +64,9 @@ BUGS: list[tuple[str, str, str, str, str]] = [
     ("tuning collapse penalty of the wrong size", "experiments/tune.py",
      "self.collapse_penalty * (2.0 - flown)", "self.collapse_penalty * (1.0 - flown)",
      "tests/test_logic_edges.py -k tune"),
+    ("tuning collapse penalty too large", "experiments/tune.py",
+     "self.collapse_penalty * (2.0 - flown)", "self.collapse_penalty * (3.0 - flown)",
+     "tests/test_logic_edges.py -k tune"),
 ]
 
 
