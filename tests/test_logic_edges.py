@@ -425,6 +425,9 @@ def test_breaking_point_brackets_the_analytic_scale():
         assert hi - lo <= 0.01 * hi
         assert bp.runs <= 2 + math.ceil(math.log2(max(s_star, s_start) / min(s_star, s_start))
                                         ) + math.ceil(math.log2(100))
+    # the default cap is 16: from 8.5 the first doubling (17) already exceeds it
+    never = breaking_point("open-loop", _sinking_scenario(force * 1e-3), s_start=8.5, **kw)
+    assert never.scale == math.inf and never.bracket == (8.5, math.inf) and never.runs == 1
     capped = breaking_point("open-loop", _sinking_scenario(force), s_cap=s_star / 2, **kw)
     assert capped.scale == math.inf and capped.bracket[1] == math.inf
     assert capped.bracket[0] < s_star / 2
@@ -453,6 +456,11 @@ def test_feasibility_bound_of_a_horizontal_force_by_hand():
     side = feasibility_bound(P, alpha, (2.0, 0.0, -3.0))
     assert side["s_tilt"] == pytest.approx(w * math.tan(alpha) / (2 - 3 * math.tan(alpha)),
                                            rel=1e-12)
+    tiny = feasibility_bound(P, alpha, (0.01, 0.0, 0.0))
+    assert tiny["s_thrust_max"] == pytest.approx(math.sqrt(P.thrust_max**2 - w**2) / 0.01,
+                                                 rel=1e-12)
+    none = feasibility_bound(P, alpha, (0.0, 0.0, 0.0))  # no force: nothing binds
+    assert all(v == math.inf for v in none.values())
     down = feasibility_bound(P, alpha, (0.0, 0.0, -1.0))  # pushes down: thrust limit only
     assert down["s_thrust_up"] == math.inf and down["s_tilt"] == math.inf
     assert down["s_thrust_max"] == pytest.approx(P.thrust_max - w, rel=1e-12)
