@@ -132,6 +132,53 @@ def _summary(session: Path, work: Path) -> tuple[dict[str, int], list[str]]:
     return counts, survivors
 
 
+def _recheck(work: Path, groups: list[dict], cfg: dict, args: argparse.Namespace) -> int:
+    import sqlite3
+
+    tree = work / "tree"
+    shutil.rmtree(tree / "tests")
+    shutil.copytree(ROOT / "tests", tree / "tests", ignore=shutil.ignore_patterns("__pycache__"))
+    shutil.copy2(ROOT / "pyproject.toml", tree / "pyproject.toml")
+    env = dict(os.environ, NUMBA_DISABLE_JIT="1", PYTHONPATH=str(tree / "src"),
+               PYTHONDONTWRITEBYTECODE="1")
+    out_lines = []
+    for g in groups:
+        session = work / f"{g['name']}.sqlite"
+        if not session.exists():
+            continue
+        conf = work / f"{g['name']}.toml"
+        test_args = args.tests if args.tests is not None else g["tests"]
+        _write_config(conf, g["paths"], test_args, g.get("timeout", cfg["timeout"]))
+        base = subprocess.run([sys.executable, "-m", "pytest", "-x", "-q", "-p",
+                               "no:cacheprovider", *shlex.split(test_args)], cwd=tree,
+                              env=env, capture_output=True, text=True)
+        if base.returncode != 0:
+            print(f"[{g['name']}] the tests fail on the unmutated tree", file=sys.stderr)
+            return 1
+        with sqlite3.connect(session) as con:
+            n = con.execute("DELETE FROM work_results WHERE test_outcome = 'SURVIVED'").rowcount
+        print(f"[{g['name']}] re-running {n} surviving mutants", flush=True)
+        subprocess.run(["cosmic-ray", "exec", str(conf), str(session)], cwd=tree, env=env,
+                       check=True)
+        out_lines.extend(_report_group(g["name"], session, tree))
+    text = "\n".join(out_lines) + "\n"
+    print(text)
+    if args.report is not None:
+        args.report.write_text(text)
+    return 0
+
+
+def _report_group(name: str, session: Path, tree: Path) -> list[str]:
+    counts, survivors = _summary(session, tree)
+    done = counts["killed"] + counts["survived"]
+    score = 100.0 * counts["killed"] / done if done else float("nan")
+    line = (f"[{name}] killed {counts['killed']}, survived {counts['survived']}, "
+            f"incompetent {counts['incompetent']}, pending {counts['pending']}: "
+            f"score {score:.1f} %")
+    print(line, flush=True)
+    return [line, *(f"  survived: {s}" for s in survivors)]
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the configured groups and print the scores."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -141,6 +188,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--tests-rev", help="run the tests of this git revision (BEFORE score)")
     ap.add_argument("--tests", help="pytest arguments replacing every group's own")
     ap.add_argument("--keep", type=Path, help="keep the scratch folder here")
+    ap.add_argument("--recheck", type=Path, metavar="DIR",
+                    help="a folder kept by --keep: run its surviving mutants again against "
+                         "the current tests (the other results stand)")
     ap.add_argument("--count-only", action="store_true", help="count the mutants, run none")
     ap.add_argument("--report", type=Path, help="also write the report to this file")
     args = ap.parse_args(argv)
@@ -150,6 +200,8 @@ def main(argv: list[str] | None = None) -> int:
         known = ", ".join(g["name"] for g in cfg["groups"])
         print(f"unknown group in {args.group}; known: {known}", file=sys.stderr)
         return 2
+    if args.recheck is not None:
+        return _recheck(args.recheck, groups, cfg, args)
     work = Path(tempfile.mkdtemp(prefix="qb-mutants-")) if args.keep is None else args.keep
     work.mkdir(parents=True, exist_ok=True)
     _copy_tree(work / "tree", args.tests_rev)
@@ -182,15 +234,7 @@ def main(argv: list[str] | None = None) -> int:
             continue
         subprocess.run(["cosmic-ray", "exec", str(conf), str(session)], cwd=tree, env=env,
                        check=True)
-        counts, survivors = _summary(session, tree)
-        done = counts["killed"] + counts["survived"]
-        score = 100.0 * counts["killed"] / done if done else float("nan")
-        line = (f"[{name}] killed {counts['killed']}, survived {counts['survived']}, "
-                f"incompetent {counts['incompetent']}, pending {counts['pending']}: "
-                f"score {score:.1f} %")
-        print(line, flush=True)
-        out_lines.append(line)
-        out_lines.extend(f"  survived: {s}" for s in survivors)
+        out_lines.extend(_report_group(name, session, tree))
     text = "\n".join(out_lines) + "\n"
     print(text)
     if args.report is not None:
