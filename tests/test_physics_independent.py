@@ -262,6 +262,7 @@ def test_mixer_matches_the_matrix_written_from_the_rotor_geometry(paper):
     # a stopped or "negative" rotor (ideal actuators) contributes nothing to Ωr
     assert omega_residual(np.array([0.25, 0.0, 4.0, -1.0])) == 2.5
     assert omega_residual(np.array([0.0, 0.36, -4.0, 0.0])) == -0.6
+    assert omega_residual(np.array([-0.5, 0.0, 0.09, -0.2])) == 0.3
 
 
 def test_rotor_loss_of_effectiveness_scales_each_rotor_in_the_geometry_matrix(paper):
