@@ -657,3 +657,60 @@ def test_registry_names_and_kernel_arrays():
             np.testing.assert_array_equal(arr, spec.default_gains().to_array())
     with pytest.raises(TypeError):
         qb.controller_spec("lqr").prepare(qb.controller_spec("bsc").default_gains(), P)
+
+
+def test_se3_flatness_feedforward_removes_the_circle_tracking_error():
+    # On a circle the body rates the path needs (from the jerk, Mellinger & Kumar) are fed
+    # forward; without them (the same circle with jerk and snap zeroed) the attitude lags
+    # and the steady error is ~40 times larger. The omitted Ω̇d term leaves well under 1 mm.
+    from dataclasses import dataclass
+
+    from quadbench.layout import R_J, R_S
+    from quadbench.trajectories import Circle
+
+    @dataclass(frozen=True)
+    class NoJerk(Circle):
+        def sample(self, t):
+            rows = super().sample(t)
+            rows[:, R_J:R_S + 3] = 0.0
+            return rows
+
+    def tail_rms(traj):
+        r0 = traj.sample(np.zeros(1))[0]
+        x0 = np.zeros(12)
+        x0[[8, 10, 6]] = r0[0:3]
+        x0[[9, 11, 7]] = r0[3:6]
+        res = qb.simulate("se3", "hover", trajectory=traj, x0=x0, duration=8.0)
+        tail = res.t > 4.0
+        e = res.ref[tail][:, 0:3] - res.x[tail][:, [8, 10, 6]]
+        return float(np.sqrt(np.mean(np.sum(e**2, axis=1))))
+
+    kw = dict(radius=2.0, omega=1.0, z=1.0)
+    with_ff, without = tail_rms(Circle(**kw)), tail_rms(NoJerk(**kw))
+    assert with_ff < 1e-3 and with_ff < 0.05 * without
+
+
+def test_cascade_model_terms_are_eulers_equations_with_the_commanded_rotor_speeds():
+    # the residual rotor speed remembered from a command is that of the rotor speeds the
+    # geometry gives for it, and the model terms f(x) are Euler's equations' gyroscopic and
+    # Coriolis accelerations with it (paper model: Euler rates as body rates)
+    from newton_euler import SPIN, geometry_matrix
+    from quadbench.control.cascade import M_OMR, NMEM, attitude_model, remember_input
+
+    pm = P.to_array()
+    rng = np.random.default_rng(6)
+    for _ in range(50):
+        u = np.array([P.m * P.g * rng.uniform(0.6, 1.6), *rng.normal(0, 0.03, 2),
+                      rng.normal(0, 8e-4)])
+        mem = np.zeros(NMEM)
+        remember_input(u, pm, mem)
+        w2 = np.linalg.solve(geometry_matrix(P), u)
+        assert mem[M_OMR] == pytest.approx(SPIN @ np.sqrt(np.maximum(w2, 0)), rel=1e-9)
+        xm = np.zeros(12)
+        p_, q_, r_ = rng.uniform(-3, 3, 3)
+        xm[[1, 3, 5]] = p_, q_, r_
+        w = np.array([p_, q_, r_])
+        inertia = np.array([P.Ixx, P.Iyy, P.Izz])
+        h = P.jr * mem[M_OMR] * np.array([0.0, 0.0, 1.0])
+        want = (-np.cross(w, inertia * w) - np.cross(w, h)) / inertia
+        np.testing.assert_allclose(attitude_model(xm, pm, mem), want, rtol=1e-9, atol=1e-12)
