@@ -572,6 +572,8 @@ def _lqr_offset(gains, d_world):
 
 OFFSETS = {
     "bsc": ({"k1_xy": 2.0, "k2_xy": 4.0}, lambda g, d: -d / (1 + g["k1_xy"] * g["k2_xy"])),
+    "bsc-paper": ({"k1_xy": 2.0, "k2_xy": 4.0},
+                  lambda g, d: -d / (1 + g["k1_xy"] * g["k2_xy"])),
     "pd": ({"kp_xy": 4.0, "kd_xy": 4.0}, lambda g, d: -d / g["kp_xy"]),
     "pd-hover": ({"kp_xy": 4.0, "kd_xy": 4.0}, lambda g, d: -d / g["kp_xy"]),
     "se3": ({"kx_xy": 6.0, "kv_xy": 5.0}, lambda g, d: -d / g["kx_xy"]),
@@ -714,3 +716,39 @@ def test_cascade_model_terms_are_eulers_equations_with_the_commanded_rotor_speed
         h = P.jr * mem[M_OMR] * np.array([0.0, 0.0, 1.0])
         want = (-np.cross(w, inertia * w) - np.cross(w, h)) / inertia
         np.testing.assert_allclose(attitude_model(xm, pm, mem), want, rtol=1e-9, atol=1e-12)
+
+
+@pytest.mark.parametrize("controller", ["bsc", "bsc-paper", "ibs", "dobsc", "pid", "pd", "smc",
+                                        "se3", "lqr"])
+def test_yaw_ramp_is_tracked_without_lag_by_the_laws_that_feed_the_rate_forward(controller):
+    # ψd = Ω t: laws that feed ψ̇d forward (through their rate error, or SE(3)'s desired body
+    # rate ψ̇d b3d·e3) track it without a steady lag; bsc-paper, without feedforward, lags by
+    # (k1 + k2) Ω / (1 + k1 k2), as on the altitude ramp
+    from dataclasses import dataclass
+
+    from quadbench.layout import R_DPSI, R_PSI
+
+    rate = 0.4
+
+    @dataclass(frozen=True)
+    class YawRamp(Hover):
+        def sample(self, t):
+            rows = super().sample(t)
+            rows[:, R_PSI] = rate * t
+            rows[:, R_DPSI] = rate
+            return rows
+
+    x0 = np.zeros(12)
+    x0[6] = Z_REF
+    # smc inside its boundary layer; pid with an integral pole that is not slow
+    gains = {"smc": {"switching": 1.0, "phi_att": 2.0}, "pid": {"ki_yaw": 500.0}}.get(
+        controller, {})
+    res = qb.simulate(controller, "hover", trajectory=YawRamp(z=Z_REF), x0=x0, gains=gains,
+                      duration=6.0, log_every=0)
+    assert res.ok
+    if controller == "bsc-paper":
+        g = qb.controller_spec(controller).default_gains()
+        want = (g.k1_yaw + g.k2_yaw) * rate / (1 + g.k1_yaw * g.k2_yaw)
+        assert res.metrics["sse_psi"] == pytest.approx(want, rel=1e-3)
+    else:
+        assert res.metrics["sse_psi"] < 1e-4 * rate
