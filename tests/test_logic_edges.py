@@ -382,6 +382,20 @@ def test_tune_spec_and_scenario_list_reject_bad_values():
         TuneObjective(w_ise=-1.0)
 
 
+def test_tune_defaults_are_the_documented_objective_and_sampler():
+    import optuna
+
+    from quadbench.experiments.tune import _sampler
+
+    # docs/files.md spells the objective out with these weights
+    assert TuneObjective() == TuneObjective(w_ise=1.0, w_itae=1.0, w_yaw=1.0, w_effort=0.01,
+                                            collapse_penalty=100.0)
+    assert _quick_spec(separation=1.0).separation == 1.0  # "must be >= 1": 1 is allowed
+    assert isinstance(_sampler(_quick_spec(sampler="tpe")), optuna.samplers.TPESampler)
+    assert isinstance(_sampler(_quick_spec(sampler="cmaes")), optuna.samplers.CmaEsSampler)
+    assert TuneSpec("bsc").sampler == "tpe"
+
+
 def test_tune_runs_the_defaults_first_and_reports_the_best_trial(tmp_path):
     spec = _quick_spec("pd", trials=4, seed=3)
     r = tune(spec, f"sqlite:///{tmp_path / 's.db'}")
