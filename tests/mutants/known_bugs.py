@@ -45,18 +45,19 @@ BUGS: list[tuple[str, str, str, str, str]] = [
      "- c1 * lam * chi", "- c2 * lam * chi", "tests/test_law_theory.py -k ibs"),
     ("sweep resume recomputes every chunk", "experiments/sweep.py",
      'todo = [i for i in range(len(chunks)) if not (out / f"chunk-{i:06d}.parquet").exists()]',
-     "todo = list(range(len(chunks)))", "tests/test_logic_edges.py -k sweep"),
+     "todo = list(range(len(chunks)))", "tests/test_logic_edges.py -k 'sweep and not diverged'"),
     ("sweep guard against another sweep removed", "experiments/sweep.py",
      'if stored is not None and stored.get("config_hash") != spec.config_hash():',
-     "if False:", "tests/test_logic_edges.py -k sweep"),
+     "if False:", "tests/test_logic_edges.py -k 'sweep and not diverged'"),
     ("collapse check ignores pitch", "engine.py",
      "if abs(xt[0]) >= max_tilt or abs(xt[2]) >= max_tilt or",
-     "if abs(xt[0]) >= max_tilt or", "tests/test_logic_edges.py -k collapse"),
+     "if abs(xt[0]) >= max_tilt or", "tests/test_logic_edges.py -k 'collapse and not diverged'"),
     ("collapse check uses another tilt threshold", "engine.py",
      "max_tilt = opts[O_COLLAPSE_TILT]", "max_tilt = 0.5 * math.pi",
-     "tests/test_logic_edges.py -k collapse"),
+     "tests/test_logic_edges.py -k 'collapse and not diverged'"),
     ("collapse check ignores the grace period", "engine.py",
-     "(t >= grace and en > radius)", "(en > radius)", "tests/test_logic_edges.py -k collapse"),
+     "(t >= grace and en > radius)", "(en > radius)",
+     "tests/test_logic_edges.py -k 'collapse and not diverged'"),
     ("wind drag force flipped", "engine.py",
      "f[0] = scale[0] * dist[row, 0] + kt * scale[6] * dist[row, 6]",
      "f[0] = scale[0] * dist[row, 0] - kt * scale[6] * dist[row, 6]",
@@ -89,6 +90,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     bugs = [b for b in BUGS if args.k in b[0]]
     bad = 0
+    passing: dict[str, bool] = {}  # test selection -> passes on the unpatched tree
     with tempfile.TemporaryDirectory(prefix="qb-known-bugs-") as tmp:
         for name, rel, old, new, tests in bugs:
             tree = Path(tmp) / "tree"
@@ -105,13 +107,23 @@ def main(argv: list[str] | None = None) -> int:
                 subprocess.run(["tar", "-x", "-C", str(tree)], input=archive, check=True)
             if args.tests is not None:
                 tests = args.tests
+            env = dict(os.environ, NUMBA_DISABLE_JIT="1", PYTHONPATH=str(tree / "src"),
+                       PYTHONDONTWRITEBYTECODE="1")
+            if tests not in passing:  # a selection that fails anyway would catch everything
+                base = subprocess.run([sys.executable, "-m", "pytest", "-x", "-q", "-p",
+                                       "no:cacheprovider", *shlex.split(tests)], cwd=tree,
+                                      env=env, capture_output=True, text=True)
+                passing[tests] = base.returncode == 0
+            if not passing[tests]:
+                print(f"NO BASELINE  {name}: its tests fail without the bug ({tests})",
+                      flush=True)
+                bad += 1
+                continue
             problem = _apply(tree, rel, old, new)
             if problem is not None:
                 print(f"NOT APPLIED  {name}: {problem}", flush=True)
                 bad += 1
                 continue
-            env = dict(os.environ, NUMBA_DISABLE_JIT="1", PYTHONPATH=str(tree / "src"),
-                       PYTHONDONTWRITEBYTECODE="1")
             t0 = time.perf_counter()
             proc = subprocess.run([sys.executable, "-m", "pytest", "-x", "-q",
                                    "-p", "no:cacheprovider", *shlex.split(tests)], cwd=tree,
