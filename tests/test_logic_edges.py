@@ -683,6 +683,19 @@ def test_sweep_file_maps_every_key_and_the_grid_expands_in_order():
     assert [r["wind_scale"] for r in other] != [r["wind_scale"] for r in runs]
 
 
+def test_sweep_spec_defaults_are_the_sweep_file_defaults():
+    # a SweepSpec built in Python and one read from a minimal file mean the same sweep
+    from dataclasses import fields
+
+    from quadbench.experiments.sweep import parse_sweep
+
+    direct = SweepSpec(name="sweep", controllers=("bsc",), scenarios=("hover",))
+    parsed = parse_sweep({"controllers": ["bsc"], "scenarios": ["hover"]})
+    for f in fields(SweepSpec):
+        assert getattr(direct, f.name) == getattr(parsed, f.name), f.name
+    assert direct.config_hash() == parsed.config_hash() and direct.n_runs == 1
+
+
 def test_sweep_chunks_hold_chunk_size_runs_and_a_last_short_one(tmp_path):
     import pyarrow.parquet as pq
 
