@@ -14,9 +14,13 @@ a cosmic-ray config, ``cosmic-ray init``, marks as skipped the mutants of operat
 kept (see the pyproject table) and, for files with a ``lines`` pattern, those on lines
 that do not match it, optionally keeps a seeded random sample, then ``cosmic-ray exec``
 with ``NUMBA_DISABLE_JIT=1`` (no mutant pays a compilation) and ``PYTHONPATH`` on the
-copy. A timeout counts as killed (cosmic-ray's rule). The report lists, per group, killed /
-survived / incompetent and the score ``killed / (killed + survived)``, then every
-surviving mutant with its diff (``--report FILE`` writes it to a file as well).
+copy. The report lists, per group, killed /
+survived / timed out / incompetent and the score ``killed / (killed + survived)``, then
+every surviving mutant with its diff (``--report FILE`` writes it to a file as well).
+cosmic-ray counts a timeout as killed; here timeouts are reported apart, because on a
+loaded machine a slow suite times out without any test failing: give the group a larger
+``timeout`` and ``--recheck`` the kept session (a mutant that makes a loop endless times
+out again, and is then rightly counted as killed).
 """
 
 from __future__ import annotations
@@ -106,7 +110,7 @@ def _summary(session: Path, work: Path) -> tuple[dict[str, int], list[str]]:
     from cosmic_ray.work_db import WorkDB, use_db
     from cosmic_ray.work_item import TestOutcome, WorkerOutcome
 
-    counts = {"killed": 0, "survived": 0, "incompetent": 0, "pending": 0}
+    counts = {"killed": 0, "survived": 0, "timeout": 0, "incompetent": 0, "pending": 0}
     survivors = []
     with use_db(str(session), WorkDB.Mode.open) as db:
         results = dict(db.results)
@@ -127,6 +131,8 @@ def _summary(session: Path, work: Path) -> tuple[dict[str, int], list[str]]:
                                  f"#{mut.occurrence}\n{res.diff or ''}")
             elif res.test_outcome == TestOutcome.INCOMPETENT:
                 counts["incompetent"] += 1
+            elif res.output == "timeout":  # cosmic-ray counts these as killed
+                counts["timeout"] += 1
             else:
                 counts["killed"] += 1
     return counts, survivors
@@ -156,8 +162,9 @@ def _recheck(work: Path, groups: list[dict], cfg: dict, args: argparse.Namespace
             print(f"[{g['name']}] the tests fail on the unmutated tree", file=sys.stderr)
             return 1
         with sqlite3.connect(session) as con:
-            n = con.execute("DELETE FROM work_results WHERE test_outcome = 'SURVIVED'").rowcount
-        print(f"[{g['name']}] re-running {n} surviving mutants", flush=True)
+            n = con.execute("DELETE FROM work_results WHERE test_outcome = 'SURVIVED' "
+                            "OR output = 'timeout'").rowcount
+        print(f"[{g['name']}] re-running {n} surviving or timed-out mutants", flush=True)
         subprocess.run(["cosmic-ray", "exec", str(conf), str(session)], cwd=tree, env=env,
                        check=True)
         out_lines.extend(_report_group(g["name"], session, tree))
@@ -173,8 +180,8 @@ def _report_group(name: str, session: Path, tree: Path) -> list[str]:
     done = counts["killed"] + counts["survived"]
     score = 100.0 * counts["killed"] / done if done else float("nan")
     line = (f"[{name}] killed {counts['killed']}, survived {counts['survived']}, "
-            f"incompetent {counts['incompetent']}, pending {counts['pending']}: "
-            f"score {score:.1f} %")
+            f"timed out {counts['timeout']}, incompetent {counts['incompetent']}, "
+            f"pending {counts['pending']}: score {score:.1f} % (timeouts apart)")
     print(line, flush=True)
     return [line, *(f"  survived: {s}" for s in survivors)]
 
