@@ -16,7 +16,7 @@ from conftest import open_loop
 from newton_euler import SPIN, geometry_matrix, paper_rhs_ref, rotation_of
 from quadbench.dynamics.mixer import actuate, mix, unmix
 from quadbench.dynamics.rigid_body import full_state_from_paper, paper_state_from_full
-from quadbench.metrics import NMET, finalize
+from quadbench.metrics import finalize
 from quadbench.simulate import prepare, run_batch, run_setup
 
 

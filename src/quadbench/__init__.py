@@ -9,6 +9,11 @@ Quick start::
 
 from importlib.metadata import PackageNotFoundError, version
 
+# first: where Numba caches the kernels, before any is compiled (see the module)
+from . import _numbacache  # noqa: F401, I001
+
+# ruff: isort: split
+
 from .control import controller_spec, controllers
 from .control.registry import register_controller
 from .dynamics import full_dynamics, mix, paper_dynamics, unmix

@@ -41,7 +41,7 @@ def dejit(dispatcher: Any) -> types.FunctionType:
 
 
 def python_engine_call(setup: RunSetup, n_steps: int) -> tuple[Any, tuple[Any, ...]]:
-    """The single-run engine call of :func:`engine_call` as plain Python, for ``n_steps``."""
+    """Run the single-run engine call of :func:`engine_call` as plain Python, ``n_steps``."""
     from dataclasses import replace
 
     from . import _lawcall

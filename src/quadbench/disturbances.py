@@ -13,17 +13,15 @@ grid into a table that the engine reads.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, fields
 
 import numpy as np
-
-import math
-
 from numba import njit
 
 from .errors import InvalidParameterError
-from .layout import D_F, D_TAU, D_WIND, NDIST
+from .layout import D_F, D_WIND, NDIST
 
 __all__ = [
     "ConstantForce",

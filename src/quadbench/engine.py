@@ -28,8 +28,8 @@ import math
 import numpy as np
 from numba import literally, njit, types
 
-from ._lawcall import call_law
 from ._kmath import sin_cos, sincos_near
+from ._lawcall import call_law
 from ._nrt import unmanaged
 from .control.allocation import wrap_angle
 from .control.contract import NMEM, NWORK

@@ -29,9 +29,9 @@ from .metrics import (
 )
 from .params import QuadParams
 from .results import ExitStatus, SimResult
+from .rng import seed_key
 from .scenarios import Scenario
 from .scenarios import scenario as get_scenario
-from .rng import seed_key
 from .trajectories import NTRAJ, Trajectory
 
 __all__ = ["IDEAL_TILT", "PLANTS", "ACTUATORS", "RunSetup", "engine_call", "prepare", "run_batch",
@@ -96,7 +96,7 @@ class RunSetup:
                                                       else 0)
 
     def reference(self, t: np.ndarray) -> np.ndarray:
-        """Reference rows (len(t), NREF) at times ``t`` [s], as the engine sees them."""
+        """Return the reference rows (len(t), NREF) at times ``t`` [s], as the engine sees them."""
         return self.trajectory.sample(t)
 
     def disturbance(self, t: np.ndarray) -> np.ndarray:
@@ -104,7 +104,7 @@ class RunSetup:
         return sample_all(self.disturbances, np.asarray(t, dtype=float))
 
     def grid(self, every: int = 1) -> np.ndarray:
-        """Times [s] of every ``every``-th integration step, ``k·dt``."""
+        """Return the times [s] of every ``every``-th integration step, ``k·dt``."""
         return np.arange(0, self.n_steps + 1, every) * self.dt
 
 
@@ -280,7 +280,7 @@ _EXIT = {ST_COLLAPSED: ExitStatus.COLLAPSED, ST_DIVERGED: ExitStatus.DIVERGED}
 
 
 def law_failure(setup: RunSetup, stop: int) -> InvalidParameterError:
-    """The error for a controller law that raised at step ``stop`` (one line)."""
+    """Return the error for a law that raised at step ``stop`` (one line)."""
     from .control.registry import PluginError
 
     return PluginError(f"plugin {setup.spec.origin}: controller {setup.controller!r} raised an "

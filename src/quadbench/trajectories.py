@@ -19,7 +19,6 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, fields
 
 import numpy as np
-
 from numba import njit
 
 from .errors import InvalidParameterError, UnknownNameError

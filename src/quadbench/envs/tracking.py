@@ -37,7 +37,7 @@ import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 
 from ..errors import InvalidParameterError
-from ..layout import NS, NX
+from ..layout import NS
 from ..metrics import O_ROTOR_REACTION
 from ..simulate import prepare
 from .kernel import MODE_ATTITUDE, MODE_U, NOBS, OBS_BOUND, env_seed, reset_state

@@ -481,9 +481,8 @@ def run_paper(quick: bool = False, progress: Callable[[str], None] | None = None
         Tuned gains (and their tuning records) for the fair-comparison section: every
         controller's default-gain results next to its tuned-gain results.
     """
-    from ..provenance import provenance
-
     from ..kernels import Task, ensure
+    from ..provenance import provenance
 
     t0 = time.perf_counter()
     names = controller_names or (PAPER_TRIO + ("bsc",) if quick else tuple(controllers()))

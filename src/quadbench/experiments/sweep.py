@@ -28,9 +28,8 @@ import numpy as np
 from ..atomic import atomic_write_bytes, atomic_write_text
 from ..config import GRID_KEYS as _GRID_KEYS
 from ..config import SweepFile, load_config, parse_config
-from ..control.registry import controller_spec
 from ..errors import InvalidParameterError
-from ..metrics import NMET, finalize
+from ..metrics import finalize
 from ..params import QuadParams
 from ..results import ExitStatus
 from ..rng import seed_key
