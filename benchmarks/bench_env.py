@@ -1,20 +1,28 @@
-"""Gymnasium environment speed: steps per second with random actions (issue 8).
+"""Gymnasium environment speed: env-steps per second with random actions.
 
-Run: ``python benchmarks/bench_env.py``
+Run: ``python benchmarks/bench_env.py [--check]``.
+
+Targets (issue 17): the single ``quadbench/Tracking-v0`` >= 50,000 steps/s and the vector
+environment (``gym.make_vec(..., vectorization_mode="vector_entry_point")``) >= 5e5
+env-steps/s with N = 1024, both at the default 100 Hz env rate over 1 kHz physics,
+autoreset included.
 """
 
 import json
+import sys
 import time
 
 import gymnasium as gym
+import numpy as np
 
 import quadbench.envs  # noqa: F401  (registers quadbench/Tracking-v0)
 
+KW = {"scenario": "paper-ramp", "disturbance_scale": 0.05}
 
-def steps_per_second(mode: str, scenario: str = "paper-ramp", steps: int = 20000) -> float:
+
+def single_rate(mode: str, steps: int = 20000) -> float:
     """Random-action steps per second (resets included) of one environment."""
-    env = gym.make("quadbench/Tracking-v0", scenario=scenario, action_mode=mode,
-                   disturbance_scale=0.05)
+    env = gym.make("quadbench/Tracking-v0", action_mode=mode, **KW)
     env.reset(seed=0)
     env.action_space.seed(0)
     for _ in range(200):  # warm up (compiled step loaded from the cache)
@@ -27,8 +35,35 @@ def steps_per_second(mode: str, scenario: str = "paper-ramp", steps: int = 20000
     return steps / (time.perf_counter() - t0)
 
 
+def vector_rate(mode: str, n: int = 1024, steps: int = 300) -> float:
+    """Env-steps per second of ``n`` worlds stepped together (autoreset inside)."""
+    envs = gym.make_vec("quadbench/Tracking-v0", num_envs=n,
+                        vectorization_mode="vector_entry_point", action_mode=mode, **KW)
+    envs.reset(seed=0)
+    rng = np.random.default_rng(0)
+    low, high = envs.single_action_space.low, envs.single_action_space.high
+    actions = [rng.uniform(low, high, size=(n, low.size)).astype(envs.single_action_space.dtype)
+               for _ in range(8)]
+    for k in range(20):
+        envs.step(actions[k % 8])
+    best = float("inf")
+    for _ in range(3):
+        t0 = time.perf_counter()
+        for k in range(steps):
+            envs.step(actions[k % 8])
+        best = min(best, time.perf_counter() - t0)
+    envs.close()
+    return n * steps / best
+
+
 def main() -> None:
-    print(json.dumps({mode: round(steps_per_second(mode)) for mode in ("u", "attitude")}))
+    out = {f"single_{m}": round(single_rate(m)) for m in ("u", "attitude")}
+    out.update({f"vector1024_{m}": round(vector_rate(m)) for m in ("u", "attitude")})
+    print(json.dumps(out))
+    if "--check" in sys.argv:
+        ok = (min(out["single_u"], out["single_attitude"]) >= 50000
+              and min(out["vector1024_u"], out["vector1024_attitude"]) >= 5e5)
+        sys.exit(0 if ok else 1)
 
 
 if __name__ == "__main__":

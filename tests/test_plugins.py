@@ -227,3 +227,20 @@ def test_register_controller_refuses_bad_input():
         qb.register_controller("p-gains", pd_compute, dict)
     with pytest.raises(PluginError, match="short word"):
         qb.register_controller("two words", pd_compute, PDGains)
+
+
+def test_plugin_package_installed_in_this_environment_is_found():
+    # .ci/run pip-installs examples/plugin_controller/package into the test environment and
+    # sets QUADBENCH_EXPECT_PLUGIN_PACKAGE=1: there the entry point must be found
+    from importlib.metadata import PackageNotFoundError, distribution
+
+    try:
+        distribution("qb-example-plugin")
+    except PackageNotFoundError:
+        if os.environ.get("QUADBENCH_EXPECT_PLUGIN_PACKAGE"):
+            pytest.fail("qb-example-plugin is not installed although .ci/run installs it")
+        pytest.skip("qb-example-plugin not installed here (.ci/run installs it)")
+    listing = _cli("list")
+    assert listing.returncode == 0 and "pd-ff" in listing.stdout, listing.stderr
+    out = _cli("run", "-c", "pd-ff", "-s", "hover", "--duration", 1, "--json")
+    assert out.returncode == 0, out.stderr
