@@ -43,7 +43,7 @@ def _variations(controller, scn, plant, n, **kw):
     setups = [prepare(controller, scn, plant=plant,
                       actuators="physical" if plant == "full" else "ideal",
                       disturbance_scale=float(s), seed=int(seed), **kw)
-              for s, seed in zip(rng.uniform(0.0, 0.15, n), rng.integers(0, 2**40, n),
+              for s, seed in zip(rng.uniform(0.0, 0.3, n), rng.integers(0, 2**40, n),
                                  strict=True)]
     x0 = np.stack([s.x0 for s in setups])
     x0[:, [8, 10, 6]] += rng.uniform(-0.3, 0.3, (n, 3))

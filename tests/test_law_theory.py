@@ -645,7 +645,8 @@ def test_gain_bounds_units_and_search_space():
 
 
 def test_registry_names_and_kernel_arrays():
-    names = qb.controllers()
+    # the built-in laws (a plugin another test registered is listed too, after them)
+    names = [n for n in qb.controllers() if qb.controller_spec(n).builtin]
     assert "open-loop" not in names and len(names) == len(set(names)) == 10
     with pytest.raises(qb.QuadbenchError, match="nope.*bsc"):
         qb.controller_spec("nope")

@@ -263,17 +263,17 @@ def test_metric_names_are_the_documented_ones():
     assert set(with_onset.metrics) == want | {"peak_after_onset", "recovery_time"}
 
 
-def test_rotor_reaction_is_off_by_default_and_reaches_the_full_plant():
-    # motors with lag and a controller that changes the rotor speeds: the reaction of the
-    # accelerating rotors turns the body about z. (Ideal actuators: the physical setting's
-    # default may change, issue 13.)
+def test_rotor_reaction_is_on_by_default_in_the_full_plant_and_reaches_it():
+    # a controller that changes the rotor speeds: the reaction of the accelerating rotors
+    # turns the body about z. The full plant models it by default (docs/model.md §2).
     x0 = np.zeros(12)
     x0[[4, 6]] = (0.3, 1.0)
     kw = dict(plant="full", actuators="ideal", x0=x0, duration=1.0, log_every=0)
     default = qb.simulate("bsc", "hover", **kw)
     off = qb.simulate("bsc", "hover", rotor_reaction=False, **kw)
     on = qb.simulate("bsc", "hover", rotor_reaction=True, **kw)
-    assert default.metrics == off.metrics
+    assert default.metrics == on.metrics
+    assert default.config["rotor_reaction"] is True
     assert on.metrics["rmse_psi"] != off.metrics["rmse_psi"]
 
 

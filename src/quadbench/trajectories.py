@@ -165,7 +165,9 @@ class Trajectory:
     def sample(self, t: np.ndarray) -> np.ndarray:
         """Return reference rows at times ``t`` [s] (shape ``(len(t), NREF)``)."""
         t = np.ascontiguousarray(t, dtype=float).reshape(-1)
-        prog = self.program()
+        # the built-in program even for a subclass that calls super().sample(t)
+        prog = (self._own_program() if type(self)._position_derivatives
+                is Trajectory._position_derivatives else None)
         rows = np.zeros((t.size, NREF))
         if prog is not None:
             _sample_program(prog[0], prog[1], t, rows)
@@ -179,9 +181,19 @@ class Trajectory:
     def program(self) -> tuple[np.ndarray, np.ndarray] | None:
         """Return ``(traj, tdata)`` for :func:`ref_eval`, or None (sampled as a table).
 
-        Only the built-in classes themselves have a program: a subclass that overrides
-        ``_position_derivatives`` is sampled from its own NumPy code.
+        A built-in trajectory has a program, evaluated inside the compiled engine. A
+        subclass that overrides :meth:`sample` or ``_position_derivatives`` has none: the
+        engine then reads a table of its own :meth:`sample` at the control instants.
         """
+        cls = type(self)
+        owner = next((c for c in cls.__mro__ if "_own_program" in c.__dict__), Trajectory)
+        if owner is Trajectory or cls.sample is not Trajectory.sample or (
+                cls._position_derivatives is not owner._position_derivatives):
+            return None
+        return self._own_program()
+
+    def _own_program(self) -> tuple[np.ndarray, np.ndarray] | None:
+        # the program of the built-in class that defines it (subclasses: see program())
         return None
 
     def _position_derivatives(self, t: np.ndarray) -> np.ndarray:
@@ -213,10 +225,7 @@ class Helix(Trajectory):
     omega: float = 0.1
     climb: float = 0.2
 
-    def program(self) -> tuple[np.ndarray, np.ndarray] | None:
-        """Return the trajectory program (see :meth:`Trajectory.program`)."""
-        if type(self) is not Helix:
-            return None
+    def _own_program(self) -> tuple[np.ndarray, np.ndarray] | None:
         return self._program(TK_TERMS, _terms((0.0, 0.0, self.radius, self.omega, 0.0),
                                               (0.0, 0.0, self.radius, self.omega, math.pi / 2),
                                               (0.0, self.climb)))
@@ -230,10 +239,7 @@ class Hover(Trajectory):
     y: float = 0.0
     z: float = 0.0
 
-    def program(self) -> tuple[np.ndarray, np.ndarray] | None:
-        """Return the trajectory program (see :meth:`Trajectory.program`)."""
-        if type(self) is not Hover:
-            return None
+    def _own_program(self) -> tuple[np.ndarray, np.ndarray] | None:
         return self._program(TK_TERMS, _terms((self.x,), (self.y,), (self.z,)))
 
 
@@ -245,10 +251,7 @@ class Step(Trajectory):
     end_point: tuple[float, float, float] = (1.0, 1.0, 1.0)
     t_step: float = 1.0
 
-    def program(self) -> tuple[np.ndarray, np.ndarray] | None:
-        """Return the trajectory program (see :meth:`Trajectory.program`)."""
-        if type(self) is not Step:
-            return None
+    def _own_program(self) -> tuple[np.ndarray, np.ndarray] | None:
         return self._program(TK_STEP, (*self.start_point, *self.end_point, self.t_step))
 
 
@@ -265,10 +268,7 @@ class Circle(Trajectory):
     cy: float = 0.0
     z: float = 1.0
 
-    def program(self) -> tuple[np.ndarray, np.ndarray] | None:
-        """Return the trajectory program (see :meth:`Trajectory.program`)."""
-        if type(self) is not Circle:
-            return None
+    def _own_program(self) -> tuple[np.ndarray, np.ndarray] | None:
         return self._program(TK_TERMS, _terms(
             (self.cx, 0.0, self.radius, self.omega, math.pi / 2),
             (self.cy, 0.0, self.radius, self.omega, 0.0), (self.z,)))
@@ -282,10 +282,7 @@ class Lemniscate(Trajectory):
     omega: float = 0.5
     z: float = 1.0
 
-    def program(self) -> tuple[np.ndarray, np.ndarray] | None:
-        """Return the trajectory program (see :meth:`Trajectory.program`)."""
-        if type(self) is not Lemniscate:
-            return None
+    def _own_program(self) -> tuple[np.ndarray, np.ndarray] | None:
         return self._program(TK_TERMS, _terms(
             (0.0, 0.0, self.amplitude, self.omega, 0.0),
             (0.0, 0.0, 0.5 * self.amplitude, 2.0 * self.omega, 0.0), (self.z,)))
@@ -303,10 +300,7 @@ class AttitudeHold(Trajectory):
     theta: float = 0.0
     z: float = 0.0
 
-    def program(self) -> tuple[np.ndarray, np.ndarray] | None:
-        """Return the trajectory program (see :meth:`Trajectory.program`)."""
-        if type(self) is not AttitudeHold:
-            return None
+    def _own_program(self) -> tuple[np.ndarray, np.ndarray] | None:
         traj, tdata = self._program(TK_TERMS, _terms((0.0,), (0.0,), (self.z,)))
         traj[T_ATT] = 1.0
         traj[T_PHI] = self.phi
@@ -397,10 +391,7 @@ class Waypoints(Trajectory):
             total += float(np.trapezoid(np.sum(snap**2, axis=1), tau))
         return total
 
-    def program(self) -> tuple[np.ndarray, np.ndarray] | None:
-        """Return the trajectory program (see :meth:`Trajectory.program`)."""
-        if type(self) is not Waypoints:
-            return None
+    def _own_program(self) -> tuple[np.ndarray, np.ndarray] | None:
         tdata = np.concatenate([np.asarray(self.times, dtype=float),
                                 np.ascontiguousarray(self.coeffs, dtype=float).reshape(-1)])
         return self._program(TK_POLY, (float(self.coeffs.shape[0]),), tdata)

@@ -17,8 +17,22 @@ from quadbench.control.allocation import wrap_angle
 from quadbench.control.cascade import MODE_EXACT, outer_to_attitude, publish_targets
 from quadbench.control.gains import Gains, gain, slots
 from quadbench.layout import (
-    R_DPSI, R_P, R_PSI, R_V, X_DPHI, X_DPSI, X_DTHETA, X_DX, X_DY, X_DZ, X_PHI, X_PSI,
-    X_THETA, X_X, X_Y, X_Z,
+    R_DPSI,
+    R_P,
+    R_PSI,
+    R_V,
+    X_DPHI,
+    X_DPSI,
+    X_DTHETA,
+    X_DX,
+    X_DY,
+    X_DZ,
+    X_PHI,
+    X_PSI,
+    X_THETA,
+    X_X,
+    X_Y,
+    X_Z,
 )
 from quadbench.params import P_INV_B1, P_INV_B2, P_INV_B3
 

@@ -18,8 +18,19 @@ from ..layout import R_P, R_PSI  # noqa: E402
 __all__ = ["COLORS", "all_figures"]
 
 _ORDER = ("pd", "pd-hover", "pid", "bsc", "bsc-paper", "smc", "ibs", "dobsc", "se3", "lqr")
-COLORS = {name: plt.get_cmap("tab10")(i) for i, name in enumerate(_ORDER)}
-"""One colour per controller, the same in every figure."""
+
+
+class _Palette(dict):
+    # a controller outside the built-in ten (a plugin) gets the next colour of a second
+    # palette, in the order first asked for: the same within a report
+    def __missing__(self, name: str) -> tuple[float, ...]:
+        extra = plt.get_cmap("Dark2")(sum(1 for k in self if k not in _ORDER) % 8)
+        self[name] = extra
+        return extra
+
+
+COLORS = _Palette({name: plt.get_cmap("tab10")(i) for i, name in enumerate(_ORDER)})
+"""One colour per controller, the same in every figure (plugins: a second palette)."""
 
 
 def _runs(res: PaperResults, setting: str, scenario: str, names: Sequence[str]):
