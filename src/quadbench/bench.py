@@ -125,7 +125,7 @@ def run_benchmark(controller: str = "pd-hover", scenario: str = "paper-nominal",
     per_run = (np.tile(bsetup.gains, (n, 1)), np.tile(bsetup.p_ctrl, (n, 1)), x0,
                np.tile(bsetup.dist_scale, (n, 1)), np.tile(bsetup.noise_std, (n, 1)),
                np.arange(n, dtype=np.int64))
-    run_batch(bsetup, *(a[:2] for a in per_run))  # compile or load from cache
+    run_batch(bsetup, *[a[:2] for a in per_run])  # type: ignore[arg-type]  # compile or load
     elapsed = float("inf")
     for _ in range(3):  # best of three: this VM's timings vary by up to 50 %
         t0 = time.perf_counter()

@@ -52,7 +52,7 @@ def _build_parser() -> _Parser:
     p = _Parser(prog="quadbench", description="Quadrotor controller benchmark; the model, its "
                 "corrections of the paper and every definition: docs/model.md.")
     p.add_argument("--version", action="version", version=f"quadbench {__version__}")
-    plug = argparse.ArgumentParser(add_help=False)
+    plug = _Parser(add_help=False)
     plug.add_argument("--plugin", action="append", default=[], metavar="FILE.py",
                       help="load controllers from a plugin file (repeatable; also the "
                       "QUADBENCH_PLUGINS variable, paths separated by ':')")

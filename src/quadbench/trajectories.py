@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, fields
+from typing import Any
 
 import numpy as np
 from numba import njit
@@ -185,8 +186,8 @@ class Trajectory:
         subclass that overrides :meth:`sample` or ``_position_derivatives`` has none: the
         engine then reads a table of its own :meth:`sample` at the control instants.
         """
-        cls = type(self)
-        owner = next((c for c in cls.__mro__ if "_own_program" in c.__dict__), Trajectory)
+        cls: Any = type(self)
+        owner: Any = next((c for c in cls.__mro__ if "_own_program" in c.__dict__), Trajectory)
         if owner is Trajectory or cls.sample is not Trajectory.sample or (
                 cls._position_derivatives is not owner._position_derivatives):
             return None

@@ -203,7 +203,7 @@ def register_controller(name: str, law: Any, gains_type: type[Gains], *, summary
             raise fail(f"controller {name!r}: the law {law!r} is not a function")
         import numba
 
-        if not numba.config.DISABLE_JIT:
+        if not numba.config.DISABLE_JIT:  # type: ignore[attr-defined]
             raise fail(f"controller {name!r}: the law {getattr(law, '__name__', law)!r} is not "
                        "compiled; decorate it with @numba.njit")
         py = law
