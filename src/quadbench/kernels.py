@@ -225,7 +225,7 @@ _WRAPPED = {
     "env_step": ("quadbench.envs.kernel", "env_step", False,
                  "physical, mode, p_plant, eff, s, actions, k, first, dist_scale, dprog, "
                  "dtable, traj, tdata, ref_table, dt, n_sub, n_steps, rotor_reaction, "
-                 "noise_std, rng, spare, opts, w0, w1, obs, reward, terminated, truncated, "
+                 "noise_std, rng, spare, opts, w0, w1, live, obs, reward, terminated, truncated, "
                  "err, flags"),
     "env_observe": ("quadbench.envs.kernel", "env_observe", False,
                     "s, k, dt, traj, tdata, ref_table, n_sub, noise_std, rng, spare, obs"),

@@ -131,7 +131,7 @@ def env_observe(plant, s, k, dt, traj, tdata, ref_table, n_sub, noise_std, rng, 
 @njit(nogil=True, error_model="numpy")
 def env_step(plant, physical, mode, p_plant, eff, s, actions, k, first, dist_scale, dprog,
              dtable, traj, tdata, ref_table, dt, n_sub, n_steps, rotor_reaction, noise_std,
-             rng, spare, opts, w0, w1, obs, reward, terminated, truncated, err, flags):
+             rng, spare, opts, w0, w1, live, obs, reward, terminated, truncated, err, flags):
     """Advance worlds ``w0 .. w1 − 1`` one environment step each (see the module doc).
 
     Parameters
@@ -171,6 +171,8 @@ def env_step(plant, physical, mode, p_plant, eff, s, actions, k, first, dist_sca
         Collapse radius [m], grace time [s] and collapse angle [rad] slots are read.
     w0, w1 : int
         The worlds to step (threads split them).
+    live : ndarray (N,) bool
+        Worlds to step; the others (those about to be reset) are left as they are.
     obs, reward, terminated, truncated, err, flags : ndarray (N, …)
         Outputs: observation (float32), reward, collapse, end of episode without collapse,
         position error [m] and actuator flags of the step.
@@ -194,6 +196,8 @@ def env_step(plant, physical, mode, p_plant, eff, s, actions, k, first, dist_sca
         b[EF + i] = eff[i]
     kt = p_plant[P_KT]
     for w in range(w0, w1):
+        if not live[w]:
+            continue
         for i in range(ns):
             b[S + i] = s[w, i]
         for i in range(9):

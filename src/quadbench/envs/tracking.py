@@ -92,6 +92,8 @@ class _Worlds:
         self._observe = wrapped("env_observe", st.plant)
         self._reaction = bool(st.opts[O_ROTOR_REACTION] != 0.0)
         self._threads = min(2, os.cpu_count() or 1) if n >= 64 else 1
+        self._pool: ThreadPoolExecutor | None = None  # started on the first threaded step
+        self.live = np.ones(n, dtype=np.bool_)
 
     def reset(self, w: int, generator: np.random.Generator) -> None:
         """Start world ``w`` again: initial offset and noise key from ``generator``."""
@@ -107,24 +109,33 @@ class _Worlds:
                       st.ctrl_every, st.noise_std, self.rng[w:w + 1], self.spare[w:w + 1],
                       self.obs[w:w + 1])
 
-    def step(self, actions: np.ndarray, w0: int = 0, w1: int | None = None) -> None:
-        """Step worlds ``w0 .. w1 − 1`` with ``actions`` (n, 4); results in the arrays."""
+    def step(self, actions: np.ndarray, live: np.ndarray | None = None) -> None:
+        """Step the worlds with ``actions`` (n, 4) (only those ``live``); results in the arrays."""
         st = self.setup
-        w1 = self.n if w1 is None else w1
+        w0, w1 = 0, self.n
+        if live is None:
+            live = self.live
 
         def part(a: int, b: int) -> None:
             self._step(st.physical, self.mode, st.p_plant, st.eff, self.s, actions, self.k,
                        self.first, self.scale, st.dprog, st.dtable, st.traj, st.tdata,
                        st.ref_table, st.dt, st.ctrl_every, st.n_steps, self._reaction,
-                       st.noise_std, self.rng, self.spare, st.opts, a, b, self.obs,
+                       st.noise_std, self.rng, self.spare, st.opts, a, b, live, self.obs,
                        self.reward, self.terminated, self.truncated, self.err, self.flags)
 
         if self._threads > 1 and w1 - w0 >= 64:
             mid = (w0 + w1) // 2
-            with ThreadPoolExecutor(2) as pool:
-                list(pool.map(part, (w0, mid), (mid, w1)))
+            if self._pool is None:
+                self._pool = ThreadPoolExecutor(2, thread_name_prefix="quadbench-env")
+            list(self._pool.map(part, (w0, mid), (mid, w1)))
         else:
             part(w0, w1)
+
+    def close(self) -> None:
+        """Stop the step threads (if any were started)."""
+        if self._pool is not None:
+            self._pool.shutdown()
+            self._pool = None
 
     @property
     def t(self) -> np.ndarray:
@@ -189,6 +200,8 @@ class TrackingEnv(gym.Env[np.ndarray, np.ndarray]):
         self._a = np.zeros((1, 4))
 
     def _build(self, scenario: str, scale: float) -> None:
+        if getattr(self, "_w", None) is not None:
+            self._w.close()
         self._w = _Worlds(1, scenario, self.action_mode, self.control_period,
                           {**self._kw, "disturbance_scale": scale}, self.initial_offset)
         self.scenario = scenario
@@ -280,6 +293,10 @@ class TrackingVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         self._autoreset[:] = False
         return self._w.obs.copy(), {}
 
+    def close_extras(self, **kwargs: Any) -> None:
+        """Stop the step threads."""
+        self._w.close()
+
     def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray,
                                                  np.ndarray, dict[str, Any]]:
         """Step every world with its action (worlds that ended last step are reset)."""
@@ -289,11 +306,8 @@ class TrackingVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         if done.size == 0:
             w.step(self._a)
         else:
-            # step the others in contiguous runs, then reset the ended ones
-            live = ~self._autoreset
-            edges = np.flatnonzero(np.diff(np.concatenate([[0], live.view(np.int8), [0]])))
-            for a, b in zip(edges[::2], edges[1::2], strict=True):
-                w.step(self._a, int(a), int(b))
+            # step the others in one call, then reset the ended ones
+            w.step(self._a, ~self._autoreset)
             for i in done:
                 w.reset(int(i), self._gens[i])
             w.reward[done] = 0.0
