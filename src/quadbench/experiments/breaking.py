@@ -141,11 +141,16 @@ class BreakingPoint:
         its width is the search's resolution.
     runs : int
         Simulations used.
+    samples : tuple
+        ``(scale, collapsed, rmse_pos [m])`` of every simulation of the search, in the
+        order run: the report draws position RMSE against the disturbance scale from them
+        (no extra simulation). ``rmse_pos`` of a collapsed run covers it up to the collapse.
     """
 
     scale: float
     bracket: tuple[float, float]
     runs: int
+    samples: tuple[tuple[float, bool, float], ...] = ()
 
 
 def breaking_point(controller: str, scenario: str | Scenario, *, rel_tol: float = 0.01,
@@ -159,6 +164,7 @@ def breaking_point(controller: str, scenario: str | Scenario, *, rel_tol: float 
     if not 0.0 < rel_tol < 1.0:
         raise InvalidParameterError(f"rel_tol must be in (0, 1), got {rel_tol!r}")
     runs = 0
+    samples: list[tuple[float, bool, float]] = []
 
     def fails(s: float) -> bool:
         nonlocal runs
@@ -166,6 +172,7 @@ def breaking_point(controller: str, scenario: str | Scenario, *, rel_tol: float 
         if on_run is not None:
             on_run()
         res = simulate(controller, scenario, disturbance_scale=s, log_every=0, **overrides)
+        samples.append((s, res.status.failed, float(res.metrics["rmse_pos"])))
         return res.status.failed
 
     lo, hi = 0.0, s_start
@@ -178,7 +185,7 @@ def breaking_point(controller: str, scenario: str | Scenario, *, rel_tol: float 
         while True:
             hi = lo * 2
             if hi > s_cap:
-                return BreakingPoint(math.inf, (lo, math.inf), runs)
+                return BreakingPoint(math.inf, (lo, math.inf), runs, tuple(samples))
             if fails(hi):
                 break
             lo = hi
@@ -188,4 +195,4 @@ def breaking_point(controller: str, scenario: str | Scenario, *, rel_tol: float 
             hi = mid
         else:
             lo = mid
-    return BreakingPoint(hi, (lo, hi), runs)
+    return BreakingPoint(hi, (lo, hi), runs, tuple(samples))

@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -23,11 +23,12 @@ from ..params import QuadParams
 from ..results import SimResult
 from ..simulate import IDEAL_TILT, prepare, simulate
 from .breaking import BreakingPoint, breaking_point, feasibility_bound, tracking_bound
+from .damping import Damping, closed_loop_damping
 
 __all__ = [
-    "ALT_RADII", "COLLAPSE_RADIUS", "LITERAL_LOG_EVERY", "LITERAL_SCALE", "PAPER_TRIO",
-    "SETTINGS", "Claim", "FairRow", "PaperResults", "fmt", "paper_claims", "real_tilt_deg",
-    "run_paper", "setting_tilt",
+    "ALT_RADII", "COLLAPSE_RADIUS", "FIGURE_SET", "LITERAL_LOG_EVERY", "LITERAL_SCALE",
+    "PAPER_TRIO", "RAMP_SCALE", "SETTINGS", "Claim", "FairRow", "InputTrace", "PaperResults",
+    "fmt", "input_trace", "paper_claims", "real_tilt_deg", "run_paper", "setting_tilt",
 ]
 
 SETTINGS: dict[str, dict[str, Any]] = {
@@ -39,7 +40,17 @@ SETTINGS: dict[str, dict[str, Any]] = {
 PAPER_TRIO = ("pd", "smc", "bsc-paper")
 """The paper's three controllers (its BSC is our paper-faithful ``bsc-paper``)."""
 
+FIGURE_SET = PAPER_TRIO + ("bsc",)
+"""Controllers that get the paper's figure set (Figs. 2–7) one at a time: the trio and the
+enhanced backstepping."""
+
 SCENARIOS = ("paper-nominal", "paper-ramp")
+RUN_LOG_EVERY = 10
+"""Control steps between log rows of the paper-scenario runs (10 ms)."""
+INPUT_WINDOW = 20
+"""Control steps per window of the input envelope (20 ms at 1 kHz)."""
+ZOOM = (30.0, 30.2)
+"""Close-up window of the inputs at the full control rate [s]."""
 RAMP_SCALE = 0.05
 """Disturbance scale of the ramp runs: 0.45 N per axis, feasible within 40° (SPEC §8)."""
 
@@ -67,6 +78,56 @@ def real_tilt_deg(res: SimResult) -> np.ndarray:
     """Real tilt ``acos(cos φ cos θ)`` of a logged run [deg], per log row."""
     c = np.cos(res.x[:, 0]) * np.cos(res.x[:, 2])
     return np.degrees(np.arccos(np.clip(c, -1.0, 1.0)))
+
+
+@dataclass(frozen=True)
+class InputTrace:
+    """The inputs U1–U4 of a run at the full control rate, reduced for plotting.
+
+    A sign-switching law changes U every control step; a log decimated to 10 ms would
+    alias that into noise of arbitrary look. Each window of :data:`INPUT_WINDOW` control
+    steps keeps the mean (the filtered input) and the extremes (the chattering band), and
+    a short close-up keeps every step.
+
+    Attributes
+    ----------
+    t : ndarray (n,)
+        Window centres [s].
+    mean, low, high : ndarray (n, 4)
+        Mean, minimum and maximum of U over each window [N, N, N, N·m].
+    zoom_t : ndarray (m,)
+        Control instants of the close-up [s] (:data:`ZOOM`).
+    zoom_u : ndarray (m, 4)
+        U at every control step of the close-up.
+    window : float
+        Window length [s].
+    """
+
+    t: np.ndarray
+    mean: np.ndarray
+    low: np.ndarray
+    high: np.ndarray
+    zoom_t: np.ndarray
+    zoom_u: np.ndarray
+    window: float
+
+
+def input_trace(res: SimResult, window: int = INPUT_WINDOW,
+                zoom: tuple[float, float] = ZOOM) -> InputTrace:
+    """Reduce a run logged at every control step to an :class:`InputTrace`."""
+    n = res.t.size // window
+    u = res.u[:n * window].reshape(n, window, 4)
+    t = res.t[:n * window].reshape(n, window).mean(axis=1)
+    sel = (res.t >= zoom[0]) & (res.t <= zoom[1])
+    step = float(res.t[1] - res.t[0]) if res.t.size > 1 else 0.0
+    return InputTrace(t=t, mean=u.mean(axis=1), low=u.min(axis=1), high=u.max(axis=1),
+                      zoom_t=res.t[sel], zoom_u=res.u[sel], window=window * step)
+
+
+def _decimate(res: SimResult, every: int) -> SimResult:
+    """Return the same run as if logged every ``every`` control steps (rows 0, every, ...)."""
+    return replace(res, t=res.t[::every], x=res.x[::every], u=res.u[::every],
+                   ref=res.ref[::every], aux=res.aux[::every], s=res.s[::every])
 
 
 @dataclass(frozen=True)
@@ -101,6 +162,34 @@ class FairRow:
     tuned_objective: float | None
     metrics: dict[str, tuple[float, float | None]]
     tuning: dict[str, Any]
+    damping: tuple[Damping | None, Damping | None] = (None, None)
+    """Closed-loop damping at hover with the default and the tuned gains."""
+    breaking_tol: float = 0.01
+    """Relative resolution of the breaking scales (the bisection tolerance)."""
+
+    def concerns(self) -> list[str]:
+        """Return what makes the tuned result not an improvement (computed from the numbers).
+
+        A tuned gain set that lowers the breaking scale (beyond the search's resolution)
+        or leaves the loop lightly damped (ζ below 0.3) is flagged.
+        """
+        from .damping import LOW_DAMPING
+
+        out = []
+        if self.tuned_gains is None:
+            return out
+        before, after = self.metrics.get("breaking scale ideal", (math.nan, None))
+        tol = self.breaking_tol
+        if after is not None and math.isfinite(before) and after < before * (1 - tol):
+            out.append(f"lowers the breaking scale from {fmt(before, 4)} to {fmt(after, 4)} "
+                       f"({fmt(100 * (after / before - 1), 2)} %)")
+        d = self.damping[1]
+        if d is not None and d.zeta is not None and d.zeta < LOW_DAMPING:
+            out.append(f"lightly damped: ζ = {fmt(d.zeta, 2)} < {LOW_DAMPING:g} "
+                       f"(pole at {fmt(d.wn, 3)} rad/s)")
+        if d is not None and d.zeta is None:
+            out.append(f"damping not known ({d.reason})")
+        return out
 
 
 @dataclass
@@ -129,6 +218,9 @@ class PaperResults:
         ``(setting, controller) -> SimResult`` of the literal ramp (:data:`LITERAL_SCALE`,
         9 N per axis), logged every :data:`LITERAL_LOG_EVERY` control steps until the
         collapse; ``collapse_time`` is the time it left the 2 m tube.
+    inputs : dict
+        ``(scenario, controller) -> InputTrace`` for :data:`FIGURE_SET` in the ideal
+        setting: U1–U4 at the full control rate, reduced (same runs as ``runs``).
     noise : dict
         ``controller -> {tv_u2_noisy, tv_u2_clean}`` (helix with and without sensor noise).
     claims : list of Claim
@@ -144,6 +236,7 @@ class PaperResults:
     feasibility: dict[str, dict[str, float]] = field(default_factory=dict)
     tracking: dict[str, float] = field(default_factory=dict)
     literal: dict[tuple[str, str], SimResult] = field(default_factory=dict)
+    inputs: dict[tuple[str, str], InputTrace] = field(default_factory=dict)
     noise: dict[str, dict[str, float]] = field(default_factory=dict)
     claims: list[Claim] = field(default_factory=list)
     seconds: float = 0.0
@@ -162,6 +255,28 @@ class PaperResults:
         bps = [self.breaking[(setting, controller)]] + [
             b for (s, c, _r), b in self.breaking_alt.items() if s == setting and c == controller]
         return (min(b.bracket[0] for b in bps), max(b.bracket[1] for b in bps))
+
+    def rmse_vs_scale(self, setting: str, controller: str) -> list[tuple[float, bool, float]]:
+        """Position RMSE against the ramp scale: ``[(scale, collapsed, rmse_pos [m])]``.
+
+        Every simulation already run for this controller and setting: the nominal helix
+        (scale 0), the ramp run (:data:`RAMP_SCALE`) and each step of the breaking-point
+        searches (the runs that held at 1.5 m also held at 2 m, with the same RMSE), in
+        scale order, one entry per scale.
+        """
+        out: dict[float, tuple[bool, float]] = {}
+        for scn, scale in (("paper-nominal", 0.0), ("paper-ramp", RAMP_SCALE)):
+            r = self.runs.get((setting, scn, controller))
+            if r is not None:
+                out[scale] = (r.status.failed, float(r.metrics["rmse_pos"]))
+        searches = [self.breaking.get((setting, controller))] + [
+            b for (s, c, radius), b in self.breaking_alt.items()
+            if s == setting and c == controller and radius < COLLAPSE_RADIUS]
+        for b in searches:
+            for scale, failed, rmse in (b.samples if b is not None else ()):
+                if b is self.breaking.get((setting, controller)) or not failed:
+                    out.setdefault(scale, (failed, rmse))
+        return [(k, *out[k]) for k in sorted(out)]
 
     def sensitivity(self, setting: str, controller: str) -> float:
         """Largest change of the breaking scale when the collapse radius changes [-]."""
@@ -435,16 +550,19 @@ def _fair(res: PaperResults, tuned: dict[str, Gains], tuning: dict[str, dict[str
                 d = res.runs[(setting, scn, c)].metrics["rmse_pos"]
                 t = None
                 if g is not None:
-                    tick(f"fair comparison {setting} {scn} {c}")
+                    tick(f"fair comparison: {setting} {scn} {c}")
                     extra = {"disturbance_scale": RAMP_SCALE} if scn == "paper-ramp" else {}
                     t = simulate(c, scn, gains=g, log_every=0, **kw, **extra).metrics["rmse_pos"]
                 metrics[f"rmse_pos {setting} {scn}"] = (d, t)
         bp_t = None
         if g is not None:
-            tick(f"fair comparison breaking point {c}")
+            tick(f"fair comparison: breaking point {c}")
             bp_t = breaking_point(c, "paper-ramp", rel_tol=0.05 if res.quick else 0.01,
                                   gains=g, **SETTINGS["ideal"]).scale
         metrics["breaking scale ideal"] = (res.breaking[("ideal", c)].scale, bp_t)
+        tick(f"fair comparison: damping {c}")
+        damping = (closed_loop_damping(c, res.gains.get(c)),
+                   None if g is None else closed_loop_damping(c, g))
         meta = tuning.get(c, {})
         trials = meta.get("trials")
         d_obj = meta.get("default_objective")
@@ -455,7 +573,8 @@ def _fair(res: PaperResults, tuned: dict[str, Gains], tuning: dict[str, dict[str
             trials=int(trials) if isinstance(trials, int) else None,
             default_objective=float(d_obj) if isinstance(d_obj, int | float) else None,
             tuned_objective=float(t_obj) if isinstance(t_obj, int | float) else None,
-            metrics=metrics, tuning=dict(meta)))
+            metrics=metrics, tuning=dict(meta), damping=damping,
+            breaking_tol=0.05 if res.quick else 0.01))
     return rows
 
 
@@ -471,7 +590,8 @@ def run_paper(quick: bool = False, progress: Callable[[str], None] | None = None
     quick : bool
         Fewer controllers, coarser breaking points.
     progress : callable or None
-        Called with a short description before each step.
+        Called with a short description before each step, ``"phase: detail"`` (a
+        progress display may print one line per phase).
     controller_names : tuple of str or None
         Controllers to compare (default: all, or the quick set).
     gains : dict or None
@@ -495,11 +615,18 @@ def run_paper(quick: bool = False, progress: Callable[[str], None] | None = None
     for setting, kw in SETTINGS.items():
         for scn in SCENARIOS:
             for c in names:
-                tick(f"{setting} {scn} {c}")
+                tick(f"{setting} setting, paper scenarios: {scn} {c}")
                 extra: dict[str, Any] = {"disturbance_scale": RAMP_SCALE} if scn == "paper-ramp" \
                     else {}
-                res.runs[(setting, scn, c)] = simulate(c, scn, log_every=10, **kw, **extra,
-                                                       **gkw(c))
+                if setting == "ideal" and c in FIGURE_SET:
+                    # every control step, for the input envelope; then the usual 10 ms log
+                    full = simulate(c, scn, log_every=1, **kw, **extra, **gkw(c))
+                    res.inputs[(scn, c)] = input_trace(full)
+                    res.runs[(setting, scn, c)] = _decimate(full, RUN_LOG_EVERY)
+                    del full
+                else:
+                    res.runs[(setting, scn, c)] = simulate(c, scn, log_every=RUN_LOG_EVERY,
+                                                           **kw, **extra, **gkw(c))
         tilt = setting_tilt(setting)
         physical = kw["actuators"] == "physical"
         res.feasibility[setting] = feasibility_bound(QuadParams.paper(), tilt,
@@ -509,21 +636,21 @@ def run_paper(quick: bool = False, progress: Callable[[str], None] | None = None
             QuadParams.from_array(setup.p_plant), tilt, setup.ref[::10], setup.dist[::20, 0:3],
             kt=float(QuadParams.from_array(setup.p_plant).kt), thrust_limit=physical)
         for c in names:
-            tick(f"{setting} breaking point {c}")
+            tick(f"{setting} setting, breaking points: {c}")
             res.breaking[(setting, c)] = breaking_point(
                 c, "paper-ramp", rel_tol=rel_tol, collapse_radius=COLLAPSE_RADIUS, **kw,
                 **gkw(c))
             for radius in ALT_RADII:
-                tick(f"{setting} breaking point {c} (collapse radius {radius:g} m)")
+                tick(f"{setting} setting, breaking points: {c} (collapse radius {radius:g} m)")
                 res.breaking_alt[(setting, c, radius)] = breaking_point(
                     c, "paper-ramp", rel_tol=rel_tol, collapse_radius=radius, **kw, **gkw(c))
         for c in names:
-            tick(f"{setting} literal 9 N ramp {c}")
+            tick(f"{setting} setting, literal 9 N ramp: {c}")
             res.literal[(setting, c)] = simulate(c, "paper-ramp", disturbance_scale=LITERAL_SCALE,
                                                  log_every=LITERAL_LOG_EVERY, **kw, **gkw(c))
     for c in PAPER_TRIO + ("bsc",):
         if c in names:
-            tick(f"noise {c}")
+            tick(f"sensor noise: {c}")
             noisy = simulate(c, "helix-noise", log_every=0, **gkw(c))
             clean = simulate(c, "paper-nominal", log_every=0, **gkw(c))
             res.noise[c] = {"tv_u2_noisy": noisy.metrics["tv_u2"],

@@ -1,8 +1,17 @@
-"""Figures of the paper reproduction (the paper's Figures 2–7 and a summary), matplotlib."""
+"""Static figures of the paper reproduction (matplotlib), sized and set for a paper.
+
+One style for all: 8 pt DejaVu Sans, full width 7.16 in (a two-column page), the
+reference in black dashes drawn last (on top), angles in degrees, legends above the
+panels (never over data), log axes only where the values span decades and the axis
+label says so. :func:`all_figures` returns them; :func:`quadbench.report.html.write_report`
+writes each as PNG, SVG and PDF into ``figures/``.
+"""
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import math
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from typing import Any
 
 import matplotlib
@@ -11,168 +20,436 @@ matplotlib.use("Agg")  # files only; never needs a display
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
+from matplotlib.lines import Line2D  # noqa: E402
+from matplotlib.patches import Patch  # noqa: E402
 
-from ..experiments.paper import PaperResults  # noqa: E402
-from ..layout import R_P, R_PSI  # noqa: E402
+from ..experiments.paper import (  # noqa: E402
+    COLLAPSE_RADIUS,
+    FIGURE_SET,
+    LITERAL_SCALE,
+    RAMP_SCALE,
+    SETTINGS,
+    PaperResults,
+    fmt,
+    setting_tilt,
+)
+from ..layout import R_P, X_X, X_Y, X_Z  # noqa: E402
+from ..params import QuadParams  # noqa: E402
+from .style import (  # noqa: E402
+    ERROR_PANELS,
+    INPUT_PANELS,
+    REFERENCE,
+    STATE_PANELS,
+    applied_force,
+    color,
+    error_signal,
+    ramp_text,
+    state_signal,
+    tilt_deg,
+)
 
-__all__ = ["COLORS", "all_figures"]
+__all__ = ["COLORS", "EMBEDDED", "FULL_WIDTH", "STYLE", "all_figures", "publication_style"]
 
-_ORDER = ("pd", "pd-hover", "pid", "bsc", "bsc-paper", "smc", "ibs", "dobsc", "se3", "lqr")
-COLORS = {name: plt.get_cmap("tab10")(i) for i, name in enumerate(_ORDER)}
-"""One colour per controller, the same in every figure."""
+FULL_WIDTH = 7.16
+"""Width of every figure [in]: a full two-column page."""
+
+STYLE: dict[str, Any] = {
+    "font.family": "DejaVu Sans", "font.size": 8, "axes.titlesize": 8, "axes.labelsize": 8,
+    "xtick.labelsize": 7, "ytick.labelsize": 7, "legend.fontsize": 7,
+    "figure.titlesize": 9, "axes.linewidth": 0.6, "lines.linewidth": 0.9,
+    "xtick.major.width": 0.6, "ytick.major.width": 0.6, "xtick.major.size": 2.5,
+    "ytick.major.size": 2.5, "axes.grid": True, "grid.alpha": 0.3, "grid.linewidth": 0.5,
+    "legend.frameon": False, "savefig.dpi": 200, "pdf.fonttype": 42, "svg.fonttype": "path",
+    "axes.titlelocation": "left", "axes.formatter.useoffset": False,
+}
+"""The one matplotlib style of every static figure."""
+
+EMBEDDED = ("paper_path3d_",)
+"""Stems of static figures the HTML page shows as images (3D views: an interactive 3D
+plot would need WebGL)."""
 
 
-def _runs(res: PaperResults, setting: str, scenario: str, names: Sequence[str]):
-    return [(c, res.runs[(setting, scenario, c)]) for c in names]
+class _Colors(dict[str, tuple[float, float, float]]):
+    """Controller → colour; a name the project does not know gets a muted tone."""
+
+    def __missing__(self, key: str) -> tuple[float, float, float]:
+        return color(key)
 
 
-def _style(c: str) -> dict[str, object]:
-    # sign-switching SMC chatters and would paint over every other curve: draw it behind,
-    # translucent
-    if c == "smc":
-        return {"color": COLORS[c], "alpha": 0.45, "zorder": 1}
-    return {"color": COLORS[c], "zorder": 2}
+COLORS = _Colors()
+"""One colour per controller, the same in every figure (and in the interactive ones)."""
 
 
-def fig_path(res: PaperResults, setting: str, scenario: str, names: Sequence[str]) -> Figure:
-    """3D path of each controller with the reference (the paper's Figure 2a)."""
-    fig = plt.figure(figsize=(6.4, 5.2))
-    ax = fig.add_subplot(projection="3d")
-    runs = _runs(res, setting, scenario, names)
-    r0 = runs[0][1]
-    ax.plot(r0.ref[:, R_P], r0.ref[:, R_P + 1], r0.ref[:, R_P + 2], "k--", lw=1.2,
-            label="reference")
-    for c, r in runs:
-        ax.plot(r.x[:, 8], r.x[:, 10], r.x[:, 6], lw=0.8, label=c, **_style(c))
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
-    ax.set_zlabel("z [m]")
-    ax.set_title(f"path, {scenario} ({setting})")
-    ax.legend(fontsize=7, loc="upper left")
+@contextmanager
+def publication_style() -> Iterator[None]:
+    """Apply :data:`STYLE` for the figures made inside the block."""
+    with matplotlib.rc_context(STYLE):
+        yield
+
+
+def _ref_style() -> dict[str, Any]:
+    return {"color": REFERENCE["color"], "lw": REFERENCE["width"] * 0.8, "ls": "--",
+            "zorder": 10, "label": REFERENCE["label"]}
+
+
+def _top_legend(fig: Figure, handles: Sequence[Any], y: float = 0.995,
+                ncol: int | None = None) -> None:
+    fig.legend(handles=list(handles), loc="upper center", bbox_to_anchor=(0.5, y),
+               ncol=ncol or len(handles), handlelength=2.2, columnspacing=1.2)
+
+
+# -- the paper's figures, one controller at a time ---------------------------------------
+def _prefixed(values: np.ndarray, unit: str) -> tuple[np.ndarray, str]:
+    """Scale tiny values to a power of ten written in the unit (short tick labels)."""
+    top = float(np.nanmax(np.abs(values))) if values.size else 0.0
+    if not math.isfinite(top) or top == 0.0 or top >= 0.01:
+        return values, unit
+    k = 3 * math.floor(math.log10(top) / 3)
+    sup = str(k).translate(str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹"))
+    return values * 10.0 ** (-k), f"10{sup} {unit}"
+
+
+def fig_sheet(res: PaperResults, c: str, scn: str) -> Figure:
+    """Plot the paper's Figs. 2–7 for one controller: states, errors, inputs, force."""
+    run = res.runs[("ideal", scn, c)]
+    inp = res.inputs[(scn, c)]
+    col = COLORS[c]
+    fig = plt.figure(figsize=(FULL_WIDTH, 7.8))
+    gs = fig.add_gridspec(5, 4, width_ratios=[1, 1, 1, 0.62], height_ratios=[1, 1, 1, 1, 0.8],
+                          left=0.085, right=0.99, top=0.885, bottom=0.06, wspace=0.62,
+                          hspace=0.36)
+    t = run.t[::2]
+    base = fig.add_subplot(gs[0, 0])
+    shared: list[Any] = []
+    label_x = -0.3  # y labels of every column at the same offset: aligned, and clear of ticks
+
+    def labelled(ax: Any, name: str, unit: str, y: np.ndarray) -> np.ndarray:
+        y2, unit2 = _prefixed(y, unit)
+        ax.set_ylabel(f"{name} [{unit2}]")
+        ax.yaxis.set_label_coords(label_x, 0.5)
+        ax.locator_params(axis="y", nbins=4)
+        return y2
+
+    for i, panel in enumerate(STATE_PANELS):
+        ax = base if i == 0 else fig.add_subplot(gs[i, 0], sharex=base)
+        shared.append(ax)
+        actual, ref = state_signal(run, panel)
+        k = labelled(ax, panel[0], panel[1], np.concatenate([actual, ref]))
+        n = actual.size
+        ax.plot(t, k[:n][::2], color=col, lw=1.0, label=c)
+        ax.plot(t, k[n:][::2], **_ref_style())  # last: on top
+    shared[0].set_title("state vs reference")
+    for i, panel in enumerate(ERROR_PANELS):
+        ax = fig.add_subplot(gs[i, 1], sharex=base)
+        shared.append(ax)
+        ax.plot(t, labelled(ax, panel[0], panel[1], error_signal(run, panel))[::2], color=col,
+                lw=0.9)
+        ax.axhline(0.0, color="0.6", lw=0.5, ls=":")
+        if i == 0:
+            ax.set_title("error = ref − actual")
+    for i, (name, unit) in enumerate(INPUT_PANELS):
+        ax = fig.add_subplot(gs[i, 2], sharex=base)
+        shared.append(ax)
+        both = labelled(ax, name, unit, np.concatenate([inp.low[:, i], inp.high[:, i],
+                                                        inp.mean[:, i]]))
+        n = inp.t.size
+        ax.fill_between(inp.t, both[:n], both[n:2 * n], color=col, alpha=0.3, lw=0)
+        ax.plot(inp.t, both[2 * n:], color=col, lw=0.9)
+        if i == 0:
+            ax.set_title(f"input, {1000 * inp.window:.0f} ms mean")
+        if inp.zoom_t.size:
+            z = fig.add_subplot(gs[i, 3])
+            dev = inp.zoom_u[:, i] - inp.zoom_u[:, i].mean()  # the switching, not the level
+            z.step(inp.zoom_t, labelled(z, f"Δ{name}", unit, dev), where="post", color=col,
+                   lw=0.7)
+            z.yaxis.set_label_coords(-0.55, 0.5)
+            z.set_xticks([inp.zoom_t[0], inp.zoom_t[-1]],
+                         [f"{inp.zoom_t[0]:.1f}", f"{inp.zoom_t[-1]:.1f}"])
+            if i == 0:
+                z.set_title("each step − mean")
+            if i == 3:
+                z.set_xlabel("t [s]")
+            else:
+                z.tick_params(labelbottom=False)
+    fax = fig.add_subplot(gs[4, 0:3], sharex=base)
+    force = applied_force(run)[::2]
+    fax.plot(t, force[:, 0], color="0.25", lw=1.0)
+    fax.set_ylabel("F [N]")
+    fax.yaxis.set_label_coords(label_x / 3.3, 0.5)
+    fax.locator_params(axis="y", nbins=3)
+    fax.set_xlabel("t [s]")
+    scale = float(run.config.get("disturbance_scale", 0.0))
+    fax.set_title("applied force: none" if scn == "paper-nominal" else
+                  f"applied force on x, y and z: {ramp_text(scale)}")
+    for ax in shared:
+        ax.tick_params(labelbottom=False)
+    what = "no disturbance" if scn == "paper-nominal" else \
+        f"paper's ramp at scale {RAMP_SCALE:g}"
+    status = "held" if run.ok else f"collapsed at {fmt(run.collapse_time, 4)} s"
+    fig.suptitle(f"{c}, {what} (paper Figs. {'2–4' if scn == 'paper-nominal' else '5–7'}; "
+                 f"paper model, ideal actuators; {status}; RMSE {fmt(run.metrics['rmse_pos'])} "
+                 "m)", x=0.02, y=0.985, ha="left")
+    _top_legend(fig, [Line2D([], [], color=col, lw=1.0, label=f"{c}"),
+                      Line2D([], [], **_ref_style()),
+                      Patch(color=col, alpha=0.3, label="input min–max over each window")],
+                y=0.96)
     return fig
 
 
-def fig_states(res: PaperResults, setting: str, scenario: str, names: Sequence[str]) -> Figure:
-    """x, y, z, ψ, φ, θ against the reference (Figures 2b–d, 5)."""
-    fig, axes = plt.subplots(3, 2, figsize=(9, 7), sharex=True)
-    runs = _runs(res, setting, scenario, names)
-    r0 = runs[0][1]
-    spec = [("x [m]", 8, R_P), ("y [m]", 10, R_P + 1), ("z [m]", 6, R_P + 2),
-            ("ψ [deg]", 4, R_PSI), ("φ [deg]", 0, None), ("θ [deg]", 2, None)]
-    for ax, (label, ix, ir) in zip(axes.flat, spec, strict=True):
-        scale = 57.29577951308232 if "deg" in label else 1.0
-        if ir is not None:
-            ax.plot(r0.t, r0.ref[:, ir] * scale, "k--", lw=1.0, label="reference")
-        for c, r in runs:
-            ax.plot(r.t, r.x[:, ix] * scale, lw=0.9, label=c, **_style(c))
-        ax.set_ylabel(label)
-        ax.grid(alpha=0.3)
-    for ax in axes[-1]:
-        ax.set_xlabel("t [s]")
-    axes[0, 0].legend(fontsize=7)
-    fig.suptitle(f"states vs reference, {scenario} ({setting})")
-    fig.tight_layout()
+def fig_path3d(res: PaperResults, scn: str) -> Figure:
+    """Plot the 3D path of each of the paper's controllers with the reference (Fig. 2a)."""
+    names = [c for c in res.controllers if c in FIGURE_SET]
+    cols = 2 if len(names) > 1 else 1
+    rows = math.ceil(len(names) / cols)
+    fig = plt.figure(figsize=(FULL_WIDTH, 2.45 * rows + 0.5))
+    for k, c in enumerate(names):
+        ax = fig.add_subplot(rows, cols, k + 1, projection="3d", computed_zorder=False)
+        r = res.runs[("ideal", scn, c)]
+        ax.plot(r.x[::4, X_X], r.x[::4, X_Y], r.x[::4, X_Z], color=COLORS[c], lw=1.0,
+                zorder=1)
+        ref = _ref_style()
+        ax.plot(r.ref[::4, R_P], r.ref[::4, R_P + 1], r.ref[::4, R_P + 2], color=ref["color"],
+                lw=ref["lw"], ls="--", zorder=10)
+        ax.set_xlabel("x [m]", labelpad=-4)
+        ax.set_ylabel("y [m]", labelpad=-4)
+        ax.set_zlabel("z [m]", labelpad=-6)
+        for axis in (ax.xaxis, ax.yaxis, ax.zaxis):
+            axis.set_major_locator(matplotlib.ticker.MaxNLocator(4))
+        ax.tick_params(pad=-2)
+        ax.set_title(f"{c} ({'held' if r.ok else 'collapsed'})", pad=0)
+    what = "no disturbance" if scn == "paper-nominal" else f"ramp at scale {RAMP_SCALE:g}"
+    fig.suptitle(f"3D path and reference (paper Fig. 2a), ideal setting, {what}", x=0.02,
+                 ha="left", y=0.99)
+    _top_legend(fig, [Line2D([], [], color="0.3", lw=1.0, label="actual (controller colour)"),
+                      Line2D([], [], **_ref_style())], y=0.955)
+    fig.subplots_adjust(left=0.02, right=0.97, top=0.88, bottom=0.03, wspace=0.08,
+                        hspace=0.15)
     return fig
 
 
-def _grid4(res: PaperResults, setting: str, scenario: str, names: Sequence[str],
-           panels: Sequence[tuple[str, Any]], lw: float, title: str) -> Figure:
-    """2×2 panels of ``signal(run)`` against time, one curve per controller."""
-    fig, axes = plt.subplots(2, 2, figsize=(9, 5.5), sharex=True)
-    for ax, (label, signal) in zip(axes.flat, panels, strict=True):
-        for c, r in _runs(res, setting, scenario, names):
-            ax.plot(r.t, signal(r), lw=lw, label=c, **_style(c))
-        ax.set_ylabel(label)
-        ax.grid(alpha=0.3)
-    for ax in axes[-1]:
-        ax.set_xlabel("t [s]")
-    axes[0, 0].legend(fontsize=7)
-    fig.suptitle(f"{title}, {scenario} ({setting})")
-    fig.tight_layout()
+# -- comparison ---------------------------------------------------------------------------
+def fig_breaking(res: PaperResults) -> Figure:
+    """Plot the breaking scales with their ranges and the feasibility bound, both settings."""
+    names = sorted(res.controllers, key=lambda c: res.breaking[("ideal", c)].scale)
+    fig, axes = plt.subplots(1, 2, figsize=(FULL_WIDTH, 0.9 + 0.2 * len(names)), sharey=True)
+    y = np.arange(len(names))
+    for ax, setting in zip(axes, SETTINGS, strict=True):
+        bound = res.feasibility[setting]["s_max"]
+        scales = [res.breaking[(setting, c)].scale for c in names]
+        ranges = [res.breaking_range(setting, c) for c in names]
+        err = np.array([[s - lo, hi - s] for s, (lo, hi) in zip(scales, ranges, strict=True)]).T
+        ax.barh(y, scales, color=[COLORS[c] for c in names], height=0.65,
+                xerr=np.where(np.isfinite(err), err, 0.0), error_kw={"lw": 0.8, "capsize": 2})
+        ax.axvline(bound, color="#c00", ls="--", lw=1.0)
+        ax.set_xlim(0, 1.12 * max([bound] + [hi for _, hi in ranges if math.isfinite(hi)]))
+        ax.set_xlabel("breaking scale s [-] (9 s N per axis)")
+        ax.set_title(f"{setting} setting (tilt cone {math.degrees(setting_tilt(setting)):.0f}°)")
+        ax.grid(axis="y", visible=False)
+    axes[0].set_yticks(y, names)
+    _top_legend(fig, [Line2D([], [], color="#c00", ls="--", lw=1.0,
+                             label="feasibility bound (largest force that can be held)"),
+                      Line2D([], [], color="0.2", lw=0.8, marker="|",
+                             label="range over collapse radii 1.5–3 m and bisection")])
+    fig.subplots_adjust(left=0.12, right=0.98, top=1 - 0.55 / fig.get_figheight(),
+                        bottom=0.42 / fig.get_figheight() + 0.02, wspace=0.08)
     return fig
 
 
-def _error(ix: int, ir: int) -> Any:
-    return lambda r: r.ref[:, ir] - r.x[:, ix]
+def _multiples(n: int) -> tuple[int, int]:
+    cols = 5 if n > 8 else 4 if n > 4 else max(n, 1)
+    return math.ceil(n / cols), cols
 
 
-def _input(i: int) -> Any:
-    return lambda r: r.u[:, i]
-
-
-def fig_errors(res: PaperResults, setting: str, scenario: str, names: Sequence[str]) -> Figure:
-    """Plot the tracking errors e = reference − actual (Figures 3, 6)."""
-    panels = [("e_x [m]", _error(8, R_P)), ("e_y [m]", _error(10, R_P + 1)),
-              ("e_z [m]", _error(6, R_P + 2)), ("e_ψ [rad]", _error(4, R_PSI))]
-    return _grid4(res, setting, scenario, names, panels, 0.9, "tracking errors")
-
-
-def fig_inputs(res: PaperResults, setting: str, scenario: str, names: Sequence[str]) -> Figure:
-    """Plot the inputs U1–U4 (Figures 4, 7)."""
-    panels = [(label, _input(i)) for i, label in
-              enumerate(("U1 [N]", "U2 [N]", "U3 [N]", "U4 [N·m]"))]
-    return _grid4(res, setting, scenario, names, panels, 0.7, "inputs")
-
-
-def fig_summary(res: PaperResults) -> Figure:
-    """Position RMSE of every controller, scenario and setting (log scale)."""
-    fig, ax = plt.subplots(figsize=(9, 4))
+def fig_rmse_scale(res: PaperResults) -> Figure:
+    """Plot position RMSE against the ramp scale, one panel per controller (log y)."""
     names = list(res.controllers)
-    keys = [(s, scn) for s in ("ideal", "physical") for scn in ("paper-nominal", "paper-ramp")]
-    width = 0.8 / len(keys)
-    for j, key in enumerate(keys):
-        vals = [res.runs[(key[0], key[1], c)].metrics["rmse_pos"] for c in names]
-        ax.bar(np.arange(len(names)) + j * width, vals, width, label=f"{key[1]} ({key[0]})")
-    ax.set_xticks(np.arange(len(names)) + 0.4 - width / 2, names)
-    ax.set_yscale("log")
-    ax.set_ylabel("position RMSE [m]")
-    ax.legend(fontsize=8)
-    ax.grid(alpha=0.3, axis="y")
-    fig.tight_layout()
+    rows, cols = _multiples(len(names))
+    fig, axes = plt.subplots(rows, cols, figsize=(FULL_WIDTH, 0.75 + 1.45 * rows), sharex=True,
+                             sharey=True, squeeze=False)
+    bounds = {s: res.feasibility[s]["s_max"] for s in SETTINGS}
+    for k, ax in enumerate(axes.flat):
+        if k >= len(names):
+            ax.set_visible(False)
+            continue
+        c = names[k]
+        for setting, ls in (("ideal", "-"), ("physical", "--")):
+            pts = res.rmse_vs_scale(setting, c)
+            held = [(s, v) for s, failed, v in pts if not failed and v > 0]
+            if held:
+                xs, ys = zip(*held, strict=True)
+                ax.plot(xs, ys, ls=ls, marker="." if ls == "-" else "s", ms=2.5 if ls == "-"
+                        else 1.8, color=COLORS[c], lw=0.9 if ls == "-" else 0.8,
+                        alpha=1.0 if ls == "-" else 0.6, zorder=3 if ls == "--" else 2)
+            bp = res.breaking.get((setting, c))
+            if bp is not None and math.isfinite(bp.scale):
+                ax.plot([bp.scale], [0.9 if setting == "ideal" else 0.75], "x",
+                        color=COLORS[c], ms=4, transform=ax.get_xaxis_transform())
+        for setting, ls in (("ideal", "--"), ("physical", ":")):
+            ax.axvline(bounds[setting], color="#c00", ls=ls, lw=0.8)
+        ax.set_yscale("log")
+        ax.set_title(c)
+        ax.set_xlim(0, 1.3 * max(bounds.values()))
+        ax.locator_params(axis="x", nbins=3)
+    for ax in axes[:, 0]:
+        ax.set_ylabel("RMSE [m], log")
+    for ax in axes[-1, :]:
+        ax.set_xlabel("ramp scale s [-]")
+    _top_legend(fig, [Line2D([], [], color="0.3", ls="-", label="ideal setting"),
+                      Line2D([], [], color="0.3", ls="--", label="physical setting"),
+                      Line2D([], [], color="0.3", ls="", marker="x", label="collapse"),
+                      Line2D([], [], color="#c00", ls="--", label="bounds (ideal, physical)")])
+    fig.subplots_adjust(left=0.09, right=0.98, top=1 - 0.45 / fig.get_figheight(),
+                        bottom=0.42 / fig.get_figheight(), wspace=0.12, hspace=0.42)
+    return fig
+
+
+def _norm_error(run: Any) -> np.ndarray:
+    e = run.ref[:, R_P:R_P + 3] - run.x[:, [X_X, X_Y, X_Z]]
+    return np.sqrt(np.sum(e * e, axis=1))
+
+
+def fig_error_multiples(res: PaperResults, setting: str) -> Figure:
+    """Plot the position error norm per controller (small multiples, log y)."""
+    names = list(res.controllers)
+    rows, cols = _multiples(len(names))
+    fig, axes = plt.subplots(rows, cols, figsize=(FULL_WIDTH, 0.75 + 1.35 * rows), sharex=True,
+                             sharey=True, squeeze=False)
+    for k, ax in enumerate(axes.flat):
+        if k >= len(names):
+            ax.set_visible(False)
+            continue
+        c = names[k]
+        for scn, col, lw in (("paper-nominal", "0.6", 0.7), ("paper-ramp", COLORS[c], 0.9)):
+            run = res.runs[(setting, scn, c)]
+            ax.plot(run.t[::5], np.maximum(_norm_error(run)[::5], 1e-9), color=col, lw=lw)
+        ax.set_yscale("log")
+        ax.set_title(c)
+        ax.locator_params(axis="x", nbins=4)
+    for ax in axes[:, 0]:
+        ax.set_ylabel("‖e_pos‖ [m], log")
+    for ax in axes[-1, :]:
+        ax.set_xlabel("t [s]")
+    _top_legend(fig, [Line2D([], [], color="0.6", label="no disturbance"),
+                      Line2D([], [], color="0.2", label=ramp_text(RAMP_SCALE))])
+    fig.subplots_adjust(left=0.09, right=0.98, top=1 - 0.45 / fig.get_figheight(),
+                        bottom=0.42 / fig.get_figheight(), wspace=0.12, hspace=0.42)
+    return fig
+
+
+# -- the literal 9 N ramp -----------------------------------------------------------------
+def fig_literal(res: PaperResults) -> Figure:
+    """Plot the first second after the onset of the paper's 9 N ramp, both settings."""
+    p = QuadParams.paper()
+    settings = [s for s in SETTINGS if any(k[0] == s for k in res.literal)]
+    fig, axes = plt.subplots(4, len(settings), figsize=(FULL_WIDTH, 5.6), sharex=True,
+                             squeeze=False)
+    names = [c for c in res.controllers if c in FIGURE_SET]
+    for j, setting in enumerate(settings):
+        bound = res.feasibility[setting]["s_max"]
+        col_axes = axes[:, j]
+        runs = {c: res.literal[(setting, c)] for c in names if (setting, c) in res.literal}
+        any_run = next(iter(runs.values()))
+        col_axes[0].plot(any_run.t, applied_force(any_run)[:, 0], color="0.25", lw=1.0)
+        col_axes[0].axhline(9 * bound, color="#c00", ls=":", lw=0.8)
+        for c, r in runs.items():
+            col_axes[1].plot(r.t, _norm_error(r), color=COLORS[c], lw=0.9)
+            col_axes[2].plot(r.t, tilt_deg(r), color=COLORS[c], lw=0.9)
+            col_axes[3].plot(r.t, r.u[:, 0], color=COLORS[c], lw=0.9)
+        col_axes[1].axhline(COLLAPSE_RADIUS, color="0.4", ls=":", lw=0.8)
+        col_axes[2].axhline(math.degrees(setting_tilt(setting)), color="0.4", ls=":", lw=0.8)
+        col_axes[3].axhline(p.m * p.g, color="0.4", ls=":", lw=0.8)
+        for ax in col_axes:
+            ax.axvline(10.0 + bound, color="#c00", ls="--", lw=0.8)
+            ax.locator_params(axis="y", nbins=4)
+        col_axes[0].set_title(f"{setting}: force passes the bound {9 * bound:.2f} N at "
+                              f"{10 + bound:.3f} s")
+        col_axes[-1].set_xlabel("t [s]")
+        ends = [r.collapse_time for r in runs.values() if r.collapse_time is not None]
+        col_axes[-1].set_xlim(9.8, min(11.0, max(ends, default=11.0) + 0.15))
+    for ax, label in zip(axes[:, 0], ("F [N]", "‖e_pos‖ [m]", "real tilt [deg]", "U1 [N]"),
+                         strict=True):
+        ax.set_ylabel(label)
+    handles = [Line2D([], [], color=COLORS[c], label=c) for c in names]
+    handles += [Line2D([], [], color="#c00", ls="--", label="force = feasibility bound"),
+                Line2D([], [], color="0.4", ls=":", label="2 m, cone, weight")]
+    fig.suptitle(f"Literal ramp, scale {LITERAL_SCALE:g} (9 N/s per axis from t = 10 s, capped "
+                 "at 9 N): the first second", x=0.02, ha="left", y=0.995)
+    _top_legend(fig, handles, y=0.965)
+    fig.align_ylabels()
+    fig.subplots_adjust(left=0.1, right=0.98, top=0.88, bottom=0.08, wspace=0.22, hspace=0.3)
     return fig
 
 
 def fig_fair(res: PaperResults) -> Figure:
-    """Tuning objective and paper-ramp RMSE, default vs tuned gains (log scale)."""
+    """Plot default vs tuned: objective, ramp RMSE, breaking scale, closed-loop damping."""
+    from ..experiments.damping import LOW_DAMPING
+
     rows = [r for r in res.fair if r.tuned_gains is not None]
     names = [r.controller for r in rows]
-    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
+    fig, axes = plt.subplots(1, 4, figsize=(FULL_WIDTH, 2.5))
     x = np.arange(len(names))
-    panels = ((axes[0], "tuning objective",
-               [(r.default_objective, r.tuned_objective) for r in rows]),
-              (axes[1], "position RMSE, paper-ramp, ideal [m]",
-               [r.metrics["rmse_pos ideal paper-ramp"] for r in rows]))
-    for ax, label, pairs in panels:
-        d = [np.nan if a is None else a for a, _ in pairs]
-        t = [np.nan if b is None else b for _, b in pairs]
-        ax.bar(x - 0.2, d, 0.4, color="0.7", label="default gains")
-        ax.bar(x + 0.2, t, 0.4, color=[COLORS.get(n, "tab:blue") for n in names],
-               label="tuned gains")
-        ax.set_xticks(x, names, rotation=45, fontsize=8)
-        ax.set_yscale("log")
+
+    def zeta(d: Any) -> float:
+        return math.nan if d is None or d.zeta is None else float(d.zeta)
+
+    panels = (("objective [-]", [(r.default_objective, r.tuned_objective) for r in rows]),
+              ("ramp RMSE, ideal [m]", [r.metrics["rmse_pos ideal paper-ramp"] for r in rows]),
+              ("breaking scale [-]", [r.metrics["breaking scale ideal"] for r in rows]),
+              ("min damping ζ [-]", [(zeta(r.damping[0]), zeta(r.damping[1])) for r in rows]))
+    for j, (ax, (label, pairs)) in enumerate(zip(axes, panels, strict=True)):
+        d = np.array([np.nan if a is None else a for a, _ in pairs], dtype=float)
+        t = np.array([np.nan if b is None else b for _, b in pairs], dtype=float)
+        ax.bar(x - 0.2, d, 0.4, color="0.7")
+        ax.bar(x + 0.2, t, 0.4, color=[COLORS[n] for n in names])
+        vals = np.concatenate([d, t])
+        vals = vals[np.isfinite(vals) & (vals > 0)]
+        if vals.size and vals.max() / vals.min() > 100.0:
+            ax.set_yscale("log")
+            label += ", log"
         ax.set_ylabel(label)
-        ax.grid(alpha=0.3, axis="y")
-    axes[0].legend(fontsize=8)
-    fig.tight_layout()
+        ax.set_xticks(x, names, rotation=60, ha="right")
+        ax.grid(axis="x", visible=False)
+        if j == 2:
+            ax.axhline(res.feasibility["ideal"]["s_max"], color="#c00", ls="--", lw=0.8)
+        if j == 3:
+            ax.axhline(LOW_DAMPING, color="#c00", ls="--", lw=0.8)
+    _top_legend(fig, [Patch(color="0.7", label="default gains"),
+                      Patch(color="0.35", label="tuned gains (controller colour)"),
+                      Line2D([], [], color="#c00", ls="--",
+                             label=f"feasibility bound; ζ = {LOW_DAMPING:g}")])
+    fig.subplots_adjust(left=0.07, right=0.99, top=0.86, bottom=0.3, wspace=0.55)
     return fig
 
 
 def all_figures(res: PaperResults) -> list[tuple[str, str, Figure]]:
-    """Return ``(file stem, caption, figure)`` for every figure of the report."""
-    names = list(res.controllers)
-    out = [("summary_rmse", "Position RMSE of every controller (log scale).", fig_summary(res))]
-    if any(r.tuned_gains is not None for r in res.fair):
-        out.append(("fair_comparison", "Fair comparison: tuning objective and paper-ramp "
-                    "RMSE with the default and the tuned gains.", fig_fair(res)))
-    for setting in ("ideal", "physical"):
+    """Return ``(file stem, caption, figure)`` for every static figure of the report."""
+    out: list[tuple[str, str, Figure]] = []
+    with publication_style():
+        figset = [c for c in res.controllers if c in FIGURE_SET and ("paper-ramp", c)
+                  in res.inputs]
         for scn in ("paper-nominal", "paper-ramp"):
-            tag = f"{scn}_{setting}"
             what = "without disturbance" if scn == "paper-nominal" else \
-                "with the ramp disturbance (scale 0.05)"
-            for stem, maker, cap in (("path", fig_path, "3D path (paper Fig. 2a)"),
-                                     ("states", fig_states, "states (Figs. 2, 5)"),
-                                     ("errors", fig_errors, "errors (Figs. 3, 6)"),
-                                     ("inputs", fig_inputs, "inputs (Figs. 4, 7)")):
-                out.append((f"{stem}_{tag}", f"{cap}, {what}, {setting} setting.",
-                            maker(res, setting, scn, names)))
+                f"with the {ramp_text(RAMP_SCALE)}"
+            if figset:
+                out.append((f"paper_path3d_{scn}", f"3D path of the paper's controllers and "
+                            f"bsc with the reference (paper Fig. 2a), {what}.",
+                            fig_path3d(res, scn)))
+            for c in figset:
+                out.append((f"paper_{c}_{scn}", f"{c}: states, errors, inputs and the "
+                            f"applied force (paper Figs. 2–7), {what}, ideal setting.",
+                            fig_sheet(res, c, scn)))
+        out.append(("compare_breaking", "Breaking scale of every controller with its range "
+                    "and the feasibility bound.", fig_breaking(res)))
+        out.append(("compare_rmse_scale", "Position RMSE against the ramp scale, one panel per "
+                    "controller (log axis: the RMSE spans decades).", fig_rmse_scale(res)))
+        for setting in SETTINGS:
+            out.append((f"compare_error_{setting}", f"Position error norm, {setting} setting, "
+                        f"without and with the {ramp_text(RAMP_SCALE)}.",
+                        fig_error_multiples(res, setting)))
+        if res.literal:
+            out.append(("literal_onset", "The paper's literal 9 N ramp: the first second after "
+                        "the onset.", fig_literal(res)))
+        if any(r.tuned_gains is not None for r in res.fair):
+            out.append(("fair_comparison", "Fair comparison: default vs tuned gains (objective, "
+                        "ramp RMSE, breaking scale, closed-loop damping).", fig_fair(res)))
     return out

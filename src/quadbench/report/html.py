@@ -1,4 +1,13 @@
-"""Self-contained HTML report (figures embedded), metrics.csv and metrics.json."""
+"""The report page (one self-contained HTML file), ``metrics.csv``, ``metrics.json``, figures.
+
+The page reads like the paper and goes beyond it: the paper's claims checked against the
+numbers; the paper's figures one controller at a time; a comparison built for many
+controllers (small multiples, breaking-point bars with the feasibility bound, RMSE against
+the disturbance scale, ranked tables with units); the paper's literal 9 N scenario; the
+fair comparison of tuned gains. Figures are interactive (Plotly, embedded: the file works
+offline and makes no request); the same figures are written as PNG, SVG and PDF into
+``figures/`` for a paper.
+"""
 
 from __future__ import annotations
 
@@ -8,6 +17,7 @@ import html
 import io
 import json
 import math
+from dataclasses import fields
 from pathlib import Path
 from typing import Any
 
@@ -16,7 +26,9 @@ from ..control.registry import controller_spec
 from ..experiments.paper import (
     ALT_RADII,
     COLLAPSE_RADIUS,
+    FIGURE_SET,
     LITERAL_SCALE,
+    RAMP_SCALE,
     SETTINGS,
     PaperResults,
     fmt,
@@ -26,8 +38,11 @@ from ..experiments.paper import (
 from ..metrics import NUMERICAL_FLOOR
 from ..params import QuadParams
 from ..scenarios import scenario
+from . import plots
+from .interactive import FigureSet
+from .style import DEG, hex_color, ramp_text
 
-__all__ = ["metrics_csv", "write_report"]
+__all__ = ["KEY_METRICS", "METRIC_UNITS", "metrics_csv", "write_report"]
 
 CORRECTIONS = (
     "Eq. 1: R(2,2) = sφsθsψ + cφcψ and R(2,3) = cφsθsψ − sφcψ (printed with cθ, sθ).",
@@ -46,13 +61,83 @@ CORRECTIONS = (
 TILT_DEG = {s: math.degrees(setting_tilt(s)) for s in SETTINGS}
 MODEL_DOC = "docs/model.md"
 """The model document of the project (equations, corrections, definitions)."""
+
 KEY_METRICS = ("rmse_x", "rmse_y", "rmse_z", "rmse_psi", "rmse_pos", "max_err_pos", "sse_x",
                "sse_y", "sse_z", "sse_psi", "iae_x", "itae_x", "effort_u1", "tv_u2",
                "sat_fraction", "nonphysical_steps")
+METRIC_UNITS: dict[str, tuple[str, float]] = {
+    "rmse_x": ("m", 1.0), "rmse_y": ("m", 1.0), "rmse_z": ("m", 1.0),
+    "rmse_psi": ("deg", DEG), "rmse_pos": ("m", 1.0), "max_err_pos": ("m", 1.0),
+    "sse_x": ("m", 1.0), "sse_y": ("m", 1.0), "sse_z": ("m", 1.0), "sse_psi": ("deg", DEG),
+    "iae_x": ("m·s", 1.0), "itae_x": ("m·s²", 1.0), "effort_u1": ("N²·s", 1.0),
+    "tv_u2": ("N", 1.0), "sat_fraction": ("%", 100.0), "nonphysical_steps": ("steps", 1.0),
+}
+"""Display unit and factor of each metric in the page (the data files keep SI: rad, 0–1)."""
+_LABELS = {"rmse_pos": "RMSE ‖e_pos‖", "max_err_pos": "max ‖e_pos‖", "rmse_psi": "RMSE ψ",
+           "sse_psi": "final ψ", "sat_fraction": "saturated", "nonphysical_steps": "non-phys.",
+           "effort_u1": "effort U1", "tv_u2": "TV U2"}
+PARAM_UNITS = {"m": "kg", "Ixx": "kg·m²", "Iyy": "kg·m²", "Izz": "kg·m²", "l": "m",
+               "kf": "N·s²", "km": "N·m·s²", "jr": "kg·m²", "omega_min": "rad/s",
+               "omega_max": "rad/s", "tau_m": "s", "kt": "N·s/m", "kr": "N·m·s",
+               "max_tilt": "deg", "g": "m/s²"}
+
+_CSS = """
+body{font-family:"DejaVu Sans",Arial,sans-serif;max-width:1240px;margin:0 auto;padding:0 18px;
+color:#222;line-height:1.45;font-size:14px}
+h1{font-size:22px;margin:.8em 0 .4em}h2{font-size:19px;margin:1.6em 0 .4em;border-bottom:2px
+solid #ddd;padding-bottom:2px}h3{font-size:16px;margin:1.2em 0 .3em}
+nav{font-size:13px;background:#f6f6f6;padding:6px 10px;border-radius:4px}
+nav a{margin-right:12px;white-space:nowrap}
+.tw{max-width:100%;overflow-x:auto}
+table{border-collapse:collapse;font-size:12px;margin:.5em 0}
+td,th{border:1px solid #c8c8c8;padding:2px 6px;text-align:right;vertical-align:top}
+th{background:#f2f2f2;font-weight:600}
+td.l,th.l,td:first-child,th:first-child{text-align:left}
+table.wide{width:100%;table-layout:fixed}
+table.wide td,table.wide th{text-align:left;overflow-wrap:anywhere}
+.floor{background:#eee;color:#777}.v-holds{background:#d8f0d8}
+.v-does-not-hold{background:#f6d6d6}.v-not-meaningful{background:#eee}
+.v-indistinguishable{background:#fdf3cf}.v-analytical{background:#e3ecf8}
+.flag{background:#f9dcdc;font-weight:600}.ok{background:#e2f3e2}
+figure{margin:.4em 0 1.2em}figcaption{font-size:12px;color:#444;margin-top:2px}
+.ifig .plot{width:100%}
+img.static{width:100%;height:auto;display:block}
+.grid2{display:grid;grid-template-columns:repeat(auto-fit,minmax(520px,1fr));gap:4px 18px}
+.gains{display:grid;grid-template-columns:repeat(auto-fill,minmax(270px,1fr));gap:2px 14px}
+.gains table{width:100%}
+.toggles{position:sticky;top:0;z-index:10;background:rgba(255,255,255,.96);padding:5px 4px;
+border-bottom:1px solid #ddd;font-size:13px}
+.toggles label{margin-right:10px;white-space:nowrap;cursor:pointer}
+.sw{display:inline-block;width:10px;height:10px;margin:0 3px 0 2px;border-radius:2px}
+tr.qb-off{opacity:.35}
+.statement{background:#fff6e0;border-left:4px solid #e0a800;padding:6px 10px}
+th.sort{cursor:pointer}th.sort:after{content:" ↕";color:#999}
+.files{columns:3 260px;font-size:12px}
+"""
+
+_SORT_JS = r"""
+document.querySelectorAll("table.sortable").forEach(function (table) {
+  table.querySelectorAll("th.sort").forEach(function (th, col) {
+    th.addEventListener("click", function () {
+      var body = table.tBodies[0], rows = Array.prototype.slice.call(body.rows);
+      var idx = th.cellIndex, asc = th.getAttribute("data-asc") !== "1";
+      rows.sort(function (a, b) {
+        var x = parseFloat(a.cells[idx].getAttribute("data-v")),
+            y = parseFloat(b.cells[idx].getAttribute("data-v"));
+        if (isNaN(x)) x = Infinity; if (isNaN(y)) y = Infinity;
+        return asc ? x - y : y - x;
+      });
+      rows.forEach(function (r) { body.appendChild(r); });
+      th.setAttribute("data-asc", asc ? "1" : "0");
+    });
+  });
+});
+"""
 
 
-def _num(v: float | None) -> str:
-    return "–" if v is None or not math.isfinite(v) else f"{v:.4g}"
+# -- small formatting helpers -------------------------------------------------------------
+def _num(v: float | None, digits: int = 4) -> str:
+    return "–" if v is None or not math.isfinite(v) else f"{v:.{digits}g}"
 
 
 def _ranking(values: dict[str, float | None]) -> str:
@@ -61,68 +146,37 @@ def _ranking(values: dict[str, float | None]) -> str:
                          for k, v in sorted(known.items(), key=lambda kv: kv[1])) or "–"
 
 
-def _fair_html(res: PaperResults) -> str:
-    """Return the fair-comparison section (empty without ``--tuned``)."""
-    if not res.fair:
-        return ""
-    e = html.escape
-    labels = list(res.fair[0].metrics)
-    head = "".join(f"<th colspan=2>{e(m)}</th>" for m in labels)
-    sub = "<th>default</th><th>tuned</th>" * len(labels)
-    rows = []
-    for r in res.fair:
-        cells = "".join(f"<td>{_num(d)}</td><td>{_num(t)}</td>" for d, t in r.metrics.values())
-        rows.append(f"<tr><td>{e(r.controller)}</td><td>{r.trials if r.trials else '–'}</td>"
-                    f"<td>{_num(r.default_objective)}</td><td>{_num(r.tuned_objective)}</td>"
-                    f"{cells}</tr>")
-    def short(g: dict[str, float]) -> str:  # 4 significant digits; the gains file has all
-        return e(json.dumps({k: float(f"{v:.4g}") for k, v in g.items()}))
-
-    grows = "".join(
-        f"<tr><td>{e(r.controller)}</td><td><code>{short(r.default_gains)}</code></td>"
-        f"<td><code>{short(r.tuned_gains) if r.tuned_gains else 'not tuned'}"
-        f"</code></td></tr>" for r in res.fair)
-    budgets = sorted({r.trials for r in res.fair if r.trials})
-    sets = sorted({json.dumps([r.tuning.get("scenarios"), r.tuning.get("setting")])
-                   for r in res.fair if r.tuning})
-    if len(sets) <= 1:
-        scns, setting = json.loads(sets[0]) if sets else (None, None)
-        same = (f"the same scenario set ({e(', '.join(scns or ['–']))}) and setting "
-                f"({e(str(setting or '–'))})")
-    else:
-        same = "<b>different scenario sets or settings (objectives are not comparable)</b>"
-    untuned = [r.controller for r in res.fair if r.tuned_gains is None]
-    ramp = "rmse_pos ideal paper-ramp"
-    return f"""<h2 id="fair">Fair comparison: default vs tuned gains</h2>
-<p>Every controller tuned for the same objective (weighted ISE and ITAE of position and yaw,
-plus control effort and a collapse penalty, summed over a scenario set) with {same}; trial
-budgets: {e(", ".join(map(str, budgets))) or "–"}. The default gains were each study's first
-trial. {("Not tuned: " + e(", ".join(untuned)) + ".") if untuned else ""}</p>
-<ul>
-<li>Ranking by objective, default gains: {_ranking({r.controller: r.default_objective
-                                                    for r in res.fair})}</li>
-<li>Ranking by objective, tuned gains: {_ranking({r.controller: r.tuned_objective
-                                                  for r in res.fair})}</li>
-<li>Ranking by {e(ramp)}, default gains: {_ranking({r.controller: r.metrics[ramp][0]
-                                                   for r in res.fair})}</li>
-<li>Ranking by {e(ramp)}, tuned gains: {_ranking({r.controller: r.metrics[ramp][1]
-                                                 for r in res.fair})}</li>
-</ul>
-<table id="fair-metrics"><tr><th rowspan=2>controller</th><th rowspan=2>trials</th>
-<th colspan=2>objective</th>{head}</tr><tr><th>default</th><th>tuned</th>{sub}</tr>
-{"".join(rows)}</table>
-<table id="fair-gains"><tr><th>controller</th><th>default gains</th><th>tuned gains</th></tr>
-{grows}</table>"""
+def _metric_cell(name: str, v: float | None) -> str:
+    """Return a table cell for metric ``name`` in its display unit; round-off marked."""
+    if v is None or (isinstance(v, float) and not math.isfinite(v)):
+        return '<td data-v="">–</td>'
+    unit, k = METRIC_UNITS.get(name, ("", 1.0))
+    x = float(v) * k
+    if 0 < abs(float(v)) < NUMERICAL_FLOOR and unit not in ("%", "steps"):
+        return (f'<td class="floor" data-v="{x!r}" title="below {NUMERICAL_FLOOR:g}: '
+                f'round-off">{x:.1e}*</td>')
+    text = f"{int(x)}" if unit == "steps" else f"{x:.4g}"
+    return f'<td data-v="{x!r}">{text}</td>'
 
 
-def _cell(v: float) -> str:
-    if isinstance(v, float) and math.isfinite(v) and 0 < abs(v) < NUMERICAL_FLOOR:
-        return f'<td class="floor" title="below {NUMERICAL_FLOOR:g}: round-off">{v:.1e}*</td>'
-    if isinstance(v, float) and not math.isfinite(v):
-        return "<td>–</td>"
-    return f"<td>{v:.4g}</td>"
+def _head(name: str, sort: bool = False) -> str:
+    unit = METRIC_UNITS.get(name, ("", 1.0))[0]
+    label = _LABELS.get(name, name.replace("_", " "))
+    cls = ' class="sort"' if sort else ""
+    return f"<th{cls}>{html.escape(label)}<br>[{html.escape(unit)}]</th>"
 
 
+def _table(tid: str, head: str, rows: str, cls: str = "") -> str:
+    c = f' class="{cls}"' if cls else ""
+    return (f'<div class="tw"><table id="{tid}"{c}><thead>{head}</thead><tbody>{rows}'
+            f"</tbody></table></div>")
+
+
+def _swatch(c: str) -> str:
+    return f'<span class="sw" style="background:{hex_color(c)}"></span>'
+
+
+# -- data files ---------------------------------------------------------------------------
 _ID_COLUMNS = ("setting", "scenario", "controller", "status", "collapse_time")
 
 
@@ -152,25 +206,156 @@ def _rows(res: PaperResults) -> list[dict[str, Any]]:
     return rows
 
 
-def _breaking_json(res: PaperResults, setting: str, c: str, clean: Any) -> dict[str, Any]:
+def _clean(v: Any) -> Any:
+    return None if isinstance(v, float) and not math.isfinite(v) else v
+
+
+def _breaking_json(res: PaperResults, setting: str, c: str) -> dict[str, Any]:
     b = res.breaking[(setting, c)]
     lo, hi = res.breaking_range(setting, c)
     return {"setting": setting, "controller": c, "collapse_radius": COLLAPSE_RADIUS,
-            "scale": clean(b.scale), "bracket": [clean(x) for x in b.bracket], "runs": b.runs,
+            "scale": _clean(b.scale), "bracket": [_clean(x) for x in b.bracket],
+            "runs": b.runs,
             "alternative_radii": [
-                {"collapse_radius": r, "scale": clean(a.scale),
-                 "bracket": [clean(x) for x in a.bracket]}
+                {"collapse_radius": r, "scale": _clean(a.scale),
+                 "bracket": [_clean(x) for x in a.bracket]}
                 for (s, cc, r), a in res.breaking_alt.items() if s == setting and cc == c],
-            "range": [clean(lo), clean(hi)],
-            "sensitivity": clean(res.sensitivity(setting, c)),
-            "feasibility_bound": clean(res.feasibility[setting]["s_max"])}
+            "range": [_clean(lo), _clean(hi)],
+            "sensitivity": _clean(res.sensitivity(setting, c)),
+            "feasibility_bound": _clean(res.feasibility[setting]["s_max"]),
+            "rmse_vs_scale": [{"scale": s, "collapsed": f, "rmse_pos": _clean(v)}
+                              for s, f, v in res.rmse_vs_scale(setting, c)]}
 
 
-def _literal_json(res: PaperResults, setting: str, c: str, clean: Any) -> dict[str, Any]:
+def _literal_json(res: PaperResults, setting: str, c: str) -> dict[str, Any]:
     r = res.literal[(setting, c)]
     return {"setting": setting, "controller": c, "scale": LITERAL_SCALE, "status": str(r.status),
             "collapse_time": r.collapse_time,
-            "max_real_tilt_deg": clean(float(real_tilt_deg(r).max())) if r.t.size else None}
+            "max_real_tilt_deg": _clean(float(real_tilt_deg(r).max())) if r.t.size else None}
+
+
+def _damping_json(d: Any) -> dict[str, Any] | None:
+    if d is None:
+        return None
+    return {"zeta": _clean(d.zeta), "wn": _clean(d.wn), "reason": d.reason}
+
+
+def _fair_json(r: Any) -> dict[str, Any]:
+    out = {k: _clean(v) if not isinstance(v, dict) else v for k, v in r.__dict__.items()
+           if k not in ("damping",)}
+    out["damping"] = {"default": _damping_json(r.damping[0]),
+                      "tuned": _damping_json(r.damping[1])}
+    out["concerns"] = r.concerns()
+    return out
+
+
+# -- sections -----------------------------------------------------------------------------
+def _claims_html(res: PaperResults) -> str:
+    e = html.escape
+    rows = "".join(
+        f"<tr><td>{e(c.claim)}</td><td>{e(c.measured)}</td>"
+        f'<td class="v-{e(c.verdict.replace(" ", "-"))}">{e(c.verdict)}</td>'
+        f"<td>{e(c.why)}</td></tr>" for c in res.claims)
+    head = ('<tr><th style="width:19%">claim</th><th style="width:30%">measured</th>'
+            '<th style="width:10%">verdict</th><th>why</th></tr>')
+    return _table("claims", head, rows, "wide")
+
+
+def _paper_html(res: PaperResults, fs: FigureSet, images: dict[str, tuple[str, str]]) -> str:
+    """Return the paper's figures, one controller at a time (ideal setting)."""
+    e = html.escape
+    names = [c for c in res.controllers if c in FIGURE_SET and ("paper-ramp", c) in res.inputs]
+    out = [f"""<h2 id="paper">The paper's figures, one controller at a time</h2>
+<p>Each controller of the paper (PD, SMC and its backstepping, here the paper-faithful
+<code>bsc-paper</code>) and the enhanced <code>bsc</code>, in the paper's setting (paper model,
+ideal actuators), as in its Figs. 2–7: the path with the reference, x, y, z and ψ against the
+reference, their errors, the inputs U1–U4 and the applied force, without and with the
+disturbance (the paper's ramp at scale {RAMP_SCALE:g}, {9 * RAMP_SCALE:.2f} N per axis: the
+paper's 9 N cannot be held, see <a href="#literal">the literal scenario</a>). The reference is
+drawn on top in black dashes; angles are in degrees. The inputs are shown as a
+{1000 * next(iter(res.inputs.values())).window:.0f} ms mean with the band of every control
+step's minimum and maximum, and a close-up of every 1 ms step: sign-switching SMC chatters,
+and a decimated trace would alias the chattering into noise of arbitrary look.</p>"""
+           if res.inputs else '<h2 id="paper">The paper\'s figures</h2>']
+    imgs = [f'<figure><img class="static" alt="{e(stem)}" src="data:image/png;base64,{b64}">'
+            f"<figcaption>{e(cap)} (static figure; 3D views are not interactive)"
+            f"</figcaption></figure>" for stem, (b64, cap) in images.items()]
+    if imgs:
+        out.append(f'<div class="grid2">{"".join(imgs)}</div>')
+    for c in names:
+        out.append(f'<h3 id="paper-{e(c)}">{_swatch(c)}{e(c)}: '
+                   f"{e(controller_spec(c).summary)}</h3>")
+        for scn in ("paper-nominal", "paper-ramp"):
+            what = "without disturbance" if scn == "paper-nominal" else \
+                f"with the {ramp_text(RAMP_SCALE)}"
+            out.append(fs.add(f"paper-{c}-{scn}", plots.paper_sheet(fs.store, res, c, scn),
+                              f"{e(c)} {e(what)}: the paper's Figs. "
+                              f"{'2–4' if scn == 'paper-nominal' else '5–7'}. Zoom: drag; "
+                              "double-click resets; the legend toggles curves."))
+    return "".join(out)
+
+
+def _toggles(res: PaperResults) -> str:
+    e = html.escape
+    boxes = "".join(f'<label>{_swatch(c)}<input type="checkbox" class="qb-toggle" '
+                    f'value="{e(c)}" checked> {e(c)}</label>' for c in res.controllers)
+    return (f'<div class="toggles" id="toggles"><b>Controllers shown:</b> {boxes}</div>')
+
+
+def _ranked_html(res: PaperResults) -> str:
+    e = html.escape
+    cols = ("rmse_pos", "max_err_pos", "rmse_z", "rmse_psi", "sse_z", "effort_u1", "tv_u2",
+            "sat_fraction")
+    out = []
+    for setting in SETTINGS:
+        for scn in ("paper-nominal", "paper-ramp"):
+            runs = [(c, res.runs[(setting, scn, c)]) for c in res.controllers]
+            runs.sort(key=lambda cr: (cr[1].status.failed, cr[1].metrics["rmse_pos"]))
+            head = ("<tr><th>#</th><th>controller</th><th>status</th>"
+                    + "".join(_head(m, sort=True) for m in cols)
+                    + '<th class="sort">breaking<br>scale [-]</th></tr>')
+            rows = []
+            for k, (c, r) in enumerate(runs, 1):
+                bp = res.breaking[(setting, c)].scale
+                rows.append(f'<tr data-controller="{e(c)}"><td>{k}</td><td>{_swatch(c)}{e(c)}'
+                            f"</td><td>{e(str(r.status))}</td>"
+                            + "".join(_metric_cell(m, r.metrics.get(m)) for m in cols)
+                            + f'<td data-v="{bp!r}">{e(fmt(bp, 4))}</td></tr>')
+            what = "no disturbance" if scn == "paper-nominal" else ramp_text(RAMP_SCALE)
+            out.append(f"<h4>{e(setting)} setting, {e(what)}</h4>" + _table(
+                f"ranked-{setting}-{scn}", head, "".join(rows), "sortable"))
+    return ("<h3>Ranked metrics</h3><p>Sorted by position RMSE (collapsed runs last); click a "
+            "header to sort by it. Errors in m and deg; effort ∫U1² dt; TV = total variation "
+            "Σ|ΔU2| (chattering); saturated = share of control steps with a clipped rotor."
+            f" Cells marked * are below the numerical floor {NUMERICAL_FLOOR:g} (round-off)."
+            "</p>" + "".join(out))
+
+
+def _comparison_html(res: PaperResults, fs: FigureSet) -> str:
+    out = [f"""<h2 id="comparison">Comparison of every controller</h2>
+<p>One small panel per controller where time series are compared (shared axes), so no panel
+carries more than two curves; the checkboxes show or hide a controller in every figure and
+table row at once. Ramp runs use the paper's ramp at scale {RAMP_SCALE:g}.</p>""",
+           _toggles(res),
+           fs.add("cmp-breaking", plots.breaking_bars(fs.store, res),
+                  "Breaking scale: the smallest ramp scale whose run leaves the 2 m tube "
+                  "(bisection). Whiskers: the range over collapse radii 1.5, 2 and 3 m and the "
+                  "bisection brackets. Red dashes: the feasibility bound (largest constant force "
+                  "that can be held at rest); dots: following the helix exactly under the force."),
+           fs.add("cmp-rmse-scale", plots.rmse_scale(fs.store, res),
+                  "Position RMSE against the ramp scale from 0 to past the feasibility bounds, "
+                  "from every run of the breaking-point searches (no extra simulation). Log axis: "
+                  "the RMSE spans three decades between scale 0 and the collapse."),
+           ]
+    for setting in SETTINGS:
+        out.append(fs.add(f"cmp-error-{setting}", plots.error_multiples(fs.store, res, setting),
+                          f"Position error norm, {setting} setting (log axis: errors span four "
+                          "decades across controllers)."))
+    for setting in SETTINGS:
+        out.append(fs.add(f"cmp-tilt-{setting}", plots.tilt_multiples(fs.store, res, setting),
+                          f"Real tilt, {setting} setting, with its tilt cone."))
+    out.append(_ranked_html(res))
+    return "".join(out)
 
 
 def _breaking_rows(res: PaperResults) -> str:
@@ -182,92 +367,16 @@ def _breaking_rows(res: PaperResults) -> str:
         lo, hi = res.breaking_range(s, c)
         bound = res.feasibility[s]["s_max"]
         out.append(
-            f"<tr><td>{e(s)}</td><td>{e(c)}</td><td>{e(fmt(b.scale, 4))}</td>"
+            f'<tr data-controller="{e(c)}"><td>{e(s)}</td><td>{e(c)}</td>'
+            f"<td>{e(fmt(b.scale, 4))}</td>"
             f"<td>[{e(fmt(b.bracket[0], 4))}, {e(fmt(b.bracket[1], 4))}]</td>{alt}"
             f"<td>{e(fmt(lo, 4))}–{e(fmt(hi, 4))}</td><td>{e(fmt(b.scale * 9))} N</td>"
             f"<td>{bound:.4g}</td><td>{e(fmt(b.scale / bound))}</td></tr>")
     return "".join(out)
 
 
-def _literal_rows(res: PaperResults) -> str:
+def _breaking_html(res: PaperResults) -> str:
     e = html.escape
-    out = []
-    for (s, c), r in res.literal.items():
-        onset = min(d.onset for d in scenario(r.scenario).disturbances if d.onset is not None)
-        after = "–" if r.collapse_time is None else fmt(r.collapse_time - onset, 3)
-        tilt = fmt(float(real_tilt_deg(r).max()), 3) if r.t.size else "–"
-        out.append(f"<tr><td>{e(s)}</td><td>{e(c)}</td><td>{e(str(r.status))}</td>"
-                   f"<td>{e(fmt(r.collapse_time, 5))}</td><td>{e(after)}</td>"
-                   f"<td>{e(tilt)}</td></tr>")
-    return "".join(out)
-
-
-def _provenance_rows(prov: dict[str, Any]) -> str:
-    e = html.escape
-    return "".join(f"<tr><td>{e(k)}</td><td><code>{e(str(v) if v is not None else '–')}</code>"
-                   f"</td></tr>" for k, v in prov.items())
-
-
-def write_report(res: PaperResults, out: Path, figures: list[tuple[str, str, Any]],
-                 formats: tuple[str, ...] = ("png", "svg"), note: str | None = None) -> Path:
-    """Write ``report.html``, ``metrics.csv``, ``metrics.json`` and ``figures/`` into ``out``."""
-    import matplotlib.pyplot as plt
-
-    from .. import __version__
-
-    out.mkdir(parents=True, exist_ok=True)
-    figdir = out / "figures"
-    figdir.mkdir(exist_ok=True)
-    e = html.escape
-    fig_html = []
-    for stem, caption, fig in figures:
-        buf = io.BytesIO()
-        fig.savefig(buf, format="png", dpi=100)
-        png = buf.getvalue()
-        atomic_write_bytes(figdir / f"{stem}.png", png)
-        for ext in formats:
-            if ext != "png":
-                b = io.BytesIO()
-                fig.savefig(b, format=ext)
-                atomic_write_bytes(figdir / f"{stem}.{ext}", b.getvalue())
-        plt.close(fig)
-        fig_html.append(
-            f'<figure><img alt="{e(stem)}" src="data:image/png;base64,'
-            f'{base64.b64encode(png).decode()}"><figcaption>{e(caption)}</figcaption></figure>')
-
-    rows = _rows(res)
-    atomic_write_bytes(out / "metrics.csv", metrics_csv(rows).encode())
-
-    def clean(v: Any) -> Any:
-        return None if isinstance(v, float) and not math.isfinite(v) else v
-
-    payload = {
-        "runs": [{k: clean(v) for k, v in r.items()} for r in rows],
-        "breaking_points": [_breaking_json(res, s, c, clean) for (s, c) in res.breaking],
-        "feasibility": {s: {k: clean(v) for k, v in f.items()}
-                        for s, f in res.feasibility.items()},
-        "tracking_bound": {s: clean(v) for s, v in res.tracking.items()},
-        "literal": [_literal_json(res, s, c, clean) for (s, c) in res.literal],
-        "claims": [c.__dict__ for c in res.claims],
-        "fair": [{k: clean(v) if not isinstance(v, dict) else v for k, v in r.__dict__.items()}
-                 for r in res.fair],
-        "seconds": res.seconds,
-        "version": __version__,
-        "provenance": res.provenance,
-    }
-    atomic_write_bytes(out / "metrics.json", json.dumps(payload, indent=1).encode())
-
-    claims = "".join(
-        f"<tr><td>{e(c.claim)}</td><td>{e(c.measured)}</td>"
-        f'<td class="v-{e(c.verdict.replace(" ", "-"))}">{e(c.verdict)}</td>'
-        f"<td>{e(c.why)}</td></tr>" for c in res.claims)
-    head = "".join(f"<th>{e(m)}</th>" for m in KEY_METRICS)
-    mrows = "".join(
-        f"<tr><td>{e(r['setting'])}</td><td>{e(r['scenario'])}</td><td>{e(r['controller'])}"
-        f"</td><td>{e(r['status'])}</td>" + "".join(_cell(float(r[m])) for m in KEY_METRICS)
-        + "</tr>" for r in rows)
-    brows = _breaking_rows(res)
-    lrows = _literal_rows(res)
     feas = "".join(
         f"<li>{e(s)} setting ({e(SETTINGS[s]['plant'])} plant, {e(SETTINGS[s]['actuators'])} "
         f"actuators, a cone of {TILT_DEG[s]:.0f}° on the real tilt): s ≤ "
@@ -278,58 +387,13 @@ def write_report(res: PaperResults, out: Path, figures: list[tuple[str, str, Any
         f"</li>" for s, f in res.feasibility.items())
     above = [f"{c} ({s}, {b.scale / res.feasibility[s]['s_max']:.3f}× the bound)"
              for (s, c), b in res.breaking.items() if b.scale > res.feasibility[s]["s_max"]]
-    verdict_bound = (
-        "Every breaking scale lies at or below its setting's feasibility bound."
-        if not above else "Above the feasibility bound: " + ", ".join(above) + ".")
-    tilt_lit = [real_tilt_deg(r).max() - TILT_DEG[s] for (s, c), r in res.literal.items()
-                if SETTINGS[s]["actuators"] == "physical" and r.t.size]
-    def used(c: str) -> dict[str, float]:
-        return (res.gains[c] if c in res.gains else controller_spec(c).default_gains()).as_dict()
-
-    gains = "".join(
-        f"<tr><td>{e(c)}</td><td><code>{e(json.dumps(used(c)))}</code></td></tr>"
-        for c in res.controllers)
-    gains_title = "gains (from --gains where given)" if res.gains else "default gains"
-    params = e(json.dumps(QuadParams.paper().__dict__))
-    corrections = "".join(f"<li>{e(x)}</li>" for x in CORRECTIONS)
-    doc = f"""<!DOCTYPE html>
-<html lang="en"><head><meta charset="utf-8"><title>quadbench: paper reproduction</title>
-<style>
-body{{font-family:sans-serif;max-width:1200px;margin:auto;padding:1em;color:#222}}
-table{{border-collapse:collapse;font-size:12px;margin:1em 0}}
-td,th{{border:1px solid #bbb;padding:2px 5px;text-align:right}}
-td:first-child,th:first-child{{text-align:left}}
-#claims td{{text-align:left;vertical-align:top}}
-.floor{{background:#eee;color:#777}} .v-holds{{background:#d8f0d8}}
-.v-does-not-hold{{background:#f6d6d6}} .v-not-meaningful{{background:#eee}}
-.v-indistinguishable{{background:#fdf3cf}} .v-analytical{{background:#e3ecf8}}
-figure{{display:inline-block;margin:.5em;max-width:48%}} img{{max-width:100%}}
-figcaption{{font-size:12px}}
-</style></head><body>
-<h1>Reproduction of Saibi et al., "Enhanced backstepping control for disturbances rejection
-in quadrotors"</h1>
-{f'<p id="note"><b>Note:</b> {e(note)}</p>' if note else ""}
-<p>Both paper scenarios (helix of radius 8 m, one turn, 20π s; with and without the ramp
-force), every controller, in the paper's setting (paper model, ideal actuators, tilt cone
-80°) and a physical one (full rigid body with motor lag, rotor reaction torque,
-rotor-speed limits, drag, tilt cone 40°). The tilt limit is a cone on the real tilt, the
-angle between body z and world z. RK4 at dt = 1 ms, control every step (zero-order hold).
-Ramp runs use disturbance scale {0.05} (0.45 N per axis); breaking points scan the scale.
-Every equation, correction and definition used here is in the project's model document,
-<code>{MODEL_DOC}</code>.</p>
-<p><b>The paper's 9 N per axis cannot be rejected by a 0.2 kg vehicle with real actuators:</b>
-holding it needs about 7.4× the weight in thrust and inverted flight; the largest
-rejectable scale is s ≤ {res.feasibility['physical']['s_max']:.3f} with a 40° tilt limit and
-s &lt; {res.feasibility['physical']['s_thrust_up']:.3f} for any tilt.</p>
-<h2>Claims of the paper</h2>
-<table id="claims"><tr><th>claim</th><th>measured</th><th>verdict</th><th>why</th></tr>
-{claims}</table>
-<h2>Metrics</h2>
-<p>Errors are reference − actual in m (x, y, z) and rad (ψ); cells marked * and grey are
-below the numerical floor {NUMERICAL_FLOOR:g}: round-off, not control performance.</p>
-<table id="metrics"><tr><th>setting</th><th>scenario</th><th>controller</th><th>status</th>
-{head}</tr>{mrows}</table>
-<h2>Breaking points and physical feasibility</h2>
+    verdict = ("Every breaking scale lies at or below its setting's feasibility bound."
+               if not above else "Above the feasibility bound: " + ", ".join(above) + ".")
+    head = ("<tr><th>setting</th><th>controller</th><th>breaking scale [-]</th><th>bracket</th>"
+            + "".join(f"<th>at {r:g} m</th>" for r in ALT_RADII)
+            + "<th>range</th><th>force per axis</th><th>feasibility bound [-]</th>"
+              "<th>scale / bound</th></tr>")
+    return f"""<h2 id="breaking-points">Breaking points and physical feasibility</h2>
 <p>The feasibility bound is the largest constant force that can be <i>held</i> at rest
 within the tilt cone and the thrust limits ({MODEL_DOC} §8); following the helix also needs
 its acceleration and drag, which lowers it slightly (second number). A breaking scale is the
@@ -337,37 +401,337 @@ smallest ramp scale whose run leaves the {COLLAPSE_RADIUS:g} m tube after the fi
 found by bisection: the true value lies in the bracket. The search is repeated with collapse
 radii {", ".join(f"{r:g}" for r in ALT_RADII)} m; the range is the union of the three
 brackets, i.e. the bisection tolerance plus the sensitivity to the collapse threshold, and
-two controllers whose ranges overlap are indistinguishable. {e(verdict_bound)}</p>
+two controllers whose ranges overlap are indistinguishable. {e(verdict)}</p>
 <ul>{feas}</ul>
-<table id="breaking"><tr><th>setting</th><th>controller</th><th>breaking scale</th>
-<th>bracket</th>{"".join(f"<th>at {r:g} m</th>" for r in ALT_RADII)}<th>range</th>
-<th>force per axis</th><th>feasibility bound</th><th>scale / bound</th></tr>{brows}</table>
-<h3>The literal 9 N ramp (scale {LITERAL_SCALE:g})</h3>
-<p>The paper's own force: 9 N/s on each axis from t = 10 s, capped at 9 N. It passes the
-physical bound {res.feasibility['physical']['s_max'] * 9:.2f} N per axis
-{res.feasibility['physical']['s_max']:.3f} s after the onset. Collapse time = when
-the run leaves the 2 m tube; the real tilt is the largest acos(cos φ cos θ) before it
-{"" if not tilt_lit else f"(physical setting: at most {max(tilt_lit):+.1f}° from the cone)"}.
-Beyond s = {res.feasibility['physical']['s_thrust_up']:.3f} the upward force exceeds the
-weight, thrust falls to its floor and the rotors to their minimum speed, so the attitude
-loop loses authority.</p>
-<table id="literal"><tr><th>setting</th><th>controller</th><th>status</th>
-<th>collapse time [s]</th><th>after onset [s]</th><th>max real tilt [°]</th></tr>
-{lrows}</table>
-{_fair_html(res)}
-<h2>Figures</h2>
-{''.join(fig_html)}
-<h2>Corrections to the paper ({MODEL_DOC} §9)</h2><ol>{corrections}</ol>
-<h2>Parameters and gains</h2>
-<p>Vehicle (paper preset): <code>{params}</code>. The physical setting adds drag
-kt = 0.01 N·s/m, kr = 1e-5 N·m·s.</p>
-<table id="gains"><tr><th>controller</th><th>{gains_title}</th></tr>{gains}</table>
-<h2>Provenance</h2>
-<table id="provenance">{_provenance_rows(res.provenance)}</table>
+{_table("breaking", head, _breaking_rows(res))}"""
+
+
+def _literal_html(res: PaperResults, fs: FigureSet) -> str:
+    e = html.escape
+    if not res.literal:
+        return ""
+    bound = res.feasibility["physical"]["s_max"]
+    up = res.feasibility["physical"]["s_thrust_up"]
+    p = QuadParams.paper()
+    w = p.m * p.g
+    thrust = math.sqrt(2 * 81.0 + (w - 9.0) ** 2)
+    rows = []
+    tilt_lit = []
+    for (s, c), r in res.literal.items():
+        onset = min(d.onset for d in scenario(r.scenario).disturbances if d.onset is not None)
+        after = "–" if r.collapse_time is None else fmt(r.collapse_time - onset, 3)
+        tilt = float(real_tilt_deg(r).max()) if r.t.size else math.nan
+        if SETTINGS[s]["actuators"] == "physical" and r.t.size:
+            tilt_lit.append(tilt - TILT_DEG[s])
+        rows.append(f'<tr data-controller="{e(c)}"><td>{e(s)}</td><td>{e(c)}</td>'
+                    f"<td>{e(str(r.status))}</td><td>{e(fmt(r.collapse_time, 5))}</td>"
+                    f"<td>{e(after)}</td><td>{e(fmt(tilt, 3))}</td></tr>")
+    collapsed = sum(1 for r in res.literal.values() if not r.ok)
+    times = [r.collapse_time for r in res.literal.values() if r.collapse_time is not None]
+    span = (f"between t = {fmt(min(times), 4)} s and {fmt(max(times), 4)} s, "
+            f"{fmt(min(times) - 10, 3)}–{fmt(max(times) - 10, 3)} s after the onset"
+            if times else "")
+    head = ("<tr><th>setting</th><th>controller</th><th>status</th><th>collapse time [s]</th>"
+            "<th>after onset [s]</th><th>max real tilt [deg]</th></tr>")
+    tilt_note = (f" (physical setting: at most {max(tilt_lit):+.1f}° from the cone)"
+                 if tilt_lit else "")
+    return f"""<h2 id="literal">The paper's literal scenario: 9 N per axis (scale
+{LITERAL_SCALE:g})</h2>
+<p class="statement"><b>The paper's 9 N per axis cannot be rejected by a 0.2 kg vehicle with
+real actuators:</b> holding F = (9, 9, 9) N needs a thrust of {thrust:.2f} N,
+{thrust / w:.1f}× the weight ({w:.3f} N), pointing below the horizon (F_z = 9 N &gt; m g:
+inverted flight). The largest force that can be held is s ≤ {bound:.3f} of it
+({9 * bound:.2f} N per axis) within the 40° cone, and s &lt; {up:.3f} for any tilt. The
+ramp passes that bound {bound:.3f} s after its onset. Here {collapsed} of {len(res.literal)}
+runs collapse, {e(span)}.</p>
+<p>The paper's own force: 9 N/s on each axis from t = 10 s, capped at 9 N. Collapse time =
+when the run leaves the 2 m tube; the real tilt is the largest acos(cos φ cos θ) before
+it{e(tilt_note)}. Beyond s = {up:.3f} the upward force exceeds the weight, thrust falls to its
+floor and the rotors to their minimum speed, so the attitude loop loses authority.</p>
+<div class="grid2" style="grid-template-columns:minmax(0,2fr) minmax(300px,1fr)">
+{fs.add("literal-onset", plots.literal_onset(fs.store, res),
+        "The first second after the onset, both settings: the paper's controllers and bsc "
+        "(others: click their legend entry). Red dashes: the force passes the feasibility "
+        "bound; dotted: 2 m collapse radius, tilt cone, weight m g.")}
+<div>{_table("literal", head, "".join(rows))}</div></div>"""
+
+
+def _gains_table(tid: str, c: str, default: dict[str, float], tuned: dict[str, float] | None,
+                 ) -> str:
+    e = html.escape
+    spec = controller_spec(c)
+    units = {f.name: f.metadata.get("unit", "") for f in fields(spec.gains_type)}
+    head = ("<tr><th>gain</th><th>unit</th>" + ("<th>default</th><th>tuned</th><th>change</th>"
+                                               if tuned is not None else "<th>value</th>")
+            + "</tr>")
+    rows = []
+    for k, v in default.items():
+        cells = f"<td>{e(k)}</td><td>{e(units.get(k, ''))}</td><td>{v:.4g}</td>"
+        if tuned is not None:
+            t = tuned.get(k, v)
+            ch = "–" if v == 0 or t == v else f"{100 * (t / v - 1):+.0f} %"
+            cells += f"<td>{t:.4g}</td><td>{ch}</td>"
+        rows.append(f"<tr>{cells}</tr>")
+    return (f'<div><h4>{_swatch(c)}{e(c)}</h4>'
+            + _table(tid, head, "".join(rows)) + "</div>")
+
+
+def _fair_html(res: PaperResults, fs: FigureSet) -> str:
+    """Return the fair-comparison section (empty without ``--tuned``)."""
+    from ..experiments.damping import LOW_DAMPING, damping_text
+
+    if not res.fair:
+        return ""
+    e = html.escape
+    budgets = sorted({r.trials for r in res.fair if r.trials})
+    sets = sorted({json.dumps([r.tuning.get("scenarios"), r.tuning.get("setting")])
+                   for r in res.fair if r.tuning})
+    if len(sets) <= 1:
+        scns, setting = json.loads(sets[0]) if sets else (None, None)
+        same = (f"the same scenario set ({e(', '.join(scns or ['–']))}) and setting "
+                f"({e(str(setting or '–'))})")
+    else:
+        same = "<b>different scenario sets or settings (objectives are not comparable)</b>"
+    untuned = [r.controller for r in res.fair if r.tuned_gains is None]
+    ramp = "rmse_pos ideal paper-ramp"
+
+    def pair(d: float | None, t: float | None, digits: int = 4) -> str:
+        if t is None:
+            return f"{_num(d, digits)}"
+        ch = "" if d is None or not d or not math.isfinite(d) or t is None else \
+            f" ({100 * (t / d - 1):+.0f} %)"
+        return f"{_num(d, digits)} → {_num(t, digits)}{ch}"
+
+    rows = []
+    for r in res.fair:
+        concerns = r.concerns()
+        if r.tuned_gains is None:
+            verdict, cls = "not tuned", ""
+        elif any(not c.startswith("damping not known") for c in concerns):
+            verdict, cls = "flagged: " + "; ".join(concerns), "flag"
+        else:
+            better = r.tuned_objective is not None and r.default_objective is not None and \
+                r.tuned_objective < r.default_objective
+            verdict = ("objective improved, no flag" if better else "objective not improved"
+                       ) + (f" ({'; '.join(concerns)})" if concerns else "")
+            cls = "ok" if better else ""
+        cells = [pair(r.default_objective, r.tuned_objective)]
+        for key in ("rmse_pos ideal paper-nominal", ramp, "rmse_pos physical paper-ramp"):
+            d, t = r.metrics.get(key, (math.nan, None))
+            cells.append(pair(d, t))
+        d, t = r.metrics["breaking scale ideal"]
+        cells.append(pair(d, t))
+        cells.append(damping_text(r.damping[0]) + (
+            f" → {damping_text(r.damping[1])}" if r.tuned_gains is not None else ""))
+        rows.append(f'<tr data-controller="{e(r.controller)}"><td>{_swatch(r.controller)}'
+                    f"{e(r.controller)}</td><td>{r.trials if r.trials else '–'}</td>"
+                    + "".join(f"<td>{e(x)}</td>" for x in cells)
+                    + f'<td class="{cls}">{e(verdict)}</td></tr>')
+    head = ('<tr><th style="width:8%">controller</th><th style="width:5%">trials</th>'
+            "<th>objective</th><th>RMSE nominal, ideal [m]</th><th>RMSE ramp, ideal [m]</th>"
+            "<th>RMSE ramp, physical [m]</th><th>breaking scale, ideal [-]</th>"
+            '<th style="width:14%">closed-loop damping (min ζ at hover)</th>'
+            '<th style="width:15%">verdict</th></tr>')
+    gains = "".join(_gains_table(f"fair-gains-{r.controller}", r.controller, r.default_gains,
+                                 r.tuned_gains) for r in res.fair if r.tuned_gains is not None)
+    fig = fs.add("fair", plots.fair_bars(fs.store, res),
+                 "Default (grey) and tuned gains (controller colour).") \
+        if any(r.tuned_gains is not None for r in res.fair) else ""
+    return f"""<h2 id="fair">Fair comparison: default vs tuned gains</h2>
+<p>Every controller tuned for the same objective (weighted ISE and ITAE of position and yaw,
+plus control effort and a collapse penalty, summed over a scenario set) with {same}; trial
+budgets: {e(", ".join(map(str, budgets))) or "–"}. The default gains were each study's first
+trial. {("Not tuned: " + e(", ".join(untuned)) + ".") if untuned else ""} Tuning has a cost
+too: next to the objective and the RMSE, the breaking scale before and after, and the
+closed-loop damping from the gains' linearisation at hover (the smallest damping ratio of the
+closed-loop poles, plant and controller states together). A tuned result that lowers the
+breaking scale beyond the search's resolution or leaves the loop with ζ &lt; {LOW_DAMPING:g}
+is flagged, not presented as an improvement.</p>
+<ul>
+<li>Ranking by objective, default gains: {_ranking({r.controller: r.default_objective
+                                                    for r in res.fair})}</li>
+<li>Ranking by objective, tuned gains: {_ranking({r.controller: r.tuned_objective
+                                                  for r in res.fair})}</li>
+<li>Ranking by {e(ramp)}, tuned gains: {_ranking({r.controller: r.metrics[ramp][1]
+                                                 for r in res.fair})}</li>
+</ul>
+{_table("fair-metrics", head, "".join(rows), "wide")}
+{fig}
+<h3>Tuned gains</h3><div class="gains">{gains or "<p>none</p>"}</div>"""
+
+
+def _all_metrics_html(res: PaperResults, rows: list[dict[str, Any]]) -> str:
+    e = html.escape
+    groups = (("metrics", ("rmse_x", "rmse_y", "rmse_z", "rmse_psi", "rmse_pos", "max_err_pos",
+                           "sse_x", "sse_y", "sse_z", "sse_psi")),
+              ("metrics-effort", ("iae_x", "itae_x", "effort_u1", "tv_u2", "sat_fraction",
+                                  "nonphysical_steps")))
+    out = []
+    for tid, cols in groups:
+        head = ("<tr><th>setting</th><th>scenario</th><th>controller</th><th>status</th>"
+                + "".join(_head(m) for m in cols) + "</tr>")
+        body = "".join(
+            f'<tr data-controller="{e(r["controller"])}"><td>{e(r["setting"])}</td>'
+            f"<td>{e(r['scenario'])}</td><td>{e(r['controller'])}</td><td>{e(r['status'])}</td>"
+            + "".join(_metric_cell(m, r.get(m)) for m in cols) + "</tr>" for r in rows)
+        out.append(_table(tid, head, body))
+    return f"""<h2 id="metrics-all">All metrics</h2>
+<p>Every run of both paper scenarios (the ramp at scale {RAMP_SCALE:g}). Errors are
+reference − actual: m for x, y, z and deg for ψ (metrics.csv and metrics.json keep SI: rad,
+fractions); final = mean |e| over the last 10 % of the run. Cells marked * and grey are below
+the numerical floor {NUMERICAL_FLOOR:g}: round-off, not control performance.</p>
+{"".join(out)}"""
+
+
+def _params_html(res: PaperResults) -> str:
+    e = html.escape
+    p = QuadParams.paper()
+    prow = "".join(
+        f"<tr><td>{e(k)}</td><td>{(math.degrees(v) if k == 'max_tilt' else v):.4g}</td>"
+        f"<td>{e(PARAM_UNITS.get(k, ''))}</td></tr>" for k, v in p.__dict__.items())
+    ptable = _table("params", "<tr><th>parameter</th><th>value</th><th>unit</th></tr>", prow)
+
+    def used(c: str) -> dict[str, float]:
+        return (res.gains[c] if c in res.gains else controller_spec(c).default_gains()).as_dict()
+
+    gains = "".join(_gains_table(f"gains-{c}", c, used(c), None) for c in res.controllers)
+    title = "Gains (from --gains where given)" if res.gains else "Default gains"
+    return f"""<h2 id="parameters">Parameters and gains</h2>
+<div class="grid2" style="grid-template-columns:minmax(260px,1fr) minmax(0,3fr)">
+<div><h3>Vehicle (paper preset)</h3>{ptable}<p>The physical setting adds drag kt = 0.01 N·s/m
+and kr = 1e-5 N·m·s and the full rigid-body plant with motor lag.</p></div>
+<div><h3>{title}</h3><div class="gains">{gains}</div></div></div>"""
+
+
+def _provenance_rows(prov: dict[str, Any]) -> str:
+    e = html.escape
+    return "".join(f"<tr><td>{e(k)}</td><td><code>{e(str(v) if v is not None else '–')}</code>"
+                   f"</td></tr>" for k, v in prov.items())
+
+
+def _files_html(written: list[tuple[str, str, list[str]]]) -> str:
+    e = html.escape
+    if not written:
+        return ""
+    items = "".join(f"<li>{e(stem)}: " + ", ".join(
+        f'<a href="figures/{e(stem)}.{ext}">{ext.upper()}</a>' for ext in exts)
+        + f"<br><small>{e(cap)}</small></li>" for stem, cap, exts in written)
+    return (f'<h2 id="files">Static figures for a paper</h2><p>The same figures at publication '
+            f"quality in <code>figures/</code> (full page width 7.16 in, 8 pt DejaVu Sans):</p>"
+            f'<ul class="files">{items}</ul>')
+
+
+# -- the page -----------------------------------------------------------------------------
+def write_report(res: PaperResults, out: Path, figures: list[tuple[str, str, Any]],
+                 formats: tuple[str, ...] = ("png", "svg", "pdf"),
+                 note: str | None = None) -> Path:
+    """Write ``report.html``, ``metrics.csv``, ``metrics.json`` and ``figures/`` into ``out``.
+
+    Parameters
+    ----------
+    res : PaperResults
+        What :func:`quadbench.experiments.paper.run_paper` returned.
+    out : Path
+        Folder (created).
+    figures : list
+        ``(stem, caption, matplotlib figure)`` from :func:`quadbench.report.figures.
+        all_figures`: written in every format of ``formats`` (and closed); the 3D views
+        are also shown in the page.
+    formats : tuple of str
+        Static figure formats (``png``, ``svg``, ``pdf``).
+    note : str or None
+        A note shown at the top of the page.
+    """
+    import matplotlib.pyplot as plt
+
+    from .. import __version__
+    from .figures import EMBEDDED, publication_style
+
+    out.mkdir(parents=True, exist_ok=True)
+    figdir = out / "figures"
+    figdir.mkdir(exist_ok=True)
+    e = html.escape
+    images: dict[str, tuple[str, str]] = {}
+    written: list[tuple[str, str, list[str]]] = []
+    with publication_style():
+        for stem, caption, fig in figures:
+            for ext in formats:
+                buf = io.BytesIO()
+                fig.savefig(buf, format=ext)
+                atomic_write_bytes(figdir / f"{stem}.{ext}", buf.getvalue())
+                if ext == "png" and stem.startswith(EMBEDDED):
+                    images[stem] = (base64.b64encode(buf.getvalue()).decode(), caption)
+            plt.close(fig)
+            written.append((stem, caption, list(formats)))
+
+    rows = _rows(res)
+    atomic_write_bytes(out / "metrics.csv", metrics_csv(rows).encode())
+    payload = {
+        "runs": [{k: _clean(v) for k, v in r.items()} for r in rows],
+        "breaking_points": [_breaking_json(res, s, c) for (s, c) in res.breaking],
+        "feasibility": {s: {k: _clean(v) for k, v in f.items()}
+                        for s, f in res.feasibility.items()},
+        "tracking_bound": {s: _clean(v) for s, v in res.tracking.items()},
+        "literal": [_literal_json(res, s, c) for (s, c) in res.literal],
+        "claims": [c.__dict__ for c in res.claims],
+        "fair": [_fair_json(r) for r in res.fair],
+        "seconds": res.seconds,
+        "version": __version__,
+        "provenance": res.provenance,
+    }
+    atomic_write_bytes(out / "metrics.json", json.dumps(payload, indent=1).encode())
+
+    fs = FigureSet()
+    paper = _paper_html(res, fs, images)
+    comparison = _comparison_html(res, fs)
+    literal = _literal_html(res, fs)
+    fair = _fair_html(res, fs)
+    nav = "".join(f'<a href="#{k}">{v}</a>' for k, v in (
+        ("paper-claims", "claims"), ("paper", "paper figures"), ("comparison", "comparison"),
+        ("breaking-points", "breaking points"), ("literal", "literal 9 N"),
+        *((("fair", "fair comparison"),) if res.fair else ()), ("metrics-all", "all metrics"),
+        ("corrections", "corrections"), ("parameters", "parameters and gains"),
+        ("files", "figure files"), ("provenance", "provenance")))
+    corrections = "".join(f"<li>{e(x)}</li>" for x in CORRECTIONS)
+    doc = f"""<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8">
+<meta name="viewport" content="width=device-width, initial-scale=1">
+<title>quadbench: paper reproduction</title><style>{_CSS}</style></head><body>
+<h1>Reproduction of Saibi et al., "Enhanced backstepping control for disturbances rejection
+in quadrotors"</h1>
+{f'<p id="note"><b>Note:</b> {e(note)}</p>' if note else ""}
+<nav>{nav}</nav>
+<p>Both paper scenarios (helix of radius 8 m, one turn, 20π s; with and without the ramp
+force), {len(res.controllers)} controllers, in the paper's setting (paper model, ideal
+actuators, tilt cone 80°) and a physical one (full rigid body with motor lag, rotor reaction
+torque, rotor-speed limits, drag, tilt cone 40°). The tilt limit is a cone on the real tilt,
+the angle between body z and world z. RK4 at dt = 1 ms, control every step (zero-order hold).
+Ramp runs use disturbance scale {RAMP_SCALE:g} ({9 * RAMP_SCALE:.2f} N per axis); breaking
+points scan the scale. Every equation, correction and definition used here is in the
+project's model document, <code>{MODEL_DOC}</code>.</p>
+<p class="statement"><b>The paper's 9 N per axis cannot be rejected by a 0.2 kg vehicle with
+real actuators:</b> holding it needs about 7.4× the weight in thrust and inverted flight; the
+largest rejectable scale is s ≤ {res.feasibility['physical']['s_max']:.3f} with a 40° tilt
+limit and s &lt; {res.feasibility['physical']['s_thrust_up']:.3f} for any tilt
+(<a href="#literal">what the literal scenario does</a>).</p>
+<h2 id="paper-claims">Claims of the paper</h2>
+{_claims_html(res)}
+{paper}
+{comparison}
+{_breaking_html(res)}
+{literal}
+{fair}
+{_all_metrics_html(res, rows)}
+<h2 id="corrections">Corrections to the paper ({MODEL_DOC} §9)</h2><ol>{corrections}</ol>
+{_params_html(res)}
+{_files_html(written)}
+<h2 id="provenance">Provenance</h2>
+{_table("provenance", "<tr><th>what</th><th>value</th></tr>", _provenance_rows(res.provenance))}
 <p>Run time {res.seconds:.1f} s {'(quick mode)' if res.quick else ''}; seed 0 (noise
 runs).</p>
-<script>
-// lets a headless browser report that every embedded figure decoded
+{fs.script()}
+<script>{_SORT_JS}
+// lets a headless browser report that every embedded image decoded
 window.addEventListener("load", function () {{
   var imgs = Array.prototype.slice.call(document.images);
   var ok = imgs.filter(function (i) {{ return i.complete && i.naturalWidth > 0; }}).length;
