@@ -67,6 +67,8 @@ def _build_parser() -> _Parser:
     r.add_argument("--gains", metavar="FILE", help="gains file (TOML, e.g. from tune)")
     r.add_argument("--save", metavar="FILE", help="write the logged run to FILE.csv, "
                    ".parquet, .mat (MATLAB) or .npz")
+    r.add_argument("--log-every", type=_nonneg_int, default=None, metavar="N",
+                   help="control steps between rows of the --save log (default 1: every step)")
     r.add_argument("--json", action="store_true", help="print one JSON object")
 
     pp = sub.add_parser("paper", help="reproduce the paper and write the report")
@@ -125,7 +127,8 @@ def _build_parser() -> _Parser:
     an.add_argument("--fps", type=_nonneg_int, default=20)
     an.add_argument("--frames", type=_nonneg_int, default=150, help="most frames")
 
-    sub.add_parser("list", help="list controllers, scenarios, trajectories, presets")
+    sub.add_parser("list", help="list controllers, scenarios, trajectories, disturbances, "
+                   "presets")
 
     b = sub.add_parser("bench", help="measure engine speed (ns per run-step)")
     b.add_argument("--json", action="store_true")
@@ -162,7 +165,11 @@ def _cmd_run(ns: argparse.Namespace) -> int:
                                  f"{', '.join(FORMATS)}")
         if not Path(ns.save).resolve().parent.is_dir():
             raise QuadbenchError(f"--save {ns.save!r}: the folder does not exist")
-        overrides["log_every"] = 1
+        overrides["log_every"] = 1 if ns.log_every is None else ns.log_every
+        if overrides["log_every"] < 1:
+            raise QuadbenchError(f"--log-every must be >= 1, got {ns.log_every}")
+    elif ns.log_every is not None:
+        raise QuadbenchError("--log-every sets the rows of the --save log: give --save FILE")
     for key in ("duration", "dt", "actuators", "plant", "seed"):
         if getattr(ns, key) is not None:
             overrides[key] = getattr(ns, key)
@@ -204,11 +211,10 @@ def _cmd_run(ns: argparse.Namespace) -> int:
 def _cmd_paper(ns: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from rich.progress import Progress
-
     from .atomic import check_replaceable, publish_dir, staging_dir
     from .experiments.paper import run_paper
     from .gainsfile import load_gains
+    from .progress import Progress, announce_compilation
 
     out = Path(ns.out)
     check_replaceable(out, ns.force, ("report.html", "metrics.json"))
@@ -220,18 +226,17 @@ def _cmd_paper(ns: argparse.Namespace) -> int:
     if ns.tuned is not None:
         gf = load_gains(Path(ns.tuned) / "gains.toml")
         tuned, tuning = gf.gains, gf.tuning
-    with Progress(transient=True) as bar:
-        task = bar.add_task("paper", total=None)
-        res = run_paper(quick=ns.quick, progress=lambda msg: bar.update(task, description=msg),
-                        gains=gains, tuned=tuned, tuning=tuning)
-        bar.update(task, description="figures")
-        from .report.figures import all_figures
+    announce_compilation("simulate")
+    with Progress("paper") as bar:
+        res = run_paper(quick=ns.quick, progress=bar, gains=gains, tuned=tuned, tuning=tuning)
+        bar.update(description="report: figures and page")
+        from .report.figures import figure_specs
         from .report.html import write_report
 
         # built aside and renamed into place: a killed run leaves no report that looks done
         staged = staging_dir(out)
-        write_report(res, staged, all_figures(res),
-                     formats=("png",) if ns.quick else ("png", "svg"), note=ns.note)
+        write_report(res, staged, figure_specs(res),
+                     formats=("png",) if ns.quick else ("png", "svg", "pdf"), note=ns.note)
         publish_dir(staged, out)
     print(f"wrote {out / 'report.html'} ({res.seconds:.1f} s of simulation)")
     for c in res.claims:
@@ -263,10 +268,11 @@ def _cmd_sweep(ns: argparse.Namespace) -> int:
     import time
     from pathlib import Path
 
-    from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+    from rich.progress import BarColumn, TextColumn, TimeRemainingColumn
 
     from .experiments.summary import load_rows
     from .experiments.sweep import load_sweep, parse_sweep, run_sweep
+    from .progress import Progress, announce_compilation
     from .report.sweep_html import write_sweep_summary
 
     if (ns.file is None) == (ns.controllers is None):
@@ -291,15 +297,16 @@ def _cmd_sweep(ns: argparse.Namespace) -> int:
 
         check_replaceable(ns.out, True, ("sweep.json",))
         shutil.rmtree(ns.out, ignore_errors=True)
+    announce_compilation("batch")
     t0 = time.perf_counter()
     columns = (TextColumn("sweep"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
                TextColumn("{task.fields[rate]} runs/s"), TimeRemainingColumn())
-    with Progress(*columns, transient=True) as bar:
-        task = bar.add_task("sweep", total=spec.n_runs, rate="-")
+    with Progress("sweep", total=spec.n_runs, columns=columns) as bar:
+        bar.update(description="runs", completed=0, rate="-")
 
         def tick(done: int, total: int) -> None:
             rate = done / max(time.perf_counter() - t0, 1e-9)
-            bar.update(task, completed=done, rate=f"{rate:.0f}")
+            bar.update(completed=done, rate=f"{rate:.0f}")
 
         out = run_sweep(spec, Path(ns.out), scheduler=ns.scheduler, dask_local=ns.dask_local,
                         progress=tick)
@@ -314,7 +321,7 @@ def _cmd_tune(ns: argparse.Namespace) -> int:
     import time
     from pathlib import Path
 
-    from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+    from rich.progress import BarColumn, TextColumn, TimeRemainingColumn
 
     from .config import TuneFile, load_config, parse_config
     from .experiments.tune import (
@@ -325,6 +332,7 @@ def _cmd_tune(ns: argparse.Namespace) -> int:
         tune,
     )
     from .gainsfile import GainsFile, load_gains, save_gains
+    from .progress import Progress, announce_compilation
     from .provenance import provenance
 
     if ns.controller is not None:  # -c wins over the file's controllers
@@ -368,12 +376,13 @@ def _cmd_tune(ns: argparse.Namespace) -> int:
     columns = (TextColumn("{task.description}"), BarColumn(),
                TextColumn("trial {task.completed}/{task.total}"),
                TextColumn("best {task.fields[best]}"), TimeRemainingColumn())
+    announce_compilation("simulate")
     for spec in specs:
-        with Progress(*columns, transient=True) as bar:
-            task = bar.add_task(f"tune {spec.controller}", total=spec.trials, best="-")
+        with Progress(f"tune {spec.controller}", total=spec.trials, columns=columns) as bar:
+            bar.update(description=f"tune {spec.controller}", completed=0, best="-")
 
-            def tick(done: int, total: int, best: float, task: Any = task, bar: Any = bar) -> None:
-                bar.update(task, completed=done, best=f"{best:.4g}")
+            def tick(done: int, total: int, best: float, bar: Any = bar) -> None:
+                bar.update(completed=done, best=f"{best:.4g}")
 
             t0 = time.perf_counter()
             r = tune(spec, storage, jobs=jobs, progress=tick)
@@ -394,6 +403,7 @@ def _cmd_animate(ns: argparse.Namespace) -> int:
     from pathlib import Path
 
     from .params import P_G, P_M
+    from .progress import Progress, announce_compilation
     from .report.animate import animate
 
     src = Path(ns.run)
@@ -419,12 +429,17 @@ def _cmd_animate(ns: argparse.Namespace) -> int:
         if ns.disturbance_scale is not None:
             kw["disturbance_scale"] = ns.disturbance_scale
         setup = prepare(ns.controller, ns.run, **kw)
-        res = run_setup(setup, log_every=10)
+        announce_compilation("simulate")
+        with Progress("animate") as bar:
+            bar.update(description=f"simulate: {ns.controller} on {ns.run}")
+            res = run_setup(setup, log_every=10)
         mass, g = float(setup.p_plant[P_M]), float(setup.p_plant[P_G])
         t, x, u, ref = res.t, res.x, res.u, res.ref
         title = f"{res.controller} on {res.scenario}: {res.status}"
-    path = animate(t, x, u, ref, ns.out, mass=mass, g=g, fps=max(ns.fps, 1),
-                   max_frames=ns.frames, title=title)
+    with Progress("animate") as bar:
+        bar.update(description="render: frames")
+        path = animate(t, x, u, ref, ns.out, mass=mass, g=g, fps=max(ns.fps, 1),
+                       max_frames=ns.frames, title=title, progress=bar)
     print(f"wrote {path}")
     return 0
 
@@ -454,6 +469,16 @@ def _cmd_list(ns: argparse.Namespace) -> int:
         t.add_row(name, str(scn.version), scn.description)
     con.print(t)
     con.print("trajectories: " + ", ".join(TRAJECTORIES))
+    from .disturbances import DISTURBANCES
+
+    t = Table(title="disturbance types")
+    t.add_column("name")
+    t.add_column("description")
+    from rich.markup import escape
+
+    for name, cls in DISTURBANCES.items():  # units in brackets are text, not rich markup
+        t.add_row(name, escape((cls.__doc__ or "").strip().splitlines()[0].replace("``", "")))
+    con.print(t)
     con.print("presets: " + ", ".join(PRESETS))
     return 0
 

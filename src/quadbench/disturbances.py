@@ -17,6 +17,7 @@ from .errors import InvalidParameterError
 from .layout import D_F, D_TAU, D_WIND, NDIST
 
 __all__ = [
+    "DISTURBANCES",
     "ConstantForce",
     "Disturbance",
     "DrydenWind",
@@ -181,3 +182,13 @@ class DrydenWind(Disturbance):
         w, _ = lfilter([1.0], [1.0, -a], noise, axis=0, zi=(a * w0)[None, :])
         rows[:, D_WIND:D_WIND + 3] = np.asarray(self.mean, dtype=float) + sig * w
         return rows
+
+
+DISTURBANCES: dict[str, type[Disturbance]] = {
+    "paper-ramp": PaperRamp,
+    "constant": ConstantForce,
+    "impulse": Impulse,
+    "sinusoid": Sinusoid,
+    "dryden": DrydenWind,
+}
+"""Disturbance types by name (``quadbench list``); each class documents its fields."""

@@ -175,7 +175,7 @@ class FairRow:
         """
         from .damping import LOW_DAMPING
 
-        out = []
+        out: list[str] = []
         if self.tuned_gains is None:
             return out
         before, after = self.metrics.get("breaking scale ideal", (math.nan, None))

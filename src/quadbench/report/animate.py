@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 import shutil
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -31,7 +32,8 @@ def rotation(phi: float, theta: float, psi: float) -> np.ndarray:
 
 def animate(t: np.ndarray, x: np.ndarray, u: np.ndarray, ref: np.ndarray, path: str | Path, *,
             mass: float, g: float = 9.81, arm: float | None = None, fps: int = 20,
-            max_frames: int = 150, title: str = "") -> Path:
+            max_frames: int = 150, title: str = "",
+            progress: Callable[[str], None] | None = None) -> Path:
     """Write an animation of a logged run to ``path`` (``.gif`` or ``.mp4``).
 
     Parameters
@@ -49,6 +51,8 @@ def animate(t: np.ndarray, x: np.ndarray, u: np.ndarray, ref: np.ndarray, path: 
         Frame rate and the most frames (the log is subsampled evenly).
     title : str
         Shown above the plot.
+    progress : callable or None
+        Called with ``"render: frame i/n"`` as frames are drawn.
     """
     import matplotlib
 
@@ -96,6 +100,8 @@ def animate(t: np.ndarray, x: np.ndarray, u: np.ndarray, ref: np.ndarray, path: 
     ax.legend(loc="upper right", fontsize=7)
 
     def draw(frame: int) -> list[Any]:
+        if progress is not None:
+            progress(f"render: frame {frame + 1}/{len(idx)}")
         i = idx[frame]
         c = pos[i]
         rot = rotation(x[i, X_PHI], x[i, X_THETA], x[i, X_PSI])

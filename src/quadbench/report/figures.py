@@ -10,8 +10,9 @@ writes each as PNG, SVG and PDF into ``figures/``.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
+from functools import partial
 from typing import Any
 
 import matplotlib
@@ -48,7 +49,8 @@ from .style import (  # noqa: E402
     tilt_deg,
 )
 
-__all__ = ["COLORS", "EMBEDDED", "FULL_WIDTH", "STYLE", "all_figures", "publication_style"]
+__all__ = ["COLORS", "EMBEDDED", "FULL_WIDTH", "STYLE", "FigureSpec", "all_figures",
+           "figure_specs", "publication_style"]
 
 FULL_WIDTH = 7.16
 """Width of every figure [in]: a full two-column page."""
@@ -59,7 +61,7 @@ STYLE: dict[str, Any] = {
     "figure.titlesize": 9, "axes.linewidth": 0.6, "lines.linewidth": 0.9,
     "xtick.major.width": 0.6, "ytick.major.width": 0.6, "xtick.major.size": 2.5,
     "ytick.major.size": 2.5, "axes.grid": True, "grid.alpha": 0.3, "grid.linewidth": 0.5,
-    "legend.frameon": False, "savefig.dpi": 200, "pdf.fonttype": 42, "svg.fonttype": "path",
+    "legend.frameon": False, "savefig.dpi": 200, "pdf.fonttype": 42, "svg.fonttype": "none",
     "axes.titlelocation": "left", "axes.formatter.useoffset": False,
 }
 """The one matplotlib style of every static figure."""
@@ -83,12 +85,12 @@ COLORS = _Colors()
 @contextmanager
 def publication_style() -> Iterator[None]:
     """Apply :data:`STYLE` for the figures made inside the block."""
-    with matplotlib.rc_context(STYLE):
+    with matplotlib.rc_context(STYLE):  # type: ignore[arg-type]
         yield
 
 
 def _ref_style() -> dict[str, Any]:
-    return {"color": REFERENCE["color"], "lw": REFERENCE["width"] * 0.8, "ls": "--",
+    return {"color": REFERENCE["color"], "lw": float(REFERENCE["width"]) * 0.8, "ls": "--",
             "zorder": 10, "label": REFERENCE["label"]}
 
 
@@ -118,9 +120,15 @@ def fig_sheet(res: PaperResults, c: str, scn: str) -> Figure:
     gs = fig.add_gridspec(5, 4, width_ratios=[1, 1, 1, 0.62], height_ratios=[1, 1, 1, 1, 0.8],
                           left=0.085, right=0.99, top=0.885, bottom=0.06, wspace=0.62,
                           hspace=0.36)
-    t = run.t[::2]
+    t = run.t[::4]  # 40 ms: over 1000 points per inch of panel, more than print resolves
     base = fig.add_subplot(gs[0, 0])
     shared: list[Any] = []
+    # the envelope in windows three times longer (60 ms): the extremes are kept exactly
+    m = (inp.t.size // 3) * 3
+    env_t = inp.t[:m].reshape(-1, 3).mean(axis=1)
+    env_lo = inp.low[:m].reshape(-1, 3, 4).min(axis=1)
+    env_hi = inp.high[:m].reshape(-1, 3, 4).max(axis=1)
+    env_mean = inp.mean[:m].reshape(-1, 3, 4).mean(axis=1)
     label_x = -0.3  # y labels of every column at the same offset: aligned, and clear of ticks
 
     def labelled(ax: Any, name: str, unit: str, y: np.ndarray) -> np.ndarray:
@@ -136,13 +144,13 @@ def fig_sheet(res: PaperResults, c: str, scn: str) -> Figure:
         actual, ref = state_signal(run, panel)
         k = labelled(ax, panel[0], panel[1], np.concatenate([actual, ref]))
         n = actual.size
-        ax.plot(t, k[:n][::2], color=col, lw=1.0, label=c)
-        ax.plot(t, k[n:][::2], **_ref_style())  # last: on top
+        ax.plot(t, k[:n][::4], color=col, lw=1.0, label=c)
+        ax.plot(t, k[n:][::4], **_ref_style())  # last: on top
     shared[0].set_title("state vs reference")
     for i, panel in enumerate(ERROR_PANELS):
         ax = fig.add_subplot(gs[i, 1], sharex=base)
         shared.append(ax)
-        ax.plot(t, labelled(ax, panel[0], panel[1], error_signal(run, panel))[::2], color=col,
+        ax.plot(t, labelled(ax, panel[0], panel[1], error_signal(run, panel))[::4], color=col,
                 lw=0.9)
         ax.axhline(0.0, color="0.6", lw=0.5, ls=":")
         if i == 0:
@@ -150,13 +158,13 @@ def fig_sheet(res: PaperResults, c: str, scn: str) -> Figure:
     for i, (name, unit) in enumerate(INPUT_PANELS):
         ax = fig.add_subplot(gs[i, 2], sharex=base)
         shared.append(ax)
-        both = labelled(ax, name, unit, np.concatenate([inp.low[:, i], inp.high[:, i],
-                                                        inp.mean[:, i]]))
-        n = inp.t.size
-        ax.fill_between(inp.t, both[:n], both[n:2 * n], color=col, alpha=0.3, lw=0)
-        ax.plot(inp.t, both[2 * n:], color=col, lw=0.9)
+        both = labelled(ax, name, unit, np.concatenate([env_lo[:, i], env_hi[:, i],
+                                                        env_mean[:, i]]))
+        n = env_t.size
+        ax.fill_between(env_t, both[:n], both[n:2 * n], color=col, alpha=0.3, lw=0)
+        ax.plot(env_t, both[2 * n:], color=col, lw=0.9)
         if i == 0:
-            ax.set_title(f"input, {1000 * inp.window:.0f} ms mean")
+            ax.set_title(f"input, {3000 * inp.window:.0f} ms mean")
         if inp.zoom_t.size:
             z = fig.add_subplot(gs[i, 3])
             dev = inp.zoom_u[:, i] - inp.zoom_u[:, i].mean()  # the switching, not the level
@@ -172,7 +180,7 @@ def fig_sheet(res: PaperResults, c: str, scn: str) -> Figure:
             else:
                 z.tick_params(labelbottom=False)
     fax = fig.add_subplot(gs[4, 0:3], sharex=base)
-    force = applied_force(run)[::2]
+    force = applied_force(run)[::4]
     fax.plot(t, force[:, 0], color="0.25", lw=1.0)
     fax.set_ylabel("F [N]")
     fax.yaxis.set_label_coords(label_x / 3.3, 0.5)
@@ -392,7 +400,8 @@ def fig_fair(res: PaperResults) -> Figure:
     def zeta(d: Any) -> float:
         return math.nan if d is None or d.zeta is None else float(d.zeta)
 
-    panels = (("objective [-]", [(r.default_objective, r.tuned_objective) for r in rows]),
+    panels: tuple[tuple[str, list[tuple[float | None, float | None]]], ...] = (
+        ("objective [-]", [(r.default_objective, r.tuned_objective) for r in rows]),
               ("ramp RMSE, ideal [m]", [r.metrics["rmse_pos ideal paper-ramp"] for r in rows]),
               ("breaking scale [-]", [r.metrics["breaking scale ideal"] for r in rows]),
               ("min damping ζ [-]", [(zeta(r.damping[0]), zeta(r.damping[1])) for r in rows]))
@@ -421,35 +430,47 @@ def fig_fair(res: PaperResults) -> Figure:
     return fig
 
 
+FigureSpec = tuple[str, str, Callable[[], Figure]]
+"""``(file stem, caption, make)``: a static figure not drawn yet."""
+
+
+def figure_specs(res: PaperResults) -> list[FigureSpec]:
+    """Return every static figure of the report, not drawn yet (see :func:`all_figures`).
+
+    Drawing is the slow part (text layout, rasterising); :func:`quadbench.report.html.
+    write_report` draws these in worker processes.
+    """
+    out: list[FigureSpec] = []
+    figset = [c for c in res.controllers if c in FIGURE_SET and ("paper-ramp", c) in res.inputs]
+    for scn in ("paper-nominal", "paper-ramp"):
+        what = "without disturbance" if scn == "paper-nominal" else \
+            f"with the {ramp_text(RAMP_SCALE)}"
+        if figset:
+            out.append((f"paper_path3d_{scn}", f"3D path of the paper's controllers and bsc "
+                        f"with the reference (paper Fig. 2a), {what}.",
+                        partial(fig_path3d, res, scn)))
+        for c in figset:
+            out.append((f"paper_{c}_{scn}", f"{c}: states, errors, inputs and the applied "
+                        f"force (paper Figs. 2–7), {what}, ideal setting.",
+                        partial(fig_sheet, res, c, scn)))
+    out.append(("compare_breaking", "Breaking scale of every controller with its range and "
+                "the feasibility bound.", partial(fig_breaking, res)))
+    out.append(("compare_rmse_scale", "Position RMSE against the ramp scale, one panel per "
+                "controller (log axis: the RMSE spans decades).", partial(fig_rmse_scale, res)))
+    for setting in SETTINGS:
+        out.append((f"compare_error_{setting}", f"Position error norm, {setting} setting, "
+                    f"without and with the {ramp_text(RAMP_SCALE)}.",
+                    partial(fig_error_multiples, res, setting)))
+    if res.literal:
+        out.append(("literal_onset", "The paper's literal 9 N ramp: the first second after the "
+                    "onset.", partial(fig_literal, res)))
+    if any(r.tuned_gains is not None for r in res.fair):
+        out.append(("fair_comparison", "Fair comparison: default vs tuned gains (objective, "
+                    "ramp RMSE, breaking scale, closed-loop damping).", partial(fig_fair, res)))
+    return out
+
+
 def all_figures(res: PaperResults) -> list[tuple[str, str, Figure]]:
     """Return ``(file stem, caption, figure)`` for every static figure of the report."""
-    out: list[tuple[str, str, Figure]] = []
     with publication_style():
-        figset = [c for c in res.controllers if c in FIGURE_SET and ("paper-ramp", c)
-                  in res.inputs]
-        for scn in ("paper-nominal", "paper-ramp"):
-            what = "without disturbance" if scn == "paper-nominal" else \
-                f"with the {ramp_text(RAMP_SCALE)}"
-            if figset:
-                out.append((f"paper_path3d_{scn}", f"3D path of the paper's controllers and "
-                            f"bsc with the reference (paper Fig. 2a), {what}.",
-                            fig_path3d(res, scn)))
-            for c in figset:
-                out.append((f"paper_{c}_{scn}", f"{c}: states, errors, inputs and the "
-                            f"applied force (paper Figs. 2–7), {what}, ideal setting.",
-                            fig_sheet(res, c, scn)))
-        out.append(("compare_breaking", "Breaking scale of every controller with its range "
-                    "and the feasibility bound.", fig_breaking(res)))
-        out.append(("compare_rmse_scale", "Position RMSE against the ramp scale, one panel per "
-                    "controller (log axis: the RMSE spans decades).", fig_rmse_scale(res)))
-        for setting in SETTINGS:
-            out.append((f"compare_error_{setting}", f"Position error norm, {setting} setting, "
-                        f"without and with the {ramp_text(RAMP_SCALE)}.",
-                        fig_error_multiples(res, setting)))
-        if res.literal:
-            out.append(("literal_onset", "The paper's literal 9 N ramp: the first second after "
-                        "the onset.", fig_literal(res)))
-        if any(r.tuned_gains is not None for r in res.fair):
-            out.append(("fair_comparison", "Fair comparison: default vs tuned gains (objective, "
-                        "ramp RMSE, breaking scale, closed-loop damping).", fig_fair(res)))
-    return out
+        return [(stem, cap, make()) for stem, cap, make in figure_specs(res)]

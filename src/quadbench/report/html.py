@@ -622,9 +622,64 @@ def _files_html(written: list[tuple[str, str, list[str]]]) -> str:
 
 
 # -- the page -----------------------------------------------------------------------------
+_JOB: tuple[list[tuple[str, str, Any]], tuple[str, ...], Path] | None = None
+"""The static figures a worker process draws (inherited through fork, never pickled)."""
+
+
+def _save(stem: str, fig: Any, formats: tuple[str, ...], figdir: Path) -> bytes | None:
+    """Write ``fig`` in every format; return its PNG when the page shows it."""
+    import matplotlib.pyplot as plt
+
+    from .figures import EMBEDDED
+
+    png = None
+    for ext in formats:
+        buf = io.BytesIO()
+        fig.savefig(buf, format=ext)
+        atomic_write_bytes(figdir / f"{stem}.{ext}", buf.getvalue())
+        if ext == "png" and stem.startswith(EMBEDDED):
+            png = buf.getvalue()
+    plt.close(fig)
+    return png
+
+
+def _draw(i: int) -> bytes | None:
+    """Draw and write static figure ``i`` of :data:`_JOB` (in a worker process)."""
+    from .figures import publication_style
+
+    assert _JOB is not None  # set by the parent before the workers fork
+    figures, formats, figdir = _JOB
+    stem, _caption, make = figures[i]
+    with publication_style():
+        return _save(stem, make(), formats, figdir)
+
+
+def _write_figures(figures: list[tuple[str, str, Any]], formats: tuple[str, ...],
+                   figdir: Path, jobs: int) -> list[bytes | None]:
+    """Write every static figure; figures not drawn yet are drawn by ``jobs`` processes."""
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+
+    from .figures import publication_style
+
+    global _JOB
+    lazy = bool(figures) and all(callable(f[2]) for f in figures)
+    if lazy and jobs > 1 and "fork" in mp.get_all_start_methods():
+        _JOB = (figures, formats, figdir)
+        try:
+            with ProcessPoolExecutor(min(jobs, len(figures)),
+                                     mp_context=mp.get_context("fork")) as pool:
+                return list(pool.map(_draw, range(len(figures))))
+        finally:
+            _JOB = None
+    with publication_style():
+        return [_save(stem, make() if lazy else make, formats, figdir)
+                for stem, _cap, make in figures]
+
+
 def write_report(res: PaperResults, out: Path, figures: list[tuple[str, str, Any]],
                  formats: tuple[str, ...] = ("png", "svg", "pdf"),
-                 note: str | None = None) -> Path:
+                 note: str | None = None, jobs: int | None = None) -> Path:
     """Write ``report.html``, ``metrics.csv``, ``metrics.json`` and ``figures/`` into ``out``.
 
     Parameters
@@ -634,35 +689,30 @@ def write_report(res: PaperResults, out: Path, figures: list[tuple[str, str, Any
     out : Path
         Folder (created).
     figures : list
-        ``(stem, caption, matplotlib figure)`` from :func:`quadbench.report.figures.
-        all_figures`: written in every format of ``formats`` (and closed); the 3D views
-        are also shown in the page.
+        ``(stem, caption, figure)`` from :func:`quadbench.report.figures.all_figures`, or
+        ``(stem, caption, make)`` from :func:`~quadbench.report.figures.figure_specs`
+        (drawn here, by ``jobs`` worker processes): written in every format of
+        ``formats``; the 3D views are also shown in the page.
     formats : tuple of str
         Static figure formats (``png``, ``svg``, ``pdf``).
     note : str or None
         A note shown at the top of the page.
+    jobs : int or None
+        Worker processes drawing static figures (default: up to 2, the CPU count).
     """
-    import matplotlib.pyplot as plt
+    import os
 
     from .. import __version__
-    from .figures import EMBEDDED, publication_style
 
     out.mkdir(parents=True, exist_ok=True)
     figdir = out / "figures"
     figdir.mkdir(exist_ok=True)
     e = html.escape
-    images: dict[str, tuple[str, str]] = {}
-    written: list[tuple[str, str, list[str]]] = []
-    with publication_style():
-        for stem, caption, fig in figures:
-            for ext in formats:
-                buf = io.BytesIO()
-                fig.savefig(buf, format=ext)
-                atomic_write_bytes(figdir / f"{stem}.{ext}", buf.getvalue())
-                if ext == "png" and stem.startswith(EMBEDDED):
-                    images[stem] = (base64.b64encode(buf.getvalue()).decode(), caption)
-            plt.close(fig)
-            written.append((stem, caption, list(formats)))
+    jobs = jobs if jobs is not None else min(2, os.cpu_count() or 1)
+    pngs = _write_figures(figures, formats, figdir, jobs)
+    images = {stem: (base64.b64encode(png).decode(), cap)
+              for (stem, cap, _), png in zip(figures, pngs, strict=True) if png is not None}
+    written = [(stem, cap, list(formats)) for stem, cap, _ in figures]
 
     rows = _rows(res)
     atomic_write_bytes(out / "metrics.csv", metrics_csv(rows).encode())

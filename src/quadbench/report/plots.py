@@ -197,9 +197,10 @@ def paper_sheet(store: DataStore, res: PaperResults, c: str, scn: str) -> dict[s
         actual, ref = state_signal(run, panel)
         data.append(_line(store, ax, t, actual[::2], c, controller=c, color=col, unit=unit,
                           legend="actual", show=i == 0, hover=f"{c} {name}"))
-        data.append(_line(store, ax, t, ref[::2], REFERENCE["label"], controller=None,
-                          color=REFERENCE["color"], unit=unit, width=REFERENCE["width"],
-                          dash=REFERENCE["dash"], legend="reference", show=i == 0,
+        data.append(_line(store, ax, t, ref[::2], str(REFERENCE["label"]), controller=None,
+                          color=str(REFERENCE["color"]), unit=unit,
+                          width=float(REFERENCE["width"]), dash=str(REFERENCE["dash"]),
+                          legend="reference", show=i == 0,
                           hover=f"reference {name}"))
         if i == 0:
             notes.append(_title(ax, heads[0]))
@@ -513,7 +514,7 @@ def fair_bars(store: DataStore, res: PaperResults) -> dict[str, Any]:
     def zeta(d: Any) -> float | None:
         return None if d is None or d.zeta is None else float(d.zeta)
 
-    panels = (
+    panels: tuple[tuple[str, list[tuple[float | None, float | None]]], ...] = (
         ("tuning objective [-]", [(r.default_objective, r.tuned_objective) for r in rows]),
         ("ramp RMSE, ideal [m]", [r.metrics[ramp] for r in rows]),
         ("breaking scale, ideal [-]", [r.metrics["breaking scale ideal"] for r in rows]),

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import zlib
+from typing import Any
 
 import numpy as np
 
@@ -32,7 +33,8 @@ _PALETTE = dict(zip(CONTROLLER_ORDER, _TAB10, strict=True))
 # muted tones for controllers the project does not know (plugins): stable per name
 _OTHERS = ("#5f6b73", "#8a7a5c", "#6b5f80", "#5c806b", "#80605c", "#5c6f80")
 
-REFERENCE = {"color": "#000000", "width": 1.4, "dash": "dash", "label": "reference"}
+REFERENCE: dict[str, Any] = {"color": "#000000", "width": 1.4, "dash": "dash",
+                             "label": "reference"}
 """The reference's style: black dashes above every other line."""
 
 STATE_PANELS = (("x", "m", X_X, R_P), ("y", "m", X_Y, R_P + 1), ("z", "m", X_Z, R_P + 2),
