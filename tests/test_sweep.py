@@ -99,19 +99,22 @@ def test_bad_sweep_file_exits_2_and_writes_nothing(tmp_path, text, key):
 
 
 def test_summary_renders_in_headless_chromium(tmp_path):
-    from test_report import _FLAGS, _chromium
+    from test_report import _chromium
 
     exe = _chromium()
     f = _write(tmp_path / "s.toml", _SWEEP.format(seeds=2, duration=5.0, chunk=50))
     out = tmp_path / "out"
     subprocess.run(_sweep_cmd(f, out), check=True, capture_output=True, timeout=600)
-    dom = subprocess.run([exe, *_FLAGS, f"--user-data-dir={tmp_path / 'prof'}",
-                          "--virtual-time-budget=10000", "--dump-dom",
-                          (out / "summary.html").as_uri()], capture_output=True, text=True,
-                         timeout=120).stdout
-    loaded, total = dom.split('data-images-loaded="')[1].split('"')[0].split("/")
-    assert int(total) == 3 and loaded == total
-    assert 'id="success"' in dom
+    from quadbench.report.browser import Browser
+
+    with Browser(exe) as b:  # issue 15: interactive heatmaps and box plots (Plotly)
+        b.open(out / "summary.html",
+               wait_for="document.body.getAttribute('data-figures-done') === 'true'")
+        rendered, total = b.eval("document.body.getAttribute('data-figures-rendered')").split("/")
+        assert int(total) == 3 and rendered == total  # box plot + one heatmap per controller
+        assert b.console_errors() == []
+        assert b.requests() == [(out / "summary.html").resolve().as_uri()]
+        assert b.eval("document.getElementById('success') !== null")
 
 
 def test_breaking_distribution_by_hand():

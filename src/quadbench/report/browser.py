@@ -185,7 +185,10 @@ class Browser:
         self.call("Page.navigate", {"url": url})
         deadline = time.monotonic() + timeout
         cond = wait_for or "document.readyState === 'complete'"
-        while not self.eval(f"Boolean({cond})"):
+        # false while the page is still loading (its body may not exist yet)
+        probe = (f"(function () {{ try {{ return Boolean({cond}); }} "
+                 "catch (e) { return false; } })()")
+        while not self.eval(probe):
             if time.monotonic() > deadline:
                 raise QuadbenchError(f"the page did not reach {cond!r} in {timeout:g} s")
             self.pump(0.2)

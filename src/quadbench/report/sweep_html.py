@@ -1,4 +1,7 @@
-"""HTML summary of a sweep: per-cell outcomes and intervals, heatmaps and box plots.
+"""HTML summary of a sweep: per-cell outcomes and intervals, interactive heatmaps and box plots.
+
+Self-contained like the paper report (Plotly embedded, no network request); the page
+reports ``data-figures-rendered="n/N"`` on ``<body>``.
 
 Statistics follow :mod:`quadbench.experiments.summary`: one row per grid cell, counted
 over distinct outcomes (bit-identical replicates are one), intervals only where a cell
@@ -7,36 +10,26 @@ has at least two distinct outcomes and never across grid values.
 
 from __future__ import annotations
 
-import base64
 import html
-import io
 import json
 import math
 from pathlib import Path
 from typing import Any
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from ..atomic import atomic_write_bytes  # noqa: E402
-from ..experiments.summary import (  # noqa: E402
+from ..atomic import atomic_write_bytes
+from ..experiments.summary import (
     CELL_KEYS,
     breaking_distribution,
     outcome,
     summarize,
 )
+from .interactive import FigureSet
+from .plots import FONT
+from .style import hex_color
 
 __all__ = ["write_sweep_summary"]
-
-
-def _png(fig: Any) -> str:
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=90)
-    plt.close(fig)
-    return base64.b64encode(buf.getvalue()).decode()
 
 
 def _distinct(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
@@ -55,7 +48,8 @@ def _pooled_axes(rows: list[dict[str, Any]], shown: tuple[str, ...]) -> list[str
     return [k for k in CELL_KEYS if k not in shown and len({r.get(k) for r in rows}) > 1]
 
 
-def _heatmaps(rows: list[dict[str, Any]]) -> list[tuple[str, str]]:
+def _heatmaps(rows: list[dict[str, Any]], fs: FigureSet) -> list[str]:
+    """One interactive heatmap per controller and scenario: success over distinct outcomes."""
     out = []
     uniq = _distinct(rows)
     for c in sorted({r["controller"] for r in uniq}):
@@ -65,27 +59,68 @@ def _heatmaps(rows: list[dict[str, Any]]) -> list[tuple[str, str]]:
                 continue
             xs = sorted({r["disturbance_scale"] for r in mine})
             ys = sorted({r["mass_error"] for r in mine})
-            grid = np.full((len(ys), len(xs)), np.nan)
-            for j, y in enumerate(ys):
-                for i, x in enumerate(xs):
+            grid: list[list[float | None]] = []
+            counts: list[list[str]] = []
+            for y in ys:
+                row: list[float | None] = []
+                crow: list[str] = []
+                for x in xs:
                     cell = [r for r in mine
                             if r["disturbance_scale"] == x and r["mass_error"] == y]
-                    if cell:
-                        grid[j, i] = np.mean([r["status"] == "ok" for r in cell])
-            fig, ax = plt.subplots(figsize=(4.5, 3.2))
-            im = ax.imshow(grid, origin="lower", aspect="auto", vmin=0, vmax=1, cmap="RdYlGn")
-            ax.set_xticks(range(len(xs)), [f"{x:g}" for x in xs], rotation=45, fontsize=7)
-            ax.set_yticks(range(len(ys)), [f"{y:+g}" for y in ys], fontsize=7)
-            ax.set_xlabel("disturbance scale")
-            ax.set_ylabel("model mass error")
-            ax.set_title(f"success over distinct outcomes, {c}, {scn}", fontsize=8)
-            fig.colorbar(im, ax=ax)
-            fig.tight_layout()
+                    ok = sum(r["status"] == "ok" for r in cell)
+                    row.append(ok / len(cell) if cell else None)
+                    crow.append(f"{ok}/{len(cell)}")
+                grid.append(row)
+                counts.append(crow)
             pooled = _pooled_axes(mine, ("scenario", "disturbance_scale", "mass_error"))
-            caption = (f"{c} on {scn}: fraction of distinct outcomes that did not fail"
-                       + (f", pooled over {', '.join(pooled)}" if pooled else ""))
-            out.append((_png(fig), caption))
+            caption = (f"{html.escape(c)} on {html.escape(scn)}: fraction of distinct outcomes "
+                       "that did not fail" + (f", pooled over {html.escape(', '.join(pooled))}"
+                                              if pooled else ""))
+            spec = {"data": [{
+                "type": "heatmap", "x": [f"{x:g}" for x in xs], "y": [f"{y:+g}" for y in ys],
+                "z": grid, "text": counts, "zmin": 0, "zmax": 1,
+                "colorscale": [[0.0, "#d73027"], [0.5, "#fee08b"], [1.0, "#1a9850"]],
+                "colorbar": {"title": {"text": "success [-]", "side": "right"},
+                             "thickness": 12},
+                "meta": {"controller": c},
+                "hovertemplate": ("disturbance scale %{x}, model mass error %{y}: success "
+                                  "%{z:.2f} (%{text} distinct outcomes)<extra></extra>")}],
+                "layout": {"height": 330, "font": FONT, "margin": {"l": 70, "r": 20, "t": 40,
+                                                                    "b": 56},
+                           "title": {"text": html.escape(f"{c}, {scn}"), "x": 0.0,
+                                     "xanchor": "left",
+                                     "font": {"size": 13}},
+                           "xaxis": {"title": {"text": "disturbance scale [-]"},
+                                     "type": "category"},
+                           "yaxis": {"title": {"text": "model mass error [-]"},
+                                     "type": "category"}}}
+            out.append(fs.add(f"heat-{c}-{scn}", spec, caption))
     return out
+
+
+def _boxes(rows: list[dict[str, Any]], names: list[str], fs: FigureSet) -> str:
+    """Box plot of the position RMSE of every distinct successful outcome per controller."""
+    uniq = _distinct(rows)
+    data = []
+    vals = []
+    for c in names:
+        v = [float(r["rmse_pos"]) for r in uniq if r["controller"] == c and r["status"] == "ok"
+             and r.get("rmse_pos") is not None and math.isfinite(float(r["rmse_pos"]))]
+        vals += [x for x in v if x > 0]
+        data.append({"type": "box", "y": v, "name": c, "marker": {"color": hex_color(c)},
+                     "boxpoints": "outliers", "meta": {"controller": c},
+                     "hovertemplate": f"{c}: %{{y:.4g}} m<extra></extra>"})
+    log = bool(vals) and max(vals) / min(vals) > 100.0
+    spec = {"data": data, "layout": {
+        "height": 360, "font": FONT, "showlegend": False,
+        "margin": {"l": 70, "r": 20, "t": 40, "b": 50},
+        "title": {"text": "Position RMSE of the successful distinct outcomes", "x": 0.0,
+                  "xanchor": "left", "font": {"size": 13}},
+        "yaxis": {"type": "log" if log else "linear",
+                  "title": {"text": "position RMSE [m]" + (", log" if log else "")}}}}
+    why = " Log axis: the values span more than two decades." if log else ""
+    return fs.add("boxes", spec, "Position RMSE of every distinct successful outcome, pooled "
+                  "over the whole grid (a spread, not an interval)." + why)
 
 
 def _fmt(v: Any, spec: str = ".4g") -> str:
@@ -150,17 +185,10 @@ def write_sweep_summary(rows: list[dict[str, Any]], path: Path,
         f"<tr><td>{e(c)}</td><td>{s['runs']}</td><td>{len(s['cells'])}</td>"
         f"<td>{s['outcomes']}</td><td>{s['ok']}</td></tr>" for c, s in summ.items())
     n_outcomes = sum(s["outcomes"] for s in summ.values())
-    fig, ax = plt.subplots(figsize=(7, 3.5))
     names = list(summ)
-    uniq = _distinct(rows)
-    data = [[r["rmse_pos"] for r in uniq if r["controller"] == c and r["status"] == "ok"
-             and r.get("rmse_pos") is not None] or [np.nan] for c in names]
-    ax.boxplot(data, tick_labels=names)
-    ax.set_yscale("log")
-    ax.set_ylabel("position RMSE of successful outcomes [m]")
-    fig.tight_layout()
-    imgs = [(_png(fig), "position RMSE of every distinct successful outcome, pooled over the "
-             "whole grid (a spread, not an interval)"), *_heatmaps(rows)]
+    fs = FigureSet()
+    figs = _boxes(rows, names, fs) + '<div class="grid2">' + "".join(_heatmaps(rows, fs)) \
+        + "</div>"
     brk = breaking_distribution(rows)
     brows = ""
     for c, vals in brk.items():
@@ -168,16 +196,19 @@ def write_sweep_summary(rows: list[dict[str, Any]], path: Path,
         fin = v[np.isfinite(v)]
         q = np.percentile(fin, [25, 50, 75]) if fin.size else [np.nan] * 3
         brows += (f"<tr><td>{e(c)}</td><td>{v.size}</td><td>{int(np.sum(~np.isfinite(v)))}</td>"
-                  f"<td>{q[0]:.4g}</td><td>{q[1]:.4g}</td><td>{q[2]:.4g}</td></tr>")
-    figs = "".join(f'<figure><img alt="figure" src="data:image/png;base64,{b}">'
-                   f"<figcaption>{e(cap)}</figcaption></figure>" for b, cap in imgs)
+                  + "".join(f"<td>{_fmt(float(x))}</td>" for x in q) + "</tr>")
     const = ", ".join(f"{k} = {v}" for k, v in constant.items()) or "–"
     head = "".join(f"<th>{e(k)}</th>" for k in axes)
     doc = f"""<!DOCTYPE html><html lang="en"><head><meta charset="utf-8">
-<title>quadbench sweep summary</title><style>body{{font-family:sans-serif;margin:1em}}
-table{{border-collapse:collapse}}td,th{{border:1px solid #bbb;padding:2px 6px}}
-figure{{display:inline-block;max-width:48%;margin:4px}}img{{max-width:100%}}
-figcaption{{font-size:12px}}</style></head><body>
+<meta name="viewport" content="width=device-width, initial-scale=1">
+<title>quadbench sweep summary</title><style>
+body{{font-family:"DejaVu Sans",Arial,sans-serif;max-width:1240px;margin:0 auto;
+padding:0 18px;font-size:14px;color:#222}}
+.tw{{max-width:100%;overflow-x:auto}}table{{border-collapse:collapse;font-size:12px}}
+td,th{{border:1px solid #c8c8c8;padding:2px 6px}}th{{background:#f2f2f2}}
+figure{{margin:.4em 0 1em}}figcaption{{font-size:12px;color:#444}}.ifig .plot{{width:100%}}
+.grid2{{display:grid;grid-template-columns:repeat(auto-fit,minmax(420px,1fr));gap:4px 18px}}
+</style></head><body>
 <h1>Sweep {e(str(rows[0].get('sweep', '')) if rows else '')}: {len(rows)} runs,
 {n_outcomes} distinct outcomes</h1>
 <p>Scenarios: {e(", ".join(sorted({str(r["scenario"]) for r in rows})))}. Same in every
@@ -188,9 +219,9 @@ non-zero) and the sensor noise (when the scenario has noise); replicates that re
 another bit for bit are one outcome. Wilson (success) and Student-t (mean position RMSE of
 the successful outcomes) 95 % intervals are over a cell's distinct outcomes only and need
 at least two of them.</p>
-<table id="success"><tr><th>controller</th>{head}<th>replicates</th><th>distinct outcomes</th>
-<th>varies between replicates</th><th>ok</th><th>Wilson 95 %</th><th>mean rmse_pos [m]</th>
-<th>t 95 %</th></tr>{table}</table>
+<div class="tw"><table id="success"><tr><th>controller</th>{head}<th>replicates</th>
+<th>distinct outcomes</th><th>varies between replicates</th><th>ok</th><th>Wilson 95 %</th>
+<th>mean rmse_pos [m]</th><th>t 95 %</th></tr>{table}</table></div>
 <h2>Per controller (counts only: cells are different experiments)</h2>
 <table id="controllers"><tr><th>controller</th><th>runs</th><th>cells</th>
 <th>distinct outcomes</th><th>ok outcomes</th></tr>{overview}</table>
@@ -203,10 +234,7 @@ smallest scale that failed (identical seeds count once).</p>
 <h2>Provenance</h2>
 {_provenance(dataset_prov, "dataset (sweep.json)")}
 {_provenance(prov, "this summary")}
-<script>window.addEventListener("load", function () {{
-var im = Array.prototype.slice.call(document.images);
-var ok = im.filter(function (i) {{ return i.complete && i.naturalWidth > 0; }}).length;
-document.body.setAttribute("data-images-loaded", ok + "/" + im.length); }});</script>
+{fs.script()}
 </body></html>"""
     atomic_write_bytes(path, doc.encode())
     return path
