@@ -200,9 +200,13 @@ def test_fair_comparison_section_lists_every_controller(tmp_path):
     assert t == pytest.approx(qb.simulate("bsc", "paper-nominal", gains=tuned["bsc"],
                                           log_every=0).metrics["rmse_pos"], rel=1e-12)
     page = write_report(res, tmp_path / "r", [], formats=("png",)).read_text()
-    section = html.unescape(page[page.index('id="fair"'):page.index("<h2>Figures")])
-    assert "not tuned" in section and '"k1_att": 31.0' in section
-    assert '"kp_att": 400.0' in section  # pd's default gains listed although not tuned
+    section = html.unescape(page[page.index('id="fair"'):page.index('id="metrics-all"')])
+    assert "not tuned" in section
+    # issue 15: gains as a table with units, default next to tuned, not raw JSON
+    gains = section[section.index('id="fair-gains-bsc"'):]
+    assert "<td>k1_att</td><td>1/s</td><td>20</td><td>31</td>" in gains
+    assert '"k1_att"' not in page
+    assert 'id="gains-pd"' in page and "<td>kp_att</td><td>1/s²</td><td>400</td>" in page
     assert math.isfinite(bsc.metrics["breaking scale ideal"][1])
     from quadbench.report.figures import all_figures
 
