@@ -6,7 +6,14 @@ from html.parser import HTMLParser
 
 import pytest
 
-from quadbench.experiments.paper import ALT_RADII, LITERAL_SCALE, SETTINGS, fmt, run_paper
+from quadbench.experiments.paper import (
+    ALT_RADII,
+    LITERAL_SCALE,
+    SETTINGS,
+    fmt,
+    real_tilt_deg,
+    run_paper,
+)
 from quadbench.report.html import write_report
 
 
@@ -93,13 +100,19 @@ def test_breaking_table_shows_bracket_radii_and_range(report):
 
 def test_literal_ramp_collapse_times_for_every_controller(report):
     res, tables, data = report
-    rows = tables["literal"][1:]
-    assert {(r[0], r[1]) for r in rows} == {(s, c) for s in SETTINGS for c in res.controllers}
+    # one row per controller, the settings side by side (issue 15: narrow, next to the figure)
+    head, rows = tables["literal"][:2], tables["literal"][2:]
+    assert head[0] == ["controller"] + [f"{s} setting" for s in SETTINGS]
+    assert [r[0] for r in rows] == list(res.controllers)
     for r in rows:
-        run = res.literal[(r[0], r[1])]
-        assert run.config["disturbance_scale"] == LITERAL_SCALE
-        assert r[2] == str(run.status) == "collapsed"
-        assert r[3] == fmt(run.collapse_time, 5)
-        assert 10.0 < run.collapse_time < 12.0  # within two seconds of the onset
-        assert run.t[-1] > 10.0 and run.t[1] - run.t[0] == pytest.approx(0.005)
-    assert len(data["literal"]) == len(rows)
+        for j, s in enumerate(SETTINGS):
+            run = res.literal[(s, r[0])]
+            when, after, tilt = r[1 + 3 * j:4 + 3 * j]
+            assert run.config["disturbance_scale"] == LITERAL_SCALE
+            assert str(run.status) == "collapsed"
+            assert when == fmt(run.collapse_time, 5)
+            assert after == fmt(run.collapse_time - 10.0, 3)
+            assert tilt == fmt(float(real_tilt_deg(run).max()), 3)
+            assert 10.0 < run.collapse_time < 12.0  # within two seconds of the onset
+            assert run.t[-1] > 10.0 and run.t[1] - run.t[0] == pytest.approx(0.005)
+    assert len(data["literal"]) == len(SETTINGS) * len(rows)

@@ -38,12 +38,16 @@ from ..layout import R_P, X_X, X_Y, X_Z  # noqa: E402
 from ..params import QuadParams  # noqa: E402
 from .style import (  # noqa: E402
     ERROR_PANELS,
+    FILTER_SECONDS,
     INPUT_PANELS,
     REFERENCE,
     STATE_PANELS,
     applied_force,
     color,
+    darker,
     error_signal,
+    filtered_mean,
+    prefixed,
     ramp_text,
     state_signal,
     tilt_deg,
@@ -82,6 +86,11 @@ COLORS = _Colors()
 """One colour per controller, the same in every figure (and in the interactive ones)."""
 
 
+def hex_of(rgb: tuple[float, float, float]) -> str:
+    """``#rrggbb`` of an RGB tuple in [0, 1]."""
+    return "#" + "".join(f"{round(255 * v):02x}" for v in rgb)
+
+
 @contextmanager
 def publication_style() -> Iterator[None]:
     """Apply :data:`STYLE` for the figures made inside the block."""
@@ -101,16 +110,6 @@ def _top_legend(fig: Figure, handles: Sequence[Any], y: float = 0.995,
 
 
 # -- the paper's figures, one controller at a time ---------------------------------------
-def _prefixed(values: np.ndarray, unit: str) -> tuple[np.ndarray, str]:
-    """Scale tiny values to a power of ten written in the unit (short tick labels)."""
-    top = float(np.nanmax(np.abs(values))) if values.size else 0.0
-    if not math.isfinite(top) or top == 0.0 or top >= 0.01:
-        return values, unit
-    k = 3 * math.floor(math.log10(top) / 3)
-    sup = str(k).translate(str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹"))
-    return values * 10.0 ** (-k), f"10{sup} {unit}"
-
-
 def fig_sheet(res: PaperResults, c: str, scn: str) -> Figure:
     """Plot the paper's Figs. 2–7 for one controller: states, errors, inputs, force."""
     run = res.runs[("ideal", scn, c)]
@@ -129,20 +128,22 @@ def fig_sheet(res: PaperResults, c: str, scn: str) -> Figure:
     env_lo = inp.low[:m].reshape(-1, 3, 4).min(axis=1)
     env_hi = inp.high[:m].reshape(-1, 3, 4).max(axis=1)
     env_mean = inp.mean[:m].reshape(-1, 3, 4).mean(axis=1)
-    label_x = -0.3  # y labels of every column at the same offset: aligned, and clear of ticks
+    # the moving mean over FILTER_SECONDS: visible where even the window means chatter
+    slow = filtered_mean(inp.t, inp.mean)[:m].reshape(-1, 3, 4).mean(axis=1)
+    columns: list[list[Any]] = [[], [], [], []]
 
-    def labelled(ax: Any, name: str, unit: str, y: np.ndarray) -> np.ndarray:
-        y2, unit2 = _prefixed(y, unit)
+    def labelled(ax: Any, name: str, unit: str, y: np.ndarray, col_k: int) -> np.ndarray:
+        y2, unit2 = prefixed(y, unit)
         ax.set_ylabel(f"{name} [{unit2}]")
-        ax.yaxis.set_label_coords(label_x, 0.5)
         ax.locator_params(axis="y", nbins=4)
+        columns[col_k].append(ax)  # aligned per column, clear of the widest tick label
         return y2
 
     for i, panel in enumerate(STATE_PANELS):
         ax = base if i == 0 else fig.add_subplot(gs[i, 0], sharex=base)
         shared.append(ax)
         actual, ref = state_signal(run, panel)
-        k = labelled(ax, panel[0], panel[1], np.concatenate([actual, ref]))
+        k = labelled(ax, panel[0], panel[1], np.concatenate([actual, ref]), 0)
         n = actual.size
         ax.plot(t, k[:n][::4], color=col, lw=1.0, label=c)
         ax.plot(t, k[n:][::4], **_ref_style())  # last: on top
@@ -150,8 +151,8 @@ def fig_sheet(res: PaperResults, c: str, scn: str) -> Figure:
     for i, panel in enumerate(ERROR_PANELS):
         ax = fig.add_subplot(gs[i, 1], sharex=base)
         shared.append(ax)
-        ax.plot(t, labelled(ax, panel[0], panel[1], error_signal(run, panel))[::4], color=col,
-                lw=0.9)
+        ax.plot(t, labelled(ax, panel[0], panel[1], error_signal(run, panel), 1)[::4],
+                color=col, lw=0.9)
         ax.axhline(0.0, color="0.6", lw=0.5, ls=":")
         if i == 0:
             ax.set_title("error = ref − actual")
@@ -159,22 +160,22 @@ def fig_sheet(res: PaperResults, c: str, scn: str) -> Figure:
         ax = fig.add_subplot(gs[i, 2], sharex=base)
         shared.append(ax)
         both = labelled(ax, name, unit, np.concatenate([env_lo[:, i], env_hi[:, i],
-                                                        env_mean[:, i]]))
+                                                        env_mean[:, i], slow[:, i]]), 2)
         n = env_t.size
-        ax.fill_between(env_t, both[:n], both[n:2 * n], color=col, alpha=0.3, lw=0)
-        ax.plot(env_t, both[2 * n:], color=col, lw=0.9)
+        ax.fill_between(env_t, both[:n], both[n:2 * n], color=col, alpha=0.25, lw=0.4)
+        ax.plot(env_t, both[2 * n:3 * n], color=col, lw=0.7, alpha=0.8)
+        ax.plot(env_t, both[3 * n:], color=darker(hex_of(col)), lw=1.1)
         if i == 0:
-            ax.set_title(f"input, {3000 * inp.window:.0f} ms mean")
+            ax.set_title("inputs (band: min–max)")
         if inp.zoom_t.size:
             z = fig.add_subplot(gs[i, 3])
             dev = inp.zoom_u[:, i] - inp.zoom_u[:, i].mean()  # the switching, not the level
-            z.step(inp.zoom_t, labelled(z, f"Δ{name}", unit, dev), where="post", color=col,
+            z.step(inp.zoom_t, labelled(z, f"Δ{name}", unit, dev, 3), where="post", color=col,
                    lw=0.7)
-            z.yaxis.set_label_coords(-0.55, 0.5)
             z.set_xticks([inp.zoom_t[0], inp.zoom_t[-1]],
                          [f"{inp.zoom_t[0]:.1f}", f"{inp.zoom_t[-1]:.1f}"])
             if i == 0:
-                z.set_title("each step − mean")
+                z.set_title("1 ms steps")
             if i == 3:
                 z.set_xlabel("t [s]")
             else:
@@ -183,7 +184,7 @@ def fig_sheet(res: PaperResults, c: str, scn: str) -> Figure:
     force = applied_force(run)[::4]
     fax.plot(t, force[:, 0], color="0.25", lw=1.0)
     fax.set_ylabel("F [N]")
-    fax.yaxis.set_label_coords(label_x / 3.3, 0.5)
+    columns[0].append(fax)
     fax.locator_params(axis="y", nbins=3)
     fax.set_xlabel("t [s]")
     scale = float(run.config.get("disturbance_scale", 0.0))
@@ -199,8 +200,16 @@ def fig_sheet(res: PaperResults, c: str, scn: str) -> Figure:
                  "m)", x=0.02, y=0.985, ha="left")
     _top_legend(fig, [Line2D([], [], color=col, lw=1.0, label=f"{c}"),
                       Line2D([], [], **_ref_style()),
-                      Patch(color=col, alpha=0.3, label="input min–max over each window")],
-                y=0.96)
+                      Patch(color=col, alpha=0.3, label="input min–max"),
+                      Line2D([], [], color=col, lw=0.7, alpha=0.8,
+                             label=f"{3000 * inp.window:.0f} ms mean"),
+                      Line2D([], [], color=darker(hex_of(col)), lw=1.1,
+                             label=f"{FILTER_SECONDS:g} s moving mean"),
+                      Line2D([], [], color=col, lw=0.7, drawstyle="steps-post",
+                             label="Δ: each 1 ms step − close-up mean")],
+                y=0.96, ncol=3)
+    for axes in columns:
+        fig.align_ylabels(axes)
     return fig
 
 
@@ -209,7 +218,7 @@ def fig_path3d(res: PaperResults, scn: str) -> Figure:
     names = [c for c in res.controllers if c in FIGURE_SET]
     cols = 2 if len(names) > 1 else 1
     rows = math.ceil(len(names) / cols)
-    fig = plt.figure(figsize=(FULL_WIDTH, 2.45 * rows + 0.5))
+    fig = plt.figure(figsize=(FULL_WIDTH, 2.6 * rows + 0.55))
     for k, c in enumerate(names):
         ax = fig.add_subplot(rows, cols, k + 1, projection="3d", computed_zorder=False)
         r = res.runs[("ideal", scn, c)]
@@ -218,9 +227,9 @@ def fig_path3d(res: PaperResults, scn: str) -> Figure:
         ref = _ref_style()
         ax.plot(r.ref[::4, R_P], r.ref[::4, R_P + 1], r.ref[::4, R_P + 2], color=ref["color"],
                 lw=ref["lw"], ls="--", zorder=10)
-        ax.set_xlabel("x [m]", labelpad=-4)
-        ax.set_ylabel("y [m]", labelpad=-4)
-        ax.set_zlabel("z [m]", labelpad=-6)
+        ax.set_xlabel("x [m]", labelpad=0)
+        ax.set_ylabel("y [m]", labelpad=0)
+        ax.set_zlabel("z [m]", labelpad=-2)
         for axis in (ax.xaxis, ax.yaxis, ax.zaxis):
             axis.set_major_locator(matplotlib.ticker.MaxNLocator(4))
         ax.tick_params(pad=-2)
@@ -230,8 +239,8 @@ def fig_path3d(res: PaperResults, scn: str) -> Figure:
                  ha="left", y=0.99)
     _top_legend(fig, [Line2D([], [], color="0.3", lw=1.0, label="actual (controller colour)"),
                       Line2D([], [], **_ref_style())], y=0.955)
-    fig.subplots_adjust(left=0.02, right=0.97, top=0.88, bottom=0.03, wspace=0.08,
-                        hspace=0.15)
+    fig.subplots_adjust(left=0.0, right=0.97, top=0.88, bottom=0.07, wspace=0.0,
+                        hspace=0.2)
     return fig
 
 

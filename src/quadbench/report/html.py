@@ -112,7 +112,7 @@ border-bottom:1px solid #ddd;font-size:13px}
 tr.qb-off{opacity:.35}
 .statement{background:#fff6e0;border-left:4px solid #e0a800;padding:6px 10px}
 th.sort{cursor:pointer}th.sort:after{content:" ↕";color:#999}
-.files{columns:3 260px;font-size:12px}
+.files{columns:3 260px;font-size:12px}.files li{break-inside:avoid}
 """
 
 _SORT_JS = r"""
@@ -349,8 +349,8 @@ table row at once. Ramp runs use the paper's ramp at scale {RAMP_SCALE:g}.</p>""
            ]
     for setting in SETTINGS:
         out.append(fs.add(f"cmp-error-{setting}", plots.error_multiples(fs.store, res, setting),
-                          f"Position error norm, {setting} setting (log axis: errors span four "
-                          "decades across controllers)."))
+                          f"Position error norm, {setting} setting (log axis: the errors span "
+                          "many decades across controllers and over each run)."))
     for setting in SETTINGS:
         out.append(fs.add(f"cmp-tilt-{setting}", plots.tilt_multiples(fs.store, res, setting),
                           f"Real tilt, {setting} setting, with its tilt cone."))
@@ -415,24 +415,31 @@ def _literal_html(res: PaperResults, fs: FigureSet) -> str:
     p = QuadParams.paper()
     w = p.m * p.g
     thrust = math.sqrt(2 * 81.0 + (w - 9.0) ** 2)
-    rows = []
+    settings = [st for st in SETTINGS if any(k[0] == st for k in res.literal)]
     tilt_lit = []
+    cells: dict[str, dict[str, str]] = {}
     for (s, c), r in res.literal.items():
         onset = min(d.onset for d in scenario(r.scenario).disturbances if d.onset is not None)
         after = "–" if r.collapse_time is None else fmt(r.collapse_time - onset, 3)
         tilt = float(real_tilt_deg(r).max()) if r.t.size else math.nan
         if SETTINGS[s]["actuators"] == "physical" and r.t.size:
             tilt_lit.append(tilt - TILT_DEG[s])
-        rows.append(f'<tr data-controller="{e(c)}"><td>{e(s)}</td><td>{e(c)}</td>'
-                    f"<td>{e(str(r.status))}</td><td>{e(fmt(r.collapse_time, 5))}</td>"
-                    f"<td>{e(after)}</td><td>{e(fmt(tilt, 3))}</td></tr>")
+        when = "held" if r.ok else fmt(r.collapse_time, 5)
+        cells.setdefault(c, {})[s] = (f"<td>{e(when)}</td><td>{e(after)}</td>"
+                                      f"<td>{e(fmt(tilt, 3))}</td>")
+    # one row per controller, both settings side by side: narrow enough to sit by the figure
+    rows = [f'<tr data-controller="{e(c)}"><td>{_swatch(c)}{e(c)}</td>'
+            + "".join(cells[c].get(st, "<td>–</td>" * 3) for st in settings) + "</tr>"
+            for c in res.controllers if c in cells]
     collapsed = sum(1 for r in res.literal.values() if not r.ok)
     times = [r.collapse_time for r in res.literal.values() if r.collapse_time is not None]
     span = (f"between t = {fmt(min(times), 4)} s and {fmt(max(times), 4)} s, "
             f"{fmt(min(times) - 10, 3)}–{fmt(max(times) - 10, 3)} s after the onset"
             if times else "")
-    head = ("<tr><th>setting</th><th>controller</th><th>status</th><th>collapse time [s]</th>"
-            "<th>after onset [s]</th><th>max real tilt [deg]</th></tr>")
+    head = ('<tr><th rowspan="2">controller</th>'
+            + "".join(f'<th colspan="3">{e(st)} setting</th>' for st in settings) + "</tr><tr>"
+            + "<th>collapse<br>at t [s]</th><th>after<br>onset [s]</th><th>max tilt<br>[deg]</th>"
+            * len(settings) + "</tr>")
     tilt_note = (f" (physical setting: at most {max(tilt_lit):+.1f}° from the cone)"
                  if tilt_lit else "")
     return f"""<h2 id="literal">The paper's literal scenario: 9 N per axis (scale
@@ -448,12 +455,13 @@ runs collapse, {e(span)}.</p>
 when the run leaves the 2 m tube; the real tilt is the largest acos(cos φ cos θ) before
 it{e(tilt_note)}. Beyond s = {up:.3f} the upward force exceeds the weight, thrust falls to its
 floor and the rotors to their minimum speed, so the attitude loop loses authority.</p>
-<div class="grid2" style="grid-template-columns:minmax(0,2fr) minmax(300px,1fr)">
+<div class="grid2" style="grid-template-columns:minmax(0,1fr) minmax(360px,auto)">
 {fs.add("literal-onset", plots.literal_onset(fs.store, res),
         "The first second after the onset, both settings: the paper's controllers and bsc "
         "(others: click their legend entry). Red dashes: the force passes the feasibility "
         "bound; dotted: 2 m collapse radius, tilt cone, weight m g.")}
-<div>{_table("literal", head, "".join(rows))}</div></div>"""
+<div>{_table("literal", head, "".join(rows))}<p style="font-size:12px">Collapse: when the
+run leaves the {COLLAPSE_RADIUS:g} m tube; the ramp starts at t = 10 s.</p></div></div>"""
 
 
 def _gains_table(tid: str, c: str, default: dict[str, float], tuned: dict[str, float] | None,

@@ -30,12 +30,16 @@ from ..params import QuadParams
 from .interactive import DataStore
 from .style import (
     ERROR_PANELS,
+    FILTER_SECONDS,
     INPUT_PANELS,
     REFERENCE,
     STATE_PANELS,
     applied_force,
+    darker,
     error_signal,
+    filtered_mean,
     hex_color,
+    prefixed,
     ramp_text,
     state_signal,
     tilt_deg,
@@ -90,7 +94,9 @@ class Grid:
         dom_y = [float(self._y0[r + rowspan - 1]), float(self._y1[r])]
         common = {"showline": True, "linecolor": "#888", "mirror": False, "ticks": "outside",
                   "ticklen": 3, "gridcolor": "#e6e6e6", "zeroline": False,
-                  "automargin": False}
+                  "automargin": False,
+                  # 10⁻³, never an SI prefix glued to a number (a µ next to deg is no unit)
+                  "exponentformat": "power"}
         self.layout[f"xaxis{k}"] = {**common, "domain": dom_x, "anchor": f"y{k}", **(x or {})}
         self.layout[f"yaxis{k}"] = {**common, "domain": dom_y, "anchor": f"x{k}", **(y or {})}
         return f"x{k}", f"y{k}"
@@ -105,20 +111,29 @@ def _title(ax: tuple[str, str], text: str) -> dict[str, Any]:
 
 def _layout(grid: Grid, height: int, title: str, annotations: list[dict[str, Any]],
             shapes: list[dict[str, Any]] | None = None, legend: bool = True,
-            margin_l: int = 64, margin_b: int = 48) -> dict[str, Any]:
-    """Return the common layout: title, then the legend in the top margin (never over data)."""
-    top = 96 if legend else 60
+            margin_l: int = 64, margin_b: int = 48, top: int | None = None,
+            legend_right: int = 0) -> dict[str, Any]:
+    """Return the common layout: title, then the legend in the top margin (never over data).
+
+    ``legend_right`` > 0 puts the legend in a right margin that wide [px] instead, one
+    entry per line: for legends too long for one line (one entry per controller).
+    """
+    top = top if top is not None else 96 if legend and not legend_right else 60
+    leg: dict[str, Any] = (
+        {"orientation": "v", "x": 1.0, "xanchor": "left", "xref": "paper",
+         "y": 1.0, "yanchor": "top", "yref": "paper", "font": {"size": 11}}
+        if legend_right else
+        {"orientation": "h", "x": 0.0, "xanchor": "left", "y": 1.0 - 30.0 / height,
+         "yanchor": "top", "yref": "container", "font": {"size": 11}})
     return {
         "height": height, "font": FONT, "paper_bgcolor": "#fff", "plot_bgcolor": "#fff",
-        "margin": {"l": margin_l, "r": 34, "t": top, "b": margin_b},
+        "margin": {"l": margin_l, "r": 34 + legend_right, "t": top, "b": margin_b},
         "modebar": {"orientation": "v"},  # in the right margin: never over the title
         "title": {"text": title, "x": 0.0, "xanchor": "left", "xref": "container",
                   "y": 1.0, "yanchor": "top", "yref": "container",
                   "pad": {"t": 8, "l": 8}, "font": {"size": 13}, "automargin": False},
         "showlegend": legend, "hovermode": "closest",
-        "legend": {"orientation": "h", "x": 0.0, "xanchor": "left", "y": 1.0 - 30.0 / height,
-                   "yanchor": "top", "yref": "container", "font": {"size": 11},
-                   "itemclick": "toggle", "itemdoubleclick": "toggleothers"},
+        "legend": {**leg, "itemclick": "toggle", "itemdoubleclick": "toggleothers"},
         "annotations": annotations, "shapes": shapes or [],
         **grid.layout,
     }
@@ -189,12 +204,14 @@ def paper_sheet(store: DataStore, res: PaperResults, c: str, scn: str) -> dict[s
 
     heads = ("position and heading vs reference (Figs. 2, 5)",
              "tracking error e = reference − actual (Figs. 3, 6)",
-             f"inputs: {1000 * inp.window:.0f} ms mean, band = min–max (Figs. 4, 7)",
-             "each 1 ms step − mean")
+             "inputs, band = min–max of every step (Figs. 4, 7)",
+             "1 ms steps − mean")
     for i, panel in enumerate(STATE_PANELS):
-        name, unit = panel[0], panel[1]
-        ax = time_axis(i, 0, f"{name} [{unit}]")
+        name = panel[0]
         actual, ref = state_signal(run, panel)
+        both, unit = prefixed(np.concatenate([actual, ref]), panel[1])
+        actual, ref = both[:actual.size], both[actual.size:]
+        ax = time_axis(i, 0, f"{name} [{unit}]")
         data.append(_line(store, ax, t, actual[::2], c, controller=c, color=col, unit=unit,
                           legend="actual", show=i == 0, hover=f"{c} {name}"))
         data.append(_line(store, ax, t, ref[::2], str(REFERENCE["label"]), controller=None,
@@ -205,39 +222,47 @@ def paper_sheet(store: DataStore, res: PaperResults, c: str, scn: str) -> dict[s
         if i == 0:
             notes.append(_title(ax, heads[0]))
     for i, panel in enumerate(ERROR_PANELS):
-        name, unit = panel[0], panel[1]
+        name = panel[0]
+        err, unit = prefixed(error_signal(run, panel), panel[1])
         ax = time_axis(i, 1, f"{name} [{unit}]")
-        data.append(_line(store, ax, t, error_signal(run, panel)[::2], f"{c} error",
+        data.append(_line(store, ax, t, err[::2], "error",
                           controller=c, color=col, unit=unit, legend="error", show=i == 0,
                           hover=f"{c} {name}"))
         shapes.append(_hline(ax, 0.0, color="#999", dash="dot"))
         if i == 0:
             notes.append(_title(ax, heads[1]))
-    band = _rgba(col, 0.28)
-    for i, (name, unit) in enumerate(INPUT_PANELS):
+    band = _rgba(col, 0.25)
+    edge = _rgba(col, 0.45)
+    slow_all = filtered_mean(inp.t, inp.mean)
+    for i, (name, unit0) in enumerate(INPUT_PANELS):
+        vals, unit = prefixed(np.concatenate([inp.low[:, i], inp.high[:, i], inp.mean[:, i],
+                                              slow_all[:, i]]), unit0)
+        lo_v, hi_v, mean_v, slow_v = np.split(vals, 4)
         ax = time_axis(i, 2, f"{name} [{unit}]")
-        data.append(_line(store, ax, inp.t, inp.low[:, i], f"{c} min over window",
-                          controller=c, color=band, unit=unit, width=0.0, legend="band",
-                          hover=f"{c} {name} min"))
-        lo = data[-1]
-        hi = _line(store, ax, inp.t, inp.high[:, i], f"{c} min–max band", controller=c,
-                   color=band, unit=unit, width=0.0, legend="band", show=i == 0,
-                   hover=f"{c} {name} max")
+        # the band's edges are drawn (thin): where U does not chatter the band is a line
+        lo = _line(store, ax, inp.t, lo_v, "min–max band", controller=c, color=edge,
+                   unit=unit, width=0.6, legend="band", hover=f"{c} {name} min")
+        hi = _line(store, ax, inp.t, hi_v, "min–max band", controller=c, color=edge,
+                   unit=unit, width=0.6, legend="band", show=i == 0, hover=f"{c} {name} max")
         hi.update({"fill": "tonexty", "fillcolor": band})
-        lo["line"]["width"] = 0
-        data.append(hi)
-        data.append(_line(store, ax, inp.t, inp.mean[:, i], f"{c} {1000 * inp.window:.0f} ms "
-                          "mean", controller=c, color=col, unit=unit, legend="mean",
-                          show=i == 0, hover=f"{c} {name} mean"))
+        data += [lo, hi]
+        data.append(_line(store, ax, inp.t, mean_v, f"{1000 * inp.window:.0f} ms mean",
+                          controller=c, color=_rgba(col, 0.8), unit=unit, width=0.9,
+                          legend="mean", show=i == 0, hover=f"{c} {name} mean"))
+        data.append(_line(store, ax, inp.t, slow_v, f"{FILTER_SECONDS:g} s moving mean",
+                          controller=c, color=darker(col), unit=unit, width=1.6,
+                          legend="slow", show=i == 0,
+                          hover=f"{c} {name} {FILTER_SECONDS:g} s mean"))
         if i == 0:
             notes.append(_title(ax, heads[2]))
         if inp.zoom_t.size:
+            dev, dunit = prefixed(inp.zoom_u[:, i] - inp.zoom_u[:, i].mean(), unit0)
             zx = g.axis(i, 3, x={"title": {"text": "t [s]"} if i == 3 else None, "nticks": 3,
                                  "showticklabels": i == 3},
-                        y={"title": {"text": f"Δ{name} [{unit}]", "standoff": 2}})
-            dev = inp.zoom_u[:, i] - inp.zoom_u[:, i].mean()  # the switching, not the level
-            data.append(_line(store, zx, inp.zoom_t, dev, f"{c} each step − mean",
-                              controller=c, color=col, unit=unit, width=1.0, shape="hv",
+                        y={"title": {"text": f"Δ{name} [{dunit}]", "standoff": 2}})
+            # the switching, not the level: each step minus the close-up's mean
+            data.append(_line(store, zx, inp.zoom_t, dev, "1 ms steps − mean",
+                              controller=c, color=col, unit=dunit, width=1.0, shape="hv",
                               legend="step", show=i == 0, hover=f"{c} Δ{name}"))
             if i == 0:
                 notes.append(_title(zx, heads[3]))
@@ -246,7 +271,7 @@ def paper_sheet(store: DataStore, res: PaperResults, c: str, scn: str) -> dict[s
     same = np.array_equal(force[:, 0], force[:, 1]) and np.array_equal(force[:, 0], force[:, 2])
     names = ("F_x = F_y = F_z",) if same else ("F_x", "F_y", "F_z")
     for j, fname in enumerate(names):
-        data.append(_line(store, fax, t, force[:, j], f"applied force {fname}",
+        data.append(_line(store, fax, t, force[:, j], f"force {fname}",
                           controller=None, color=("#444", "#a05", "#05a")[j], unit="N",
                           legend="force", show=True, hover=fname))
     scale = float(run.config.get("disturbance_scale", 0.0))
@@ -306,17 +331,22 @@ def breaking_bars(store: DataStore, res: PaperResults) -> dict[str, Any]:
         tilt = math.degrees(setting_tilt(setting))
         notes.append(_title(ax, f"{setting} setting ({SETTINGS[setting]['plant']} plant, "
                             f"{SETTINGS[setting]['actuators']} actuators, cone {tilt:.0f}°)"))
-        notes[-1]["y"] = 1.07
+        notes[-1]["yshift"] = 16  # above the bound's label, whatever the figure's height
     title = ("Breaking scale of the growing ramp: bar = 2 m collapse radius, whisker = range "
              "over radii 1.5–3 m and bisection; red dashes = largest constant force that can "
              "be held")
-    return {"data": data, "layout": _layout(g, 140 + 34 * len(names), title, notes, shapes,
-                                            legend=False, margin_l=90)}
+    return {"data": data, "layout": _layout(g, 150 + 34 * len(names), title, notes, shapes,
+                                            legend=False, margin_l=90, top=80)}
 
 
 def _multiples(n: int, cols: int | None = None) -> tuple[int, int]:
     cols = cols or (5 if n > 8 else 4 if n > 4 else n)
     return math.ceil(n / cols), cols
+
+
+def _bottom(k: int, n: int, cols: int) -> bool:
+    """Whether panel ``k`` of ``n`` is the lowest of its column (it carries the x ticks)."""
+    return k + cols >= n
 
 
 def rmse_scale(store: DataStore, res: PaperResults) -> dict[str, Any]:
@@ -336,10 +366,11 @@ def rmse_scale(store: DataStore, res: PaperResults) -> dict[str, Any]:
     first: tuple[str, str] | None = None
     for k, c in enumerate(names):
         r, cc = divmod(k, cols)
+        low_row = _bottom(k, len(names), cols)
         xa: dict[str, Any] = {"range": [0, top], "title": {"text": "ramp scale s [-]"}
-                              if r == rows - 1 else None}
+                              if low_row else None, "showticklabels": low_row}
         ya: dict[str, Any] = {"type": "log", "title": {"text": "position RMSE [m], log"}
-                              if cc == 0 else None, "showticklabels": cc == 0,
+                              if cc == 0 else None, "showticklabels": cc == 0, "dtick": 1,
                               "range": [math.log10(low), math.log10(2 * COLLAPSE_RADIUS)]}
         if first is not None:
             xa["matches"] = first[0]
@@ -372,7 +403,7 @@ def rmse_scale(store: DataStore, res: PaperResults) -> dict[str, Any]:
     title = ("Position RMSE against the ramp scale; × = breaking scale (upper ideal, lower "
              f"physical); red: feasibility bounds {bounds['ideal']:.3f} (ideal, dashes), "
              f"{bounds['physical']:.3f} (physical, dots)")
-    height = 120 + 190 * rows
+    height = 130 + 220 * rows
     return {"data": data, "layout": _layout(g, height, title, notes, shapes)}
 
 
@@ -398,7 +429,9 @@ def _time_multiples(store: DataStore, res: PaperResults, setting: str, what: str
     cone = math.degrees(setting_tilt(setting))
     for k, c in enumerate(names):
         r, cc = divmod(k, cols)
-        xa: dict[str, Any] = {"title": {"text": "t [s]"} if r == rows - 1 else None}
+        low_row = _bottom(k, len(names), cols)
+        xa: dict[str, Any] = {"title": {"text": "t [s]"} if low_row else None,
+                              "showticklabels": low_row}
         ya: dict[str, Any] = {"type": "log" if log else "linear",
                               "title": {"text": label} if cc == 0 else None,
                               "showticklabels": cc == 0}
@@ -471,7 +504,7 @@ def literal_onset(store: DataStore, res: PaperResults) -> dict[str, Any]:
             shapes.append(_vline(ax, t_bound, color="#c00", dash="dash"))
         any_run = next(r for (s, _c), r in res.literal.items() if s == setting)
         force = applied_force(any_run)
-        data.append(_line(store, axes[0], any_run.t, force[:, 0], "applied force per axis",
+        data.append(_line(store, axes[0], any_run.t, force[:, 0], "force F",
                           controller=None, color="#444", unit="N", legend="force",
                           show=j == 0, hover="F_x = F_y = F_z"))
         shapes.append(_hline(axes[0], 9 * bound, color="#c00", dash="dot"))
@@ -491,11 +524,12 @@ def literal_onset(store: DataStore, res: PaperResults) -> dict[str, Any]:
                 data.append(_line(store, ax, r.t, y, c, controller=c, color=col, unit=unit,
                                   legend=c, show=j == 0 and ax is axes[1], visible=vis,
                                   hover=f"{c} {what}"))
-        notes.append(_title(axes[0], f"{setting}: force passes the bound {9 * bound:.2f} N at "
-                            f"{t_bound:.3f} s"))
+        notes.append(_title(axes[0], f"{setting}: F passes {9 * bound:.2f} N (the bound) at "
+                            f"{t_bound:.2f} s"))
     title = (f"The paper's literal ramp (scale {LITERAL_SCALE:g}: 9 N/s per axis from t = 10 s, "
              "capped at 9 N) after its onset")
-    return {"data": data, "layout": _layout(g, 780, title, notes, shapes)}
+    # one legend entry per controller: a column at the right, never wrapping over the panels
+    return {"data": data, "layout": _layout(g, 780, title, notes, shapes, legend_right=100)}
 
 
 # -- fair comparison ----------------------------------------------------------------------

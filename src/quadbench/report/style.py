@@ -17,9 +17,9 @@ from ..layout import R_P, R_PSI, X_PSI, X_X, X_Y, X_Z
 from ..results import SimResult
 
 __all__ = [
-    "CONTROLLER_ORDER", "DEG", "ERROR_PANELS", "INPUT_PANELS", "REFERENCE", "STATE_PANELS",
-    "applied_force", "color", "error_signal", "hex_color", "ramp_text", "state_signal",
-    "tilt_deg",
+    "CONTROLLER_ORDER", "DEG", "ERROR_PANELS", "FILTER_SECONDS", "INPUT_PANELS", "REFERENCE",
+    "STATE_PANELS", "applied_force", "color", "darker", "error_signal", "filtered_mean",
+    "hex_color", "prefixed", "ramp_text", "state_signal", "tilt_deg",
 ]
 
 DEG = 180.0 / math.pi
@@ -52,10 +52,61 @@ def hex_color(name: str) -> str:
     return _OTHERS[zlib.crc32(name.encode()) % len(_OTHERS)]
 
 
+def darker(hex_c: str, k: float = 0.55) -> str:
+    """``hex_c`` mixed with black (``k`` of the colour kept): the filtered mean on its band."""
+    r, g, b = (int(hex_c[i:i + 2], 16) for i in (1, 3, 5))
+    return f"#{int(r * k):02x}{int(g * k):02x}{int(b * k):02x}"
+
+
 def color(name: str) -> tuple[float, float, float]:
     """Colour of controller ``name`` as an RGB tuple in [0, 1] (matplotlib)."""
     h = hex_color(name)
     return (int(h[1:3], 16) / 255, int(h[3:5], 16) / 255, int(h[5:7], 16) / 255)
+
+
+FILTER_SECONDS = 0.5
+"""Length of the moving mean drawn over an input's band [s]: longer than the limit cycle
+of the switching laws (SMC's U2 and U3 swing with a period of about 0.1 s), so the mean
+stays visible where even the short-window means chatter."""
+
+
+def filtered_mean(t: np.ndarray, mean: np.ndarray, seconds: float = FILTER_SECONDS,
+                  ) -> np.ndarray:
+    """Centred moving mean of window means ``mean`` (n, k) at equally spaced ``t`` [s].
+
+    At the ends the window shrinks to the samples there are, so the result has the
+    input's length and no made-up values.
+    """
+    mean = np.asarray(mean, dtype=float)
+    if t.size < 2:
+        return mean.copy()
+    half = max(int(round(seconds / float(t[1] - t[0]) / 2.0)), 0)
+    c = np.cumsum(np.concatenate([np.zeros((1,) + mean.shape[1:]), mean]), axis=0)
+    i = np.arange(mean.shape[0])
+    lo = np.maximum(i - half, 0)
+    hi = np.minimum(i + half + 1, mean.shape[0])
+    n = (hi - lo).reshape((-1,) + (1,) * (mean.ndim - 1))
+    out: np.ndarray = (c[hi] - c[lo]) / n
+    return out
+
+
+_SUPERSCRIPT = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
+
+
+def prefixed(values: np.ndarray, unit: str) -> tuple[np.ndarray, str]:
+    """Scale tiny values by a power of ten written into the unit: ``(v·10⁶, "10⁻⁶ deg")``.
+
+    Short tick labels (``−2`` instead of ``−0.002``) keep the axis label clear of the ticks,
+    and no SI prefix is glued to a number (a ``µ`` next to degrees reads as a unit).
+    Values of 0.01 and more, and all-zero data, are returned unchanged.
+    """
+    v = np.asarray(values, dtype=float)
+    finite = v[np.isfinite(v)]
+    top = float(np.max(np.abs(finite))) if finite.size else 0.0
+    if top == 0.0 or top >= 0.01:
+        return v, unit
+    k = 3 * math.floor(math.log10(top) / 3)
+    return v * 10.0 ** (-k), f"10{str(k).translate(_SUPERSCRIPT)} {unit}"
 
 
 def _scale(unit: str) -> float:

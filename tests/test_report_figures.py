@@ -1,0 +1,315 @@
+"""Issue 15: the report's figures read like the paper and hold their layout.
+
+Static figures (matplotlib): no two text boxes overlap (the renderer's bounding boxes), the
+reference is drawn last and on top, angles in degrees, log axes labelled, legends off the
+data. Interactive figures (Plotly specs): the reference is each panel's last trace, no
+panel overlays more than four curves, hover labels carry units, the ramp scale is printed.
+Data behind them: the decimated runs are the 10 ms logs bit for bit, the input envelope
+holds every control step, RMSE against the scale matches direct runs, and the closed-loop
+damping matches the analytic damping of the cascade's outer loop.
+"""
+
+import itertools
+import math
+
+import matplotlib
+import numpy as np
+import pytest
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.text import Text  # noqa: E402
+
+import quadbench as qb  # noqa: E402
+from quadbench.control.registry import controller_spec  # noqa: E402
+from quadbench.experiments.damping import LOW_DAMPING, closed_loop_damping  # noqa: E402
+from quadbench.experiments.paper import (  # noqa: E402
+    FIGURE_SET,
+    RAMP_SCALE,
+    _decimate,
+    input_trace,
+    run_paper,
+)
+from quadbench.report import plots  # noqa: E402
+from quadbench.report.figures import COLORS, all_figures, publication_style  # noqa: E402
+from quadbench.report.interactive import DataStore  # noqa: E402
+from quadbench.report.style import hex_color  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def res():
+    # bsc "tuned" to a lightly damped outer loop: Kd = k1 + k2 = 0.6 on Kp = 1 + k1 k2 = 1.05,
+    # ζ ≈ 0.29 < 0.3 (docs/model.md §5): the fair comparison must flag it
+    tuned = {"bsc": controller_spec("bsc").default_gains().with_values(k1_xy=0.5, k2_xy=0.1)}
+    tuning = {"bsc": {"objective": 0.1, "default_objective": 0.4, "trials": 3,
+                      "scenarios": ["paper-nominal:1.0"], "setting": "ideal"}}
+    return run_paper(quick=True, tuned=tuned, tuning=tuning)
+
+
+@pytest.fixture(scope="module")
+def figures(res):
+    figs = all_figures(res)
+    with publication_style():
+        for _, _, fig in figs:
+            fig.canvas.draw()
+    yield figs
+    for _, _, fig in figs:
+        plt.close(fig)
+
+
+# -- static figures -----------------------------------------------------------------------
+def _drawn_texts(fig):
+    """Every text the renderer draws: titles, labels, tick labels in view, legends."""
+    out = []
+    for ax in fig.axes:
+        if not ax.get_visible():
+            continue
+        for axis in [a for a in (getattr(ax, n, None) for n in ("xaxis", "yaxis", "zaxis"))
+                     if a is not None]:
+            lo, hi = sorted(axis.get_view_interval())
+            span = hi - lo
+            for tick in axis.get_major_ticks():
+                loc = tick.get_loc()
+                if loc is None or not (lo - 1e-9 * span <= loc <= hi + 1e-9 * span):
+                    continue  # outside the view: not drawn
+                for lab in (tick.label1, tick.label2):
+                    if lab.get_visible() and lab.get_text().strip():
+                        out.append(lab)
+            for t in (axis.label, axis.get_offset_text()):
+                if t.get_visible() and t.get_text().strip():
+                    out.append(t)
+        for t in (ax.title, ax._left_title, ax._right_title):
+            if t.get_visible() and t.get_text().strip():
+                out.append(t)
+    for t in fig.findobj(Text):
+        if t.figure is fig and t.get_visible() and t.get_text().strip() and t not in out \
+                and not any(t in ax.findobj(Text) for ax in fig.axes):
+            out.append(t)  # suptitle, legend texts
+    return out
+
+
+def test_no_two_text_boxes_of_a_static_figure_overlap(figures):
+    bad = []
+    for stem, _, fig in figures:
+        renderer = fig.canvas.get_renderer()
+        boxes = [(t, t.get_window_extent(renderer)) for t in _drawn_texts(fig)]
+        assert len(boxes) > 10, stem
+        for (ta, a), (tb, b) in itertools.combinations(boxes, 2):
+            w = min(a.x1, b.x1) - max(a.x0, b.x0)
+            h = min(a.y1, b.y1) - max(a.y0, b.y0)
+            if w > 0.5 and h > 0.5:
+                bad.append(f"{stem}: {ta.get_text()!r} overlaps {tb.get_text()!r}")
+        # nothing outside the canvas either
+        W, H = fig.canvas.get_width_height()
+        for t, bb in boxes:
+            if bb.x0 < -1 or bb.y0 < -1 or bb.x1 > W + 1 or bb.y1 > H + 1:
+                bad.append(f"{stem}: {t.get_text()!r} is cut at the edge")
+    assert not bad, "\n".join(bad[:20])
+
+
+def test_legends_sit_above_the_panels_never_on_data(figures):
+    for stem, _, fig in figures:
+        renderer = fig.canvas.get_renderer()
+        legends = fig.legends + [ax.get_legend() for ax in fig.axes if ax.get_legend()]
+        assert legends, stem
+        for leg in legends:
+            lb = leg.get_window_extent(renderer)
+            for ax in fig.axes:
+                if not ax.get_visible():
+                    continue
+                ab = ax.get_window_extent(renderer)
+                assert min(lb.x1, ab.x1) <= max(lb.x0, ab.x0) or \
+                    min(lb.y1, ab.y1) <= max(lb.y0, ab.y0), f"{stem}: a legend covers a panel"
+
+
+def test_reference_is_drawn_last_and_on_top_in_every_panel(res, figures):
+    sheets = {stem: fig for stem, _, fig in figures if stem.startswith("paper_")}
+    # one figure set per controller of the paper's trio and bsc, without and with the ramp
+    for c in FIGURE_SET:
+        for scn in ("paper-nominal", "paper-ramp"):
+            assert f"paper_{c}_{scn}" in sheets
+    n_ref_panels = 0
+    for stem, fig in sheets.items():
+        for ax in fig.axes:
+            refs = [ln for ln in ax.lines if ln.get_label() == "reference"
+                    or (ln.get_linestyle() == "--" and ln.get_color() in ("#000000", "k"))]
+            if not refs:
+                continue
+            n_ref_panels += 1
+            ref = refs[0]
+            assert ax.lines[-1] is ref, f"{stem}: the reference is not the last line"
+            assert ref.get_zorder() >= max(a.get_zorder() for a in ax.get_children()
+                                           if hasattr(a, "get_zorder") and a is not ref
+                                           and a in ax.lines + ax.collections)
+    # x, y, z, ψ on 8 sheets and the 4 3D paths on 2 figures
+    assert n_ref_panels == 4 * 8 + 4 * 2
+
+
+def test_angles_are_degrees_and_log_axes_are_labelled(figures):
+    for stem, _, fig in figures:
+        labels = [t.get_text() for t in _drawn_texts(fig)]
+        assert not any("[rad" in s for s in labels), stem
+        if stem.startswith("paper_") and "path3d" not in stem:
+            assert any(s.startswith("ψ [") and "deg" in s for s in labels), stem
+        for ax in fig.axes:
+            if ax.get_visible() and ax.get_yscale() == "log":
+                shared = [a for a in fig.axes if a.get_shared_y_axes().joined(a, ax)]
+                assert any("log" in a.get_ylabel() for a in shared), stem
+
+
+def test_ramp_scale_is_printed_on_every_ramp_figure(figures):
+    for stem, _, fig in figures:
+        if "ramp" in stem or stem.startswith(("compare_error", "compare_rmse")):
+            text = " ".join(t.get_text() for t in _drawn_texts(fig))
+            assert f"scale {RAMP_SCALE:g}" in text or "scale s" in text, stem
+
+
+def test_every_controller_name_has_a_colour():
+    assert COLORS["pd"] != COLORS["smc"]
+    assert hex_color("a-plugin-controller").startswith("#")  # no KeyError for plugins
+    assert COLORS["a-plugin-controller"] == COLORS["a-plugin-controller"]
+
+
+# -- interactive figures ------------------------------------------------------------------
+def _panels(spec):
+    by_axes = {}
+    for tr in spec["data"]:
+        by_axes.setdefault((tr.get("xaxis", "x"), tr.get("yaxis", "y")), []).append(tr)
+    return by_axes
+
+
+def test_interactive_reference_is_the_last_trace_of_every_panel(res):
+    store = DataStore()
+    n = 0
+    for c in FIGURE_SET:
+        for scn in ("paper-nominal", "paper-ramp"):
+            spec = plots.paper_sheet(store, res, c, scn)
+            panels = _panels(spec)
+            with_ref = [p for p in panels.values() if any(t["name"] == "reference" for t in p)]
+            assert len(with_ref) == 4  # x, y, z, ψ
+            for p in with_ref:
+                n += 1
+                assert p[-1]["name"] == "reference" and p[-1]["line"]["dash"] == "dash"
+            # hover labels carry units; the heading is in degrees
+            hovers = [t["hovertemplate"] for t in spec["data"]]
+            assert any(" deg<br>" in h for h in hovers) and any(" m<br>" in h for h in hovers)
+            assert any(" N·m<br>" in h for h in hovers)
+            assert not any("rad" in str(a.get("title")) for k, a in spec["layout"].items()
+                           if k.startswith("yaxis"))
+    assert n == 4 * 2 * len(FIGURE_SET)
+
+
+def test_no_comparison_panel_overlays_more_than_four_curves(res):
+    store = DataStore()
+    specs = [plots.breaking_bars(store, res), plots.rmse_scale(store, res),
+             plots.error_multiples(store, res, "ideal"), plots.tilt_multiples(store, res, "ideal"),
+             plots.literal_onset(store, res), plots.fair_bars(store, res)]
+    for spec in specs:
+        for key, traces in _panels(spec).items():
+            lines = [t for t in traces if t["type"] == "scatter"
+                     and t.get("visible", True) is True]
+            assert len(lines) <= 4, (spec["layout"]["title"]["text"], key, len(lines))
+        for k, ax in spec["layout"].items():  # log axes only where the label says so
+            if k.startswith("yaxis") and ax.get("type") == "log" and ax.get("title"):
+                assert "log" in ax["title"]["text"]
+    # every controller appears, toggleable (meta.controller) in the comparison
+    names = {t["meta"]["controller"] for t in specs[1]["data"]}
+    assert names == set(res.controllers)
+
+
+def test_rmse_scale_runs_from_zero_past_the_bound(res):
+    spec = plots.rmse_scale(DataStore(), res)
+    bound = max(res.feasibility[s]["s_max"] for s in ("ideal", "physical"))
+    assert spec["layout"]["xaxis"]["range"][0] == 0 and spec["layout"]["xaxis"]["range"][1] > bound
+
+
+# -- the data behind the figures ----------------------------------------------------------
+def test_decimated_full_rate_run_is_the_10_ms_log_bit_for_bit():
+    full = qb.simulate("smc", "paper-ramp", disturbance_scale=RAMP_SCALE, log_every=1,
+                       duration=3.0)
+    ten = qb.simulate("smc", "paper-ramp", disturbance_scale=RAMP_SCALE, log_every=10,
+                      duration=3.0)
+    d = _decimate(full, 10)
+    for name in ("t", "x", "u", "ref", "aux", "s"):
+        assert np.array_equal(getattr(d, name), getattr(ten, name)), name
+    assert d.metrics == ten.metrics
+
+
+def test_input_envelope_holds_every_control_step_and_shows_smc_chattering():
+    smc = qb.simulate("smc", "paper-nominal", log_every=1, duration=2.5)
+    bsc = qb.simulate("bsc", "paper-nominal", log_every=1, duration=2.5)
+    tr = input_trace(smc, window=20, zoom=(2.0, 2.2))
+    assert np.all(tr.low <= tr.mean) and np.all(tr.mean <= tr.high)
+    # every raw sample lies in its window's band (independent of the reduction)
+    k = np.arange(tr.t.size * 20) // 20
+    assert np.all(smc.u[:k.size] >= tr.low[k] - 1e-15)
+    assert np.all(smc.u[:k.size] <= tr.high[k] + 1e-15)
+    np.testing.assert_allclose(tr.mean[3], smc.u[60:80].mean(axis=0), rtol=1e-12)
+    assert tr.zoom_t[0] >= 2.0 and tr.zoom_t[-1] <= 2.2 and tr.zoom_u.shape == (201, 4)
+    band = lambda r: np.median((input_trace(r).high - input_trace(r).low)[:, 1])  # noqa: E731
+    assert band(smc) > 100 * band(bsc)  # the chattering band is there, bsc's is not
+
+
+def test_rmse_against_scale_matches_direct_runs(res):
+    for setting in ("ideal", "physical"):
+        pts = res.rmse_vs_scale(setting, "pd")
+        scales = [p[0] for p in pts]
+        assert scales == sorted(set(scales)) and scales[0] == 0.0 and RAMP_SCALE in scales
+        assert any(f for _, f, _ in pts) and not pts[0][1]  # it goes past the collapse
+        kw = {"ideal": {"plant": "paper", "actuators": "ideal"},
+              "physical": {"plant": "full", "actuators": "physical"}}[setting]
+        for s, failed, rmse in (pts[1], pts[-1]):
+            r = qb.simulate("pd", "paper-ramp", disturbance_scale=s, log_every=0, **kw)
+            assert r.status.failed == failed
+            assert r.metrics["rmse_pos"] == pytest.approx(rmse, rel=1e-12)
+
+
+def test_closed_loop_damping_matches_the_outer_loop_theory():
+    # backstepping's x channel is PD with Kp = 1 + k1 k2, Kd = k1 + k2 (docs/model.md §5):
+    # with a fast attitude loop and command filter and well damped z and yaw, the slowest,
+    # least damped pole is that loop's: ζ = (k1 + k2) / (2 √(1 + k1 k2)), ωn = √(1 + k1 k2)
+    g = controller_spec("bsc").default_gains().with_values(
+        k1_xy=1.0, k2_xy=0.2, k1_att=60.0, k2_att=60.0, k1_z=3.0, k2_z=3.0, filter_wn=200.0)
+    d = closed_loop_damping("bsc", g)
+    zeta = 1.2 / (2 * math.sqrt(1.2))
+    assert d.zeta == pytest.approx(zeta, rel=0.02)
+    assert d.wn == pytest.approx(math.sqrt(1.2), rel=0.02)
+    assert d.zeta is not None and not d.low
+    # a switching law has no linearisation: said, not a number
+    smc = closed_loop_damping("smc")
+    assert smc.zeta is None and "not differentiable" in smc.reason
+
+
+def test_closed_loop_damping_agrees_with_a_simulated_step():
+    # independent check: the logarithmic decrement of a simulated x offset at hover; a fast
+    # command filter, so the outer loop is the PD of theory, ζ = kd / (2 √kp) = 0.2 (with
+    # the default 50 rad/s filter its lag takes the damping down to about 0.16)
+    g = controller_spec("pd").default_gains().with_values(kp_xy=4.0, kd_xy=0.8, filter_wn=500.0)
+    d = closed_loop_damping("pd", g)
+    from quadbench.trajectories import Hover
+
+    x0 = np.zeros(12)
+    x0[8], x0[10] = 0.01, 8.0
+    r = qb.simulate("pd", "paper-nominal", gains=g, trajectory=Hover(x=0.0, y=8.0, z=0.0),
+                    x0=x0, duration=12.0, log_every=1)
+    x = r.x[:, 8]
+    peaks = [i for i in range(1, x.size - 1) if abs(x[i]) > abs(x[i - 1])
+             and abs(x[i]) >= abs(x[i + 1]) and abs(x[i]) > 1e-6]
+    a = [abs(x[i]) for i in peaks[:3]]
+    delta = math.log(a[0] / a[1])  # half-period decrement of |x|
+    zeta_sim = delta / math.sqrt(math.pi**2 + delta**2)
+    assert d.zeta == pytest.approx(zeta_sim, abs=0.03)
+    assert d.zeta == pytest.approx(0.8 / (2 * math.sqrt(4.0)), abs=0.03)
+
+
+def test_fair_comparison_flags_a_lightly_damped_tuned_result(res):
+    row = next(r for r in res.fair if r.controller == "bsc")
+    assert row.damping[0].zeta > LOW_DAMPING  # the defaults are well damped
+    assert row.damping[1].zeta < LOW_DAMPING
+    concerns = row.concerns()
+    assert any("lightly damped" in c for c in concerns)
+    before, after = row.metrics["breaking scale ideal"]
+    assert any("lowers the breaking scale" in c for c in concerns) == (
+        after < before * (1 - row.breaking_tol))
+    untuned = next(r for r in res.fair if r.controller == "pd")
+    assert untuned.concerns() == [] and untuned.damping[1] is None
