@@ -110,6 +110,29 @@ def _top_legend(fig: Figure, handles: Sequence[Any], y: float = 0.995,
 
 
 # -- the paper's figures, one controller at a time ---------------------------------------
+def _align_ylabels(fig: Figure, axes: Sequence[Any]) -> None:
+    """Put the y labels of ``axes`` (one column) at one offset, clear of their tick labels.
+
+    Like ``Figure.align_ylabels`` but without measuring the tick labels at every draw
+    (that measuring was a quarter of the time of writing a sheet in three formats): the
+    width of the longest tick label is estimated from its characters (DejaVu Sans digits
+    are 0.64 em wide), which the overlap test of the figures checks.
+    """
+    size = matplotlib.rcParams["ytick.labelsize"]
+    size = size if isinstance(size, (int, float)) else 7.0
+    pad = (matplotlib.rcParams["ytick.major.size"] + matplotlib.rcParams["ytick.major.pad"]
+           + 3.0)  # tick, its gap to the label, a gap to the axis label [pt]
+    longest = 0
+    for ax in axes:
+        lo, hi = sorted(ax.get_ylim())
+        locs = [v for v in ax.yaxis.get_majorticklocs() if lo <= v <= hi]
+        labels = ax.yaxis.get_major_formatter().format_ticks(locs)
+        longest = max([longest] + [len(t) for t in labels])
+    for ax in axes:
+        width_pt = ax.get_position().width * fig.get_figwidth() * 72.0
+        ax.yaxis.set_label_coords(-(longest * 0.64 * size + pad) / width_pt, 0.5)
+
+
 def fig_sheet(res: PaperResults, c: str, scn: str) -> Figure:
     """Plot the paper's Figs. 2–7 for one controller: states, errors, inputs, force."""
     run = res.runs[("ideal", scn, c)]
@@ -209,7 +232,7 @@ def fig_sheet(res: PaperResults, c: str, scn: str) -> Figure:
                              label="Δ: each 1 ms step − close-up mean")],
                 y=0.96, ncol=3)
     for axes in columns:
-        fig.align_ylabels(axes)
+        _align_ylabels(fig, axes)
     return fig
 
 

@@ -297,7 +297,7 @@ and a decimated trace would alias the chattering into noise of arbitrary look.</
 
 def _toggles(res: PaperResults) -> str:
     e = html.escape
-    boxes = "".join(f'<label>{_swatch(c)}<input type="checkbox" class="qb-toggle" '
+    boxes = " ".join(f'<label>{_swatch(c)}<input type="checkbox" class="qb-toggle" '
                     f'value="{e(c)}" checked> {e(c)}</label>' for c in res.controllers)
     return (f'<div class="toggles" id="toggles"><b>Controllers shown:</b> {boxes}</div>')
 
@@ -744,7 +744,7 @@ def write_report(res: PaperResults, out: Path, figures: list[tuple[str, str, Any
     comparison = _comparison_html(res, fs)
     literal = _literal_html(res, fs)
     fair = _fair_html(res, fs)
-    nav = "".join(f'<a href="#{k}">{v}</a>' for k, v in (
+    nav = " ".join(f'<a href="#{k}">{v}</a>' for k, v in (
         ("paper-claims", "claims"), ("paper", "paper figures"), ("comparison", "comparison"),
         ("breaking-points", "breaking points"), ("literal", "literal 9 N"),
         *((("fair", "fair comparison"),) if res.fair else ()), ("metrics-all", "all metrics"),
