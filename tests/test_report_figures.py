@@ -313,3 +313,27 @@ def test_fair_comparison_flags_a_lightly_damped_tuned_result(res):
         after < before * (1 - row.breaking_tol))
     untuned = next(r for r in res.fair if r.controller == "pd")
     assert untuned.concerns() == [] and untuned.damping[1] is None
+
+
+def test_static_figures_are_written_as_png_svg_and_pdf_at_one_width(res, tmp_path):
+    import re
+
+    from quadbench.report.figures import FULL_WIDTH, STYLE, figure_specs
+    from quadbench.report.html import write_report
+
+    specs = [f for f in figure_specs(res)
+             if f[0] in ("paper_path3d_paper-ramp", "paper_smc_paper-ramp", "compare_breaking",
+                         "literal_onset")]
+    write_report(res, tmp_path, specs, formats=("png", "svg", "pdf"), jobs=2)
+    width_pt = FULL_WIDTH * 72
+    for stem, _, _ in specs:
+        png = (tmp_path / "figures" / f"{stem}.png").read_bytes()
+        assert png[:8] == b"\x89PNG\r\n\x1a\n"
+        assert int.from_bytes(png[16:20], "big") == round(FULL_WIDTH * STYLE["savefig.dpi"])
+        svg = (tmp_path / "figures" / f"{stem}.svg").read_text()
+        assert re.search(r'<svg[^>]*width="([\d.]+)pt"', svg).group(1) == f"{width_pt:g}"
+        assert "DejaVu Sans" in svg  # text kept as text in the figure's font
+        pdf = (tmp_path / "figures" / f"{stem}.pdf").read_bytes()
+        assert pdf[:5] == b"%PDF-"
+        box = re.search(rb"/MediaBox \[ *0 0 ([\d.]+) ([\d.]+) *\]", pdf)
+        assert float(box.group(1)) == pytest.approx(width_pt)

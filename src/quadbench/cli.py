@@ -130,6 +130,11 @@ def _build_parser() -> _Parser:
     sub.add_parser("list", help="list controllers, scenarios, trajectories, disturbances, "
                    "presets")
 
+    sh = sub.add_parser("screenshots", help="PNG pictures of a report's paper and comparison "
+                        "sections, taken in headless Chromium (the README's)")
+    sh.add_argument("report", metavar="REPORT", help="folder written by quadbench paper")
+    sh.add_argument("--out", default="docs/img", help="folder for the PNG files")
+
     b = sub.add_parser("bench", help="measure engine speed (ns per run-step)")
     b.add_argument("--json", action="store_true")
     b.add_argument("--runs", type=_nonneg_int, default=1000, help="runs in the batch")
@@ -501,12 +506,22 @@ def _cmd_bench(ns: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_screenshots(ns: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from .report.screenshots import take_screenshots
+
+    for path in take_screenshots(Path(ns.report), Path(ns.out)):
+        print(f"wrote {path} ({path.stat().st_size // 1024} KiB)")
+    return 0
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``quadbench`` console script; returns the exit status."""
     ns = _build_parser().parse_args(argv)
     handler = {"run": _cmd_run, "list": _cmd_list, "bench": _cmd_bench,
                "paper": _cmd_paper, "sweep": _cmd_sweep, "tune": _cmd_tune,
-               "animate": _cmd_animate}[ns.command]
+               "animate": _cmd_animate, "screenshots": _cmd_screenshots}[ns.command]
     try:
         return handler(ns)
     except QuadbenchError as exc:

@@ -204,15 +204,18 @@ class Browser:
         return r.get("result", {}).get("value")
 
     def screenshot(self, clip: dict[str, float] | None = None, fmt: str = "png",
-                   quality: int | None = None) -> bytes:
-        """Return a screenshot of the page (``clip`` in page CSS px: x, y, width, height)."""
+                   quality: int | None = None, scale: float = 1.0) -> bytes:
+        """Return a screenshot of the page (``clip`` in page CSS px: x, y, width, height).
+
+        ``scale`` is image pixels per CSS px of the clip (below 1: a smaller picture).
+        """
         import base64
 
         params: dict[str, Any] = {"format": fmt, "captureBeyondViewport": True}
         if quality is not None:
             params["quality"] = quality
         if clip is not None:
-            params["clip"] = {**clip, "scale": 1}
+            params["clip"] = {**clip, "scale": scale}
         return base64.b64decode(self.call("Page.captureScreenshot", params)["data"])
 
     # -- what happened -------------------------------------------------------------------
