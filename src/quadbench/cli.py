@@ -411,6 +411,8 @@ def _cmd_animate(ns: argparse.Namespace) -> int:
     from .progress import Progress, announce_compilation
     from .report.animate import animate
 
+    if Path(ns.out).suffix not in (".gif", ".mp4"):  # before any work (and progress lines)
+        raise QuadbenchError(f"cannot animate to {ns.out!r}: use .gif or .mp4")
     src = Path(ns.run)
     if src.suffix == ".npz":
         if not src.is_file():
