@@ -116,3 +116,16 @@ def test_literal_ramp_collapse_times_for_every_controller(report):
             assert 10.0 < run.collapse_time < 12.0  # within two seconds of the onset
             assert run.t[-1] > 10.0 and run.t[1] - run.t[0] == pytest.approx(0.005)
     assert len(data["literal"]) == len(SETTINGS) * len(rows)
+
+
+def test_the_yaw_claim_is_measured_in_degrees(report):
+    import math
+
+    res, tables, _ = report
+    measured = {r[0]: r[1] for r in tables["claims"][1:]}[
+        "yaw: BSC 10^17 better than PD, SMC last"]
+    for c in ("pd", "smc", "bsc-paper"):
+        v = res.runs[("ideal", "paper-nominal", c)].metrics["sse_psi"]  # rad in the data
+        shown = measured.split(f"{c} (")[1].split(" deg")[0]
+        assert float(shown) == pytest.approx(math.degrees(v), rel=0.01)
+    assert "rad" not in measured

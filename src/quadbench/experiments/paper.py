@@ -309,6 +309,15 @@ def _rank(values: dict[str, float]) -> str:
     return " < ".join(f"{k} ({fmt(v)})" for k, v in sorted(values.items(), key=lambda kv: kv[1]))
 
 
+def _rank_deg(values: dict[str, float]) -> str:
+    """:func:`_rank` of angles given in rad, shown in degrees (the floor judged in rad)."""
+    def one(v: float) -> str:
+        d = math.degrees(v)
+        return f"{d:.1e} deg, numerical floor" if 0 < abs(v) < NUMERICAL_FLOOR else \
+            f"{fmt(d)} deg"
+    return " < ".join(f"{k} ({one(v)})" for k, v in sorted(values.items(), key=lambda kv: kv[1]))
+
+
 def _order_claims(res: PaperResults) -> list[Claim]:
     nom = {c: res.runs[("ideal", "paper-nominal", c)].metrics for c in PAPER_TRIO}
     bsc = res.runs.get(("ideal", "paper-nominal", "bsc"))
@@ -352,13 +361,14 @@ def _order_claims(res: PaperResults) -> list[Claim]:
         verdict = "not meaningful"
         why = (f"ψd = 0 and nothing excites yaw in the paper model; {', '.join(at_floor)} "
                f"{'is' if len(at_floor) == 1 else 'are'} below the numerical floor "
-               f"{NUMERICAL_FLOOR:g} rad (round-off), so PD/BSC = {fmt(ratio_pd)} measures "
+               f"{NUMERICAL_FLOOR:g} rad = {math.degrees(NUMERICAL_FLOOR):.1e} deg (round-off), "
+               f"so PD/BSC = {fmt(ratio_pd)} measures "
                "floating-point noise, not control")
     else:
         verdict = "holds" if ratio_pd >= 1e16 and max(psi, key=psi.__getitem__) == "smc" \
             else "does not hold"
         why = f"PD/BSC = {fmt(ratio_pd)} (claimed 10^17); smallest {low}"
-    out.append(Claim("yaw: BSC 10^17 better than PD, SMC last", _rank(psi), verdict, why))
+    out.append(Claim("yaw: BSC 10^17 better than PD, SMC last", _rank_deg(psi), verdict, why))
     return out
 
 
