@@ -1,0 +1,152 @@
+"""Progress of long work, on a terminal and in a pipe.
+
+On a terminal :class:`Progress` shows a rich progress bar that disappears when done. When
+stdout is not a terminal (CI, a pipe, a notebook) it prints plain lines on stderr instead:
+one when the phase changes (the text before ``:`` in a description) and otherwise at
+most one every few seconds, each with the elapsed time, the count and an estimate of the
+time left when the total is known. :func:`compile_kernels` compiles the kernels a
+command needs before its work starts, saying so when they are not cached yet.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from collections.abc import Iterable
+from types import TracebackType
+from typing import Any, TextIO
+
+__all__ = ["Progress", "compile_kernels", "tasks_for"]
+
+
+def compile_kernels(tasks: Iterable[Any], stream: TextIO | None = None) -> None:
+    """Compile the kernels ``tasks`` (:class:`quadbench.kernels.Task`) not cached yet.
+
+    They compile in parallel processes; one line on stderr says so first, with an estimate
+    ("compiling simulation kernels, one time, about N s"), and one when done. Nothing is
+    printed when every kernel is cached.
+    """
+    from .kernels import ensure
+
+    out = stream or sys.stderr
+
+    def say(msg: str) -> None:
+        out.write(f"quadbench: {msg}\n")
+        out.flush()
+
+    ensure(tasks, say)
+
+
+def tasks_for(controllers: Iterable[str], plants: Iterable[int], lanes: int = 1) -> list[Any]:
+    """Return the kernel tasks of runs of ``controllers`` on ``plants`` (engine codes)."""
+    from .kernels import Task
+
+    return [*(Task(plant=p, lanes=lanes) for p in dict.fromkeys(plants)),
+            *(Task(controller=c) for c in dict.fromkeys(controllers))]
+
+
+class Progress:
+    """A progress display for long work: a bar on a terminal, plain lines in a pipe.
+
+    Parameters
+    ----------
+    label : str
+        What runs, e.g. ``paper`` (the start of every plain line).
+    total : int or None
+        Number of steps, when known.
+    every : float
+        Seconds between plain lines within one phase.
+    tty : bool or None
+        Force terminal (True) or plain (False) mode; default: whether stdout is a terminal.
+    stream : file or None
+        Where plain lines go (default stderr).
+    columns : tuple or None
+        Extra rich columns for the terminal bar (``{task.fields[...]}`` from ``update``).
+    """
+
+    def __init__(self, label: str, total: int | None = None, *, every: float = 5.0,
+                 tty: bool | None = None, stream: TextIO | None = None,
+                 columns: tuple[Any, ...] | None = None) -> None:
+        self.label = label
+        self.total = total
+        self.every = every
+        self.tty = sys.stdout.isatty() if tty is None else tty
+        self.stream = stream
+        self._columns = columns
+        self._bar: Any = None
+        self._task: Any = None
+        self._t0 = time.monotonic()
+        self._last = -1e9
+        self._phase: str | None = None
+        self.description = label
+        self.completed = 0
+        self.lines = 0
+
+    def __enter__(self) -> Progress:
+        self._t0 = time.monotonic()
+        if self.tty:
+            from rich.progress import (
+                BarColumn,
+                TextColumn,
+                TimeElapsedColumn,
+                TimeRemainingColumn,
+            )
+            from rich.progress import Progress as RichProgress
+
+            cols = self._columns or (
+                (TextColumn("{task.description}"), BarColumn(),
+                 TextColumn("{task.completed}/{task.total}"), TimeRemainingColumn())
+                if self.total else (TextColumn("{task.description}"), TimeElapsedColumn()))
+            self._bar = RichProgress(*cols, transient=True)
+            self._bar.__enter__()
+            self._task = self._bar.add_task(self.label, total=self.total)
+        return self
+
+    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
+                 tb: TracebackType | None) -> None:
+        if self._bar is not None:
+            self._bar.__exit__(exc_type, exc, tb)
+            self._bar = None
+        elif exc_type is None and self.lines:
+            self._write(f"done in {time.monotonic() - self._t0:.0f} s")
+
+    def _write(self, text: str) -> None:
+        out = self.stream or sys.stderr
+        out.write(f"quadbench {self.label}: {text}\n")
+        out.flush()
+        self.lines += 1
+
+    def update(self, description: str | None = None, completed: int | None = None,
+               **fields: Any) -> None:
+        """Report progress: a new description and/or the number of steps done."""
+        if description is not None:
+            self.description = description
+        if completed is not None:
+            self.completed = completed
+        if self._bar is not None:
+            kw: dict[str, Any] = dict(fields)
+            if description is not None:
+                kw["description"] = description
+            if completed is not None:
+                kw["completed"] = completed
+            self._bar.update(self._task, **kw)
+            return
+        now = time.monotonic()
+        phase = self.description.split(":", 1)[0]
+        if phase == self._phase and now - self._last < self.every:
+            return
+        self._phase = phase
+        self._last = now
+        elapsed = now - self._t0
+        parts = [f"[{elapsed:.0f} s]", self.description]
+        if self.total:
+            parts.append(f"{self.completed}/{self.total}")
+            if 0 < self.completed < self.total:
+                left = elapsed * (self.total - self.completed) / self.completed
+                parts.append(f"about {left:.0f} s left")
+        parts += [f"{k} {v}" for k, v in fields.items()]
+        self._write(" ".join(parts))
+
+    def __call__(self, description: str) -> None:
+        """Report a new step by its description (a ``progress=`` callback)."""
+        self.update(description=description)
