@@ -127,7 +127,7 @@ def input_trace(res: SimResult, window: int = INPUT_WINDOW,
 def _decimate(res: SimResult, every: int) -> SimResult:
     """Return the same run as if logged every ``every`` control steps (rows 0, every, ...)."""
     return replace(res, t=res.t[::every], x=res.x[::every], u=res.u[::every],
-                   ref=res.ref[::every], aux=res.aux[::every], s=res.s[::every])
+                   _ref=res.ref[::every], aux=res.aux[::every], s=res.s[::every])
 
 
 @dataclass(frozen=True)
