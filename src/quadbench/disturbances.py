@@ -9,11 +9,13 @@ Disturbances add up. The run's disturbance scale multiplies force and torque col
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
-from .errors import InvalidParameterError
+from ._checks import check_fields
+from .errors import InvalidParameterError, quote
 from .layout import D_F, D_TAU, D_WIND, NDIST
 
 __all__ = [
@@ -29,15 +31,17 @@ __all__ = [
 
 @dataclass(frozen=True)
 class Disturbance:
-    """Base class of time-only disturbances."""
+    """Base class of time-only disturbances.
+
+    Constructors check every field (finite numbers, three per vector, documented signs)
+    and raise :class:`~quadbench.errors.InvalidParameterError` naming the field.
+    """
+
+    _nonneg: ClassVar[tuple[str, ...]] = ()
+    _positive: ClassVar[tuple[str, ...]] = ()
 
     def __post_init__(self) -> None:
-        for f in fields(self):
-            v = np.asarray(getattr(self, f.name), dtype=float)
-            if not np.all(np.isfinite(v)):
-                raise InvalidParameterError(
-                    f"{type(self).__name__}.{f.name} must be finite, got {getattr(self, f.name)!r}"
-                )
+        check_fields(self, nonneg=self._nonneg, positive=self._positive)
 
     def sample(self, t: np.ndarray) -> np.ndarray:
         """Return disturbance rows at times ``t`` [s], shape ``(len(t), NDIST)``."""
@@ -59,6 +63,8 @@ class PaperRamp(Disturbance):
     rate: float = 9.0
     limit: float = 9.0
     t0: float = 10.0
+
+    _nonneg: ClassVar[tuple[str, ...]] = ("rate", "limit")
 
     def sample(self, t: np.ndarray) -> np.ndarray:
         """Return the ramp force rows."""
@@ -99,6 +105,9 @@ def sample_all(dists: Sequence[Disturbance], t: np.ndarray) -> np.ndarray:
     """Sum of all disturbances at ``t`` (zeros when there are none), shape ``(len(t), NDIST)``."""
     rows = np.zeros((t.size, NDIST))
     for d in dists:
+        if not isinstance(d, Disturbance):
+            raise InvalidParameterError(f"disturbances must be Disturbance objects, "
+                                        f"got {quote(d)}")
         rows += d.sample(t)
     return rows
 
@@ -110,6 +119,8 @@ class Impulse(Disturbance):
     force: tuple[float, float, float] = (1.0, 0.0, 0.0)
     t0: float = 5.0
     width: float = 0.05
+
+    _nonneg: ClassVar[tuple[str, ...]] = ("width",)
 
     def sample(self, t: np.ndarray) -> np.ndarray:
         """Return the pulse rows."""
@@ -132,6 +143,8 @@ class Sinusoid(Disturbance):
     torque: tuple[float, float, float] = (0.0, 0.0, 0.0)
     freq: float = 0.5
     t0: float = 0.0
+
+    _nonneg: ClassVar[tuple[str, ...]] = ("freq",)
 
     def sample(self, t: np.ndarray) -> np.ndarray:
         """Return the sinusoid rows (zero before ``t0``)."""
@@ -162,6 +175,9 @@ class DrydenWind(Disturbance):
     length: float = 50.0
     airspeed: float = 5.0
     seed: int = 0
+
+    _nonneg: ClassVar[tuple[str, ...]] = ("sigma",)
+    _positive: ClassVar[tuple[str, ...]] = ("length", "airspeed")
 
     def sample(self, t: np.ndarray) -> np.ndarray:
         """Return wind rows; the same seed and grid give the same gusts."""

@@ -7,7 +7,33 @@ one-line message with exit status 2.
 
 from __future__ import annotations
 
-__all__ = ["InvalidParameterError", "QuadbenchError", "UnknownNameError"]
+from typing import Any
+
+__all__ = ["InvalidParameterError", "OutputError", "QUOTE_LIMIT", "QuadbenchError",
+           "ResourceError", "UnknownNameError", "quote", "shorten"]
+
+QUOTE_LIMIT = 200
+"""Most characters of a bad value that an error message quotes."""
+
+
+def quote(value: Any, limit: int = QUOTE_LIMIT) -> str:
+    """Return ``repr(value)`` cut to ``limit`` characters (a message quotes, never floods).
+
+    A huge integer is not even converted in full (Python refuses ``repr`` of integers over
+    4300 digits): it is shown by its digit count.
+    """
+    if isinstance(value, int) and not isinstance(value, bool) and value.bit_length() > 600:
+        return f"<an integer of about {int(value.bit_length() * 0.30103) + 1} digits>"
+    try:
+        text = repr(value)
+    except Exception:  # a repr that fails must not hide the real error
+        text = f"<{type(value).__name__}>"
+    return text if len(text) <= limit else text[:limit] + f"... ({len(text)} characters)"
+
+
+def shorten(text: str, limit: int = 2 * QUOTE_LIMIT) -> str:
+    """Return ``text`` cut to ``limit`` characters (for messages that embed other messages)."""
+    return text if len(text) <= limit else text[:limit] + "..."
 
 
 class QuadbenchError(ValueError):
@@ -18,6 +44,14 @@ class InvalidParameterError(QuadbenchError):
     """A parameter, gain, option or state has an invalid value."""
 
 
+class ResourceError(QuadbenchError):
+    """The work asked for does not fit this machine's memory or disk, or a folder is busy."""
+
+
+class OutputError(QuadbenchError):
+    """An output cannot be written (disk full, read-only, permission); nothing partial is left."""
+
+
 class UnknownNameError(QuadbenchError):
     """A controller, scenario, trajectory or preset name is not registered."""
 
@@ -25,4 +59,5 @@ class UnknownNameError(QuadbenchError):
         self.kind = kind
         self.name = name
         self.choices = tuple(choices)
-        super().__init__(f"unknown {kind} {name!r}; valid choices: {', '.join(self.choices)}")
+        super().__init__(f"unknown {kind} {quote(name)}; valid choices: "
+                         f"{', '.join(self.choices)}")

@@ -12,7 +12,7 @@ from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
-from .errors import InvalidParameterError
+from .errors import InvalidParameterError, quote
 
 __all__ = ["QuadParams", "PRESETS", "preset"]
 
@@ -105,13 +105,20 @@ class QuadParams:
     def __post_init__(self) -> None:
         for f in fields(self):
             value = getattr(self, f.name)
-            if isinstance(value, bool) or not isinstance(value, int | float | np.floating):
+            # NumPy integers and floats count as real numbers, bools and strings do not
+            if isinstance(value, bool | np.bool_) or not isinstance(
+                    value, int | float | np.integer | np.floating):
                 raise InvalidParameterError(
-                    f"QuadParams.{f.name} must be a real number, got {value!r}"
+                    f"QuadParams.{f.name} must be a real number, got {quote(value)}"
                 )
-            if not math.isfinite(value):
-                raise InvalidParameterError(f"QuadParams.{f.name} must be finite, got {value!r}")
-            object.__setattr__(self, f.name, float(value))
+            try:
+                number = float(value)
+            except OverflowError:  # an integer beyond the float range
+                number = math.inf
+            if not math.isfinite(number):
+                raise InvalidParameterError(
+                    f"QuadParams.{f.name} must be finite, got {quote(value)}")
+            object.__setattr__(self, f.name, number)
         for name in ("m", "Ixx", "Iyy", "Izz", "l", "kf", "km"):
             if getattr(self, name) <= 0.0:
                 raise InvalidParameterError(
@@ -131,6 +138,21 @@ class QuadParams:
             raise InvalidParameterError(
                 f"QuadParams.max_tilt must be in (0, pi/2) rad, got {self.max_tilt!r}"
             )
+        # the kernels use reciprocals and squares: refuse values whose derived ones overflow
+        for name in ("m", "Ixx", "Iyy", "Izz", "l", "kf", "km", "tau_m"):
+            v = getattr(self, name)
+            if v > 0.0 and not math.isfinite(1.0 / v):
+                raise InvalidParameterError(
+                    f"QuadParams.{name} = {v!r} is too small (1/{name} overflows)")
+        with np.errstate(over="ignore", invalid="ignore"):
+            derived = self.to_array()
+        if not np.all(np.isfinite(derived)) or not math.isfinite(
+                4.0 * self.kf * self.omega_max * self.omega_max):
+            bad = next((f.name for f in fields(self) if abs(getattr(self, f.name)) > 1e100),
+                       "omega_max")
+            raise InvalidParameterError(
+                f"QuadParams.{bad} = {getattr(self, bad)!r} is too large (derived "
+                "coefficients overflow)")
 
     # -- presets -------------------------------------------------------------
     @classmethod

@@ -11,11 +11,13 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numpy as np
 
-from .errors import InvalidParameterError, UnknownNameError
+from ._checks import check_fields
+from .errors import InvalidParameterError, UnknownNameError, quote
 from .layout import NREF, R_A, R_ATT_MODE, R_J, R_P, R_PHI, R_PSI, R_S, R_THETA, R_V
 
 __all__ = [
@@ -32,22 +34,20 @@ __all__ = [
 ]
 
 
-def _finite(obj: object) -> None:
-    for f in fields(obj):  # type: ignore[arg-type]
-        v = getattr(obj, f.name)
-        arr = np.asarray(v, dtype=float)
-        if not np.all(np.isfinite(arr)):
-            raise InvalidParameterError(f"{type(obj).__name__}.{f.name} must be finite, got {v!r}")
-
-
 @dataclass(frozen=True)
 class Trajectory:
-    """Base class: a reference for position (and derivatives) and yaw."""
+    """Base class: a reference for position (and derivatives) and yaw.
+
+    Constructors check every field (finite numbers, three per point, documented signs) and
+    raise :class:`~quadbench.errors.InvalidParameterError` naming the field.
+    """
 
     psi: float = 0.0
 
+    _nonneg: ClassVar[tuple[str, ...]] = ()
+
     def __post_init__(self) -> None:
-        _finite(self)
+        check_fields(self, nonneg=self._nonneg)
 
     def sample(self, t: np.ndarray) -> np.ndarray:
         """Return reference rows at times ``t`` [s] (shape ``(len(t), NREF)``)."""
@@ -75,6 +75,8 @@ class Helix(Trajectory):
     radius: float = 8.0
     omega: float = 0.1
     climb: float = 0.2
+
+    _nonneg: ClassVar[tuple[str, ...]] = ("radius",)
 
     def _position_derivatives(self, t: np.ndarray) -> np.ndarray:
         out = np.zeros((5, t.size, 3))
@@ -127,6 +129,8 @@ class Circle(Trajectory):
     cy: float = 0.0
     z: float = 1.0
 
+    _nonneg: ClassVar[tuple[str, ...]] = ("radius",)
+
     def _position_derivatives(self, t: np.ndarray) -> np.ndarray:
         out = np.zeros((5, t.size, 3))
         out[:, :, 0] = _sinusoid(t, self.radius, self.omega, math.pi / 2)
@@ -144,6 +148,8 @@ class Lemniscate(Trajectory):
     amplitude: float = 2.0
     omega: float = 0.5
     z: float = 1.0
+
+    _nonneg: ClassVar[tuple[str, ...]] = ("amplitude",)
 
     def _position_derivatives(self, t: np.ndarray) -> np.ndarray:
         out = np.zeros((5, t.size, 3))
@@ -179,6 +185,9 @@ class AttitudeHold(Trajectory):
         return rows
 
 
+MAX_WAYPOINTS = 500
+"""Most points of a :class:`Waypoints` path (its linear system has 8 unknowns per segment)."""
+
 _DEG = 7  # minimum snap: Euler–Lagrange gives degree-7 polynomials, C⁶ at waypoints
 
 
@@ -206,18 +215,30 @@ class Waypoints(Trajectory):
     coeffs: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        pts = np.asarray(self.points, dtype=float)
-        ts = np.asarray(self.times, dtype=float)
+        check_fields(self)
+        try:
+            pts = np.asarray(self.points, dtype=float)
+            ts = np.asarray(self.times, dtype=float)
+        except (TypeError, ValueError):
+            raise InvalidParameterError(
+                f"Waypoints.points and times must be numbers, got {quote(self.points)} and "
+                f"{quote(self.times)}") from None
         if pts.ndim != 2 or pts.shape[1] != 3 or pts.shape[0] < 2:
             raise InvalidParameterError(
                 f"Waypoints.points must be at least two (x, y, z) points, got shape {pts.shape}"
             )
+        if pts.shape[0] > MAX_WAYPOINTS:
+            raise InvalidParameterError(
+                f"Waypoints.points: {pts.shape[0]} points are more than {MAX_WAYPOINTS} (the "
+                "minimum-snap system is dense); split the path into several trajectories")
         if ts.shape != (pts.shape[0],):
             raise InvalidParameterError(
                 f"Waypoints.times must have one time per point ({pts.shape[0]}), got {ts.shape}"
             )
         if not (np.all(np.isfinite(pts)) and np.all(np.isfinite(ts))):
             raise InvalidParameterError("Waypoints.points and times must be finite")
+        object.__setattr__(self, "points", tuple(tuple(float(v) for v in p) for p in pts))
+        object.__setattr__(self, "times", tuple(float(v) for v in ts))
         if np.any(np.diff(ts) <= 0):
             raise InvalidParameterError(
                 f"Waypoints.times must increase strictly, got {ts.tolist()}"
@@ -298,11 +319,11 @@ TRAJECTORIES: dict[str, Callable[..., Trajectory]] = {
 
 def trajectory(name: str, **kwargs: float | Sequence[float]) -> Trajectory:
     """Build the trajectory called ``name`` with keyword parameters."""
-    try:
-        factory = TRAJECTORIES[name]
-    except KeyError:
-        raise UnknownNameError("trajectory", name, sorted(TRAJECTORIES)) from None
+    if not isinstance(name, str) or name not in TRAJECTORIES:
+        raise UnknownNameError("trajectory", name, sorted(TRAJECTORIES))
+    factory = TRAJECTORIES[name]
     try:
         return factory(**kwargs)
     except TypeError as exc:
-        raise InvalidParameterError(f"bad parameters for trajectory {name!r}: {exc}") from None
+        raise InvalidParameterError(f"bad parameters for trajectory {quote(name)}: {exc}") \
+            from None

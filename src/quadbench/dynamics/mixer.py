@@ -2,6 +2,10 @@
 
 Rotor layout (SPEC §1): rotor 1 at −x_b, 2 at −y_b, 3 at +x_b, 4 at +y_b; rotors 1 and 3
 spin counter-clockwise seen from +z_b.
+
+:func:`mix` and :func:`unmix` are the public, checked functions. The compiled kernels
+(``mix_sq``, ``unmix_sq``, ``actuate``, ``omega_residual``) are internal: they read their
+array arguments without bounds checks, at full speed, so only the engine calls them.
 """
 
 from __future__ import annotations
@@ -12,9 +16,11 @@ from collections.abc import Sequence
 import numpy as np
 from numba import njit
 
+from .._checks import vector
+from ..errors import InvalidParameterError, quote
 from ..params import P_INV_KF, P_INV_KM, P_KF, P_KM, P_WMAX, P_WMIN, QuadParams
 
-__all__ = ["actuate", "mix", "mix_sq", "omega_residual", "unmix", "unmix_sq"]
+__all__ = ["mix", "unmix"]
 
 FLAG_SATURATED = 1
 FLAG_NONPHYSICAL = 2
@@ -111,17 +117,32 @@ def actuate(u_cmd, p, physical, eff, w2, u_out):
     return flags
 
 
+def _params(params: object) -> QuadParams:
+    if not isinstance(params, QuadParams):
+        raise InvalidParameterError(f"params must be a QuadParams, got {quote(params)}")
+    return params
+
+
 def mix(u: Sequence[float] | np.ndarray, params: QuadParams) -> np.ndarray:
-    """Return the squared rotor speeds (4,) [rad²/s²] that realise ``u = [U1..U4]``."""
-    us = np.asarray(u, dtype=float).reshape(4)
+    """Return the squared rotor speeds (4,) [rad²/s²] that realise ``u = [U1..U4]``.
+
+    ``u`` must be 4 finite numbers [N, N, N, N·m]; anything else raises
+    :class:`~quadbench.errors.InvalidParameterError` naming ``u``.
+    """
+    us = vector("u", u, 4)
+    params = _params(params)
     w2 = np.empty(4)
     mix_sq(us[0], us[1], us[2], us[3], 1.0 / params.kf, 1.0 / params.km, w2)
     return w2
 
 
 def unmix(omega_sq: Sequence[float] | np.ndarray, params: QuadParams) -> np.ndarray:
-    """Return ``U = [U1, U2, U3, U4]`` [N, N, N, N·m] produced by squared speeds (4,)."""
-    w2 = np.asarray(omega_sq, dtype=float).reshape(4)
+    """Return ``U = [U1, U2, U3, U4]`` [N, N, N, N·m] produced by squared speeds (4,).
+
+    ``omega_sq`` must be 4 finite numbers [rad²/s²].
+    """
+    w2 = vector("omega_sq", omega_sq, 4)
+    params = _params(params)
     u = np.empty(4)
     unmix_sq(w2, params.kf, params.km, u)
     return u

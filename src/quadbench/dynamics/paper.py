@@ -1,4 +1,8 @@
-"""The paper's nonlinear model (SPEC §1), corrected, as a compiled right-hand side."""
+"""The paper's nonlinear model (SPEC §1), corrected, as a compiled right-hand side.
+
+:func:`paper_dynamics` is the public, checked function; the kernel ``paper_rhs`` is
+internal (no bounds checks on its arrays) and called by the engine only.
+"""
 
 from __future__ import annotations
 
@@ -8,7 +12,8 @@ from collections.abc import Sequence
 import numpy as np
 from numba import njit
 
-from ..errors import InvalidParameterError
+from .._checks import real, vector
+from ..errors import InvalidParameterError, quote
 from ..layout import NX
 from ..params import (
     P_A1,
@@ -30,7 +35,7 @@ from ..params import (
     QuadParams,
 )
 
-__all__ = ["paper_dynamics", "paper_rhs"]
+__all__ = ["paper_dynamics"]
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -80,15 +85,6 @@ def paper_rhs(x, u1, u2, u3, u4, omega_r, fx, fy, fz, tx, ty, tz, p, out):  # no
     out[11] = ((cphi * sth * spsi - sphi * cpsi) * u1 - kt * x[11] + fy) * im
 
 
-def _vector(name: str, value: Sequence[float] | np.ndarray, n: int) -> np.ndarray:
-    arr = np.asarray(value, dtype=float)
-    if arr.shape != (n,):
-        raise InvalidParameterError(f"{name} must have shape ({n},), got {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise InvalidParameterError(f"{name} must be finite, got {arr.tolist()}")
-    return arr
-
-
 def paper_dynamics(
     x: Sequence[float] | np.ndarray,
     u: Sequence[float] | np.ndarray,
@@ -116,12 +112,13 @@ def paper_dynamics(
     ndarray (12,)
         State derivative.
     """
-    xs = _vector("x", x, NX)
-    us = _vector("u", u, 4)
-    fs = _vector("force", force, 3)
-    if not math.isfinite(float(omega_r)):
-        raise InvalidParameterError(f"omega_r must be finite, got {omega_r!r}")
+    xs = vector("x", x, NX)
+    us = vector("u", u, 4)
+    fs = vector("force", force, 3)
+    wr = real("omega_r", omega_r)
+    if not isinstance(params, QuadParams):
+        raise InvalidParameterError(f"params must be a QuadParams, got {quote(params)}")
     out = np.empty(NX)
-    paper_rhs(xs, us[0], us[1], us[2], us[3], float(omega_r), fs[0], fs[1], fs[2],
+    paper_rhs(xs, us[0], us[1], us[2], us[3], wr, fs[0], fs[1], fs[2],
               0.0, 0.0, 0.0, params.to_array(), out)
     return out

@@ -3,6 +3,10 @@
 State layout: see :mod:`quadbench.layout` (17 slots). Rotor thrust is ``kf Ω|Ω|``, so a
 negative speed (reachable only with ideal actuators) pushes down, as U1 < 0 does in the
 paper model; physical actuators never command one.
+
+The three public functions check their arguments; the compiled kernels (``full_rhs``,
+``state_to_paper``, ``paper_to_state``, ``euler_to_quat``) are internal: they read their
+arrays without bounds checks and only the engine calls them.
 """
 
 from __future__ import annotations
@@ -13,6 +17,8 @@ from collections.abc import Sequence
 import numpy as np
 from numba import njit
 
+from .._checks import boolean, vector
+from ..errors import InvalidParameterError, quote
 from ..layout import NS, NX
 from ..params import (
     P_G,
@@ -36,14 +42,7 @@ from ..params import (
     QuadParams,
 )
 
-__all__ = [
-    "euler_to_quat",
-    "full_dynamics",
-    "full_rhs",
-    "full_state_from_paper",
-    "paper_state_from_full",
-    "state_to_paper",
-]
+__all__ = ["full_dynamics", "full_state_from_paper", "paper_state_from_full"]
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -204,17 +203,17 @@ def full_state_from_paper(
 
     ``omega`` gives the rotor speeds [rad/s] (default zero).
     """
-    xs = np.asarray(x, dtype=float).reshape(NX)
+    xs = vector("x", x, NX)
     s = np.zeros(NS)
     paper_to_state(xs, s)
     if omega is not None:
-        s[13:17] = np.asarray(omega, dtype=float).reshape(4)
+        s[13:17] = vector("omega", omega, 4)
     return s
 
 
 def paper_state_from_full(s: Sequence[float] | np.ndarray) -> np.ndarray:
     """Return the paper-order Euler state (12,) of a full state (17,)."""
-    ss = np.asarray(s, dtype=float).reshape(NS)
+    ss = vector("s", s, NS)
     x = np.empty(NX)
     state_to_paper(ss, x)
     return x
@@ -245,11 +244,14 @@ def full_dynamics(
     rotor_reaction : bool
         Include the yaw reaction of accelerating rotors.
     """
-    ss = np.asarray(s, dtype=float).reshape(NS)
-    wc = np.asarray(omega_cmd, dtype=float).reshape(4)
-    f = np.asarray(force, dtype=float).reshape(3)
-    t = np.asarray(torque, dtype=float).reshape(3)
+    ss = vector("s", s, NS)
+    wc = vector("omega_cmd", omega_cmd, 4)
+    f = vector("force", force, 3)
+    t = vector("torque", torque, 3)
+    reaction = boolean("rotor_reaction", rotor_reaction)
+    if not isinstance(params, QuadParams):
+        raise InvalidParameterError(f"params must be a QuadParams, got {quote(params)}")
     out = np.empty(NS)
     full_rhs(ss, wc, f[0], f[1], f[2], t[0], t[1], t[2], params.to_array(), np.ones(4),
-             rotor_reaction, out)
+             reaction, out)
     return out
