@@ -7,7 +7,7 @@ the value and what is allowed (:class:`ConfigError`, a ``ValueError``).
 
 from __future__ import annotations
 
-import tomllib
+import math
 from dataclasses import fields, replace
 from pathlib import Path
 from typing import Annotated, Any, Literal, TypeVar
@@ -15,7 +15,7 @@ from typing import Annotated, Any, Literal, TypeVar
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from .control.registry import controller_spec, controllers
-from .errors import InvalidParameterError, QuadbenchError
+from .errors import InvalidParameterError, QuadbenchError, quote, shorten
 from .params import PRESETS, QuadParams
 from .scenarios import scenario as get_scenario
 
@@ -26,7 +26,7 @@ Finite = Annotated[float, Field(allow_inf_nan=False)]
 Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 NonNegative = Annotated[float, Field(ge=0, allow_inf_nan=False)]
 Count = Annotated[int, Field(ge=1)]
-Seed = Annotated[int, Field(ge=0)]
+Seed = Annotated[int, Field(ge=0, lt=2**64)]
 
 
 class ConfigError(InvalidParameterError):
@@ -75,6 +75,20 @@ class ParamsTable(_Model):
         return replace(base, **values)
 
 
+def _control_steps(period: float, dt: float, dt_name: str) -> int:
+    """Return the steps per control period; the period must be a whole multiple of ``dt``."""
+    from .simulate import MAX_STEPS
+
+    ratio = period / dt
+    if not math.isfinite(ratio) or ratio > MAX_STEPS:
+        raise ValueError(f"control_period {period!r} s is more than {MAX_STEPS:.0e} steps of "
+                         f"{dt_name} = {dt!r} s")
+    if ratio < 1 - 1e-9 or abs(ratio - round(ratio)) > 1e-9 * max(ratio, 1.0):
+        raise ValueError(f"control_period {period!r} s is not a whole multiple of "
+                         f"{dt_name} = {dt!r} s")
+    return int(round(ratio))
+
+
 class RunConfig(_Model):
     """``quadbench run --config FILE``: one simulation.
 
@@ -110,10 +124,7 @@ class RunConfig(_Model):
     def _check(self) -> RunConfig:
         dt = self.dt if self.dt is not None else get_scenario(self.scenario).dt
         if self.control_period is not None:
-            ratio = self.control_period / dt
-            if ratio < 1 - 1e-9 or abs(ratio - round(ratio)) > 1e-9 * max(ratio, 1.0):
-                raise ValueError(f"control_period {self.control_period!r} s is not a whole "
-                                 f"multiple of dt = {dt!r} s")
+            _control_steps(self.control_period, dt, "dt")
         if self.gains is not None:
             spec = controller_spec(self.controller)
             names = [f.name for f in fields(spec.gains_type)]
@@ -133,17 +144,27 @@ class RunConfig(_Model):
                 raise ValueError(f"params: {exc}") from None
         return self
 
-    def overrides(self) -> dict[str, Any]:
-        """Keyword arguments of :func:`quadbench.simulate` for this file."""
+    def overrides(self, dt: float | None = None, source: str = "config") -> dict[str, Any]:
+        """Keyword arguments of :func:`quadbench.simulate` for this file.
+
+        ``dt`` overrides the file's step (``run --config FILE --dt X``); the file's
+        ``control_period`` is kept, so it must also be a whole multiple of the new step.
+        """
         out: dict[str, Any] = {}
         for key in ("duration", "dt", "disturbance_scale", "actuators", "plant", "seed",
                     "collapse_radius", "x0", "gains"):
             v = getattr(self, key)
             if v is not None:
                 out[key] = v
+        if dt is not None:
+            out["dt"] = dt
         if self.control_period is not None:
-            dt = self.dt if self.dt is not None else get_scenario(self.scenario).dt
-            out["ctrl_every"] = int(round(self.control_period / dt))
+            step = out.get("dt", get_scenario(self.scenario).dt)
+            try:
+                out["ctrl_every"] = _control_steps(self.control_period, step,
+                                                   "--dt" if dt is not None else "dt")
+            except ValueError as exc:
+                raise ConfigError(f"{source}: {exc}") from None
         if self.params is not None:
             out["params"] = self.params.build()
         return out
@@ -301,14 +322,15 @@ def _message(exc: ValidationError, model: type[BaseModel], source: str) -> str:
     if err["type"] == "extra_forbidden":
         valid = _valid_keys(model, loc)
         tail = f"; valid keys: {', '.join(valid)}" if valid else ""
-        return f"{source}: unknown key {key!r}{tail}"
+        return f"{source}: unknown key {quote(key)}{tail}"
     if err["type"] == "missing":
         return f"{source}: missing key {key!r}"
     if msg.startswith(("grid.", "gains.", "params:")) or not loc:
-        return f"{source}: {msg}"
+        return f"{source}: {shorten(msg)}"
     value = err.get("input")
     # a validator's own message already shows the value
-    shown = "" if isinstance(value, dict) or err["type"] == "value_error" else f" (got {value!r})"
+    shown = "" if isinstance(value, dict) or err["type"] == "value_error" else \
+        f" (got {quote(value)})"
     return f"{source}: {key}: {msg}{shown}"
 
 
@@ -323,16 +345,14 @@ def parse_config(doc: dict[str, Any], model: type[M], source: str = "<config>") 
 
 
 def load_config(path: str | Path, model: type[M]) -> M:
-    """Read a TOML file and validate it against ``model``."""
-    p = Path(path)
+    """Read a TOML file and validate it against ``model``.
+
+    The file must be a regular file of at most 1 MiB, nested at most 32 levels deep.
+    """
+    from .userfiles import parse_toml, read_text
+
     try:
-        text = p.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ConfigError(f"config file {str(p)!r} does not exist") from None
-    except (IsADirectoryError, UnicodeDecodeError, PermissionError) as exc:
-        raise ConfigError(f"config file {str(p)!r} cannot be read: {exc}") from None
-    try:
-        doc = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{str(p)!r} is not valid TOML: {exc}") from None
-    return parse_config(doc, model, str(p))
+        doc = parse_toml(read_text(path, "config file"), f"config file {quote(str(path))}")
+    except QuadbenchError as exc:
+        raise ConfigError(str(exc)) from None
+    return parse_config(doc, model, str(path))

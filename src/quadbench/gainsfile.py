@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import json
 import math
-import tomllib
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
@@ -27,7 +26,7 @@ from typing import Any
 from .atomic import atomic_write_text
 from .control.gains import Gains
 from .control.registry import CONTROLLERS, controller_spec, controllers
-from .errors import InvalidParameterError
+from .errors import InvalidParameterError, quote
 
 __all__ = ["GainsFile", "dumps_gains", "gains_for", "load_gains", "parse_gains", "save_gains"]
 
@@ -106,19 +105,12 @@ def parse_gains(doc: dict[str, Any], source: str = "<gains>") -> GainsFile:
 
 
 def load_gains(path: str | Path) -> GainsFile:
-    """Read and validate a gains file."""
-    p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InvalidParameterError(f"gains file {str(p)!r} does not exist") from None
-    except (IsADirectoryError, UnicodeDecodeError) as exc:
-        raise InvalidParameterError(f"gains file {str(p)!r} cannot be read: {exc}") from None
-    try:
-        doc = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise InvalidParameterError(f"gains file {str(p)!r} is not valid TOML: {exc}") from None
-    return parse_gains(doc, str(p))
+    """Read and validate a gains file (a regular file of at most 1 MiB)."""
+    from .userfiles import parse_toml, read_text
+
+    p = str(path)
+    doc = parse_toml(read_text(p, "gains file"), f"gains file {quote(p)}")
+    return parse_gains(doc, p)
 
 
 def _toml_value(v: Any) -> str:
