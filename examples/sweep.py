@@ -1,6 +1,7 @@
 """A Monte Carlo sweep: success rate over disturbance scale × model mass error.
 
-Writes a resumable Parquet dataset and ``summary.html`` into ``out``.
+Writes a resumable Parquet dataset and its ``_summary.html`` into ``out``; read the rows
+back with ``quadbench.load_sweep(out)`` (or pandas, pyarrow, DuckDB).
 Run: ``python examples/sweep.py``
 """
 
@@ -10,7 +11,7 @@ from pathlib import Path
 
 from quadbench.experiments.summary import load_rows, summarize
 from quadbench.experiments.sweep import parse_sweep, run_sweep
-from quadbench.report.sweep_html import write_sweep_summary
+from quadbench.report.sweep_html import write_dataset_summary
 
 
 def main(out: str | Path = "examples-output/sweep", seeds: int = 10,
@@ -24,11 +25,11 @@ def main(out: str | Path = "examples-output/sweep", seeds: int = 10,
     })
     folder = run_sweep(spec, out)
     rows = load_rows(folder)
-    write_sweep_summary(rows, folder / "summary.html")
+    summary = write_dataset_summary(folder)
     rates = {c: s["success"] for c, s in summarize(rows).items()}
     for c, r in rates.items():
         print(f"{c:6s} success {r:.0%} of {len([x for x in rows if x['controller'] == c])} runs")
-    print(f"summary: {folder / 'summary.html'}")
+    print(f"summary: {summary}")
     return rates
 
 

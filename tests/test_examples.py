@@ -48,7 +48,7 @@ def test_wind_study():
 def test_sweep_example(tmp_path):
     rates = _load("sweep").main(out=tmp_path / "s", seeds=2, duration=12.0)
     assert set(rates) == {"bsc", "dobsc", "pd"} and all(0 <= r <= 1 for r in rates.values())
-    assert (tmp_path / "s" / "summary.html").exists()
+    assert (tmp_path / "s" / "_summary.html").exists()
 
 
 def test_tuning_example(tmp_path):

@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from quadbench.experiments.summary import load_rows, mean_ci, summarize, wilson
-from quadbench.experiments.sweep import load_sweep, run_sweep
+from quadbench.experiments.sweep import read_sweep_file, run_sweep
 
 
 def test_wilson_and_t_intervals_by_hand():
@@ -48,7 +48,7 @@ def _sweep_cmd(f, out):
 
 def test_kill_9_then_resume_gives_the_uninterrupted_dataset(tmp_path):
     f = _write(tmp_path / "s.toml", _SWEEP.format(seeds=20, duration=20.0, chunk=12))
-    spec = load_sweep(f)
+    spec = read_sweep_file(f)
     assert spec.n_runs == 480
     out = tmp_path / "interrupted"
     proc = subprocess.Popen(_sweep_cmd(f, out), stdout=subprocess.DEVNULL,
@@ -72,7 +72,7 @@ def test_kill_9_then_resume_gives_the_uninterrupted_dataset(tmp_path):
 
 def test_dask_local_cluster_gives_the_same_rows(tmp_path):
     f = _write(tmp_path / "s.toml", _SWEEP.format(seeds=2, duration=5.0, chunk=8))
-    spec = load_sweep(f)
+    spec = read_sweep_file(f)
     run_sweep(spec, tmp_path / "local")
     run_sweep(spec, tmp_path / "dask", dask_local=2)
     assert load_rows(tmp_path / "local") == load_rows(tmp_path / "dask")
@@ -107,7 +107,7 @@ def test_summary_renders_in_headless_chromium(tmp_path):
     subprocess.run(_sweep_cmd(f, out), check=True, capture_output=True, timeout=600)
     dom = subprocess.run([exe, *_FLAGS, f"--user-data-dir={tmp_path / 'prof'}",
                           "--virtual-time-budget=10000", "--dump-dom",
-                          (out / "summary.html").as_uri()], capture_output=True, text=True,
+                          (out / "_summary.html").as_uri()], capture_output=True, text=True,
                          timeout=120).stdout
     loaded, total = dom.split('data-images-loaded="')[1].split('"')[0].split("/")
     assert int(total) == 3 and loaded == total
@@ -140,7 +140,7 @@ duration = 3.0
 wind_scale = [0.0, 3.0]
 noise_scale = [0.0, 2.0]
 """
-    spec = load_sweep(_write(tmp_path / "r.toml", text))
+    spec = read_sweep_file(_write(tmp_path / "r.toml", text))
     assert spec.n_runs == 6
     run_sweep(spec, tmp_path / "a")
     run_sweep(spec, tmp_path / "b")
@@ -157,7 +157,7 @@ duration = 3.0
 """
     for scn, key, metric in (("lemniscate-dryden", "wind_scale", "rmse_pos"),
                              ("helix-noise", "noise_scale", "tv_u2")):
-        spec = load_sweep(_write(tmp_path / f"{key}.toml", grid.format(scn=scn, key=key)))
+        spec = read_sweep_file(_write(tmp_path / f"{key}.toml", grid.format(scn=scn, key=key)))
         off, on = load_rows(run_sweep(spec, tmp_path / key))
         assert off[key] == 0.0 and on[key] == 1.0
         assert on[metric] != off[metric]
@@ -181,5 +181,5 @@ duration = 3.0
 disturbance_scale = [0.0, 0.1]
 mass_error = [-0.2, 0.2]
 """)
-    ref = run_sweep(load_sweep(f), tmp_path / "file")
+    ref = run_sweep(read_sweep_file(f), tmp_path / "file")
     assert load_rows(out) == load_rows(ref) and len(load_rows(out)) == 16

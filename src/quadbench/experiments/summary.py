@@ -39,15 +39,10 @@ def mean_ci(x: np.ndarray, confidence: float = 0.95) -> tuple[float, float, floa
 
 
 def load_rows(out: str | Path) -> list[dict[str, Any]]:
-    """Read every chunk of a sweep dataset, ordered by run id."""
-    import pyarrow.parquet as pq
+    """Read every chunk of a sweep dataset, ordered by run id (see ``dataset.load_rows``)."""
+    from .dataset import load_rows as _load
 
-    files = sorted(Path(out).glob("chunk-*.parquet"))
-    rows: list[dict[str, Any]] = []
-    for f in files:
-        rows.extend(pq.read_table(f).to_pylist())
-    rows.sort(key=lambda r: r["run_id"])
-    return rows
+    return _load(out)
 
 
 def summarize(rows: list[dict[str, Any]]) -> dict[str, dict[str, Any]]:

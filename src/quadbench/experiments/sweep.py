@@ -1,7 +1,7 @@
 """Sweeps and Monte Carlo over a TOML-described grid, stored as a resumable dataset.
 
 Runs execute in compiled batches and land in a Parquet dataset, one file per chunk, each
-written atomically.
+written atomically (layout and schema: :mod:`quadbench.experiments.dataset`).
 
 A sweep expands, in a fixed order, to runs over controllers × scenarios × disturbance
 scales × mass/inertia/Kf errors of the controller's model × initial offsets × wind and
@@ -9,13 +9,16 @@ noise intensity × seeds. With ``mode = "random"`` each swept key gives ``[low, 
 ``samples`` points are drawn uniformly (seeded by ``sample_seed``) instead of a grid.
 Chunk ``i`` holds runs ``[i·chunk, (i+1)·chunk)`` and lands as ``chunk-000i.parquet`` via a
 temporary file and a rename, so an interrupted sweep loses at most the chunk in flight and
-rerunning the same command computes only the missing chunks.
+rerunning the same command computes only the missing chunks. The run list is never built:
+run ``k``'s values are decoded from ``k`` (and random-mode draws are taken from the seeded
+stream at their offset), so a chunk costs the same in a sweep of any size. Everything is
+validated, and the memory and disk the sweep needs are estimated, before the folder is
+touched.
 """
 
 from __future__ import annotations
 
 import hashlib
-import itertools
 import json
 import math
 from collections.abc import Callable, Iterator, Sequence
@@ -25,18 +28,28 @@ from typing import Any
 
 import numpy as np
 
-from ..atomic import atomic_write_bytes, atomic_write_text
+from .. import resources
 from ..config import GRID_KEYS as _GRID_KEYS
 from ..config import SweepFile, load_config, parse_config
 from ..control.registry import controller_spec
 from ..engine import run_batch
-from ..errors import InvalidParameterError
+from ..errors import InvalidParameterError, quote
 from ..metrics import NMET, finalize
+from ..outdir import OutputDir, preflight
 from ..params import QuadParams
 from ..results import ExitStatus
-from ..simulate import prepare
+from ..rng import seed_key
+from ..scenarios import scenario as get_scenario
+from ..simulate import check_run, prepare, run_memory
+from . import dataset
 
-__all__ = ["SweepSpec", "load_sweep", "run_sweep", "sweep_runs"]
+__all__ = ["SweepSpec", "check_sweep", "chunk_runs", "parse_sweep", "read_sweep_file",
+           "run_sweep", "sweep_runs"]
+
+ROW_BYTES = 6000
+"""Memory of one row read back as a Python dict for the summary [bytes] (measured ~4.5 kB)."""
+DISK_ROW_BYTES = 600
+"""Disk space of one stored row [bytes] (Parquet, measured ~250-450 B; rounded up)."""
 
 _NEUTRAL = {"disturbance_scale": 1.0, "wind_scale": 1.0, "noise_scale": 1.0}
 
@@ -96,14 +109,24 @@ class SweepSpec:
         return hashlib.sha256(json.dumps(asdict(self), sort_keys=True).encode()).hexdigest()[:16]
 
     @property
-    def n_runs(self) -> int:
-        """Total number of runs."""
-        n = len(self.controllers) * len(self.scenarios) * self.seeds
+    def n_cells(self) -> int:
+        """Grid cells (or random samples) per controller and scenario."""
         if self.mode == "random":
-            return n * self.samples
+            return self.samples
+        n = 1
         for key in _GRID_KEYS:
             n *= len(self.grid_values(key))
         return n
+
+    @property
+    def n_runs(self) -> int:
+        """Total number of runs."""
+        return len(self.controllers) * len(self.scenarios) * self.n_cells * self.seeds
+
+    @property
+    def n_chunks(self) -> int:
+        """Number of chunk files."""
+        return -(-self.n_runs // self.chunk_size)
 
 
 def _to_spec(f: SweepFile) -> SweepSpec:
@@ -119,29 +142,81 @@ def parse_sweep(doc: dict[str, Any], source: str = "sweep") -> SweepSpec:
     return _to_spec(parse_config(doc, SweepFile, source))
 
 
-def load_sweep(path: str | Path) -> SweepSpec:
-    """Read and validate a sweep TOML file (never executed, only parsed)."""
+def read_sweep_file(path: str | Path) -> SweepSpec:
+    """Read and validate a sweep TOML file (never executed, only parsed).
+
+    (Called ``load_sweep`` before; :func:`quadbench.load_sweep` now reads a sweep's
+    *results*.)
+    """
     return _to_spec(load_config(path, SweepFile))
 
 
-def sweep_runs(spec: SweepSpec) -> Iterator[dict[str, Any]]:
-    """Yield every run's swept values, in the fixed order that defines run ids."""
+def _draws(spec: SweepSpec, first: int, count: int) -> list[tuple[float, ...]]:
+    """Random-mode samples ``first .. first+count-1`` (exactly the seeded stream's values).
+
+    Each sample takes one uniform per swept axis, in axis order, from
+    ``default_rng(sample_seed)``; sample ``j`` starts ``j × (swept axes)`` draws into the
+    stream, which PCG64 reaches directly with ``advance``.
+    """
     axes = [spec.grid_values(k) for k in _GRID_KEYS]
-    draws: list[tuple[float, ...]] = []
+    per = sum(1 for a in axes if len(a) == 2)
+    bits = np.random.PCG64(spec.sample_seed)
+    bits.advance(first * per)
+    rng = np.random.Generator(bits)
+    return [tuple(float(rng.uniform(a[0], a[-1])) if len(a) == 2 else a[0] for a in axes)
+            for _ in range(count)]
+
+
+def _cell(spec: SweepSpec, index: int) -> tuple[float, ...]:
+    """Grid cell ``index`` in ``itertools.product`` order (the last axis varies fastest)."""
+    axes = [spec.grid_values(k) for k in _GRID_KEYS]
+    values = []
+    for a in reversed(axes):
+        index, j = divmod(index, len(a))
+        values.append(a[j])
+    return tuple(reversed(values))
+
+
+def chunk_runs(spec: SweepSpec, index: int) -> list[dict[str, Any]]:
+    """Return the runs of chunk ``index`` (their swept values), computed from run ids."""
+    first = index * spec.chunk_size
+    last = min(first + spec.chunk_size, spec.n_runs)
+    if index < 0 or first >= spec.n_runs:
+        raise InvalidParameterError(f"chunk {index} is outside the sweep "
+                                    f"({spec.n_chunks} chunks)")
+    n_ctrl, n_cells, n_seeds = len(spec.controllers), spec.n_cells, spec.seeds
+    cells_needed: dict[int, tuple[float, ...]] = {}
+    runs = []
+    for rid in range(first, last):
+        rest, seed = divmod(rid, n_seeds)
+        rest, cell = divmod(rest, n_cells)
+        scn_i, ctrl_i = divmod(rest, n_ctrl)
+        runs.append((rid, spec.scenarios[scn_i], spec.controllers[ctrl_i], seed, cell))
+        cells_needed[cell] = ()
     if spec.mode == "random":
-        rng = np.random.default_rng(spec.sample_seed)
-        draws = [tuple(float(rng.uniform(a[0], a[-1])) if len(a) == 2 else a[0] for a in axes)
-                 for _ in range(spec.samples)]
-    rid = 0
-    for scn in spec.scenarios:
-        for ctrl in spec.controllers:
-            cells = draws if spec.mode == "random" else itertools.product(*axes)
-            for values in cells:
-                for seed in range(spec.seeds):
-                    row = {"run_id": rid, "scenario": scn, "controller": ctrl, "seed": seed}
-                    row.update(dict(zip(_GRID_KEYS, values, strict=True)))
-                    yield row
-                    rid += 1
+        lo, hi = min(cells_needed), max(cells_needed)
+        if hi - lo < 4 * len(cells_needed):  # one stretch of the stream
+            for j, v in enumerate(_draws(spec, lo, hi - lo + 1)):
+                if lo + j in cells_needed:
+                    cells_needed[lo + j] = v
+        else:
+            for c in cells_needed:
+                cells_needed[c] = _draws(spec, c, 1)[0]
+    else:
+        for c in cells_needed:
+            cells_needed[c] = _cell(spec, c)
+    out = []
+    for rid, scn, ctrl, seed, cell in runs:
+        row: dict[str, Any] = {"run_id": rid, "scenario": scn, "controller": ctrl, "seed": seed}
+        row.update(dict(zip(_GRID_KEYS, cells_needed[cell], strict=True)))
+        out.append(row)
+    return out
+
+
+def sweep_runs(spec: SweepSpec) -> Iterator[dict[str, Any]]:
+    """Yield every run's swept values, in the fixed order that defines run ids (streamed)."""
+    for i in range(spec.n_chunks):
+        yield from chunk_runs(spec, i)
 
 
 def run_chunk(spec: SweepSpec, runs: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
@@ -197,7 +272,7 @@ def run_chunk(spec: SweepSpec, runs: Sequence[dict[str, Any]]) -> list[dict[str,
         run_batch(np.array([t.plant for t in tp]), np.array([t.physical for t in tp]),
                   np.stack([t.p_plant for t in tp]), np.stack([t.eff for t in tp]),
                   np.array([t.cid for t in tp]), gains, p_ctrl, x0, t0.ref, t0.dist, dscale,
-                  noise, np.array([r["seed"] for r in group]),
+                  noise, np.array([seed_key(r["seed"]) for r in group], dtype=np.int64),
                   t0.dt, t0.n_steps, t0.ctrl_every, t0.opts, acc, status, stop)
         names = {0: ExitStatus.OK, 1: ExitStatus.COLLAPSED, 2: ExitStatus.DIVERGED}
         for i, r in enumerate(group):
@@ -215,76 +290,268 @@ def run_chunk(spec: SweepSpec, runs: Sequence[dict[str, Any]]) -> list[dict[str,
     return rows
 
 
-def _write_chunk(out: Path, index: int, rows: list[dict[str, Any]]) -> None:
+def _write_chunk(od: OutputDir, index: int, rows: list[dict[str, Any]]) -> None:
     import pyarrow as pa
     import pyarrow.parquet as pq
 
-    table = pa.Table.from_pylist(rows)
     sink = pa.BufferOutputStream()
-    pq.write_table(table, sink)
+    pq.write_table(dataset.chunk_table(rows), sink)
     # atomic: a chunk file is complete or absent
-    atomic_write_bytes(out / f"chunk-{index:06d}.parquet", sink.getvalue().to_pybytes())
+    od.write_bytes(dataset.chunk_name(index), sink.getvalue().to_pybytes())
 
 
-def _chunks(spec: SweepSpec) -> list[list[dict[str, Any]]]:
-    runs = list(sweep_runs(spec))
-    k = spec.chunk_size
-    return [runs[i:i + k] for i in range(0, len(runs), k)]
+def _base_overrides(spec: SweepSpec) -> dict[str, Any]:
+    base: dict[str, Any] = {"plant": spec.plant, "actuators": spec.actuators}
+    if spec.duration is not None:
+        base["duration"] = spec.duration
+    if spec.dt is not None:
+        base["dt"] = spec.dt
+    return base
 
 
-def run_sweep(spec: SweepSpec, out: str | Path, *, scheduler: str | None = None,
-              dask_local: int = 0, progress: Callable[[int, int], None] | None = None) -> Path:
+def _check_model_errors(spec: SweepSpec) -> None:
+    """Check that the grid's extreme model errors give valid parameters on every scenario.
+
+    The errors scale positive parameters by ``1 + e``, so the ends of each axis bound
+    every combination.
+    """
+    ends = {k: sorted({min(spec.grid_values(k)), max(spec.grid_values(k))})
+            for k in ("mass_error", "inertia_error", "kf_error")}
+    for scn in spec.scenarios:
+        s = get_scenario(scn)
+        model = replace(s.params, m=s.params.m * s.model_mass_factor)
+        for me in ends["mass_error"]:
+            for ie in ends["inertia_error"]:
+                for ke in ends["kf_error"]:
+                    try:
+                        replace(model, m=model.m * (1 + me), Ixx=model.Ixx * (1 + ie),
+                                Iyy=model.Iyy * (1 + ie), Izz=model.Izz * (1 + ie),
+                                kf=model.kf * (1 + ke))
+                    except InvalidParameterError as exc:
+                        raise InvalidParameterError(
+                            f"grid: mass_error {me!r}, inertia_error {ie!r}, kf_error {ke!r} "
+                            f"give an invalid model on {scn}: {exc}") from None
+
+
+def check_sweep(spec: SweepSpec, out: str | Path | None = None, *, dask_local: int = 0
+                ) -> dict[str, int]:
+    """Validate every run of ``spec`` and refuse a sweep that cannot fit; write nothing.
+
+    Every controller × scenario template is checked as :func:`quadbench.simulate` would
+    (names, durations, steps, gains), the model errors at the grid's ends, and the memory
+    of the chunks in flight and of the summary's rows, and the dataset's disk space at
+    ``out``. Returns the memory estimate (bytes per item).
+
+    Raises
+    ------
+    QuadbenchError
+        Naming the bad value, or the estimate and this machine's memory or disk.
+    """
+    base = _base_overrides(spec)
+    chosen = {c: dict(g) for c, g in spec.gains}
+    n_steps = 0
+    for scn in spec.scenarios:
+        for c in spec.controllers:
+            check_run(c, scn, **base, **({"gains": chosen[c]} if c in chosen else {}))
+        duration = spec.duration if spec.duration is not None else get_scenario(scn).duration
+        dt = spec.dt if spec.dt is not None else get_scenario(scn).dt
+        n_steps = max(n_steps, int(round(duration / dt)))
+    _check_model_errors(spec)
+    per_template = sum(run_memory(n_steps).values())
+    workers = max(dask_local, 1)
+    in_chunk = min(len(spec.controllers), spec.chunk_size)
+    items = {
+        "chunk tables": workers * (in_chunk + 1) * per_template,
+        "chunk rows": workers * spec.chunk_size * ROW_BYTES,
+        "summary rows": spec.n_runs * ROW_BYTES,
+    }
+    shrink = ("shrink it: fewer runs (seeds, grid values, samples), a smaller chunk_size or "
+              "duration, or several sweeps into separate --out folders")
+    resources.require_memory(f"this sweep of {spec.n_runs:,} runs", items, shrink)
+    if out is not None:
+        resources.require_disk(f"this sweep of {spec.n_runs:,} runs",
+                               spec.n_runs * DISK_ROW_BYTES, out, shrink)
+    return items
+
+
+def check_scheduler(address: str) -> str:
+    """Refuse a malformed Dask scheduler address (``tcp://HOST:PORT``) before connecting."""
+    from urllib.parse import urlsplit
+
+    text = str(address)
+    try:
+        parts = urlsplit(text)
+        port = parts.port
+    except ValueError:
+        parts, port = None, None
+    if parts is None or parts.scheme not in ("tcp", "tls", "ws", "wss") or not parts.hostname \
+            or port is None or parts.path not in ("", "/"):
+        raise InvalidParameterError(f"--scheduler {quote(text)}: expected "
+                                    "tcp://HOST:PORT (or tls://, ws://, wss://)")
+    return text
+
+
+CONNECT_TIMEOUT = 10.0
+"""Seconds to wait for a Dask scheduler before giving up."""
+
+
+def _client(scheduler: str | None, dask_local: int) -> tuple[Any, Any]:
+    try:
+        from distributed import Client, LocalCluster
+    except ImportError:
+        raise InvalidParameterError("Dask is not installed: pip install 'quadbench[dask]'") \
+            from None
+    if dask_local:
+        cluster = LocalCluster(n_workers=dask_local, threads_per_worker=1, processes=True,
+                               host="127.0.0.1", dashboard_address=None)
+        return Client(cluster), cluster
+    address = check_scheduler(str(scheduler))
+    try:
+        return Client(address, timeout=CONNECT_TIMEOUT), None
+    except (OSError, TimeoutError) as exc:
+        raise InvalidParameterError(
+            f"--scheduler {quote(address)}: no Dask scheduler answered within "
+            f"{CONNECT_TIMEOUT:.0f} s ({type(exc).__name__}); start one (dask scheduler) or "
+            "check the address") from None
+
+
+def _chunk_rows(spec: SweepSpec, index: int) -> list[dict[str, Any]]:
+    return run_chunk(spec, chunk_runs(spec, index))
+
+
+def _stored_hash(od: OutputDir, spec: SweepSpec, force: bool) -> None:
+    """Adopt an old-format folder, check the stored sweep is this one, write ``_sweep.json``."""
+    folder = od.path
+    legacy = folder / dataset.LEGACY_META
+    meta = dataset.read_meta(folder)
+    if legacy.exists() and not od.owns(dataset.LEGACY_META):
+        doc = dataset.read_meta(folder) if not (folder / dataset.META).exists() else None
+        if doc is not None:  # written by an earlier quadbench: its files are ours
+            old = [dataset.LEGACY_META]
+            summ = folder / dataset.LEGACY_SUMMARY
+            if summ.is_file() and b"quadbench sweep summary" in summ.read_bytes()[:2000]:
+                old.append(dataset.LEGACY_SUMMARY)
+            od.adopt(old)
+    if not od.had_manifest and meta is None:
+        # a folder quadbench has not written: chunk-like files must really be chunks
+        foreign = [f.name for f in dataset.chunk_files(folder)
+                   if f.stat().st_size > 0 and not dataset.is_chunk(f)]
+        if foreign:
+            raise InvalidParameterError(
+                f"--out {quote(str(folder))} holds {foreign[0]}, which is not a quadbench "
+                "sweep chunk; move it away or choose another --out")
+    if force:
+        od.remove_owned()
+        meta = None
+    want = spec.config_hash()
+    # a damaged chunk in our own folder is computed again; a complete one of another
+    # sweep means the folder holds another sweep
+    other = next((f.name for f in dataset.chunk_files(folder)
+                  if f.stat().st_size > 0 and dataset.is_chunk(f)
+                  and not dataset.is_chunk(f, want)), None)
+    stored = meta.get("config_hash") if meta else None
+    if (stored is not None and stored != want) or other is not None:
+        raise InvalidParameterError(
+            f"--out {quote(str(folder))} holds a different sweep (config "
+            f"{stored or 'of ' + str(other)}); use another --out folder, or --force to "
+            "replace it")
+    if stored is None or not (folder / dataset.META).exists():
+        od.write_bytes(dataset.META, json.dumps({"config_hash": want, "format": 2,
+                                                 "spec": asdict(spec)}).encode())
+    if od.owns(dataset.LEGACY_META) and (folder / dataset.LEGACY_META).exists():
+        od.remove(dataset.LEGACY_META)  # migrated: _sweep.json replaces it
+
+
+def run_sweep(spec: SweepSpec, out: str | Path | OutputDir, *, scheduler: str | None = None,
+              dask_local: int = 0, progress: Callable[[int, int], None] | None = None,
+              force: bool = False) -> Path:
     """Run the sweep into ``out`` (a Parquet dataset folder); finished chunks are skipped.
 
     Parameters
     ----------
     spec : SweepSpec
         What to run.
-    out : path
-        Dataset folder; holds ``sweep.json`` (the spec) and ``chunk-*.parquet``.
+    out : path or OutputDir
+        Dataset folder; holds ``_sweep.json`` (the spec) and ``chunk-*.parquet`` (see
+        :mod:`quadbench.experiments.dataset`). A path is locked for the call (one writer
+        per folder); pass an open :class:`~quadbench.outdir.OutputDir` to hold the lock
+        longer.
     scheduler : str or None
         ``tcp://HOST:PORT`` of a Dask scheduler; chunks go to its workers.
     dask_local : int
         Start a ``distributed.LocalCluster`` with this many workers (0: in-process).
     progress : callable
         Called as ``progress(runs_done, runs_total)``.
+    force : bool
+        Delete this folder's earlier sweep (only the files quadbench wrote) and start again.
     """
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    meta = out / "sweep.json"
-    stored = json.loads(meta.read_text()) if meta.exists() else None
-    if stored is not None and stored.get("config_hash") != spec.config_hash():
-        raise InvalidParameterError(
-            f"{str(out)!r} holds a different sweep (config {stored.get('config_hash')}); "
-            "use another --out folder")
-    if stored is None:
-        atomic_write_text(meta, json.dumps({"config_hash": spec.config_hash(),
-                                             "spec": asdict(spec)}))
-    chunks = _chunks(spec)
-    todo = [i for i in range(len(chunks)) if not (out / f"chunk-{i:06d}.parquet").exists()]
-    done = sum(len(chunks[i]) for i in range(len(chunks)) if i not in set(todo))
-    tick = progress or (lambda _d, _t: None)
-    tick(done, spec.n_runs)
-    if scheduler or dask_local:
-        from distributed import Client, LocalCluster, as_completed
+    if scheduler is not None:
+        check_scheduler(scheduler)
+    if isinstance(out, OutputDir):
+        check_sweep(spec, out.path, dask_local=dask_local)
+        _run(spec, out, scheduler, dask_local, progress, force)
+        return out.path
+    real = preflight(out)
+    check_sweep(spec, real, dask_local=dask_local)  # before the folder is touched
+    with OutputDir(real, "sweep", patterns=[dataset.CHUNK_PATTERN]) as od:
+        _run(spec, od, scheduler, dask_local, progress, force)
+    return real
 
-        cluster = LocalCluster(n_workers=dask_local, threads_per_worker=1, processes=True,
-                               host="127.0.0.1", dashboard_address=None) if dask_local else None
-        client = Client(cluster if cluster is not None else scheduler)
-        try:
-            futures = {client.submit(run_chunk, spec, chunks[i], pure=False): i for i in todo}
-            for fut in as_completed(futures):
-                i = futures[fut]
-                _write_chunk(out, i, fut.result())
-                done += len(chunks[i])
+
+def _run(spec: SweepSpec, od: OutputDir, scheduler: str | None, dask_local: int,
+         progress: Callable[[int, int], None] | None, force: bool) -> None:
+    client = cluster = None
+    if scheduler or dask_local:  # connect before anything is written
+        client, cluster = _client(scheduler, dask_local)
+    try:
+        _stored_hash(od, spec, force)
+        want = spec.config_hash()
+        k = spec.chunk_size
+        done_set = set()
+        for f in dataset.chunk_files(od.path):
+            i = dataset.chunk_index(f.name)
+            if i is not None and i < spec.n_chunks and dataset.chunk_state(
+                    f, want, range(i * k, min((i + 1) * k, spec.n_runs))) == "done":
+                done_set.add(i)
+        for i in sorted(done_set):  # an earlier version's chunk: rewritten with the schema
+            fixed = dataset.normalize_chunk(od.path / dataset.chunk_name(i))
+            if fixed is not None:
+                od.write_bytes(dataset.chunk_name(i), fixed)
+        done = sum(min(k, spec.n_runs - i * k) for i in done_set)
+        tick = progress or (lambda _d, _t: None)
+        tick(done, spec.n_runs)
+        todo = (i for i in range(spec.n_chunks) if i not in done_set)
+        if client is not None:
+            from distributed import as_completed
+
+            window = 2 * max(dask_local, len(client.scheduler_info().get("workers", {})), 1)
+            pending = as_completed()
+            index: dict[Any, int] = {}
+            for i in todo:  # a bounded window of chunks in flight, refilled as they land
+                fut = client.submit(_chunk_rows, spec, i, pure=False)
+                index[fut] = i
+                pending.add(fut)
+                if pending.count() >= window:
+                    done = _land(od, pending, index, spec, done, tick)
+            while pending.count():
+                done = _land(od, pending, index, spec, done, tick)
+        else:
+            for i in todo:
+                _write_chunk(od, i, _chunk_rows(spec, i))
+                done += min(k, spec.n_runs - i * k)
                 tick(done, spec.n_runs)
-        finally:
+    finally:
+        if client is not None:
             client.close()
-            if cluster is not None:
-                cluster.close()
-    else:
-        for i in todo:
-            _write_chunk(out, i, run_chunk(spec, chunks[i]))
-            done += len(chunks[i])
-            tick(done, spec.n_runs)
-    return out
+        if cluster is not None:
+            cluster.close()
+
+
+def _land(od: OutputDir, pending: Any, index: dict[Any, int], spec: SweepSpec, done: int,
+          tick: Callable[[int, int], None]) -> int:
+    fut = next(pending)
+    i = index.pop(fut)
+    _write_chunk(od, i, fut.result())
+    done += min(spec.chunk_size, spec.n_runs - i * spec.chunk_size)
+    tick(done, spec.n_runs)
+    return done

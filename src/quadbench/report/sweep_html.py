@@ -16,8 +16,9 @@ import numpy as np  # noqa: E402
 
 from ..atomic import atomic_write_bytes  # noqa: E402
 from ..experiments.summary import breaking_distribution, summarize  # noqa: E402
+from ..outdir import OutputDir  # noqa: E402
 
-__all__ = ["write_sweep_summary"]
+__all__ = ["write_dataset_summary", "write_sweep_summary"]
 
 
 def _png(fig: Any) -> str:
@@ -66,7 +67,8 @@ def write_sweep_summary(rows: list[dict[str, Any]], path: Path) -> Path:
     data = [[r["rmse_pos"] for r in rows if r["controller"] == c and r["status"] == "ok"]
             or [np.nan] for c in names]
     ax.boxplot(data, tick_labels=names)
-    ax.set_yscale("log")
+    if any(v is not None and v > 0 for d in data for v in d):  # none when every run failed
+        ax.set_yscale("log")
     ax.set_ylabel("position RMSE of successful runs [m]")
     fig.tight_layout()
     imgs = [_png(fig), *_heatmaps(rows)]
@@ -98,4 +100,25 @@ var ok = im.filter(function (i) {{ return i.complete && i.naturalWidth > 0; }}).
 document.body.setAttribute("data-images-loaded", ok + "/" + im.length); }});</script>
 </body></html>"""
     atomic_write_bytes(path, doc.encode())
+    return path
+
+
+def write_dataset_summary(out: str | Path | OutputDir) -> Path:
+    """Write ``_summary.html`` into a sweep folder (taking its lock unless given one open).
+
+    The summary is recorded as quadbench's in the folder's manifest; an old-format
+    ``summary.html`` that quadbench wrote is replaced by it.
+    """
+    from ..experiments import dataset
+    from ..outdir import preflight
+
+    if not isinstance(out, OutputDir):
+        with OutputDir(preflight(out), "sweep", patterns=[dataset.CHUNK_PATTERN]) as od:
+            return write_dataset_summary(od)
+    out.refuse_foreign([dataset.SUMMARY])
+    out.claim([dataset.SUMMARY])
+    path = write_sweep_summary(dataset.load_rows(out.path), out.path / dataset.SUMMARY)
+    if out.owns(dataset.LEGACY_SUMMARY) and out.exists(dataset.LEGACY_SUMMARY):
+        out.remove(dataset.LEGACY_SUMMARY)  # migrated to _summary.html
+        out.save()
     return path
