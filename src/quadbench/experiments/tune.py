@@ -10,27 +10,40 @@ scores a penalty. The default gains are the first trial, so they share the budge
 
 Studies live in an Optuna storage (SQLite by default), so an interrupted tuning resumes
 from the stored trials, and several machines can tune one study through a shared RDB URL.
+
+A trial left RUNNING by a process that died (``kill -9``, a power cut) is settled before
+the study continues: it is marked FAIL, which the samplers ignore, and the next trial is
+drawn again by the sampler seeded with the count of finished trials, so the resumed
+study equals an uninterrupted one. A trial is known dead when the study is exclusive to
+this process (the default SQLite file inside a locked ``--out`` folder), or when its
+owner (host, PID and process start time, stored with the trial) is this host and that
+process no longer runs; a RUNNING trial of a live worker elsewhere is left alone (Optuna's
+heartbeat fails it if that worker dies).
 """
 
 from __future__ import annotations
 
 import math
+import os
+import socket
 import time
 import warnings
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
+from .._checks import integer
 from ..control.gains import Gains
 from ..control.registry import controller_spec
-from ..errors import InvalidParameterError
+from ..errors import InvalidParameterError, OutputError, quote
 from ..results import ExitStatus, SimResult
+from ..rng import check_seed
 from ..scenarios import scenario as get_scenario
-from ..simulate import simulate
+from ..simulate import check_run, simulate
 from .paper import RAMP_SCALE, SETTINGS
 
 __all__ = ["DEFAULT_SCENARIOS", "SAMPLERS", "TuneObjective", "TuneResult", "TuneSpec",
-           "evaluate", "parse_scenarios", "tune"]
+           "check_tune", "evaluate", "parse_scenarios", "settle_dead_trials", "tune"]
 
 DEFAULT_SCENARIOS: tuple[tuple[str, float], ...] = (
     ("paper-nominal", 1.0), ("paper-ramp", RAMP_SCALE), ("lemniscate-dryden", 1.0),
@@ -135,6 +148,7 @@ class TuneSpec:
             raise InvalidParameterError(f"controller {self.controller!r} has no tunable gains")
         if isinstance(self.trials, bool) or not isinstance(self.trials, int) or self.trials < 1:
             raise InvalidParameterError(f"trials must be an integer >= 1, got {self.trials!r}")
+        check_seed(self.seed)
         if self.sampler not in SAMPLERS:
             raise InvalidParameterError(
                 f"sampler must be one of {', '.join(SAMPLERS)}, got {self.sampler!r}")
@@ -185,16 +199,21 @@ class TuneResult:
     trials: int
     study_name: str
     seconds: float
+    seeds: tuple[int, ...] = ()
+    settled: int = 0
 
     def tuning_record(self, spec: TuneSpec) -> dict[str, Any]:
         """Provenance written next to the gains in a gains file."""
         from .. import __version__
 
-        return {"objective": self.best_objective, "default_objective": self.default_objective,
-                "trials": self.trials, "sampler": spec.sampler, "seed": spec.seed,
-                "setting": spec.setting, "separation": spec.separation,
-                "scenarios": [f"{n}:{s!r}" for n, s in spec.scenarios],
-                "study": self.study_name, "version": __version__}
+        rec = {"objective": self.best_objective, "default_objective": self.default_objective,
+               "trials": self.trials, "sampler": spec.sampler, "seed": spec.seed,
+               "setting": spec.setting, "separation": spec.separation,
+               "scenarios": [f"{n}:{s!r}" for n, s in spec.scenarios],
+               "study": self.study_name, "version": __version__}
+        if len(self.seeds) > 1:  # a shared study: every sampler seed that added trials
+            rec["seeds"] = [str(x) for x in self.seeds]
+        return rec
 
 
 def _sampler(spec: TuneSpec, offset: int = 0) -> Any:
@@ -213,8 +232,89 @@ def _sampler(spec: TuneSpec, offset: int = 0) -> Any:
     return optuna.samplers.CmaEsSampler(seed=seed, n_startup_trials=1)
 
 
+def check_tune(spec: TuneSpec) -> None:
+    """Validate every run of the objective (names, durations, memory); create nothing."""
+    kw: dict[str, Any] = dict(SETTINGS[spec.setting])
+    if spec.duration is not None:
+        kw["duration"] = spec.duration
+    for name, scale in spec.scenarios:
+        check_run(spec.controller, name, disturbance_scale=scale, **kw)
+
+
+def _start_time(pid: int) -> str | None:
+    """Start time of process ``pid`` in clock ticks since boot (Linux), None if unknown."""
+    try:
+        with open(f"/proc/{pid}/stat", encoding="ascii", errors="replace") as f:
+            text = f.read()
+        return text[text.rindex(")") + 2:].split()[19]
+    except (OSError, ValueError, IndexError):
+        return None
+
+
+def _owner() -> str:
+    pid = os.getpid()
+    return f"{socket.gethostname()}|{pid}|{_start_time(pid) or '?'}"
+
+
+def _owner_dead(owner: Any) -> bool:
+    """Whether the process that owned a trial is known to be gone (same host only)."""
+    if not isinstance(owner, str) or owner.count("|") != 2:
+        return False
+    host, pid_s, start = owner.split("|")
+    if host != socket.gethostname() or not pid_s.isdigit():
+        return False  # another machine's worker: its heartbeat decides
+    pid = int(pid_s)
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return True
+    except PermissionError:  # alive, another user's
+        return False
+    now = _start_time(pid)
+    return start != "?" and now is not None and now != start  # the PID was reused
+
+
+def settle_dead_trials(study: Any, exclusive: bool) -> int:
+    """Mark FAIL the RUNNING trials whose process died; return how many.
+
+    Parameters
+    ----------
+    study : optuna.Study
+        The study.
+    exclusive : bool
+        No other process can be running trials of this study (its storage is a file in a
+        folder this process has locked): every RUNNING trial is dead.
+    """
+    import optuna
+
+    n = 0
+    for t in study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.RUNNING,)):
+        owner = t.user_attrs.get("owner")
+        if exclusive or _owner_dead(owner):
+            store = study._storage
+            store.set_trial_user_attr(t._trial_id, "settled",
+                                      f"owner {owner or 'unknown'} died; resumed")
+            store.set_trial_state_values(t._trial_id, optuna.trial.TrialState.FAIL)
+            n += 1
+    return n
+
+
+def _storage(storage: str, exclusive: bool) -> Any:
+    import optuna
+
+    kwargs: dict[str, Any] = {}
+    if storage.startswith("sqlite"):
+        # a generous lock timeout: threads (--jobs) and a reader never see "database is locked"
+        kwargs["engine_kwargs"] = {"connect_args": {"timeout": 120}}
+    if not exclusive:
+        kwargs.update(heartbeat_interval=30, grace_period=90)
+    with warnings.catch_warnings():  # heartbeats are "experimental" in Optuna 5
+        warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+        return optuna.storages.RDBStorage(storage, **kwargs)
+
+
 def tune(spec: TuneSpec, storage: str | None = None, *, study_name: str | None = None,
-         jobs: int = 1,
+         jobs: int = 1, exclusive: bool = False,
          progress: Callable[[int, int, float], None] | None = None) -> TuneResult:
     """Run (or resume) a study until it holds ``spec.trials`` finished trials.
 
@@ -231,14 +331,21 @@ def tune(spec: TuneSpec, storage: str | None = None, *, study_name: str | None =
         Parallel trials in this process (threads; the compiled loop releases the GIL). With
         one job the study is reproducible, also across an interruption; with several the
         trial order depends on timing.
+    exclusive : bool
+        No other process uses this storage (``quadbench tune`` sets it for the SQLite file
+        in its locked ``--out`` folder): trials left RUNNING are all dead and are settled,
+        and resuming with a different ``spec.seed`` is refused (it would not continue the
+        same sequence). Otherwise only trials of dead processes on this host are settled,
+        and each new seed is recorded in the study (``TuneResult.seeds``).
     progress : callable or None
         ``progress(finished, total, best_objective)`` after every trial.
     """
     import optuna
+    from sqlalchemy.exc import SQLAlchemyError
 
-    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
-        raise InvalidParameterError(f"jobs must be an integer >= 1, got {jobs!r}")
-    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    jobs = integer("jobs", jobs, low=1)
+    check_tune(spec)
+    optuna.logging.set_verbosity(optuna.logging.ERROR)
     t0 = time.perf_counter()
     cspec = controller_spec(spec.controller)
     defaults = cspec.default_gains()
@@ -247,15 +354,25 @@ def tune(spec: TuneSpec, storage: str | None = None, *, study_name: str | None =
     store: Any = None
     if storage is not None:
         try:
-            with warnings.catch_warnings():  # heartbeats are "experimental" in Optuna 5
-                warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
-                # a killed process's trial is marked failed once its heartbeat is stale
-                store = optuna.storages.RDBStorage(storage, heartbeat_interval=30,
-                                                   grace_period=90)
+            store = _storage(storage, exclusive)
         except Exception as exc:  # bad URL, missing driver, unreachable server
-            raise InvalidParameterError(f"storage {storage!r} cannot be opened: {exc}") from None
-    study = optuna.create_study(study_name=name, storage=store, direction="minimize",
-                                sampler=_sampler(spec), load_if_exists=True)
+            raise InvalidParameterError(f"storage {quote(storage)} cannot be opened: "
+                                        f"{quote(str(exc))}") from None
+    try:
+        study = optuna.create_study(study_name=name, storage=store, direction="minimize",
+                                    sampler=_sampler(spec), load_if_exists=True)
+        return _tune(spec, study, name, storage, defaults, space, jobs, exclusive, progress,
+                     t0)
+    except SQLAlchemyError as exc:  # disk full, read-only file, a server gone away
+        reason = str(getattr(exc, "orig", None) or exc).splitlines()[0]
+        raise OutputError(f"study storage {quote(storage)}: {quote(reason)}") from None
+
+
+def _tune(spec: TuneSpec, study: Any, name: str, storage: str | None, defaults: Gains,
+          space: dict[str, tuple[float, float]], jobs: int, exclusive: bool,
+          progress: Callable[[int, int, float], None] | None, t0: float) -> TuneResult:
+    import optuna
+
     fp = spec.fingerprint()
     stored = study.user_attrs.get("fingerprint")
     if stored is None:
@@ -263,7 +380,18 @@ def tune(spec: TuneSpec, storage: str | None = None, *, study_name: str | None =
     elif stored != fp:
         raise InvalidParameterError(
             f"study {name!r} in {storage!r} was made with other settings "
-            f"({stored}); use another storage or study name")
+            f"({quote(stored)}); use another storage or study name")
+    seeds = [int(x) for x in study.user_attrs.get("seeds", [])]
+    if spec.seed not in seeds:
+        if exclusive and seeds:
+            raise InvalidParameterError(
+                f"study {name!r} was started with seed {seeds[0]}; resume it with --seed "
+                f"{seeds[0]} (a resumed study continues the same sequence), or use --force "
+                "to start again")
+        seeds.append(spec.seed)
+        study.set_user_attr("seeds", seeds)
+    settled = settle_dead_trials(study, exclusive)
+    owner = _owner()
 
     def finished() -> list[Any]:
         states = (optuna.trial.TrialState.COMPLETE,)
@@ -276,6 +404,7 @@ def tune(spec: TuneSpec, storage: str | None = None, *, study_name: str | None =
                             user_attrs={"default": True})
 
     def objective(trial: Any) -> float:
+        trial.set_user_attr("owner", owner)  # lets a restart tell a dead trial from a live one
         values = {k: trial.suggest_float(k, lo, hi, log=True) for k, (lo, hi) in space.items()}
         return evaluate(spec, defaults.with_values(**values))
 
@@ -298,4 +427,4 @@ def tune(spec: TuneSpec, storage: str | None = None, *, study_name: str | None =
     return TuneResult(controller=spec.controller, default_gains=defaults, best_gains=best_gains,
                       default_objective=evaluate(spec, defaults),
                       best_objective=float(best.value), trials=len(done), study_name=name,
-                      seconds=time.perf_counter() - t0)
+                      seconds=time.perf_counter() - t0, seeds=tuple(seeds), settled=settled)
