@@ -229,7 +229,8 @@ def test_run_config_file_matches_flags_and_bad_files_exit_2(tmp_path):
 
 
 def _staged(out: Path) -> list[Path]:
-    return list(out.parent.glob(f".{out.name}.partial-*"))
+    # the report is built in a scratch folder inside --out, then moved into place
+    return [p for p in [out / "_quadbench-partial"] if p.is_dir()]
 
 
 def test_kill_9_during_paper_leaves_nothing_that_looks_complete(tmp_path):
@@ -244,8 +245,8 @@ def test_kill_9_during_paper_leaves_nothing_that_looks_complete(tmp_path):
         time.sleep(0.01)
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait()
-    assert not out.exists(), "a killed run must not publish a report"
-    assert _cli("paper", "--quick", "--out", str(out)).returncode == 0
+    assert not (out / "report.html").exists(), "a killed run must not publish a report"
+    assert _cli("paper", "--quick", "--out", str(out)).returncode == 0  # no --force needed
     assert not _staged(out)
     assert (out / "metrics.csv").read_bytes() == (ref / "metrics.csv").read_bytes()
     a = json.loads((out / "metrics.json").read_text())
@@ -259,10 +260,14 @@ def test_paper_refuses_to_overwrite_without_force(tmp_path):
     out = tmp_path / "r"
     out.mkdir()
     (out / "mine.txt").write_text("keep me")
+    (out / "report.html").write_text("my own report")  # not quadbench's: never replaced
+    proc = _cli("paper", "--quick", "--out", str(out), "--force")
+    assert proc.returncode == 2 and "did not write" in proc.stderr
+    (out / "report.html").unlink()
+    assert _cli("paper", "--quick", "--out", str(out)).returncode == 0  # next to mine.txt
     proc = _cli("paper", "--quick", "--out", str(out))
     assert proc.returncode == 2 and "--force" in proc.stderr
-    proc = _cli("paper", "--quick", "--out", str(out), "--force")
-    assert proc.returncode == 2 and "does not look like" in proc.stderr
+    assert _cli("paper", "--quick", "--out", str(out), "--force").returncode == 0
     assert (out / "mine.txt").read_text() == "keep me"
 
 
@@ -307,12 +312,14 @@ def test_every_controller_and_scenario_is_bit_identical_across_runs_and_processe
 
 def test_atomic_outputs_get_the_usual_permissions(tmp_path):
     """Temporary files are created private (0600); what is published follows the umask."""
-    from quadbench.atomic import atomic_write_text, publish_dir, staging_dir
+    from quadbench.atomic import atomic_write_text
+    from quadbench.outdir import OutputDir
 
     mask = os.umask(0)
     os.umask(mask)
-    staged = staging_dir(tmp_path / "out")
-    atomic_write_text(staged / "a.txt", "x")
-    publish_dir(staged, tmp_path / "out")
+    with OutputDir(tmp_path / "out", "paper") as od:
+        staged = od.scratch("partial")
+        atomic_write_text(staged / "a.txt", "x")
+        od.publish(staged, last="a.txt")
     assert (tmp_path / "out").stat().st_mode & 0o777 == 0o777 & ~mask
     assert (tmp_path / "out" / "a.txt").stat().st_mode & 0o777 == 0o666 & ~mask

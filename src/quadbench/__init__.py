@@ -5,22 +5,38 @@ Quick start::
     import quadbench as qb
     res = qb.simulate("pd", "paper-nominal")
     print(res.status, res.metrics["rmse_pos"])
+
+The names below load on first use (PEP 562): ``import quadbench`` itself is light, so the
+command line starts, and handles Ctrl-C, before NumPy and Numba are imported.
 """
 
-from importlib.metadata import PackageNotFoundError, version
+from __future__ import annotations
 
-from .control import controller_spec, controllers
-from .dynamics import full_dynamics, mix, paper_dynamics, unmix
+import importlib
+import sys
+import types
+from typing import TYPE_CHECKING, Any
+
 from .errors import InvalidParameterError, QuadbenchError, UnknownNameError
-from .params import QuadParams
-from .results import ExitStatus, SimResult
-from .scenarios import Scenario, scenario, scenarios
-from .simulate import simulate
 
-try:
-    __version__ = version("quadbench")
-except PackageNotFoundError:  # pragma: no cover - source tree without install
-    __version__ = "0+unknown"
+if TYPE_CHECKING:
+    __version__: str
+
+    from .control import controller_spec, controllers
+    from .dynamics import full_dynamics, mix, paper_dynamics, unmix
+    from .experiments.dataset import load_sweep
+    from .params import QuadParams
+    from .results import ExitStatus, SimResult
+    from .scenarios import Scenario, scenario, scenarios
+    from .simulate import simulate
+
+_LAZY = {
+    "ExitStatus": ".results", "SimResult": ".results", "QuadParams": ".params",
+    "Scenario": ".scenarios", "scenario": ".scenarios", "scenarios": ".scenarios",
+    "controller_spec": ".control", "controllers": ".control", "full_dynamics": ".dynamics",
+    "mix": ".dynamics", "paper_dynamics": ".dynamics", "unmix": ".dynamics",
+    "simulate": ".simulate", "load_sweep": ".experiments.dataset",
+}
 
 __all__ = [
     "ExitStatus",
@@ -34,6 +50,7 @@ __all__ = [
     "controller_spec",
     "controllers",
     "full_dynamics",
+    "load_sweep",
     "mix",
     "paper_dynamics",
     "scenario",
@@ -41,3 +58,49 @@ __all__ = [
     "simulate",
     "unmix",
 ]
+
+
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("quadbench")
+    except PackageNotFoundError:  # pragma: no cover - source tree without install
+        return "0+unknown"
+
+
+def __getattr__(name: str) -> Any:
+    if name == "__version__":
+        value: Any = _version()
+        globals()[name] = value
+        return value
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'quadbench' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module, __name__), name)
+    globals()[name] = value  # later lookups skip this function
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY) | {"__version__"})
+
+
+_SHADOWED = {name for name, module in _LAZY.items() if module == f".{name}"}
+
+
+class _Package(types.ModuleType):
+    """The package module: ``quadbench.simulate`` stays the function, not the submodule.
+
+    Importing a submodule binds it as an attribute of the package; for the two names that
+    are both a submodule and a public function (``simulate``, ``scenarios``) the function
+    wins, as it did when the package imported everything eagerly.
+    """
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        if name in _SHADOWED and isinstance(value, types.ModuleType):
+            return
+        super().__setattr__(name, value)
+
+
+sys.modules[__name__].__class__ = _Package

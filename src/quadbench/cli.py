@@ -1,7 +1,12 @@
 """Command-line interface (SPEC §10): ``quadbench run|paper|sweep|tune|animate|list|bench``.
 
-A user's mistake (unknown name, bad value) prints one line on stderr and exits with
-status 2; it never shows a traceback.
+A user's mistake (unknown name, bad value, a folder in use) prints one line on stderr and
+exits with status 2; it never shows a traceback. Ctrl-C prints one line
+(:data:`INTERRUPTED`) and exits with status 130, whatever was running (simulations,
+Optuna trials, Dask); what was finished is kept and the same command resumes.
+
+Output folders follow :mod:`quadbench.outdir`: one writer per folder, and ``--force``
+removes only the files quadbench wrote there.
 """
 
 from __future__ import annotations
@@ -9,13 +14,19 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
+import signal
 import sys
+import threading
 from collections.abc import Sequence
 from typing import Any, NoReturn
 
-from .errors import QuadbenchError
+from .errors import QuadbenchError, quote
 
-__all__ = ["main"]
+__all__ = ["INTERRUPTED", "main"]
+
+INTERRUPTED = "quadbench: interrupted; run the same command again to resume"
+"""The one line printed on Ctrl-C."""
 
 
 class _Parser(argparse.ArgumentParser):
@@ -30,19 +41,40 @@ def _finite_float(text: str) -> float:
     try:
         v = float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+        raise argparse.ArgumentTypeError(f"{quote(text)} is not a number") from None
     if not math.isfinite(v):
-        raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
+        raise argparse.ArgumentTypeError(f"{quote(text)} is not a finite number")
     return v
 
 
-def _nonneg_int(text: str) -> int:
+def _int(text: str) -> int:
+    if len(text) > 100:  # int() of a huge string is slow, and no count needs 100 digits
+        raise argparse.ArgumentTypeError(f"{quote(text)} is not an integer of at most "
+                                         "100 digits")
     try:
-        v = int(text)
+        return int(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+        raise argparse.ArgumentTypeError(f"{quote(text)} is not an integer") from None
+
+
+def _nonneg_int(text: str) -> int:
+    v = _int(text)
     if v < 0:
-        raise argparse.ArgumentTypeError(f"{text!r} must be >= 0")
+        raise argparse.ArgumentTypeError(f"{quote(text)} must be >= 0")
+    return v
+
+
+def _pos_int(text: str) -> int:
+    v = _int(text)
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"{quote(text)} must be >= 1")
+    return v
+
+
+def _seed(text: str) -> int:
+    v = _int(text)
+    if not 0 <= v < 2**64:
+        raise argparse.ArgumentTypeError(f"{quote(text)} must be in [0, 2**64)")
     return v
 
 
@@ -62,10 +94,11 @@ def _build_parser() -> _Parser:
     r.add_argument("--disturbance-scale", type=_finite_float, default=None)
     r.add_argument("--actuators", choices=("ideal", "physical"))
     r.add_argument("--plant", choices=("paper", "full"))
-    r.add_argument("--seed", type=_nonneg_int)
+    r.add_argument("--seed", type=_seed, help="noise seed, 0 <= N < 2**64")
     r.add_argument("--gains", metavar="FILE", help="gains file (TOML, e.g. from tune)")
     r.add_argument("--save", metavar="FILE", help="write the logged run to FILE.csv, "
                    ".parquet, .mat (MATLAB) or .npz")
+    r.add_argument("--force", action="store_true", help="replace an existing --save FILE")
     r.add_argument("--json", action="store_true", help="print one JSON object")
 
     pp = sub.add_parser("paper", help="reproduce the paper and write the report")
@@ -73,7 +106,8 @@ def _build_parser() -> _Parser:
     pp.add_argument("--quick", action="store_true", help="the paper's controllers only, "
                     "coarser breaking points, PNG figures only")
     pp.add_argument("--gains", metavar="FILE", help="use these gains instead of the defaults")
-    pp.add_argument("--force", action="store_true", help="replace an existing report folder")
+    pp.add_argument("--force", action="store_true", help="replace an earlier report in --out "
+                    "(only the files quadbench wrote; other files are never touched)")
     pp.add_argument("--note", help="a note shown at the top of the report")
     pp.add_argument("--tuned", metavar="DIR", help="add a fair-comparison section: default vs "
                     "the tuned gains in DIR/gains.toml (from quadbench tune --out DIR)")
@@ -85,7 +119,7 @@ def _build_parser() -> _Parser:
     sw.add_argument("--scales", default="1", help="disturbance scales, comma-separated")
     sw.add_argument("--mass-errors", default="0",
                     help="model mass errors, e.g. --mass-errors=-0.2,0,0.2")
-    sw.add_argument("--seeds", type=_nonneg_int, default=1)
+    sw.add_argument("--seeds", type=_pos_int, default=1, help="seeds per grid cell (>= 1)")
     sw.add_argument("--duration", type=_finite_float)
     sw.add_argument("--out", default="results", help="dataset folder (default: results)")
     sw.add_argument("--scheduler", help="Dask scheduler address, e.g. tcp://HOST:8786")
@@ -94,25 +128,27 @@ def _build_parser() -> _Parser:
 
     sw.add_argument("--gains", metavar="FILE", help="gains file (TOML, e.g. from tune)")
     sw.add_argument("--force", action="store_true",
-                    help="delete an existing dataset in --out and start again")
+                    help="delete the earlier sweep in --out (only the files quadbench wrote) "
+                    "and start again")
 
     tu = sub.add_parser("tune", help="tune a controller's gains (Optuna), resumable")
     tu.add_argument("-c", "--controller", help="name, comma-separated names, or 'all'")
     tu.add_argument("--config", metavar="FILE", help="tuning file (TOML); flags override it")
     tu.add_argument("--force", action="store_true",
-                    help="discard the studies and gains in --out and start again")
+                    help="discard the studies and gains quadbench wrote in --out and start "
+                    "again")
     tu.add_argument("--scenarios", help="objective scenario set, NAME[:SCALE],... (default: "
                     "paper-nominal, paper-ramp:0.05, lemniscate-dryden, helix-noise)")
-    tu.add_argument("--trials", type=_nonneg_int, help="trial budget per study (default 40)")
+    tu.add_argument("--trials", type=_pos_int, help="trial budget per study (default 40)")
     tu.add_argument("--sampler", choices=("tpe", "cmaes"))
-    tu.add_argument("--seed", type=_nonneg_int, help="sampler seed (default 0); machines "
+    tu.add_argument("--seed", type=_seed, help="sampler seed (default 0); machines "
                     "sharing one study through --storage should each use their own")
     tu.add_argument("--setting", choices=("ideal", "physical"))
     tu.add_argument("--duration", type=_finite_float, help="override scenario durations [s]")
     tu.add_argument("--out", default="tuned", help="folder for gains.toml and the default "
                     "SQLite study (default: tuned)")
     tu.add_argument("--storage", help="Optuna storage URL (default: sqlite:///OUT/study.db)")
-    tu.add_argument("--jobs", type=_nonneg_int, help="parallel trials (threads, default 1)")
+    tu.add_argument("--jobs", type=_pos_int, help="parallel trials (threads, default 1)")
 
     an = sub.add_parser("animate", help="3D animation of a run (GIF, or MP4 with ffmpeg)")
     an.add_argument("run", metavar="RUN_OR_SCENARIO",
@@ -121,20 +157,19 @@ def _build_parser() -> _Parser:
     an.add_argument("--out", required=True, help="FILE.gif or FILE.mp4")
     an.add_argument("--duration", type=_finite_float, help="simulated time [s]")
     an.add_argument("--disturbance-scale", type=_finite_float)
-    an.add_argument("--fps", type=_nonneg_int, default=20)
-    an.add_argument("--frames", type=_nonneg_int, default=150, help="most frames")
+    an.add_argument("--fps", type=_pos_int, default=20)
+    an.add_argument("--frames", type=_pos_int, default=150, help="most frames (>= 2)")
+    an.add_argument("--force", action="store_true", help="replace an existing --out file")
 
     sub.add_parser("list", help="list controllers, scenarios, trajectories, presets")
 
     b = sub.add_parser("bench", help="measure engine speed (ns per run-step)")
     b.add_argument("--json", action="store_true")
-    b.add_argument("--runs", type=_nonneg_int, default=1000, help="runs in the batch")
+    b.add_argument("--runs", type=_pos_int, default=1000, help="runs in the batch")
     return p
 
 
 def _cmd_run(ns: argparse.Namespace) -> int:
-    from pathlib import Path
-
     from .simulate import simulate
 
     overrides: dict[str, Any] = {}
@@ -146,22 +181,23 @@ def _cmd_run(ns: argparse.Namespace) -> int:
         controller = controller or cfg.controller
         scenario = scenario or cfg.scenario
         if controller != cfg.controller and cfg.gains is not None:
-            raise QuadbenchError(f"{ns.config!r} sets gains for {cfg.controller!r}, but -c "
-                                 f"chose {controller!r}")
-        overrides.update(cfg.overrides())
+            raise QuadbenchError(f"{quote(ns.config)} sets gains for {cfg.controller!r}, but -c "
+                                 f"chose {quote(controller)}")
+        # --dt keeps the file's control period (re-checked against the new dt)
+        overrides.update(cfg.overrides(dt=ns.dt, source=ns.config))
     if controller is None or scenario is None:
         raise QuadbenchError("give -c NAME and -s SCENARIO (or a --config file that sets "
                              "controller and scenario)")
     overrides["log_every"] = 0
+    save = None
     if ns.save is not None:
         from .export import FORMATS
+        from .outdir import preflight_file
 
-        if Path(ns.save).suffix not in FORMATS:
-            raise QuadbenchError(f"--save {ns.save!r}: the suffix must be one of "
-                                 f"{', '.join(FORMATS)}")
-        if not Path(ns.save).resolve().parent.is_dir():
-            raise QuadbenchError(f"--save {ns.save!r}: the folder does not exist")
+        save = preflight_file(ns.save, "--save", ns.force, FORMATS)  # before simulating
         overrides["log_every"] = 1
+    elif ns.force:
+        raise QuadbenchError("--force only applies to --save FILE")
     for key in ("duration", "dt", "actuators", "plant", "seed"):
         if getattr(ns, key) is not None:
             overrides[key] = getattr(ns, key)
@@ -174,11 +210,11 @@ def _cmd_run(ns: argparse.Namespace) -> int:
         controller_spec(controller)  # an unknown name is reported as such first
         g = load_gains(ns.gains).gains.get(controller)
         if g is None:
-            raise QuadbenchError(f"gains file {ns.gains!r} has no [gains.{controller}]")
+            raise QuadbenchError(f"gains file {quote(ns.gains)} has no [gains.{controller}]")
         overrides["gains"] = g
     res = simulate(controller, scenario, **overrides)
-    if ns.save is not None:
-        res.save(ns.save)
+    if save is not None:
+        res.save(save)
     if ns.json:
         metrics = {k: (v if math.isfinite(v) else None) for k, v in res.metrics.items()}
         print(json.dumps({
@@ -200,39 +236,99 @@ def _cmd_run(ns: argparse.Namespace) -> int:
     return 0
 
 
-def _cmd_paper(ns: argparse.Namespace) -> int:
+_PAPER_FILES = ("report.html", "metrics.csv", "metrics.json")
+
+
+def _adopt_old_report(od: Any) -> None:
+    """Adopt a report folder written by an earlier quadbench (no manifest yet)."""
+    from .userfiles import parse_json, read_text
+
+    if od.files or not od.exists("report.html") or od.owns("report.html"):
+        return
+    try:
+        head = (od.path / "report.html").read_bytes()[:4000]
+        meta = parse_json(read_text(od.path / "metrics.json", "metrics"), "metrics.json")
+    except (OSError, QuadbenchError):
+        return
+    if b"<title>quadbench: paper reproduction</title>" not in head or not (
+            isinstance(meta, dict) and "claims" in meta):
+        return
+    old = [f for f in _PAPER_FILES if od.exists(f)]
+    figs = od.path / "figures"
+    if figs.is_dir() and not figs.is_symlink():
+        old += [f"figures/{p.name}" for p in figs.iterdir()
+                if p.is_file() and p.suffix in (".png", ".svg")]
+    od.adopt(old)
+    od.complete = True
+    od.save()
+
+
+def _tuned_gains(folder: str) -> tuple[dict[str, Any], dict[str, dict[str, Any]]]:
+    """Read ``--tuned DIR``: ``DIR/gains.toml`` from tune, or written by hand."""
     from pathlib import Path
+
+    from .gainsfile import load_gains
+
+    d = Path(folder)
+    if not d.is_dir():
+        raise QuadbenchError(f"--tuned {quote(folder)} is not a folder (give the --out folder "
+                             "of quadbench tune)")
+    path = d / "gains.toml"
+    if not path.exists():
+        raise QuadbenchError(f"--tuned {quote(folder)} has no gains.toml (write it with "
+                             "quadbench tune --out DIR, or by hand with [gains.NAME] tables)")
+    gf = load_gains(path)
+    if not gf.gains:
+        raise QuadbenchError(f"{quote(str(path))} has no [gains.NAME] table: nothing to "
+                             "compare with the defaults")
+    return gf.gains, gf.tuning
+
+
+def _cmd_paper(ns: argparse.Namespace) -> int:
+    import shutil
 
     from rich.progress import Progress
 
-    from .atomic import check_replaceable, publish_dir, staging_dir
     from .experiments.paper import run_paper
     from .gainsfile import load_gains
+    from .outdir import OutputDir, preflight
 
-    out = Path(ns.out)
-    check_replaceable(out, ns.force, ("report.html", "metrics.json"))
     if ns.gains is not None and ns.tuned is not None:
         raise QuadbenchError("give --gains or --tuned, not both (--tuned compares the defaults "
                              "with the tuned gains)")
     gains = load_gains(ns.gains).gains if ns.gains is not None else None
     tuned = tuning = None
     if ns.tuned is not None:
-        gf = load_gains(Path(ns.tuned) / "gains.toml")
-        tuned, tuning = gf.gains, gf.tuning
-    with Progress(transient=True) as bar:
-        task = bar.add_task("paper", total=None)
-        res = run_paper(quick=ns.quick, progress=lambda msg: bar.update(task, description=msg),
-                        gains=gains, tuned=tuned, tuning=tuning)
-        bar.update(task, description="figures")
-        from .report.figures import all_figures
-        from .report.html import write_report
+        tuned, tuning = _tuned_gains(ns.tuned)
+    real = preflight(ns.out)
+    with OutputDir(real, "paper") as od:
+        _adopt_old_report(od)
+        od.refuse_foreign(_PAPER_FILES)
+        if od.complete and od.exists("report.html") and not ns.force:
+            raise QuadbenchError(f"--out {quote(ns.out)} holds a report from an earlier run; use "
+                                 "--force to replace it (only the files quadbench wrote are "
+                                 "replaced)")
+        with Progress(transient=True) as bar:
+            task = bar.add_task("paper", total=None)
+            res = run_paper(quick=ns.quick,
+                            progress=lambda msg: bar.update(task, description=msg),
+                            gains=gains, tuned=tuned, tuning=tuning)
+            bar.update(task, description="figures")
+            from .report.figures import all_figures
+            from .report.html import write_report
 
-        # built aside and renamed into place: a killed run leaves no report that looks done
-        staged = staging_dir(out)
-        write_report(res, staged, all_figures(res),
-                     formats=("png",) if ns.quick else ("png", "svg"), note=ns.note)
-        publish_dir(staged, out)
-    print(f"wrote {out / 'report.html'} ({res.seconds:.1f} s of simulation)")
+            # built in a scratch folder and moved into place file by file, report.html last:
+            # a killed run leaves no report that looks done, and other files are untouched
+            staged = od.scratch("quadbench-partial")
+            try:
+                write_report(res, staged, all_figures(res),
+                             formats=("png",) if ns.quick else ("png", "svg"), note=ns.note)
+                od.publish(staged, last="report.html")
+            finally:
+                shutil.rmtree(staged, ignore_errors=True)
+                od.dirs.discard(staged.name)
+                od.save()
+    print(f"wrote {real / 'report.html'} ({res.seconds:.1f} s of simulation)")
     for c in res.claims:
         print(f"  [{c.verdict}] {c.claim}")
     return 0
@@ -245,11 +341,12 @@ def _flags_doc(ns: argparse.Namespace) -> dict[str, Any]:
         try:
             return [float(x) for x in text.split(",")]
         except ValueError:
-            raise QuadbenchError(f"{flag} {text!r}: expected comma-separated numbers") from None
+            raise QuadbenchError(f"{flag} {quote(text)}: expected comma-separated numbers") \
+                from None
 
     doc: dict[str, Any] = {
         "name": "cli", "controllers": ns.controllers.split(","),
-        "scenarios": ns.scenarios.split(","), "seeds": max(ns.seeds, 1),
+        "scenarios": ns.scenarios.split(","), "seeds": ns.seeds,
         "grid": {"disturbance_scale": numbers("--scales", ns.scales),
                  "mass_error": numbers("--mass-errors", ns.mass_errors)},
     }
@@ -260,20 +357,26 @@ def _flags_doc(ns: argparse.Namespace) -> dict[str, Any]:
 
 def _cmd_sweep(ns: argparse.Namespace) -> int:
     import time
-    from pathlib import Path
 
     from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 
+    from .experiments import dataset
     from .experiments.summary import load_rows
-    from .experiments.sweep import load_sweep, parse_sweep, run_sweep
-    from .report.sweep_html import write_sweep_summary
+    from .experiments.sweep import (
+        check_scheduler,
+        check_sweep,
+        parse_sweep,
+        read_sweep_file,
+        run_sweep,
+    )
+    from .outdir import OutputDir, preflight
 
     if (ns.file is None) == (ns.controllers is None):
         raise QuadbenchError("give either a sweep FILE or --controllers (not both)")
     if ns.file is not None:
-        spec = load_sweep(ns.file)  # validates everything before anything is written
+        spec = read_sweep_file(ns.file)  # validates everything before anything is written
     else:
-        spec = parse_sweep(_flags_doc(ns))
+        spec = parse_sweep(_flags_doc(ns), "command line")
     if ns.gains is not None:
         from dataclasses import replace
 
@@ -283,35 +386,77 @@ def _cmd_sweep(ns: argparse.Namespace) -> int:
         spec = replace(spec, gains=tuple(
             (c, tuple(gf.gains[c].as_dict().items())) for c in spec.controllers
             if c in gf.gains))
-    if ns.force:
-        import shutil
-
-        from .atomic import check_replaceable
-
-        check_replaceable(ns.out, True, ("sweep.json",))
-        shutil.rmtree(ns.out, ignore_errors=True)
+    if ns.scheduler is not None:
+        check_scheduler(ns.scheduler)
+        if ns.dask_local:
+            raise QuadbenchError("give --scheduler or --dask-local, not both")
+    real = preflight(ns.out)
+    check_sweep(spec, real, dask_local=ns.dask_local)  # every run, memory and disk: no writes
     t0 = time.perf_counter()
     columns = (TextColumn("sweep"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
                TextColumn("{task.fields[rate]} runs/s"), TimeRemainingColumn())
-    with Progress(*columns, transient=True) as bar:
-        task = bar.add_task("sweep", total=spec.n_runs, rate="-")
+    with OutputDir(real, "sweep", patterns=[dataset.CHUNK_PATTERN]) as od:
+        od.refuse_foreign([dataset.META, dataset.SUMMARY])
+        with Progress(*columns, transient=True) as bar:
+            task = bar.add_task("sweep", total=spec.n_runs, rate="-")
 
-        def tick(done: int, total: int) -> None:
-            rate = done / max(time.perf_counter() - t0, 1e-9)
-            bar.update(task, completed=done, rate=f"{rate:.0f}")
+            def tick(done: int, total: int) -> None:
+                rate = done / max(time.perf_counter() - t0, 1e-9)
+                bar.update(task, completed=done, rate=f"{rate:.0f}")
 
-        out = run_sweep(spec, Path(ns.out), scheduler=ns.scheduler, dask_local=ns.dask_local,
-                        progress=tick)
-    rows = load_rows(out)
-    write_sweep_summary(rows, out / "summary.html")
-    print(f"{len(rows)} runs in {out} ({time.perf_counter() - t0:.1f} s); summary "
-          f"{out / 'summary.html'}")
+            run_sweep(spec, od, scheduler=ns.scheduler, dask_local=ns.dask_local,
+                      progress=tick, force=ns.force)
+        from .report.sweep_html import write_dataset_summary
+
+        summary = write_dataset_summary(od)
+    n = len(load_rows(real))
+    print(f"{n} runs in {real} ({time.perf_counter() - t0:.1f} s); summary {summary}")
     return 0
+
+
+_STUDY_FILES = ("study.db", "study.db-journal", "study.db-wal", "study.db-shm")
+
+
+def _adopt_old_tuning(od: Any) -> None:
+    """Adopt ``study.db`` and ``gains.toml`` written by an earlier ``quadbench tune``."""
+    import sqlite3
+
+    from .gainsfile import load_gains
+
+    if od.files:
+        return
+    old = []
+    db = od.path / "study.db"
+    if db.is_file() and not db.is_symlink():
+        try:
+            with open(db, "rb") as f:
+                magic = f.read(16)
+            con = sqlite3.connect(f"file:{db}?mode=ro", uri=True, timeout=5)
+            try:
+                names = {r[0] for r in con.execute(
+                    "SELECT name FROM sqlite_master WHERE type = 'table'")}
+            finally:
+                con.close()
+            if magic == b"SQLite format 3\x00" and {"studies", "trials"} <= names:
+                old += [f for f in _STUDY_FILES if od.exists(f)]
+        except (OSError, sqlite3.Error):
+            pass
+    g = od.path / "gains.toml"
+    if g.is_file():
+        try:
+            gf = load_gains(g)
+        except QuadbenchError:
+            gf = None
+        # tune writes a [tuning.NAME] record, with the study name, for every [gains.NAME]
+        if gf is not None and gf.gains and all(
+                "study" in gf.tuning.get(c, {}) for c in gf.gains):
+            old.append("gains.toml")
+    if old:
+        od.adopt(old)
 
 
 def _cmd_tune(ns: argparse.Namespace) -> int:
     import time
-    from pathlib import Path
 
     from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 
@@ -320,10 +465,12 @@ def _cmd_tune(ns: argparse.Namespace) -> int:
         DEFAULT_SCENARIOS,
         TuneObjective,
         TuneSpec,
+        check_tune,
         parse_scenarios,
         tune,
     )
-    from .gainsfile import GainsFile, load_gains, save_gains
+    from .gainsfile import GainsFile, dumps_gains, load_gains
+    from .outdir import OutputDir, preflight
 
     if ns.controller is not None:  # -c wins over the file's controllers
         chosen = ns.controller if ns.controller == "all" else ns.controller.split(",")
@@ -339,89 +486,96 @@ def _cmd_tune(ns: argparse.Namespace) -> int:
         parse_scenarios(",".join(cfg.scenarios)) if cfg.scenarios else DEFAULT_SCENARIOS)
     trials = ns.trials if ns.trials is not None else cfg.trials
     jobs = ns.jobs if ns.jobs is not None else cfg.jobs
-    if trials < 1:
-        raise QuadbenchError(f"--trials must be >= 1, got {trials}")
-    if jobs < 1:
-        raise QuadbenchError(f"--jobs must be >= 1, got {jobs}")
     objective = TuneObjective(**cfg.objective.model_dump())
     specs = [TuneSpec(c, scenarios=scns, trials=trials, sampler=ns.sampler or cfg.sampler,
                       seed=ns.seed if ns.seed is not None else cfg.seed,
                       setting=ns.setting or cfg.setting, separation=cfg.separation,
                       duration=ns.duration if ns.duration is not None else cfg.duration,
                       objective=objective) for c in names]
-    if ns.force:
-        import shutil
-
-        from .atomic import check_replaceable
-
-        check_replaceable(ns.out, True, ("gains.toml", "study.db"))
-        shutil.rmtree(ns.out, ignore_errors=True)
-    out = Path(ns.out)
-    if out.exists() and not out.is_dir():
-        raise QuadbenchError(f"--out {ns.out!r} exists and is not a folder")
-    gains_path = out / "gains.toml"
-    existing = load_gains(gains_path) if gains_path.exists() else GainsFile()
-    out.mkdir(parents=True, exist_ok=True)
-    storage = ns.storage or cfg.storage or f"sqlite:///{(out / 'study.db').resolve()}"
-    columns = (TextColumn("{task.description}"), BarColumn(),
-               TextColumn("trial {task.completed}/{task.total}"),
-               TextColumn("best {task.fields[best]}"), TimeRemainingColumn())
     for spec in specs:
-        with Progress(*columns, transient=True) as bar:
-            task = bar.add_task(f"tune {spec.controller}", total=spec.trials, best="-")
+        check_tune(spec)  # every objective run is valid and fits: before any study exists
+    explicit = ns.storage or cfg.storage
+    real = preflight(ns.out)
+    with OutputDir(real, "tune") as od:
+        _adopt_old_tuning(od)
+        od.refuse_foreign(["gains.toml", *([] if explicit else _STUDY_FILES)])
+        if ns.force:
+            od.remove_owned()
+        gains_rel = "gains.toml"
+        existing = load_gains(od.path / gains_rel) if od.exists(gains_rel) else GainsFile()
+        if not explicit:
+            od.claim(_STUDY_FILES)
+        storage = explicit or f"sqlite:///{od.path / 'study.db'}"
+        columns = (TextColumn("{task.description}"), BarColumn(),
+                   TextColumn("trial {task.completed}/{task.total}"),
+                   TextColumn("best {task.fields[best]}"), TimeRemainingColumn())
+        for spec in specs:
+            with Progress(*columns, transient=True) as bar:
+                task = bar.add_task(f"tune {spec.controller}", total=spec.trials, best="-")
 
-            def tick(done: int, total: int, best: float, task: Any = task, bar: Any = bar) -> None:
-                bar.update(task, completed=done, best=f"{best:.4g}")
+                def tick(done: int, total: int, best: float, task: Any = task,
+                         bar: Any = bar) -> None:
+                    bar.update(task, completed=done, best=f"{best:.4g}")
 
-            t0 = time.perf_counter()
-            r = tune(spec, storage, jobs=jobs, progress=tick)
-        existing = existing.merged(GainsFile({spec.controller: r.best_gains},
-                                             {spec.controller: r.tuning_record(spec)}))
-        save_gains(gains_path, existing)  # after every controller: finished work is kept
-        change = (r.best_objective / r.default_objective - 1) * 100 \
-            if r.default_objective > 0 else 0.0
-        print(f"{spec.controller}: objective {r.default_objective:.4g} (default) -> "
-              f"{r.best_objective:.4g} ({change:+.0f} %), {r.trials} trials, "
-              f"{time.perf_counter() - t0:.1f} s")
-    print(f"wrote {gains_path} (study: {storage})")
+                t0 = time.perf_counter()
+                r = tune(spec, storage, jobs=jobs, exclusive=not explicit, progress=tick)
+            existing = existing.merged(GainsFile({spec.controller: r.best_gains},
+                                                 {spec.controller: r.tuning_record(spec)}))
+            od.write_bytes(gains_rel, dumps_gains(existing).encode())  # kept per controller
+            change = (r.best_objective / r.default_objective - 1) * 100 \
+                if r.default_objective > 0 else 0.0
+            print(f"{spec.controller}: objective {r.default_objective:.4g} (default) -> "
+                  f"{r.best_objective:.4g} ({change:+.0f} %), {r.trials} trials, "
+                  f"{time.perf_counter() - t0:.1f} s")
+            if r.settled:
+                print(f"  resumed: {r.settled} trial(s) left running by a stopped process "
+                      "were marked failed and drawn again")
+            if len(r.seeds) > 1:
+                print(f"  note: this study has trials from seeds {', '.join(map(str, r.seeds))}"
+                      " (recorded in gains.toml)")
+    print(f"wrote {real / gains_rel} (study: {storage})")
     return 0
 
 
 def _cmd_animate(ns: argparse.Namespace) -> int:
+    import shutil
     from pathlib import Path
 
+    from .outdir import preflight_file
     from .params import P_G, P_M
     from .report.animate import animate
 
+    out = preflight_file(ns.out, "--out", ns.force, (".gif", ".mp4"))  # before any work
+    if out.suffix.lower() == ".mp4" and shutil.which("ffmpeg") is None:
+        raise QuadbenchError("MP4 needs ffmpeg (apt-get install ffmpeg); or use .gif")
+    if ns.frames < 2:
+        raise QuadbenchError(f"--frames must be >= 2, got {ns.frames}")
     src = Path(ns.run)
     if src.suffix == ".npz":
-        if not src.is_file():
-            raise QuadbenchError(f"run file {ns.run!r} does not exist")
-        from .export import load_npz
+        from .export import load_run_npz
 
-        run = load_npz(src)
-        cfg = run["info"]["config"]
-        mass, g = float(cfg["params"]["m"]), float(cfg["params"]["g"])
+        run = load_run_npz(src)
+        mass, g = run["mass"], run["g"]
         t, x, u, ref = run["t"], run["x"], run["u"], run["ref"]
         title = f"{run['info']['controller']} on {run['info']['scenario']}"
     else:
         from .simulate import prepare, run_setup
 
         if ns.controller is None:
-            raise QuadbenchError(f"{ns.run!r} is not a .npz run file; to simulate a scenario, "
-                                 "give -c CONTROLLER")
+            raise QuadbenchError(f"{quote(ns.run)} is not a .npz run file; to simulate a "
+                                 "scenario, give -c CONTROLLER")
         kw: dict[str, Any] = {}
         if ns.duration is not None:
             kw["duration"] = ns.duration
         if ns.disturbance_scale is not None:
             kw["disturbance_scale"] = ns.disturbance_scale
-        setup = prepare(ns.controller, ns.run, **kw)
+        setup = prepare(ns.controller, ns.run, log_every=10, **kw)
         res = run_setup(setup, log_every=10)
         mass, g = float(setup.p_plant[P_M]), float(setup.p_plant[P_G])
         t, x, u, ref = res.t, res.x, res.u, res.ref
         title = f"{res.controller} on {res.scenario}: {res.status}"
-    path = animate(t, x, u, ref, ns.out, mass=mass, g=g, fps=max(ns.fps, 1),
-                   max_frames=ns.frames, title=title)
+    path = animate(t, x, u, ref, out, mass=mass, g=g, fps=ns.fps, max_frames=ns.frames,
+                   title=title)
     print(f"wrote {path}")
     return 0
 
@@ -456,10 +610,16 @@ def _cmd_list(ns: argparse.Namespace) -> int:
 
 
 def _cmd_bench(ns: argparse.Namespace) -> int:
+    from . import resources
     from .bench import run_benchmark
 
-    if ns.runs < 1:
-        raise QuadbenchError(f"--runs must be >= 1, got {ns.runs}")
+    if ns.runs > MAX_BENCH_RUNS:
+        raise QuadbenchError(f"--runs {ns.runs} is more than {MAX_BENCH_RUNS:,} (the batch "
+                             "would run for hours); use fewer runs")
+    # the batch's per-run input and output arrays (parameters, gains, states, metrics)
+    resources.require_memory(f"bench --runs {ns.runs}",
+                             {"batch arrays": ns.runs * _BENCH_RUN_BYTES},
+                             "use fewer --runs")
     r = run_benchmark(batch_runs=ns.runs)
     if ns.json:
         print(json.dumps(r.as_dict()))
@@ -473,20 +633,78 @@ def _cmd_bench(ns: argparse.Namespace) -> int:
     return 0
 
 
+MAX_BENCH_RUNS = 1_000_000
+"""Most runs of ``quadbench bench --runs``."""
+_BENCH_RUN_BYTES = 8 * 400
+"""Bytes per batch run in ``bench`` (two parameter arrays, gains, state, metrics), rounded up."""
+
+_interrupted = False
+
+
+def _silence_stderr() -> None:
+    # after the one line, nothing else: library shutdown noise (threads, Dask, Optuna) is
+    # not the user's business
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, 2)
+        os.close(devnull)
+        sys.stderr = open(os.devnull, "w")  # noqa: SIM115 - lives until the process ends
+    except OSError:
+        pass
+
+
+def _on_sigint(signum: int, frame: Any) -> None:
+    global _interrupted
+    if not _interrupted:
+        _interrupted = True
+        try:
+            sys.stderr.flush()
+            os.write(2, (INTERRUPTED + "\n").encode())
+        except (OSError, ValueError):
+            pass
+        _silence_stderr()
+    raise KeyboardInterrupt
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``quadbench`` console script; returns the exit status."""
-    ns = _build_parser().parse_args(argv)
-    handler = {"run": _cmd_run, "list": _cmd_list, "bench": _cmd_bench,
-               "paper": _cmd_paper, "sweep": _cmd_sweep, "tune": _cmd_tune,
-               "animate": _cmd_animate}[ns.command]
+    global _interrupted
+    _interrupted = False
+    previous = None
+    if threading.current_thread() is threading.main_thread():
+        previous = signal.signal(signal.SIGINT, _on_sigint)
     try:
-        return handler(ns)
+        try:
+            ns = _build_parser().parse_args(argv)
+        except SystemExit as exc:  # a usage error (2), --help or --version (0)
+            return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 2)
+        handler = {"run": _cmd_run, "list": _cmd_list, "bench": _cmd_bench,
+                   "paper": _cmd_paper, "sweep": _cmd_sweep, "tune": _cmd_tune,
+                   "animate": _cmd_animate}[ns.command]
+        status = handler(ns)
+        return 130 if _interrupted else status
     except QuadbenchError as exc:
+        if _interrupted:
+            return 130
         sys.stderr.write(f"quadbench: error: {exc}\n")
         return 2
     except KeyboardInterrupt:
-        sys.stderr.write("quadbench: interrupted\n")
+        if not _interrupted:  # raised without our handler (e.g. main called from a thread)
+            sys.stderr.write(INTERRUPTED + "\n")
         return 130
+    except OSError as exc:  # the machine, not the user: one line, no traceback
+        if _interrupted:
+            return 130
+        sys.stderr.write(f"quadbench: error: {exc.strerror or exc}"
+                         + (f": {quote(exc.filename)}" if exc.filename else "") + "\n")
+        return 1
+    except BaseException:
+        if _interrupted:  # whatever the interrupt turned into while unwinding
+            return 130
+        raise
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGINT, previous if not _interrupted else signal.SIG_IGN)
 
 
 if __name__ == "__main__":  # pragma: no cover

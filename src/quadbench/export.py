@@ -11,13 +11,14 @@ from __future__ import annotations
 
 import io
 import json
+import math
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from .atomic import atomic_write_bytes
-from .errors import InvalidParameterError
+from .errors import InvalidParameterError, quote
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -25,7 +26,7 @@ if TYPE_CHECKING:
     from .results import SimResult
 
 __all__ = ["AUX_NAMES", "FORMATS", "REF_NAMES", "UNITS", "U_NAMES", "X_NAMES", "load_npz",
-           "save", "to_pandas"]
+           "load_run_npz", "save", "to_pandas"]
 
 X_NAMES = ("phi", "dphi", "theta", "dtheta", "psi", "dpsi", "z", "dz", "x", "dx", "y", "dy")
 X_UNITS = ("rad", "rad/s") * 3 + ("m", "m/s") * 3
@@ -141,9 +142,74 @@ def save(res: SimResult, path: str | Path) -> Path:
 
 
 def load_npz(path: str | Path) -> dict[str, Any]:
-    """Read an ``.npz`` written by :func:`save` back into arrays and dicts."""
-    with np.load(path, allow_pickle=False) as z:
-        out: dict[str, Any] = {k: z[k] for k in ("t", "x", "u", "ref", "aux", "s")}
-        out["metrics"] = json.loads(str(z["metrics"]))
-        out["info"] = json.loads(str(z["info"]))
+    """Read an ``.npz`` written by :func:`save` back into arrays and dicts.
+
+    The file must be a regular file holding what :func:`save` writes (arrays ``t, x, u,
+    ref, aux, s`` with consistent shapes, ``metrics`` and ``info`` as JSON); a damaged or
+    foreign file raises :class:`~quadbench.errors.InvalidParameterError` saying what is
+    wrong, never a low-level error.
+    """
+    import zipfile
+
+    from . import resources
+    from .layout import NAUX, NREF, NS, NU, NX
+    from .userfiles import check_regular, parse_json
+
+    text = str(path)
+    check_regular(path, "run file")
+
+    def bad(why: str) -> InvalidParameterError:
+        return InvalidParameterError(f"run file {text!r} is not a run saved by quadbench "
+                                     f"run --save FILE.npz: {why}")
+
+    try:
+        with zipfile.ZipFile(path) as zf:
+            size = sum(i.file_size for i in zf.infolist())
+    except (zipfile.BadZipFile, OSError, EOFError, ValueError) as exc:
+        raise bad(f"not a readable .npz archive ({quote(str(exc))})") from None
+    resources.require_memory(f"reading {text!r}", {"arrays": size}, "it is too large to load")
+    widths = {"t": None, "x": NX, "u": NU, "ref": NREF, "aux": NAUX, "s": NS}
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            missing = [k for k in (*widths, "metrics", "info") if k not in z.files]
+            if missing:
+                raise bad(f"no {missing[0]!r} array")
+            out: dict[str, Any] = {k: np.asarray(z[k]) for k in widths}
+            metrics = parse_json(str(z["metrics"]), "its metrics")
+            info = parse_json(str(z["info"]), "its info")
+    except InvalidParameterError as exc:
+        if str(exc).startswith("run file"):
+            raise
+        raise bad(str(exc)) from None
+    except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile) as exc:
+        raise bad(quote(str(exc))) from None
+    n = out["t"].shape[0] if out["t"].ndim == 1 else -1
+    for k, w in widths.items():
+        a = out[k]
+        want = (n,) if w is None else (n, w)
+        if n < 0 or a.shape != want or a.dtype.kind != "f":
+            raise bad(f"array {k!r} has shape {a.shape} and dtype {a.dtype}, expected "
+                      f"{want} floats")
+    if not isinstance(metrics, dict) or not isinstance(info, dict):
+        raise bad("metrics and info must be JSON objects")
+    out["metrics"] = metrics
+    out["info"] = info
     return out
+
+
+def load_run_npz(path: str | Path) -> dict[str, Any]:
+    """:func:`load_npz` plus the vehicle's ``mass`` [kg] and ``g`` [m/s²] from its config."""
+    run = load_npz(path)
+    info = run["info"]
+    try:
+        params = info["config"]["params"]
+        mass, g = float(params["m"]), float(params["g"])
+        _ = str(info["controller"]), str(info["scenario"])
+    except (KeyError, TypeError, ValueError):
+        raise InvalidParameterError(f"run file {str(path)!r}: its info has no controller, "
+                                    "scenario and config.params (m, g)") from None
+    if not (math.isfinite(mass) and mass > 0 and math.isfinite(g)):
+        raise InvalidParameterError(f"run file {str(path)!r}: mass {mass!r} and g {g!r} must "
+                                    "be finite, mass > 0")
+    run["mass"], run["g"] = mass, g
+    return run

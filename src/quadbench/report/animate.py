@@ -7,13 +7,16 @@ ffmpeg``).
 from __future__ import annotations
 
 import math
+import os
 import shutil
+import tempfile
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from ..errors import InvalidParameterError
+from ..atomic import publish_file
+from ..errors import InvalidParameterError, OutputError
 from ..layout import R_P, X_PHI, X_PSI, X_THETA, X_X, X_Y, X_Z
 
 __all__ = ["animate", "rotation"]
@@ -61,10 +64,27 @@ def animate(t: np.ndarray, x: np.ndarray, u: np.ndarray, ref: np.ndarray, path: 
         raise InvalidParameterError(f"cannot animate to {str(p)!r}: use .gif or .mp4")
     if p.suffix == ".mp4" and shutil.which("ffmpeg") is None:
         raise InvalidParameterError("MP4 needs ffmpeg (apt-get install ffmpeg); or use .gif")
-    if t.size < 2:
+    if not p.parent.is_dir():
+        raise InvalidParameterError(f"cannot animate to {str(p)!r}: the folder does not exist")
+    if p.is_dir():
+        raise InvalidParameterError(f"cannot animate to {str(p)!r}: it is a folder")
+    if t.ndim != 1 or t.size < 2:
         raise InvalidParameterError("the run has fewer than two logged steps to animate")
+    n = t.size
+    if x.shape != (n, 12) or u.shape[0] != n or u.ndim != 2 or u.shape[1] < 1 or \
+            ref.ndim != 2 or ref.shape[0] != n or ref.shape[1] < R_P + 3:
+        raise InvalidParameterError(f"the run's arrays do not match: t {t.shape}, x {x.shape}, "
+                                    f"u {u.shape}, ref {ref.shape}")
     if fps < 1 or max_frames < 2:
         raise InvalidParameterError(f"fps must be >= 1 and frames >= 2, got {fps}, {max_frames}")
+    if not (math.isfinite(mass) and mass > 0 and math.isfinite(g)):
+        raise InvalidParameterError(f"mass must be > 0 and g finite, got {mass!r}, {g!r}")
+    keep = (np.isfinite(t) & np.all(np.isfinite(x), axis=1) & np.all(np.isfinite(u), axis=1)
+            & np.all(np.isfinite(ref[:, R_P:R_P + 3]), axis=1))
+    if not keep.all():  # a diverged run: draw its finite part
+        t, x, u, ref = t[keep], x[keep], u[keep], ref[keep]
+        if t.size < 2:
+            raise InvalidParameterError("the run has fewer than two finite logged steps")
     idx = np.unique(np.linspace(0, t.size - 1, min(max_frames, t.size)).astype(int))
     pos = x[:, [X_X, X_Y, X_Z]]
     rpos = ref[:, R_P:R_P + 3]
@@ -113,12 +133,17 @@ def animate(t: np.ndarray, x: np.ndarray, u: np.ndarray, ref: np.ndarray, path: 
     anim = FuncAnimation(fig, draw, frames=len(idx), blit=False)
     writer = PillowWriter(fps=fps) if p.suffix == ".gif" else FFMpegWriter(fps=fps)
     # written next to the target, then renamed: the file is complete or absent
-    tmp = p.with_name(f".{p.stem}.partial{p.suffix}")
+    tmp = None
     try:
-        anim.save(str(tmp), writer=writer)
-        tmp.replace(p)
+        fd, tmp = tempfile.mkstemp(dir=p.parent, prefix=f".{p.stem[:64]}.", suffix=p.suffix)
+        os.close(fd)
+        anim.save(tmp, writer=writer)
+        publish_file(tmp, p)
+        tmp = None
+    except OSError as exc:
+        raise OutputError(f"cannot write {str(p)!r}: {exc.strerror or exc}") from None
     finally:
         plt.close(fig)
-        if tmp.exists():
-            tmp.unlink()
+        if tmp is not None and os.path.exists(tmp):
+            os.unlink(tmp)
     return p

@@ -149,7 +149,13 @@ def fig_fair(res: PaperResults) -> Figure:
         ax.bar(x + 0.2, t, 0.4, color=[COLORS.get(n, "tab:blue") for n in names],
                label="tuned gains")
         ax.set_xticks(x, names, rotation=45, fontsize=8)
-        ax.set_yscale("log")
+        if not any(np.isfinite(v) and v > 0 for v in d + t):
+            # hand-written gains carry no tuning record: no objective to show
+            ax.text(0.5, 0.5, "not recorded (gains without a tuning record)",
+                    ha="center", va="center", transform=ax.transAxes, fontsize=8)
+            ax.set_yticks([])
+        else:
+            ax.set_yscale("log")
         ax.set_ylabel(label)
         ax.grid(alpha=0.3, axis="y")
     axes[0].legend(fontsize=8)
