@@ -6,6 +6,8 @@ nav:
   - Home: index.md
   - User guide: guide.md
   - Experiment files: files.md
+  - Sweep datasets: dataset.md
+  - Safety: safety.md
   - API reference: api.md
 plugins:
   - search
