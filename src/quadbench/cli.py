@@ -361,7 +361,6 @@ def _cmd_sweep(ns: argparse.Namespace) -> int:
     from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 
     from .experiments import dataset
-    from .experiments.summary import load_rows
     from .experiments.sweep import (
         check_scheduler,
         check_sweep,
@@ -409,8 +408,7 @@ def _cmd_sweep(ns: argparse.Namespace) -> int:
         from .report.sweep_html import write_dataset_summary
 
         summary = write_dataset_summary(od)
-    n = len(load_rows(real))
-    print(f"{n} runs in {real} ({time.perf_counter() - t0:.1f} s); summary {summary}")
+    print(f"{spec.n_runs} runs in {real} ({time.perf_counter() - t0:.1f} s); summary {summary}")
     return 0
 
 

@@ -318,7 +318,9 @@ class OutputDir:
 
     def claim(self, rels: Iterable[str], dirs: Iterable[str] = ()) -> None:
         """Record ``rels`` (files) and ``dirs`` as ours before writing them."""
-        new_f = set(rels) - self.files
+        # names matching a pattern are ours by name: not listed (a sweep writes thousands)
+        new_f = {r for r in rels if not any(fnmatch.fnmatchcase(r, p) for p in self.patterns)}
+        new_f -= self.files
         new_d = set(dirs) - self.dirs
         for rel in new_f:  # the folders a file needs are ours too when we create them
             parent = Path(rel).parent

@@ -46,10 +46,13 @@ from . import dataset
 __all__ = ["SweepSpec", "check_sweep", "chunk_runs", "parse_sweep", "read_sweep_file",
            "run_sweep", "sweep_runs"]
 
-ROW_BYTES = 6000
-"""Memory of one row read back as a Python dict for the summary [bytes] (measured ~4.5 kB)."""
-DISK_ROW_BYTES = 600
-"""Disk space of one stored row [bytes] (Parquet, measured ~250-450 B; rounded up)."""
+ROW_BYTES = 6500
+"""Memory of one row read back as a Python dict for the summary [bytes] (measured 5.8 kB,
+6.3 kB at the peak of reading)."""
+DISK_ROW_BYTES = 300
+"""Disk space of one stored row [bytes] (Parquet, measured 10-180 B; rounded up)."""
+DISK_CHUNK_BYTES = 20_000
+"""Disk space of one chunk file besides its rows [bytes] (schema and footer, ~16.5 kB)."""
 
 _NEUTRAL = {"disturbance_scale": 1.0, "wind_scale": 1.0, "noise_scale": 1.0}
 
@@ -370,24 +373,39 @@ def check_sweep(spec: SweepSpec, out: str | Path | None = None, *, dask_local: i
     resources.require_memory(f"this sweep of {spec.n_runs:,} runs", items, shrink)
     if out is not None:
         resources.require_disk(f"this sweep of {spec.n_runs:,} runs",
-                               spec.n_runs * DISK_ROW_BYTES, out, shrink)
+                               spec.n_runs * DISK_ROW_BYTES + spec.n_chunks * DISK_CHUNK_BYTES,
+                               out, shrink)
     return items
 
 
 def check_scheduler(address: str) -> str:
-    """Refuse a malformed Dask scheduler address (``tcp://HOST:PORT``) before connecting."""
+    """Refuse a malformed Dask scheduler address (``tcp://HOST:PORT``) before connecting.
+
+    ``tcp://`` and ``ws://`` only: ``tls://`` and ``wss://`` need a security configuration
+    that quadbench does not pass.
+    """
     from urllib.parse import urlsplit
 
     text = str(address)
+    bad = InvalidParameterError(f"--scheduler {quote(text)}: expected tcp://HOST:PORT "
+                                "(or ws://HOST:PORT)")
     try:
         parts = urlsplit(text)
         port = parts.port
+        host = parts.hostname
     except ValueError:
-        parts, port = None, None
-    if parts is None or parts.scheme not in ("tcp", "tls", "ws", "wss") or not parts.hostname \
-            or port is None or parts.path not in ("", "/"):
-        raise InvalidParameterError(f"--scheduler {quote(text)}: expected "
-                                    "tcp://HOST:PORT (or tls://, ws://, wss://)")
+        raise bad from None
+    if parts.scheme in ("tls", "wss"):
+        raise InvalidParameterError(f"--scheduler {quote(text)}: {parts.scheme}:// needs a "
+                                    "Dask security configuration, which quadbench does not "
+                                    "pass; use tcp:// (e.g. through an SSH tunnel)")
+    if parts.scheme not in ("tcp", "ws") or not host or port is None or port == 0 \
+            or parts.path not in ("", "/") or parts.query or parts.fragment \
+            or parts.username or parts.password:
+        raise bad
+    labels = host.strip("[]").split(".")
+    if len(host) > 253 or any(len(x) > 63 for x in labels) or not host.isascii():
+        raise bad
     return text
 
 
@@ -413,6 +431,10 @@ def _client(scheduler: str | None, dask_local: int) -> tuple[Any, Any]:
             f"--scheduler {quote(address)}: no Dask scheduler answered within "
             f"{CONNECT_TIMEOUT:.0f} s ({type(exc).__name__}); start one (dask scheduler) or "
             "check the address") from None
+    except Exception as exc:  # something answered, but not a Dask scheduler
+        raise InvalidParameterError(
+            f"--scheduler {quote(address)}: not a Dask scheduler ({type(exc).__name__}: "
+            f"{quote(str(exc), 120)})") from None
 
 
 def _chunk_rows(spec: SweepSpec, index: int) -> list[dict[str, Any]]:

@@ -99,6 +99,39 @@ def animate(t: np.ndarray, x: np.ndarray, u: np.ndarray, ref: np.ndarray, path: 
     ring = np.stack([np.cos(np.linspace(0, 2 * np.pi, 13)), np.sin(np.linspace(0, 2 * np.pi, 13)),
                      np.zeros(13)], axis=1) * 0.35 * arm_len
 
+    # the temporary file first: a folder that cannot be written fails before any drawing
+    try:
+        fd, tmp_name = tempfile.mkstemp(dir=p.parent, prefix=f".{p.stem[:64]}.",
+                                        suffix=p.suffix)
+        os.close(fd)
+    except OSError as exc:
+        raise OutputError(f"cannot write {str(p)!r}: {exc.strerror or exc}") from None
+    tmp: str | None = tmp_name
+    fig = None
+    try:
+        fig, draw = _figure(plt, t, x, u, pos, rpos, idx, centre, span, arm_len, rotors_b,
+                            ring, mass, g, title)
+        anim = FuncAnimation(fig, draw, frames=len(idx), blit=False)
+        writer = PillowWriter(fps=fps) if p.suffix == ".gif" else FFMpegWriter(fps=fps)
+        # written next to the target, then renamed: the file is complete or absent
+        anim.save(tmp_name, writer=writer)
+        publish_file(tmp_name, p)
+        tmp = None
+    except OSError as exc:
+        raise OutputError(f"cannot write {str(p)!r}: {exc.strerror or exc}") from None
+    finally:
+        if fig is not None:
+            plt.close(fig)
+        if tmp is not None and os.path.exists(tmp):
+            os.unlink(tmp)
+    return p
+
+
+def _figure(plt: Any, t: np.ndarray, x: np.ndarray, u: np.ndarray, pos: np.ndarray,
+            rpos: np.ndarray, idx: np.ndarray, centre: np.ndarray, span: float,
+            arm_len: float, rotors_b: np.ndarray, ring: np.ndarray, mass: float, g: float,
+            title: str) -> tuple[Any, Any]:
+    """Build the figure and its per-frame draw function."""
     fig = plt.figure(figsize=(6, 5), dpi=80)
     ax: Any = fig.add_subplot(projection="3d")
     ax.plot(*rpos.T, "--", color="0.6", lw=1, label="reference")
@@ -130,20 +163,4 @@ def animate(t: np.ndarray, x: np.ndarray, u: np.ndarray, ref: np.ndarray, path: 
         stamp.set_text(f"t = {t[i]:.2f} s")
         return [*arms, *rings, thrust, trail, stamp]
 
-    anim = FuncAnimation(fig, draw, frames=len(idx), blit=False)
-    writer = PillowWriter(fps=fps) if p.suffix == ".gif" else FFMpegWriter(fps=fps)
-    # written next to the target, then renamed: the file is complete or absent
-    tmp = None
-    try:
-        fd, tmp = tempfile.mkstemp(dir=p.parent, prefix=f".{p.stem[:64]}.", suffix=p.suffix)
-        os.close(fd)
-        anim.save(tmp, writer=writer)
-        publish_file(tmp, p)
-        tmp = None
-    except OSError as exc:
-        raise OutputError(f"cannot write {str(p)!r}: {exc.strerror or exc}") from None
-    finally:
-        plt.close(fig)
-        if tmp is not None and os.path.exists(tmp):
-            os.unlink(tmp)
-    return p
+    return fig, draw
