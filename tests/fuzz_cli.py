@@ -432,7 +432,12 @@ def disk_full_cases(tmp: Path, reference: Path) -> None:
                     again = subprocess.run(PY + argv + (["--force"] if argv[0] in (
                         "run", "animate") else []), capture_output=True, text=True,
                         timeout=600)
-                    if again.returncode != 0:
+                    err = again.stderr.strip()
+                    if again.returncode == 2 and len(err.splitlines()) == 1 and (
+                            "No space left" in err or "of disk" in err):
+                        TABLE[cls].notes.append(f"{argv[0]}: larger than the empty disk, "
+                                                "refused again in one line")
+                    elif again.returncode != 0:
                         TABLE[cls].no_resume += 1
                         TABLE[cls].notes.append(f"no resume {argv[0]}: {again.stderr[-200:]}")
                 for q in mnt.iterdir():  # start the next case empty (but the user's file)

@@ -314,8 +314,11 @@ def _interrupt(proc, when) -> tuple[int, str]:
 def test_ctrl_c_is_one_line_exit_130_and_the_command_resumes(tmp_path, case):
     out = tmp_path / "o"
     if case == "sweep":
-        argv = ["sweep", "--controllers", "bsc,pd", "--scales", "0,0.05,0.1,0.15",
-                "--seeds", "3", "--duration", "4", "--out", str(out)]
+        f = tmp_path / "s.toml"  # 8 chunks: the signal lands with chunks still to run
+        f.write_text('controllers = ["bsc", "pd"]\nscenarios = ["paper-ramp"]\nseeds = 3\n'
+                     'duration = 4.0\nchunk_size = 3\n[grid]\n'
+                     'disturbance_scale = [0.0, 0.05, 0.1, 0.15]\n')
+        argv = ["sweep", str(f), "--out", str(out)]
 
         def when():
             return len(list(out.glob("chunk-*.parquet"))) >= 1
@@ -365,7 +368,10 @@ def test_a_full_disk_is_one_line_and_leaves_nothing_partial(small_disk, tmp_path
     (small_disk / "keep.txt").write_text("mine")
     line = _one_line_2(_cli("run", "-c", "bsc", "-s", "paper-ramp", "--duration", "30",
                             "--save", str(small_disk / "big.csv")))
-    assert "No space left" in line
+    assert "of disk" in line and "2.0 MiB free" in line  # surely too big: before simulating
+    line = _one_line_2(_cli("run", "-c", "bsc", "-s", "paper-ramp", "--duration", "4",
+                            "--save", str(small_disk / "big.csv")))
+    assert "No space left" in line  # found full while writing: nothing partial is left
     assert sorted(p.name for p in small_disk.iterdir()) == ["keep.txt"]
     # a sweep whose disk fills up midway: finished chunks are complete, the rest resumes
     f = tmp_path / "chunky.toml"

@@ -212,9 +212,21 @@ def _cmd_run(ns: argparse.Namespace) -> int:
         if g is None:
             raise QuadbenchError(f"gains file {quote(ns.gains)} has no [gains.{controller}]")
         overrides["gains"] = g
-    res = simulate(controller, scenario, **overrides)
     if save is not None:
+        from . import resources
+        from .simulate import prepare, run_setup
+
+        setup = prepare(controller, scenario, **overrides)
+        rows = setup.n_steps // setup.ctrl_every + 1
+        # a lower bound (>= 10 characters per CSV value; binary formats compress at most
+        # ~4x here): refuse only a file that surely cannot fit, before simulating
+        least = rows * (46 * 10 if save.suffix == ".csv" else 63 * 2)
+        resources.require_disk("--save", least, save.parent,
+                               "free some space, save elsewhere, or shorten the run")
+        res = run_setup(setup, overrides["log_every"])
         res.save(save)
+    else:
+        res = simulate(controller, scenario, **overrides)
     if ns.json:
         metrics = {k: (v if math.isfinite(v) else None) for k, v in res.metrics.items()}
         print(json.dumps({
@@ -702,7 +714,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         raise
     finally:
         if previous is not None:
-            signal.signal(signal.SIGINT, previous if not _interrupted else signal.SIG_IGN)
+            # as the process's entry point (no argv): the work is over, so a late Ctrl-C
+            # during interpreter shutdown is ignored rather than killing the process with
+            # SIGINT's status; called in-process (argv given), the caller's handler returns
+            done = _interrupted or argv is None
+            signal.signal(signal.SIGINT, signal.SIG_IGN if done else previous)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -133,5 +133,5 @@ def require_disk(what: str, nbytes: int, path: str | Path, shrink: str) -> None:
     """Refuse (:class:`ResourceError`) output of ``nbytes`` that cannot fit at ``path``."""
     free = disk_free(path)
     if free > 0 and nbytes > free:
-        raise ResourceError(f"{what} needs about {fmt_bytes(nbytes)} of disk but "
+        raise ResourceError(f"{what} needs at least {fmt_bytes(nbytes)} of disk but "
                             f"{str(path)!r} has {fmt_bytes(free)} free; {shrink}")
