@@ -713,6 +713,12 @@ def main(argv: Sequence[str] | None = None) -> int:
             return 130
         raise
     finally:
+        if _interrupted:
+            # CPython quirk: a KeyboardInterrupt raised inside code run by exec() of a
+            # string (SciPy runs "from numpy import *" that way while importing) sets an
+            # interpreter flag that makes the process kill itself with SIGINT at exit even
+            # though the interrupt was handled here; the next exec() of a string resets it
+            exec("pass", {})  # noqa: S102 - a constant, to reset that flag
         if previous is not None:
             # as the process's entry point (no argv): the work is over, so a late Ctrl-C
             # during interpreter shutdown is ignored rather than killing the process with

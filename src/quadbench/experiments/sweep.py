@@ -21,6 +21,8 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import signal
+import threading
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
@@ -420,8 +422,13 @@ def _client(scheduler: str | None, dask_local: int) -> tuple[Any, Any]:
         raise InvalidParameterError("Dask is not installed: pip install 'quadbench[dask]'") \
             from None
     if dask_local:
+        import logging
+
+        # workers log nothing below CRITICAL: their errors reach this process through the
+        # futures, and an interrupted sweep's cancelled tasks are not errors
         cluster = LocalCluster(n_workers=dask_local, threads_per_worker=1, processes=True,
-                               host="127.0.0.1", dashboard_address=None)
+                               host="127.0.0.1", dashboard_address=None,
+                               silence_logs=logging.CRITICAL)
         return Client(cluster), cluster
     address = check_scheduler(str(scheduler))
     try:
@@ -523,9 +530,19 @@ def run_sweep(spec: SweepSpec, out: str | Path | OutputDir, *, scheduler: str | 
 def _run(spec: SweepSpec, od: OutputDir, scheduler: str | None, dask_local: int,
          progress: Callable[[int, int], None] | None, force: bool) -> None:
     client = cluster = None
-    if scheduler or dask_local:  # connect before anything is written
-        client, cluster = _client(scheduler, dask_local)
+    mask = None
     try:
+        if scheduler or dask_local:  # connect before anything is written
+            if dask_local and threading.current_thread() is threading.main_thread():
+                # the workers start with SIGINT ignored (an ignored signal stays ignored
+                # across exec, and Python keeps it so): a Ctrl-C at the terminal reaches
+                # this process only, which stops the cluster, instead of every worker
+                # printing its own traceback. A Ctrl-C during these seconds is not seen.
+                mask = signal.signal(signal.SIGINT, signal.SIG_IGN)
+            client, cluster = _client(scheduler, dask_local)
+            if mask is not None:
+                signal.signal(signal.SIGINT, mask)
+                mask = None
         _stored_hash(od, spec, force)
         want = spec.config_hash()
         k = spec.chunk_size
@@ -563,10 +580,14 @@ def _run(spec: SweepSpec, od: OutputDir, scheduler: str | None, dask_local: int,
                 done += min(k, spec.n_runs - i * k)
                 tick(done, spec.n_runs)
     finally:
-        if client is not None:
-            client.close()
-        if cluster is not None:
-            cluster.close()
+        try:
+            if client is not None:
+                client.close()
+            if cluster is not None:
+                cluster.close()
+        finally:
+            if mask is not None:
+                signal.signal(signal.SIGINT, mask)
 
 
 def _land(od: OutputDir, pending: Any, index: dict[Any, int], spec: SweepSpec, done: int,

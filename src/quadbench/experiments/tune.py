@@ -418,9 +418,12 @@ def _tune(spec: TuneSpec, study: Any, name: str, storage: str | None, defaults: 
         while (n := len(finished())) < spec.trials:
             study.sampler = _sampler(spec, n)
             study.optimize(objective, n_trials=1, callbacks=[callback])
-    elif (remaining := spec.trials - len(finished())) > 0:
-        # parallel trials: faster, but the order (and so the sampling) is not reproducible
-        study.optimize(objective, n_trials=remaining, n_jobs=jobs, callbacks=[callback])
+    else:
+        # parallel trials: faster, but the order (and so the sampling) is not reproducible;
+        # Optuna's threaded loop was seen finishing one trial fewer than asked (7 of 8 with
+        # two jobs, cause not pinned down), so the budget is topped up until it is reached
+        while (remaining := spec.trials - len(finished())) > 0:
+            study.optimize(objective, n_trials=remaining, n_jobs=jobs, callbacks=[callback])
     done = finished()
     best = min(done, key=lambda t: t.value)
     best_gains = defaults.with_values(**best.params)
