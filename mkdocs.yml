@@ -6,6 +6,8 @@ nav:
   - Home: index.md
   - User guide: guide.md
   - Experiment files: files.md
+  - Model: model.md
+  - Write your own controller: plugins.md
   - Sweep datasets: dataset.md
   - Safety: safety.md
   - API reference: api.md

@@ -62,7 +62,9 @@ def test_csv_parquet_npz_and_pandas_hold_the_same_numbers(tmp_path, run):
     run.save(tmp_path / "r.npz")
     z = load_npz(tmp_path / "r.npz")
     np.testing.assert_array_equal(z["x"], run.x)
-    assert z["metrics"] == run.metrics and z["info"]["status"] == "ok"
+    # NaN metrics (no recovery time: the 8 s run ends before the onset) compare equal here
+    np.testing.assert_equal(z["metrics"], run.metrics)
+    assert z["info"]["status"] == "ok"
     assert json.loads(json.dumps(UNITS)) == UNITS
     with pytest.raises(qb.QuadbenchError, match="suffix"):
         run.save(tmp_path / "r.xlsx")
@@ -150,8 +152,7 @@ def test_env_hover_action_holds_hover_and_options_switch_the_scenario():
 ])
 def test_python_policy_on_the_compiled_plant_matches_the_engine(ctrl, scn, kw):
     """A Python policy that calls a built-in law reproduces the compiled run."""
-    from quadbench.control.cascade import NMEM
-    from quadbench.control.dispatch import NWORK, control_step
+    from quadbench.control.contract import NMEM, NWORK
     from quadbench.layout import NAUX
     from quadbench.simulate import prepare
     from quadbench.stepper import simulate_policy
@@ -160,7 +161,7 @@ def test_python_policy_on_the_compiled_plant_matches_the_engine(ctrl, scn, kw):
     mem, aux, work, u = np.zeros(NMEM), np.zeros(NAUX), np.zeros(NWORK), np.zeros(4)
 
     def policy(t, x, r):
-        control_step(s.cid, t, x, r, s.gains, s.p_ctrl, mem, s.dt * s.ctrl_every, u, aux, work)
+        s.spec.law(t, x, r, s.gains, s.p_ctrl, mem, s.dt * s.ctrl_every, u, aux, work)
         return u.copy()
 
     a = simulate_policy(policy, scn, **kw)

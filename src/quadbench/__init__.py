@@ -23,6 +23,7 @@ if TYPE_CHECKING:
     __version__: str
 
     from .control import controller_spec, controllers
+    from .control.registry import register_controller
     from .dynamics import full_dynamics, mix, paper_dynamics, unmix
     from .experiments.dataset import load_sweep
     from .params import QuadParams
@@ -33,7 +34,8 @@ if TYPE_CHECKING:
 _LAZY = {
     "ExitStatus": ".results", "SimResult": ".results", "QuadParams": ".params",
     "Scenario": ".scenarios", "scenario": ".scenarios", "scenarios": ".scenarios",
-    "controller_spec": ".control", "controllers": ".control", "full_dynamics": ".dynamics",
+    "controller_spec": ".control", "controllers": ".control",
+    "register_controller": ".control.registry", "full_dynamics": ".dynamics",
     "mix": ".dynamics", "paper_dynamics": ".dynamics", "unmix": ".dynamics",
     "simulate": ".simulate", "load_sweep": ".experiments.dataset",
 }
@@ -53,6 +55,7 @@ __all__ = [
     "load_sweep",
     "mix",
     "paper_dynamics",
+    "register_controller",
     "scenario",
     "scenarios",
     "simulate",

@@ -61,7 +61,7 @@ def seed_key(seed: Any, name: str = "seed") -> int:
     return word >> 1
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, forceinline=True, error_model="numpy")
 def rng_init(key, state):
     """Seed ``state`` (int64 array of 4: two LCG states, spare flag, spare bits).
 
@@ -78,7 +78,7 @@ def rng_init(key, state):
         rng_uniform(state)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, forceinline=True, error_model="numpy")
 def rng_uniform(state):
     """Return a uniform variate in (0, 1) and advance ``state``."""
     state[0] = (_A1 * state[0]) % _M1
@@ -89,7 +89,7 @@ def rng_uniform(state):
     return z / _M1
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, forceinline=True, error_model="numpy")
 def rng_normal(state, spare):
     """Return a standard normal variate (Box–Muller); ``spare`` (float array of 1) caches one."""
     if state[2] == 1:

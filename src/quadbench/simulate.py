@@ -13,8 +13,8 @@ from . import resources
 from ._checks import boolean, integer, nonneg, positive, vector
 from .control.gains import Gains
 from .control.registry import ControllerSpec, controller_spec
-from .disturbances import Disturbance, sample_all
-from .engine import PLANT_FULL, PLANT_PAPER, ST_COLLAPSED, ST_DIVERGED, run_one
+from .disturbances import Disturbance, programs, sample_all
+from .engine import PLANT_FULL, PLANT_PAPER, ST_COLLAPSED, ST_DIVERGED, ST_LAW_ERROR
 from .errors import InvalidParameterError, quote
 from .layout import NAUX, NDIST, NREF, NS, NU, NX, R_P, R_PSI, X_PSI, X_X, X_Y, X_Z
 from .metrics import (
@@ -34,15 +34,17 @@ from .results import ExitStatus, SimResult
 from .rng import check_seed, seed_key
 from .scenarios import Scenario
 from .scenarios import scenario as get_scenario
-from .trajectories import Trajectory
+from .trajectories import NTRAJ, Trajectory
 
 __all__ = ["ACTUATORS", "IDEAL_TILT", "MAX_STEPS", "PLANTS", "RunSetup", "check_run",
-           "prepare", "run_memory", "simulate"]
+           "engine_call", "prepare", "run_batch", "run_memory", "run_setup", "simulate"]
 
 PLANTS = ("paper", "full")
 ACTUATORS = ("ideal", "physical")
 IDEAL_TILT = math.radians(80.0)
-"""Tilt limit of the ideal (paper) setting: the paper states none (SPEC §8)."""
+"""Tilt cone of the ideal (paper) setting [rad]: 80° on the real tilt acos(cos φ cos θ),
+applied like the vehicle's max_tilt in the physical setting. The paper states no limit, and
+an Euler-angle allocation cannot pass 90° (docs/model.md §4)."""
 MAX_STEPS = 50_000_000
 """Most RK4 steps of one run (duration / dt)."""
 
@@ -56,33 +58,59 @@ _OVERRIDES = (
 
 @dataclass(frozen=True)
 class RunSetup:
-    """A run reduced to the flat arrays the engine takes (see :func:`engine.run_one`).
+    """A run reduced to the flat arrays the engine takes (see :func:`engine.run_impl`).
 
-    ``seed`` is the kernel key of the user's seed (:func:`quadbench.rng.seed_key`); the
-    user's seed itself is ``config["seed"]``.
+    ``traj``/``tdata``/``ref_table`` are the reference program (a table only for a
+    trajectory without one), ``dprog``/``dtable`` the disturbance program and the table of
+    the disturbances without one. ``seed`` is the user's seed and ``seed_key`` the noise
+    generator's kernel key derived from it (:func:`quadbench.rng.seed_key`).
     """
 
     controller: str
     scenario: str
+    spec: ControllerSpec
     plant: int
     physical: bool
     p_plant: np.ndarray
     eff: np.ndarray
-    cid: int
     gains: np.ndarray
     p_ctrl: np.ndarray
     x0: np.ndarray
-    ref: np.ndarray
-    dist: np.ndarray
+    trajectory: Trajectory
+    disturbances: tuple[Disturbance, ...]
+    traj: np.ndarray
+    tdata: np.ndarray
+    ref_table: np.ndarray
+    dprog: np.ndarray
+    dtable: np.ndarray
     dist_scale: np.ndarray
     noise_std: np.ndarray
     seed: int
+    seed_key: int
     dt: float
     n_steps: int
     ctrl_every: int
     opts: np.ndarray
     onset: float | None
     config: dict[str, Any]
+
+    @property
+    def n_control(self) -> int:
+        """Control instants of the run: every ``ctrl_every`` steps, and the end."""
+        return self.n_steps // self.ctrl_every + 1 + (1 if self.n_steps % self.ctrl_every
+                                                      else 0)
+
+    def reference(self, t: np.ndarray) -> np.ndarray:
+        """Return reference rows (len(t), NREF) at times ``t`` [s], as the engine sees them."""
+        return self.trajectory.sample(t)
+
+    def disturbance(self, t: np.ndarray) -> np.ndarray:
+        """Disturbance rows (len(t), NDIST) at times ``t`` [s], at disturbance scale 1."""
+        return sample_all(self.disturbances, np.asarray(t, dtype=float))
+
+    def grid(self, every: int = 1) -> np.ndarray:
+        """Return the times [s] of every ``every``-th integration step, ``k·dt``."""
+        return np.arange(0, self.n_steps + 1, every) * self.dt
 
 
 def _choice(name: str, value: Any, choices: Sequence[str]) -> str:
@@ -110,20 +138,46 @@ def _gains(spec: ControllerSpec, value: Gains | Mapping[str, float] | None) -> G
     raise InvalidParameterError(f"gains must be a Gains object or a mapping, got {quote(value)}")
 
 
-def run_memory(n_steps: int, ctrl_every: int = 1, log_every: int = 0) -> dict[str, int]:
+def tables_needed(trajectory: Trajectory, disturbances: Sequence[Disturbance]
+                  ) -> tuple[bool, bool]:
+    """Whether a run samples a reference table and a disturbance table.
+
+    Built-in trajectories and deterministic disturbances are programs the engine evaluates
+    itself; only a user's trajectory class and stochastic or user disturbances are sampled
+    into tables (see :func:`prepare`).
+    """
+    return (trajectory.program() is None,
+            any(d.program() is None for d in disturbances))
+
+
+def _log_rows(n_steps: int, ctrl_every: int, log_every: int) -> int:
+    n_ctrl = n_steps // max(ctrl_every, 1) + 1
+    return 0 if log_every <= 0 else (n_ctrl + log_every - 1) // log_every
+
+
+def _log_width(full: bool) -> int:
+    # t, x, s (full plant only), u, aux, and the reference rows the result samples
+    return 1 + NX + (NS if full else 0) + NU + NAUX + NREF
+
+
+def run_memory(n_steps: int, ctrl_every: int = 1, log_every: int = 0, *,
+               ref_table: bool = True, dist_table: bool = True, full: bool = True
+               ) -> dict[str, int]:
     """Itemised memory estimate of one run [bytes]: the tables :func:`prepare` samples.
 
-    The reference rows at every step and the disturbance rows at every half step (with
-    their time grids), and the log :func:`run_setup` keeps (``log_every`` 0: none). This is
-    the one place that states what a run allocates; change it with ``prepare``.
+    The reference rows at the control instants (``ref_table``: a trajectory without a
+    program) and the disturbance rows at every half step (``dist_table``: disturbances
+    without a program), with their time grids, and the log :func:`run_setup` keeps
+    (``log_every`` 0: none; ``full``: the full plant's state is logged too). The defaults
+    are the largest case. This is the one place that states what a run allocates; change
+    it with ``prepare``.
     """
-    tables = {"reference table": resources.table_bytes(n_steps + 1, NREF + 1),
-              "disturbance table": resources.table_bytes(2 * n_steps + 1, NDIST + 1)}
-    n_ctrl = n_steps // max(ctrl_every, 1) + 1
-    log_rows = 0 if log_every <= 0 else (n_ctrl + log_every - 1) // log_every
-    # t, x, s, u, aux, the reference rows copied for the result, and their step indices
-    width = 1 + NX + NS + NU + NAUX + NREF + 1
-    return resources.run_memory(tables, log_rows, width)
+    n_ctrl = n_steps // max(ctrl_every, 1) + 2
+    tables = {"reference table": resources.table_bytes(n_ctrl, NREF + 2) if ref_table else 0,
+              "disturbance table": (resources.table_bytes(2 * n_steps + 1, NDIST + 1)
+                                    if dist_table else 0)}
+    return resources.run_memory(tables, _log_rows(n_steps, ctrl_every, log_every),
+                                _log_width(full))
 
 
 _SHRINK = ("shrink it: a shorter duration, a larger dt, or log_every=N to log every N-th "
@@ -208,22 +262,40 @@ def _prepare(controller: Any, scenario: Any, overrides: dict[str, Any], sample: 
     collapse_radius = positive("collapse_radius", ov.get("collapse_radius", 2.0))
     grace = nonneg("collapse_grace [s]", ov.get("collapse_grace", 5.0))
     band = positive("recovery_band", ov.get("recovery_band", 0.05))
-    reaction = boolean("rotor_reaction", ov.get("rotor_reaction", False))
+    # the truth plant includes the yaw reaction of accelerating rotors (docs/model.md §2)
+    reaction = boolean("rotor_reaction", ov.get("rotor_reaction", plant == "full"))
     tilt = positive("collapse_tilt", ov.get("collapse_tilt", 90.0))
     # the tables below are the large allocations: refuse before making them
-    resources.require_memory("this run", run_memory(n_steps, ctrl_every, log_every), _SHRINK)
+    ref_tab, dist_tab = tables_needed(traj, dists)
+    resources.require_memory("this run", run_memory(
+        n_steps, ctrl_every, log_every, ref_table=ref_tab, dist_table=dist_tab,
+        full=plant == "full"), _SHRINK)
     if not sample:
         return None
 
-    t_grid = np.arange(n_steps + 1) * dt
-    ref = traj.sample(t_grid)
+    prog = traj.program()
+    if prog is None:  # a user's trajectory: sampled once, at the control instants
+        inst = np.minimum(np.arange(n_steps // ctrl_every + 2) * ctrl_every, n_steps)
+        if n_steps % ctrl_every == 0:
+            inst = inst[:-1]
+        ref_table = np.ascontiguousarray(traj.sample(inst * dt), dtype=float)
+        if ref_table.shape != (inst.size, NREF) or not np.all(np.isfinite(ref_table)):
+            raise InvalidParameterError(
+                f"trajectory {type(traj).__name__}.sample must return finite rows of shape "
+                f"({inst.size}, {NREF}), got {ref_table.shape}")
+        traj_arr, tdata = np.zeros(NTRAJ), np.zeros(1)
+        r0 = ref_table[0]
+    else:
+        traj_arr, tdata = prog
+        ref_table = np.zeros((0, NREF))
+        r0 = traj.sample(np.zeros(1))[0]
     if x0_given is not None:
         x0 = x0_given
     else:  # at rest and level on the reference start point (SPEC §8)
         x0 = np.zeros(NX)
-        x0[X_X], x0[X_Y], x0[X_Z] = ref[0, R_P], ref[0, R_P + 1], ref[0, R_P + 2]
-        x0[X_PSI] = ref[0, R_PSI]
-    dist = sample_all(dists, np.arange(2 * n_steps + 1) * (0.5 * dt))
+        x0[X_X], x0[X_Y], x0[X_Z] = r0[R_P], r0[R_P + 1], r0[R_P + 2]
+        x0[X_PSI] = r0[R_PSI]
+    dprog, dtable = programs(dists, 2 * n_steps + 1, dt)
     dist_scale = np.ones(NDIST)
     dist_scale[0:6] = scale
     onsets = [d.onset for d in dists if d.onset is not None]
@@ -240,15 +312,19 @@ def _prepare(controller: Any, scenario: Any, overrides: dict[str, Any], sample: 
         "controller": spec.name, "scenario": scn.name, "scenario_version": scn.version,
         "plant": plant, "actuators": actuators, "dt": dt, "duration": n_steps * dt,
         "ctrl_every": ctrl_every, "disturbance_scale": scale, "seed": user_seed,
+        "rotor_reaction": reaction,
         "gains": gains.as_dict(), "params": params.__dict__.copy(),
         "ctrl_params": ctrl_params.__dict__.copy(),
     }
     return RunSetup(
-        controller=spec.name, scenario=scn.name,
+        controller=spec.name, scenario=scn.name, spec=spec,
         plant=PLANT_PAPER if plant == "paper" else PLANT_FULL,
-        physical=actuators == "physical", p_plant=params.to_array(), eff=eff, cid=spec.cid,
-        gains=spec.prepare(gains, ctrl_params), p_ctrl=ctrl_params.to_array(), x0=x0, ref=ref,
-        dist=dist, dist_scale=dist_scale, noise_std=noise, seed=seed_key(user_seed), dt=dt,
+        physical=actuators == "physical", p_plant=params.to_array(), eff=eff,
+        gains=np.ascontiguousarray(spec.prepare(gains, ctrl_params), dtype=float),
+        p_ctrl=ctrl_params.to_array(), x0=x0, trajectory=traj, disturbances=dists,
+        traj=traj_arr, tdata=tdata,
+        ref_table=ref_table, dprog=dprog, dtable=dtable, dist_scale=dist_scale,
+        noise_std=noise, seed=user_seed, seed_key=seed_key(user_seed), dt=dt,
         n_steps=n_steps, ctrl_every=ctrl_every, opts=opts, onset=onset, config=config,
     )
 
@@ -273,37 +349,146 @@ def check_run(controller: str, scenario: str | Scenario, **overrides: Any) -> No
     _prepare(controller, scenario, overrides, sample=False)
 
 
+_EXIT = {ST_COLLAPSED: ExitStatus.COLLAPSED, ST_DIVERGED: ExitStatus.DIVERGED}
+
+
+def law_failure(setup: RunSetup, stop: int) -> InvalidParameterError:
+    """Return the error for a controller law that raised at step ``stop`` (one line)."""
+    from .control.registry import PluginError
+
+    return PluginError(f"plugin {setup.spec.origin}: controller {setup.controller!r} raised an "
+                       f"exception at t = {stop * setup.dt:.6g} s (run it with "
+                       "NUMBA_DISABLE_JIT=1 to see the Python traceback)")
+
+
+def engine_call(setup: RunSetup, log_every: int = 1) -> tuple[Any, tuple[Any, ...]]:
+    """Return the compiled single-run engine and its arguments for ``setup``.
+
+    Calling ``run(*args)`` runs the simulation and fills the output arrays inside
+    ``args`` (see :func:`run_setup`, which reads them back); ``log_every`` control steps
+    between log rows (0: none).
+    """
+    from .kernels import engine, law_address
+
+    n_log = _log_rows(setup.n_steps, setup.ctrl_every, log_every)
+    full = setup.plant == PLANT_FULL
+    args = (law_address(setup.spec), 1, 1, 0, 1, setup.physical, setup.p_plant, setup.eff,
+            setup.gains[None, :], setup.p_ctrl[None, :], setup.x0[None, :],
+            setup.dist_scale[None, :], setup.noise_std[None, :],
+            np.array([setup.seed_key], dtype=np.int64), setup.traj, setup.tdata,
+            setup.ref_table, setup.dprog, setup.dtable, setup.dt, setup.n_steps,
+            setup.ctrl_every, setup.opts, np.zeros((1, NMET)), np.zeros(1, dtype=np.int64),
+            np.zeros(1, dtype=np.int64), max(log_every, 0), np.empty(n_log),
+            np.empty((n_log, NX)), np.empty((n_log if full else 0, NS)), np.empty((n_log, NU)),
+            np.empty((n_log, NAUX)))
+    return engine(setup.plant, 1), args
+
+
 def run_setup(setup: RunSetup, log_every: int = 1) -> SimResult:
     """Execute a prepared run, logging every ``log_every``-th control step (0: no log)."""
     log_every = integer("log_every", log_every, low=0)
-    n_ctrl = setup.n_steps // setup.ctrl_every + 1
-    n_log = 0 if log_every <= 0 else (n_ctrl + log_every - 1) // log_every
     resources.require_memory("the run's log", {"log": resources.table_bytes(
-        n_log, 1 + NX + NS + NU + NAUX + NREF + 1)}, _SHRINK)
-    log_t = np.zeros(n_log)
-    log_x = np.zeros((n_log, NX))
-    log_s = np.zeros((n_log, NS))
-    log_u = np.zeros((n_log, NU))
-    log_aux = np.zeros((n_log, NAUX))
-    acc = np.zeros(NMET)
-    status, stop = run_one(
-        setup.plant, setup.physical, setup.p_plant, setup.eff, setup.cid, setup.gains,
-        setup.p_ctrl, setup.x0, setup.ref, setup.dist, setup.dist_scale, setup.noise_std,
-        setup.seed, setup.dt, setup.n_steps, setup.ctrl_every, setup.opts, acc,
-        max(log_every, 0), log_t, log_x, log_s, log_u, log_aux,
-    )
-    n_ctrl_done = int(stop // setup.ctrl_every) + (1 if stop % setup.ctrl_every else 0)
-    n_done = 0 if log_every <= 0 else min(n_log, (n_ctrl_done + log_every - 1) // log_every)
-    steps = np.rint(log_t[:n_done] / setup.dt).astype(int)
-    exit_status = {ST_COLLAPSED: ExitStatus.COLLAPSED, ST_DIVERGED: ExitStatus.DIVERGED}.get(
-        int(status), ExitStatus.OK)
+        _log_rows(setup.n_steps, setup.ctrl_every, log_every),
+        _log_width(setup.plant == PLANT_FULL))}, _SHRINK)
+    run, args = engine_call(setup, log_every)
+    run(*args)
+    acc, status, stop = args[23:26]
+    log_t, log_x, log_s, log_u, log_aux = args[27:32]
+    st, sp = int(status[0]), int(stop[0])
+    if st == ST_LAW_ERROR:
+        raise law_failure(setup, sp)
+    n_ctrl_done = sp // setup.ctrl_every + (1 if sp % setup.ctrl_every else 0)
+    n_done = 0 if log_every <= 0 else min(log_t.size, (n_ctrl_done + log_every - 1) // log_every)
+    exit_status = _EXIT.get(st, ExitStatus.OK)
+    t = log_t[:n_done]
+    x = log_x[:n_done]
     return SimResult(
-        controller=setup.controller, scenario=setup.scenario, t=log_t[:n_done],
-        x=log_x[:n_done], u=log_u[:n_done], ref=setup.ref[steps], aux=log_aux[:n_done],
-        s=log_s[:n_done], metrics=finalize(acc, setup.onset), status=exit_status,
-        collapse_time=None if exit_status is ExitStatus.OK else float(stop * setup.dt),
+        controller=setup.controller, scenario=setup.scenario, t=t, x=x, u=log_u[:n_done],
+        _ref=lambda: setup.reference(t), aux=log_aux[:n_done],
+        s=log_s[:n_done] if setup.plant == PLANT_FULL else x,
+        metrics=finalize(acc[0], setup.onset, exit_status.failed), status=exit_status,
+        collapse_time=None if exit_status is ExitStatus.OK else float(sp * setup.dt),
         config=setup.config,
     )
+
+
+def run_batch(setup: RunSetup, gains: np.ndarray, p_ctrl: np.ndarray, x0: np.ndarray,
+              dist_scale: np.ndarray, noise_std: np.ndarray, seed_keys: np.ndarray,
+              threads: int | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Run ``n`` variations of a prepared run in compiled lane groups; no logs.
+
+    Every run shares the controller, plant, time grid, reference and disturbances of
+    ``setup``; the arrays give each run its own gains, controller model, initial state,
+    disturbance scales, noise and generator key. Each row equals the single run
+    (:func:`run_setup`) with the same values bit for bit.
+
+    Parameters
+    ----------
+    setup : RunSetup
+        The template (its per-run fields are not used).
+    gains, p_ctrl, x0, dist_scale, noise_std : ndarray (n, ·)
+        Gains arrays (padded to one width), controller models (NP), initial paper-order
+        states (12), disturbance column multipliers (NDIST), noise standard deviations (12).
+    seed_keys : ndarray (n,) int64
+        Generator keys (:func:`quadbench.rng.seed_key`).
+    threads : int or None
+        Worker threads (the compiled loop releases the GIL); default: one per core.
+
+    Returns
+    -------
+    acc : ndarray (n, NMET)
+        Metric accumulators (:func:`quadbench.metrics.finalize`).
+    status, stop : ndarray (n,) int64
+        Engine status (``ST_*``) and the step at which each run ended.
+    """
+    import os
+    from concurrent.futures import ThreadPoolExecutor
+
+    from .kernels import LANES, engine, law_address
+
+    n = int(np.shape(x0)[0]) if np.ndim(x0) == 2 else -1
+    # the compiled loop reads these without bounds checks: refuse wrong shapes here
+    for name, arr, width in (("gains", gains, setup.gains.size),
+                             ("p_ctrl", p_ctrl, setup.p_ctrl.size), ("x0", x0, NX),
+                             ("dist_scale", dist_scale, NDIST), ("noise_std", noise_std, NX)):
+        shape = np.shape(arr)
+        if len(shape) != 2 or shape[0] != n or shape[1] < width \
+                or (name != "gains" and shape[1] != width):
+            raise InvalidParameterError(f"run_batch: {name} must have shape (n, {width}), "
+                                        f"got {shape}")
+    if np.shape(seed_keys) != (n,):
+        raise InvalidParameterError(f"run_batch: seed_keys must have shape ({n},), "
+                                    f"got {np.shape(seed_keys)}")
+    acc = np.zeros((n, NMET))
+    status = np.zeros(n, dtype=np.int64)
+    stop = np.zeros(n, dtype=np.int64)
+    if n == 0:
+        return acc, status, stop
+    arrays = [np.ascontiguousarray(a, dtype=float) for a in (gains, p_ctrl, x0, dist_scale,
+                                                              noise_std)]
+    keys = np.ascontiguousarray(seed_keys, dtype=np.int64)
+    run = engine(setup.plant, LANES)
+    law = law_address(setup.spec)
+    none = (np.zeros(0), np.zeros((0, NX)), np.zeros((0, NS)), np.zeros((0, NU)),
+            np.zeros((0, NAUX)))
+    groups = (n + LANES - 1) // LANES
+    workers = max(1, min(threads or os.cpu_count() or 1, groups))
+
+    def part(g0: int, g1: int) -> None:
+        run(law, n, LANES, g0, g1, setup.physical, setup.p_plant, setup.eff, *arrays, keys,
+            setup.traj, setup.tdata, setup.ref_table, setup.dprog, setup.dtable, setup.dt,
+            setup.n_steps, setup.ctrl_every, setup.opts, acc, status, stop, 0, *none)
+
+    if workers == 1:
+        part(0, groups)
+    else:
+        # interleaved group ranges balance runs that end early (collapses) across threads
+        edges = np.linspace(0, groups, workers + 1).round().astype(int)
+        with ThreadPoolExecutor(workers) as pool:
+            list(pool.map(part, edges[:-1], edges[1:]))
+    if np.any(status == ST_LAW_ERROR):
+        raise law_failure(setup, int(stop[np.argmax(status == ST_LAW_ERROR)]))
+    return acc, status, stop
 
 
 def simulate(controller: str, scenario: str | Scenario, **overrides: Any) -> SimResult:
@@ -322,7 +507,8 @@ def simulate(controller: str, scenario: str | Scenario, **overrides: Any) -> Sim
         ``params`` (plant QuadParams; without it the full plant gets the physical drag of
         SPEC §3), ``ctrl_params`` (the controller's model, default the plant's), ``x0``
         (12,), ``trajectory``, ``disturbances``, ``noise_std`` (12,),
-        ``rotor_effectiveness`` (4,), ``rotor_reaction``, ``collapse_radius`` [m],
+        ``rotor_effectiveness`` (4,), ``rotor_reaction`` (yaw reaction −Jr dΩr/dt of
+        accelerating rotors; default on for the full plant), ``collapse_radius`` [m],
         ``collapse_tilt`` (|φ| or |θ| that counts as collapse, default 90) [deg],
         ``collapse_grace`` [s], ``recovery_band`` [m], ``log_every`` (control steps
         between log rows, 0 for none).

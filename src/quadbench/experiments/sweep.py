@@ -33,16 +33,14 @@ import numpy as np
 from .. import resources
 from ..config import GRID_KEYS as _GRID_KEYS
 from ..config import SweepFile, load_config, parse_config
-from ..control.registry import controller_spec
-from ..engine import run_batch
 from ..errors import InvalidParameterError, quote
-from ..metrics import NMET, finalize
+from ..metrics import finalize
 from ..outdir import OutputDir, preflight
 from ..params import QuadParams
 from ..results import ExitStatus
 from ..rng import seed_key
 from ..scenarios import scenario as get_scenario
-from ..simulate import check_run, prepare, run_memory
+from ..simulate import check_run, prepare, run_batch, run_memory, tables_needed
 from . import dataset
 
 __all__ = ["SweepSpec", "check_sweep", "chunk_runs", "parse_sweep", "read_sweep_file",
@@ -235,33 +233,29 @@ def run_chunk(spec: SweepSpec, runs: Sequence[dict[str, Any]]) -> list[dict[str,
         base["dt"] = spec.dt
     config_hash = spec.config_hash()
     rows: list[dict[str, Any]] = []
-    by_scn: dict[str, list[dict[str, Any]]] = {}
+    chosen = {c: dict(g) for c, g in spec.gains}
+    groups: dict[tuple[str, str], list[dict[str, Any]]] = {}
     for r in runs:
-        by_scn.setdefault(r["scenario"], []).append(r)
-    for scn, group in by_scn.items():
-        chosen = {c: dict(g) for c, g in spec.gains}
-        templates = {c: prepare(c, scn, **base, **({"gains": chosen[c]} if c in chosen else {}))
-                     for c in sorted({r["controller"] for r in group})}
-        t0 = next(iter(templates.values()))
+        groups.setdefault((r["scenario"], r["controller"]), []).append(r)
+    for (scn, ctrl), group in sorted(groups.items()):
+        t = prepare(ctrl, scn, **base, **({"gains": chosen[ctrl]} if ctrl in chosen else {}))
         n = len(group)
-        p_ctrl = np.empty((n, t0.p_ctrl.size))
-        gains_w = max(t.gains.size for t in templates.values())
-        gains = np.zeros((n, gains_w))
-        x0 = np.empty((n, t0.x0.size))
-        dscale = np.empty((n, t0.dist_scale.size))
-        noise = np.empty((n, t0.noise_std.size))
+        spec_c = t.spec
+        p_ctrl = np.empty((n, t.p_ctrl.size))
+        gains = np.empty((n, t.gains.size))
+        x0 = np.empty((n, t.x0.size))
+        dscale = np.empty((n, t.dist_scale.size))
+        noise = np.empty((n, t.noise_std.size))
+        base_model = QuadParams.from_array(t.p_ctrl)
+        gains_obj = spec_c.gains_type(**t.config["gains"])
         for i, r in enumerate(group):
-            t = templates[r["controller"]]
-            spec_c = controller_spec(r["controller"])
-            model = QuadParams.from_array(t.p_ctrl)
-            model = replace(model, m=model.m * (1 + r["mass_error"]),
-                            Ixx=model.Ixx * (1 + r["inertia_error"]),
-                            Iyy=model.Iyy * (1 + r["inertia_error"]),
-                            Izz=model.Izz * (1 + r["inertia_error"]),
-                            kf=model.kf * (1 + r["kf_error"]))
+            model = replace(base_model, m=base_model.m * (1 + r["mass_error"]),
+                            Ixx=base_model.Ixx * (1 + r["inertia_error"]),
+                            Iyy=base_model.Iyy * (1 + r["inertia_error"]),
+                            Izz=base_model.Izz * (1 + r["inertia_error"]),
+                            kf=base_model.kf * (1 + r["kf_error"]))
             p_ctrl[i] = model.to_array()
-            g = spec_c.prepare(spec_c.gains_type(**t.config["gains"]), model)
-            gains[i, :g.size] = g
+            gains[i] = spec_c.prepare(gains_obj, model)
             x0[i] = t.x0
             if r["initial_offset"] > 0:  # a seeded random direction, fixed length
                 d = np.random.default_rng(r["seed"]).standard_normal(3)
@@ -270,23 +264,16 @@ def run_chunk(spec: SweepSpec, runs: Sequence[dict[str, Any]]) -> list[dict[str,
             dscale[i, 0:6] = r["disturbance_scale"]
             dscale[i, 6:9] = r["wind_scale"]
             noise[i] = t.noise_std * r["noise_scale"]
-        acc = np.zeros((n, NMET))
-        status = np.zeros(n, dtype=np.int64)
-        stop = np.zeros(n, dtype=np.int64)
-        tp = [templates[r["controller"]] for r in group]
-        run_batch(np.array([t.plant for t in tp]), np.array([t.physical for t in tp]),
-                  np.stack([t.p_plant for t in tp]), np.stack([t.eff for t in tp]),
-                  np.array([t.cid for t in tp]), gains, p_ctrl, x0, t0.ref, t0.dist, dscale,
-                  noise, np.array([seed_key(r["seed"]) for r in group], dtype=np.int64),
-                  t0.dt, t0.n_steps, t0.ctrl_every, t0.opts, acc, status, stop)
+        keys = np.array([seed_key(r["seed"]) for r in group], dtype=np.int64)
+        acc, status, stop = run_batch(t, gains, p_ctrl, x0, dscale, noise, keys)
         names = {0: ExitStatus.OK, 1: ExitStatus.COLLAPSED, 2: ExitStatus.DIVERGED}
         for i, r in enumerate(group):
             row = dict(r)
             row["status"] = str(names[int(status[i])])
-            row["collapse_time"] = None if status[i] == 0 else float(stop[i] * t0.dt)
+            row["collapse_time"] = None if status[i] == 0 else float(stop[i] * t.dt)
             # undefined metrics (NaN) are stored as nulls
             row.update({k: (v if math.isfinite(v) else None)
-                        for k, v in finalize(acc[i], t0.onset).items()})
+                        for k, v in finalize(acc[i], t.onset, status[i] != 0).items()})
             row["config_hash"] = config_hash
             row["version"] = __version__
             row["sweep"] = spec.name
@@ -354,15 +341,18 @@ def check_sweep(spec: SweepSpec, out: str | Path | None = None, *, dask_local: i
     """
     base = _base_overrides(spec)
     chosen = {c: dict(g) for c, g in spec.gains}
-    n_steps = 0
+    per_template = 0
     for scn in spec.scenarios:
         for c in spec.controllers:
             check_run(c, scn, **base, **({"gains": chosen[c]} if c in chosen else {}))
-        duration = spec.duration if spec.duration is not None else get_scenario(scn).duration
-        dt = spec.dt if spec.dt is not None else get_scenario(scn).dt
-        n_steps = max(n_steps, int(round(duration / dt)))
+        s = get_scenario(scn)
+        duration = spec.duration if spec.duration is not None else s.duration
+        dt = spec.dt if spec.dt is not None else s.dt
+        ref_tab, dist_tab = tables_needed(s.trajectory, s.disturbances)
+        per_template = max(per_template, sum(run_memory(
+            int(round(duration / dt)), s.ctrl_every, ref_table=ref_tab,
+            dist_table=dist_tab).values()))
     _check_model_errors(spec)
-    per_template = sum(run_memory(n_steps).values())
     workers = max(dask_local, 1)
     in_chunk = min(len(spec.controllers), spec.chunk_size)
     items = {
@@ -485,8 +475,11 @@ def _stored_hash(od: OutputDir, spec: SweepSpec, force: bool) -> None:
             f"{stored or 'of ' + str(other)}); use another --out folder, or --force to "
             "replace it")
     if stored is None or not (folder / dataset.META).exists():
+        from ..provenance import provenance
+
         od.write_bytes(dataset.META, json.dumps({"config_hash": want, "format": 2,
-                                                 "spec": asdict(spec)}).encode())
+                                                 "spec": asdict(spec),
+                                                 "provenance": provenance()}).encode())
     if od.owns(dataset.LEGACY_META) and (folder / dataset.LEGACY_META).exists():
         od.remove(dataset.LEGACY_META)  # migrated: _sweep.json replaces it
 
