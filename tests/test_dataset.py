@@ -21,7 +21,7 @@ ROOT = Path(__file__).resolve().parent.parent
 
 _DOC = {
     "name": "ds", "controllers": ["bsc", "pd"], "scenarios": ["paper-nominal", "paper-ramp"],
-    "seeds": 2, "duration": 2.0, "chunk_size": 5,
+    "seeds": 2, "duration": 11.0, "chunk_size": 5,
     "grid": {"disturbance_scale": [0.0, 0.1], "mass_error": [-0.2, 0.2]},
 }
 
@@ -30,7 +30,7 @@ name = "ds"
 controllers = ["bsc", "pd"]
 scenarios = ["paper-nominal", "paper-ramp"]
 seeds = 2
-duration = 2.0
+duration = 11.0
 chunk_size = 5
 [grid]
 disturbance_scale = [0.0, 0.1]
@@ -40,7 +40,10 @@ mass_error = [-0.2, 0.2]
 
 @pytest.fixture(scope="module")
 def finished(tmp_path_factory):
-    """A finished sweep folder (32 runs in 7 chunks, two scenarios, one with an onset)."""
+    """A finished sweep folder (32 runs in 7 chunks, two scenarios, one with an onset).
+
+    11 s: past the ramp's onset at 10 s, so its runs have recovery metrics.
+    """
     out = tmp_path_factory.mktemp("ds") / "results"
     spec = parse_sweep(_DOC)
     run_sweep(spec, out)
@@ -97,7 +100,7 @@ def test_load_sweep_types(finished):
     assert df.attrs["sweep"]["controllers"] == ["bsc", "pd"]
     # the same numbers as a direct simulation
     r = df.iloc[0]
-    direct = qb.simulate(str(r["controller"]), str(r["scenario"]), duration=2.0,
+    direct = qb.simulate(str(r["controller"]), str(r["scenario"]), duration=11.0,
                          disturbance_scale=float(r["disturbance_scale"]), log_every=0)
     if r["mass_error"] == 0.0:
         assert r["rmse_pos"] == direct.metrics["rmse_pos"]

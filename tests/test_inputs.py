@@ -291,7 +291,6 @@ def test_seed_keys_are_distinct_and_fit_int64():
 
 
 def test_distinct_seeds_give_distinct_noise_streams():
-    from quadbench.engine import run_one  # noqa: F401 - the kernel behind simulate
     from quadbench.rng import rng_init, rng_uniform, seed_key
 
     m = 2**31 - 1
@@ -458,8 +457,9 @@ def test_work_that_cannot_fit_is_refused_in_under_a_second(tmp_path, capsys):
     f = tmp_path / "huge.toml"
     f.write_text(f'controllers = ["bsc"]\nscenarios = ["hover"]\n[grid]\n{grid}\n')
     cases = [
-        ["run", "-c", "bsc", "-s", "hover", "--duration", "5000", "--dt", "1e-4",
-         "--save", str(tmp_path / "x.npz")],
+        # the longest run (5e7 steps) logged in full, with a sampled wind table: > 40 GB
+        ["run", "-c", "bsc", "-s", "lemniscate-dryden", "--plant", "full", "--duration", "5000",
+         "--dt", "1e-4", "--save", str(tmp_path / "x.npz")],
         ["sweep", "--controllers", "bsc", "--seeds", str(10**14), "--out", str(tmp_path / "a")],
         ["sweep", str(f), "--out", str(tmp_path / "b")],
     ]
@@ -473,15 +473,33 @@ def test_work_that_cannot_fit_is_refused_in_under_a_second(tmp_path, capsys):
     assert physical_memory() > 0
     assert sorted(p.name for p in tmp_path.iterdir()) == ["huge.toml"]
     with pytest.raises(qb.QuadbenchError, match="memory"):
-        qb.simulate("bsc", "hover", duration=5000.0, dt=1e-4, log_every=1)
+        qb.simulate("bsc", "lemniscate-dryden", plant="full", duration=5000.0, dt=1e-4,
+                    log_every=1)
+
+
+class _OwnHelix(Helix):
+    """A user's trajectory class: no kernel program, so it is sampled into a table."""
+
+    def _position_derivatives(self, t):
+        out = np.zeros((5, t.size, 3))
+        out[0, :, 0] = self.radius * np.sin(self.omega * t)
+        out[0, :, 1] = self.radius * np.cos(self.omega * t)
+        return out
 
 
 def test_the_estimate_covers_what_a_run_allocates():
     from quadbench.simulate import prepare, run_memory
 
+    # built-in trajectories and deterministic disturbances are kernel programs: no tables
     s = prepare("bsc", "paper-ramp", duration=10.0)
-    allocated = s.ref.nbytes + s.dist.nbytes
-    tables = run_memory(s.n_steps)
+    assert s.ref_table.size == 0 and s.dtable.size == 0
+    assert run_memory(s.n_steps, ref_table=False, dist_table=False) == {}
+    # a user's trajectory and stochastic wind are sampled into tables: the estimate covers them
+    s = prepare("bsc", "paper-ramp", duration=10.0, trajectory=_OwnHelix(),
+                disturbances=(DrydenWind(),))
+    allocated = s.ref_table.nbytes + s.dtable.nbytes
+    tables = run_memory(s.n_steps, s.ctrl_every)
+    assert s.ref_table.size and s.dtable.size
     assert allocated <= sum(tables.values()) <= 4 * allocated
     assert run_memory(s.n_steps, 1, 1)["log"] > 0 and "log" not in tables
 

@@ -36,6 +36,15 @@ class _Parser(argparse.ArgumentParser):
         sys.stderr.write(f"quadbench: error: {message}\n")
         raise SystemExit(2)
 
+    def _get_values(self, action: argparse.Action, arg_strings: list[str]) -> Any:
+        # argparse drops a "--" value (``--runs=--``) and hands the option an empty list,
+        # bypassing its type; here "--" is the option's value like any other string
+        if action.nargs is None and action.option_strings and arg_strings == ["--"]:
+            value = self._get_value(action, "--")
+            self._check_value(action, value)
+            return value
+        return super()._get_values(action, arg_strings)
+
 
 def _finite_float(text: str) -> float:
     try:

@@ -145,7 +145,8 @@ def load_npz(path: str | Path) -> dict[str, Any]:
     """Read an ``.npz`` written by :func:`save` back into arrays and dicts.
 
     The file must be a regular file holding what :func:`save` writes (arrays ``t, x, u,
-    ref, aux, s`` with consistent shapes, ``metrics`` and ``info`` as JSON); a damaged or
+    ref, aux, s`` with consistent shapes; ``s`` has 17 columns for the full plant, 12 for
+    the paper plant, ``metrics`` and ``info`` as JSON); a damaged or
     foreign file raises :class:`~quadbench.errors.InvalidParameterError` saying what is
     wrong, never a low-level error.
     """
@@ -184,6 +185,8 @@ def load_npz(path: str | Path) -> dict[str, Any]:
     except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile) as exc:
         raise bad(quote(str(exc))) from None
     n = out["t"].shape[0] if out["t"].ndim == 1 else -1
+    if out["s"].ndim == 2 and out["s"].shape[1] == NX:
+        widths["s"] = NX  # the paper plant's raw state is its paper-order state
     for k, w in widths.items():
         a = out[k]
         want = (n,) if w is None else (n, w)

@@ -285,6 +285,7 @@ def inlined_law(name: str) -> Any:
     law = controller_spec(name).law
     opts = dict(getattr(law, "targetoptions", {}))
     opts.pop("cache", None)  # the kernel module caches the compiled code
+    opts.pop("nopython", None)  # njit implies it, and warns on stderr when it is given
     opts["forceinline"] = True
     return numba.njit(**opts)(law.py_func)
 
