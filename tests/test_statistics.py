@@ -126,7 +126,7 @@ class _Cells(HTMLParser):
 
 def test_summary_html_reports_outcomes_and_what_varies(sweep):
     out, rows = sweep
-    path = write_sweep_summary(rows, out / "summary.html")
+    path = write_sweep_summary(rows, out / "_summary.html")
     p = _Cells()
     text = path.read_text()
     p.feed(text)
@@ -138,8 +138,8 @@ def test_summary_html_reports_outcomes_and_what_varies(sweep):
     off = by_cell[(0.05, 1.0)]
     assert off[3:6] == [str(SEEDS), str(SEEDS), "initial offset direction"]
     assert off[7].startswith("[")
-    assert "dataset (sweep.json)" in text and "git_commit" in text
-    meta = json.loads((out / "sweep.json").read_text())
+    assert "dataset (_sweep.json)" in text and "git_commit" in text
+    meta = json.loads((out / "_sweep.json").read_text())
     assert set(meta["provenance"]) >= {"quadbench", "git_commit", "date", "python", "numpy",
                                        "numba", "platform", "command"}
     assert math.isfinite(float(off[8]))
