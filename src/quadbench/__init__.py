@@ -19,6 +19,34 @@ from typing import TYPE_CHECKING, Any
 
 from .errors import InvalidParameterError, QuadbenchError, UnknownNameError
 
+
+class _NumbaCacheFirst:
+    """Install quadbench's Numba cache locator before the first compiled module is loaded.
+
+    Numba picks a function's cache locator when ``njit(cache=True)`` decorates it, so
+    :mod:`quadbench._numbacache` must be imported before any module with kernels; it
+    imports Numba, which the light package import above avoids. This import-system hook
+    imports it on the first import of any quadbench module that is not known to be light.
+    """
+
+    _LIGHT = frozenset(f"{__name__}.{m}" for m in (
+        "__main__", "_numbacache", "cli", "errors"))
+
+    def __init__(self) -> None:
+        self.done = False
+
+    def find_spec(self, fullname: str, path: Any = None, target: Any = None) -> None:
+        if not self.done and fullname.startswith(__name__ + ".") \
+                and fullname not in self._LIGHT:
+            # another thread's import of it in progress: this waits on its module lock
+            importlib.import_module("._numbacache", __name__)
+            self.done = True
+        return None  # the usual finders load the module itself
+
+
+if not any(isinstance(f, _NumbaCacheFirst) for f in sys.meta_path):
+    sys.meta_path.insert(0, _NumbaCacheFirst())
+
 if TYPE_CHECKING:
     __version__: str
 

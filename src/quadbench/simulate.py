@@ -101,7 +101,7 @@ class RunSetup:
                                                       else 0)
 
     def reference(self, t: np.ndarray) -> np.ndarray:
-        """Return reference rows (len(t), NREF) at times ``t`` [s], as the engine sees them."""
+        """Return the reference rows (len(t), NREF) at times ``t`` [s], as the engine sees them."""
         return self.trajectory.sample(t)
 
     def disturbance(self, t: np.ndarray) -> np.ndarray:
@@ -353,7 +353,7 @@ _EXIT = {ST_COLLAPSED: ExitStatus.COLLAPSED, ST_DIVERGED: ExitStatus.DIVERGED}
 
 
 def law_failure(setup: RunSetup, stop: int) -> InvalidParameterError:
-    """Return the error for a controller law that raised at step ``stop`` (one line)."""
+    """Return the error for a law that raised at step ``stop`` (one line)."""
     from .control.registry import PluginError
 
     return PluginError(f"plugin {setup.spec.origin}: controller {setup.controller!r} raised an "
