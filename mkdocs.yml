@@ -8,6 +8,8 @@ nav:
   - Experiment files: files.md
   - Model: model.md
   - Write your own controller: plugins.md
+  - Sweep datasets: dataset.md
+  - Safety: safety.md
   - API reference: api.md
 plugins:
   - search

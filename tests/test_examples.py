@@ -54,7 +54,7 @@ def test_sweep_example(tmp_path):
     for c, rate in rates.items():  # the printed rate is the share of runs that flew
         mine = [r for r in rows if r["controller"] == c]
         assert len(mine) == 24 and rate == sum(r["status"] == "ok" for r in mine) / 24
-    assert (tmp_path / "s" / "summary.html").exists()
+    assert (tmp_path / "s" / "_summary.html").exists()
 
 
 def test_tuning_example(tmp_path):

@@ -1,7 +1,12 @@
 """Command-line interface (SPEC §10): ``quadbench run|paper|sweep|tune|animate|list|bench``.
 
-A user's mistake (unknown name, bad value) prints one line on stderr and exits with
-status 2; it never shows a traceback.
+A user's mistake (unknown name, bad value, a folder in use) prints one line on stderr and
+exits with status 2; it never shows a traceback. Ctrl-C prints one line
+(:data:`INTERRUPTED`) and exits with status 130, whatever was running (simulations,
+Optuna trials, Dask); what was finished is kept and the same command resumes.
+
+Output folders follow :mod:`quadbench.outdir`: one writer per folder, and ``--force``
+removes only the files quadbench wrote there.
 """
 
 from __future__ import annotations
@@ -9,13 +14,19 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
+import signal
 import sys
+import threading
 from collections.abc import Sequence
 from typing import Any, NoReturn
 
-from .errors import QuadbenchError
+from .errors import QuadbenchError, quote
 
-__all__ = ["main"]
+__all__ = ["INTERRUPTED", "main"]
+
+INTERRUPTED = "quadbench: interrupted; run the same command again to resume"
+"""The one line printed on Ctrl-C."""
 
 
 class _Parser(argparse.ArgumentParser):
@@ -25,24 +36,54 @@ class _Parser(argparse.ArgumentParser):
         sys.stderr.write(f"quadbench: error: {message}\n")
         raise SystemExit(2)
 
+    def _get_values(self, action: argparse.Action, arg_strings: list[str]) -> Any:
+        # argparse drops a "--" value (``--runs=--``) and hands the option an empty list,
+        # bypassing its type; here "--" is the option's value like any other string
+        if action.nargs is None and action.option_strings and arg_strings == ["--"]:
+            value = self._get_value(action, "--")
+            self._check_value(action, value)
+            return value
+        return super()._get_values(action, arg_strings)
+
 
 def _finite_float(text: str) -> float:
     try:
         v = float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+        raise argparse.ArgumentTypeError(f"{quote(text)} is not a number") from None
     if not math.isfinite(v):
-        raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
+        raise argparse.ArgumentTypeError(f"{quote(text)} is not a finite number")
     return v
 
 
-def _nonneg_int(text: str) -> int:
+def _int(text: str) -> int:
+    if len(text) > 100:  # int() of a huge string is slow, and no count needs 100 digits
+        raise argparse.ArgumentTypeError(f"{quote(text)} is not an integer of at most "
+                                         "100 digits")
     try:
-        v = int(text)
+        return int(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+        raise argparse.ArgumentTypeError(f"{quote(text)} is not an integer") from None
+
+
+def _nonneg_int(text: str) -> int:
+    v = _int(text)
     if v < 0:
-        raise argparse.ArgumentTypeError(f"{text!r} must be >= 0")
+        raise argparse.ArgumentTypeError(f"{quote(text)} must be >= 0")
+    return v
+
+
+def _pos_int(text: str) -> int:
+    v = _int(text)
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"{quote(text)} must be >= 1")
+    return v
+
+
+def _seed(text: str) -> int:
+    v = _int(text)
+    if not 0 <= v < 2**64:
+        raise argparse.ArgumentTypeError(f"{quote(text)} must be in [0, 2**64)")
     return v
 
 
@@ -68,11 +109,12 @@ def _build_parser() -> _Parser:
     r.add_argument("--disturbance-scale", type=_finite_float, default=None)
     r.add_argument("--actuators", choices=("ideal", "physical"))
     r.add_argument("--plant", choices=("paper", "full"))
-    r.add_argument("--seed", type=_nonneg_int)
+    r.add_argument("--seed", type=_seed, help="noise seed, 0 <= N < 2**64")
     r.add_argument("--gains", metavar="FILE", help="gains file (TOML, e.g. from tune)")
     r.add_argument("--save", metavar="FILE", help="write the logged run to FILE.csv, "
                    ".parquet, .mat (MATLAB) or .npz")
-    r.add_argument("--log-every", type=_nonneg_int, default=None, metavar="N",
+    r.add_argument("--force", action="store_true", help="replace an existing --save FILE")
+    r.add_argument("--log-every", type=_pos_int, default=None, metavar="N",
                    help="control steps between rows of the --save log (default 1: every step)")
     r.add_argument("--json", action="store_true", help="print one JSON object")
 
@@ -82,7 +124,8 @@ def _build_parser() -> _Parser:
     pp.add_argument("--quick", action="store_true", help="the paper's controllers only, "
                     "coarser breaking points, PNG figures only")
     pp.add_argument("--gains", metavar="FILE", help="use these gains instead of the defaults")
-    pp.add_argument("--force", action="store_true", help="replace an existing report folder")
+    pp.add_argument("--force", action="store_true", help="replace an earlier report in --out "
+                    "(only the files quadbench wrote; other files are never touched)")
     pp.add_argument("--note", help="a note shown at the top of the report")
     pp.add_argument("--tuned", metavar="DIR", help="add a fair-comparison section: default vs "
                     "the tuned gains in DIR/gains.toml (from quadbench tune --out DIR)")
@@ -97,7 +140,7 @@ def _build_parser() -> _Parser:
     sw.add_argument("--scales", default="1", help="disturbance scales, comma-separated")
     sw.add_argument("--mass-errors", default="0",
                     help="model mass errors, e.g. --mass-errors=-0.2,0,0.2")
-    sw.add_argument("--seeds", type=_nonneg_int, default=1)
+    sw.add_argument("--seeds", type=_pos_int, default=1, help="seeds per grid cell (>= 1)")
     sw.add_argument("--duration", type=_finite_float)
     sw.add_argument("--out", default="results", help="dataset folder (default: results)")
     sw.add_argument("--scheduler", help="Dask scheduler address, e.g. tcp://HOST:8786")
@@ -106,26 +149,28 @@ def _build_parser() -> _Parser:
 
     sw.add_argument("--gains", metavar="FILE", help="gains file (TOML, e.g. from tune)")
     sw.add_argument("--force", action="store_true",
-                    help="delete an existing dataset in --out and start again")
+                    help="delete the earlier sweep in --out (only the files quadbench wrote) "
+                    "and start again")
 
     tu = sub.add_parser("tune", parents=[plug],
                        help="tune a controller's gains (Optuna), resumable")
     tu.add_argument("-c", "--controller", help="name, comma-separated names, or 'all'")
     tu.add_argument("--config", metavar="FILE", help="tuning file (TOML); flags override it")
     tu.add_argument("--force", action="store_true",
-                    help="discard the studies and gains in --out and start again")
+                    help="discard the studies and gains quadbench wrote in --out and start "
+                    "again")
     tu.add_argument("--scenarios", help="objective scenario set, NAME[:SCALE],... (default: "
                     "paper-nominal, paper-ramp:0.05, lemniscate-dryden, helix-noise)")
-    tu.add_argument("--trials", type=_nonneg_int, help="trial budget per study (default 40)")
+    tu.add_argument("--trials", type=_pos_int, help="trial budget per study (default 40)")
     tu.add_argument("--sampler", choices=("tpe", "cmaes"))
-    tu.add_argument("--seed", type=_nonneg_int, help="sampler seed (default 0); machines "
+    tu.add_argument("--seed", type=_seed, help="sampler seed (default 0); machines "
                     "sharing one study through --storage should each use their own")
     tu.add_argument("--setting", choices=("ideal", "physical"))
     tu.add_argument("--duration", type=_finite_float, help="override scenario durations [s]")
     tu.add_argument("--out", default="tuned", help="folder for gains.toml and the default "
                     "SQLite study (default: tuned)")
     tu.add_argument("--storage", help="Optuna storage URL (default: sqlite:///OUT/study.db)")
-    tu.add_argument("--jobs", type=_nonneg_int, help="parallel trials (threads, default 1)")
+    tu.add_argument("--jobs", type=_pos_int, help="parallel trials (threads, default 1)")
 
     an = sub.add_parser("animate", parents=[plug],
                        help="3D animation of a run (GIF, or MP4 with ffmpeg)")
@@ -135,8 +180,9 @@ def _build_parser() -> _Parser:
     an.add_argument("--out", required=True, help="FILE.gif or FILE.mp4")
     an.add_argument("--duration", type=_finite_float, help="simulated time [s]")
     an.add_argument("--disturbance-scale", type=_finite_float)
-    an.add_argument("--fps", type=_nonneg_int, default=20)
-    an.add_argument("--frames", type=_nonneg_int, default=150, help="most frames")
+    an.add_argument("--fps", type=_pos_int, default=20)
+    an.add_argument("--frames", type=_pos_int, default=150, help="most frames (>= 2)")
+    an.add_argument("--force", action="store_true", help="replace an existing --out file")
 
     sub.add_parser("list", parents=[plug], help="list controllers, scenarios, trajectories, "
                    "disturbances, presets")
@@ -149,13 +195,11 @@ def _build_parser() -> _Parser:
     b = sub.add_parser("bench", parents=[plug],
                        help="measure engine speed (ns per run-step)")
     b.add_argument("--json", action="store_true")
-    b.add_argument("--runs", type=_nonneg_int, default=1000, help="runs in the batch")
+    b.add_argument("--runs", type=_pos_int, default=1000, help="runs in the batch")
     return p
 
 
 def _cmd_run(ns: argparse.Namespace) -> int:
-    from pathlib import Path
-
     from .progress import compile_kernels, tasks_for
     from .simulate import prepare, run_setup
 
@@ -168,24 +212,23 @@ def _cmd_run(ns: argparse.Namespace) -> int:
         controller = controller or cfg.controller
         scenario = scenario or cfg.scenario
         if controller != cfg.controller and cfg.gains is not None:
-            raise QuadbenchError(f"{ns.config!r} sets gains for {cfg.controller!r}, but -c "
-                                 f"chose {controller!r}")
-        overrides.update(cfg.overrides())
+            raise QuadbenchError(f"{quote(ns.config)} sets gains for {cfg.controller!r}, but -c "
+                                 f"chose {quote(controller)}")
+        # --dt keeps the file's control period (re-checked against the new dt)
+        overrides.update(cfg.overrides(dt=ns.dt, source=ns.config))
     if controller is None or scenario is None:
         raise QuadbenchError("give -c NAME and -s SCENARIO (or a --config file that sets "
                              "controller and scenario)")
     overrides["log_every"] = 0
+    save = None
     if ns.save is not None:
         from .export import FORMATS
+        from .outdir import preflight_file
 
-        if Path(ns.save).suffix not in FORMATS:
-            raise QuadbenchError(f"--save {ns.save!r}: the suffix must be one of "
-                                 f"{', '.join(FORMATS)}")
-        if not Path(ns.save).resolve().parent.is_dir():
-            raise QuadbenchError(f"--save {ns.save!r}: the folder does not exist")
+        save = preflight_file(ns.save, "--save", ns.force, FORMATS)  # before simulating
         overrides["log_every"] = 1 if ns.log_every is None else ns.log_every
-        if overrides["log_every"] < 1:
-            raise QuadbenchError(f"--log-every must be >= 1, got {ns.log_every}")
+    elif ns.force:
+        raise QuadbenchError("--force only applies to --save FILE")
     elif ns.log_every is not None:
         raise QuadbenchError("--log-every sets the rows of the --save log: give --save FILE")
     for key in ("duration", "dt", "actuators", "plant", "seed"):
@@ -200,14 +243,23 @@ def _cmd_run(ns: argparse.Namespace) -> int:
         controller_spec(controller)  # an unknown name is reported as such first
         g = load_gains(ns.gains).gains.get(controller)
         if g is None:
-            raise QuadbenchError(f"gains file {ns.gains!r} has no [gains.{controller}]")
+            raise QuadbenchError(f"gains file {quote(ns.gains)} has no [gains.{controller}]")
         overrides["gains"] = g
     log_every = overrides.pop("log_every")
     setup = prepare(controller, scenario, **overrides)
+    if save is not None:
+        from . import resources
+
+        rows = setup.n_steps // (setup.ctrl_every * log_every) + 1
+        # a lower bound (>= 10 characters per CSV value; binary formats compress at most
+        # ~4x here): refuse only a file that surely cannot fit, before simulating
+        least = rows * (46 * 10 if save.suffix == ".csv" else 63 * 2)
+        resources.require_disk("--save", least, save.parent,
+                               "free some space, save elsewhere, or shorten the run")
     compile_kernels(tasks_for([controller], [setup.plant]))
     res = run_setup(setup, log_every)
-    if ns.save is not None:
-        res.save(ns.save)
+    if save is not None:
+        res.save(save)
     if ns.json:
         metrics = {k: (v if math.isfinite(v) else None) for k, v in res.metrics.items()}
         print(json.dumps({
@@ -229,44 +281,107 @@ def _cmd_run(ns: argparse.Namespace) -> int:
     return 0
 
 
-def _cmd_paper(ns: argparse.Namespace) -> int:
+_PAPER_FILES = ("report.html", "metrics.csv", "metrics.json")
+
+
+def _adopt_old_report(od: Any) -> None:
+    """Adopt a report folder written by an earlier quadbench (no manifest yet)."""
+    from .userfiles import parse_json, read_text
+
+    if od.files or not od.exists("report.html") or od.owns("report.html"):
+        return
+    try:
+        head = (od.path / "report.html").read_bytes()[:4000]
+        meta = parse_json(read_text(od.path / "metrics.json", "metrics"), "metrics.json")
+    except (OSError, QuadbenchError):
+        return
+    if b"<title>quadbench: paper reproduction</title>" not in head or not (
+            isinstance(meta, dict) and "claims" in meta):
+        return
+    old = [f for f in _PAPER_FILES if od.exists(f)]
+    figs = od.path / "figures"
+    if figs.is_dir() and not figs.is_symlink():
+        old += [f"figures/{p.name}" for p in figs.iterdir()
+                if p.is_file() and p.suffix in (".png", ".svg")]
+    od.adopt(old)
+    od.complete = True
+    od.save()
+
+
+def _tuned_gains(folder: str) -> tuple[dict[str, Any], dict[str, dict[str, Any]]]:
+    """Read ``--tuned DIR``: ``DIR/gains.toml`` from tune, or written by hand."""
     from pathlib import Path
 
-    from .atomic import check_replaceable, publish_dir, staging_dir
+    from .gainsfile import load_gains
+
+    d = Path(folder)
+    if not d.is_dir():
+        raise QuadbenchError(f"--tuned {quote(folder)} is not a folder (give the --out folder "
+                             "of quadbench tune)")
+    path = d / "gains.toml"
+    if not path.exists():
+        raise QuadbenchError(f"--tuned {quote(folder)} has no gains.toml (write it with "
+                             "quadbench tune --out DIR, or by hand with [gains.NAME] tables)")
+    gf = load_gains(path)
+    if not gf.gains:
+        raise QuadbenchError(f"{quote(str(path))} has no [gains.NAME] table: nothing to "
+                             "compare with the defaults")
+    return gf.gains, gf.tuning
+
+
+def _cmd_paper(ns: argparse.Namespace) -> int:
+    import shutil
+
+    from .control.registry import controller_spec
     from .experiments.paper import run_paper
     from .gainsfile import load_gains
+    from .outdir import OutputDir, preflight
     from .progress import Progress
 
-    out = Path(ns.out)
-    check_replaceable(out, ns.force, ("report.html", "metrics.json"))
     if ns.gains is not None and ns.tuned is not None:
         raise QuadbenchError("give --gains or --tuned, not both (--tuned compares the defaults "
                              "with the tuned gains)")
     gains = load_gains(ns.gains).gains if ns.gains is not None else None
     tuned = tuning = None
     if ns.tuned is not None:
-        gf = load_gains(Path(ns.tuned) / "gains.toml")
-        tuned, tuning = gf.gains, gf.tuning
+        tuned, tuning = _tuned_gains(ns.tuned)
     names = None
-    if ns.controllers is not None:
+    if ns.controllers is not None:  # checked before the folder is touched
         names = tuple(c.strip() for c in ns.controllers.split(",") if c.strip())
         if not names:
-            raise QuadbenchError(f"--controllers {ns.controllers!r}: give at least one "
+            raise QuadbenchError(f"--controllers {quote(ns.controllers)}: give at least one "
                                  "controller name")
-    with Progress("paper") as bar:
-        # run_paper compiles the kernels it needs first (in parallel) and says so
-        res = run_paper(quick=ns.quick, progress=bar, controller_names=names, gains=gains,
-                        tuned=tuned, tuning=tuning)
-        bar.update(description="report: figures and page")
-        from .report.figures import figure_specs
-        from .report.html import write_report
+        for c in names:
+            controller_spec(c)
+    real = preflight(ns.out)
+    with OutputDir(real, "paper") as od:
+        _adopt_old_report(od)
+        od.refuse_foreign(_PAPER_FILES)
+        if od.complete and od.exists("report.html") and not ns.force:
+            raise QuadbenchError(f"--out {quote(ns.out)} holds a report from an earlier run; use "
+                                 "--force to replace it (only the files quadbench wrote are "
+                                 "replaced)")
+        with Progress("paper") as bar:
+            # run_paper compiles the kernels it needs first (in parallel) and says so
+            res = run_paper(quick=ns.quick, progress=bar, controller_names=names, gains=gains,
+                            tuned=tuned, tuning=tuning)
+            bar.update(description="report: figures and page")
+            from .report.figures import figure_specs
+            from .report.html import write_report
 
-        # built aside and renamed into place: a killed run leaves no report that looks done
-        staged = staging_dir(out)
-        write_report(res, staged, figure_specs(res),
-                     formats=("png",) if ns.quick else ("png", "svg", "pdf"), note=ns.note)
-        publish_dir(staged, out)
-    print(f"wrote {out / 'report.html'} ({res.seconds:.1f} s of simulation)")
+            # built in a scratch folder and moved into place file by file, report.html last:
+            # a killed run leaves no report that looks done, and other files are untouched
+            staged = od.scratch("quadbench-partial")
+            try:
+                write_report(res, staged, figure_specs(res),
+                             formats=("png",) if ns.quick else ("png", "svg", "pdf"),
+                             note=ns.note)
+                od.publish(staged, last="report.html")
+            finally:
+                shutil.rmtree(staged, ignore_errors=True)
+                od.dirs.discard(staged.name)
+                od.save()
+    print(f"wrote {real / 'report.html'} ({res.seconds:.1f} s of simulation)")
     for c in res.claims:
         print(f"  [{c.verdict}] {c.claim}")
     return 0
@@ -279,11 +394,12 @@ def _flags_doc(ns: argparse.Namespace) -> dict[str, Any]:
         try:
             return [float(x) for x in text.split(",")]
         except ValueError:
-            raise QuadbenchError(f"{flag} {text!r}: expected comma-separated numbers") from None
+            raise QuadbenchError(f"{flag} {quote(text)}: expected comma-separated numbers") \
+                from None
 
     doc: dict[str, Any] = {
         "name": "cli", "controllers": ns.controllers.split(","),
-        "scenarios": ns.scenarios.split(","), "seeds": max(ns.seeds, 1),
+        "scenarios": ns.scenarios.split(","), "seeds": ns.seeds,
         "grid": {"disturbance_scale": numbers("--scales", ns.scales),
                  "mass_error": numbers("--mass-errors", ns.mass_errors)},
     }
@@ -294,21 +410,26 @@ def _flags_doc(ns: argparse.Namespace) -> dict[str, Any]:
 
 def _cmd_sweep(ns: argparse.Namespace) -> int:
     import time
-    from pathlib import Path
 
     from rich.progress import BarColumn, TextColumn, TimeRemainingColumn
 
-    from .experiments.summary import load_rows
-    from .experiments.sweep import load_sweep, parse_sweep, run_sweep
+    from .experiments import dataset
+    from .experiments.sweep import (
+        check_scheduler,
+        check_sweep,
+        parse_sweep,
+        read_sweep_file,
+        run_sweep,
+    )
+    from .outdir import OutputDir, preflight
     from .progress import Progress, compile_kernels, tasks_for
-    from .report.sweep_html import write_sweep_summary
 
     if (ns.file is None) == (ns.controllers is None):
         raise QuadbenchError("give either a sweep FILE or --controllers (not both)")
     if ns.file is not None:
-        spec = load_sweep(ns.file)  # validates everything before anything is written
+        spec = read_sweep_file(ns.file)  # validates everything before anything is written
     else:
-        spec = parse_sweep(_flags_doc(ns))
+        spec = parse_sweep(_flags_doc(ns), "command line")
     if ns.gains is not None:
         from dataclasses import replace
 
@@ -318,13 +439,12 @@ def _cmd_sweep(ns: argparse.Namespace) -> int:
         spec = replace(spec, gains=tuple(
             (c, tuple(gf.gains[c].as_dict().items())) for c in spec.controllers
             if c in gf.gains))
-    if ns.force:
-        import shutil
-
-        from .atomic import check_replaceable
-
-        check_replaceable(ns.out, True, ("sweep.json",))
-        shutil.rmtree(ns.out, ignore_errors=True)
+    if ns.scheduler is not None:
+        check_scheduler(ns.scheduler)
+        if ns.dask_local:
+            raise QuadbenchError("give --scheduler or --dask-local, not both")
+    real = preflight(ns.out)
+    check_sweep(spec, real, dask_local=ns.dask_local)  # every run, memory and disk: no writes
     if ns.scheduler is None:  # a cluster's workers compile (and cache) on their own machines
         from .kernels import LANES
         from .simulate import PLANTS
@@ -333,25 +453,67 @@ def _cmd_sweep(ns: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     columns = (TextColumn("sweep"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
                TextColumn("{task.fields[rate]} runs/s"), TimeRemainingColumn())
-    with Progress("sweep", total=spec.n_runs, columns=columns) as bar:
-        bar.update(description="runs", completed=0, rate="-")
+    with OutputDir(real, "sweep", patterns=[dataset.CHUNK_PATTERN]) as od:
+        od.refuse_foreign([dataset.META, dataset.SUMMARY])
+        with Progress("sweep", total=spec.n_runs, columns=columns) as bar:
+            bar.update(description="runs", completed=0, rate="-")
 
-        def tick(done: int, total: int) -> None:
-            rate = done / max(time.perf_counter() - t0, 1e-9)
-            bar.update(completed=done, rate=f"{rate:.0f}")
+            def tick(done: int, total: int) -> None:
+                rate = done / max(time.perf_counter() - t0, 1e-9)
+                bar.update(completed=done, rate=f"{rate:.0f}")
 
-        out = run_sweep(spec, Path(ns.out), scheduler=ns.scheduler, dask_local=ns.dask_local,
-                        progress=tick)
-    rows = load_rows(out)
-    write_sweep_summary(rows, out / "summary.html")
-    print(f"{len(rows)} runs in {out} ({time.perf_counter() - t0:.1f} s); summary "
-          f"{out / 'summary.html'}")
+            run_sweep(spec, od, scheduler=ns.scheduler, dask_local=ns.dask_local,
+                      progress=tick, force=ns.force)
+        from .report.sweep_html import write_dataset_summary
+
+        summary = write_dataset_summary(od)
+    print(f"{spec.n_runs} runs in {real} ({time.perf_counter() - t0:.1f} s); summary {summary}")
     return 0
+
+
+_STUDY_FILES = ("study.db", "study.db-journal", "study.db-wal", "study.db-shm")
+
+
+def _adopt_old_tuning(od: Any) -> None:
+    """Adopt ``study.db`` and ``gains.toml`` written by an earlier ``quadbench tune``."""
+    import sqlite3
+
+    from .gainsfile import load_gains
+
+    if od.files:
+        return
+    old = []
+    db = od.path / "study.db"
+    if db.is_file() and not db.is_symlink():
+        try:
+            with open(db, "rb") as f:
+                magic = f.read(16)
+            con = sqlite3.connect(f"file:{db}?mode=ro", uri=True, timeout=5)
+            try:
+                names = {r[0] for r in con.execute(
+                    "SELECT name FROM sqlite_master WHERE type = 'table'")}
+            finally:
+                con.close()
+            if magic == b"SQLite format 3\x00" and {"studies", "trials"} <= names:
+                old += [f for f in _STUDY_FILES if od.exists(f)]
+        except (OSError, sqlite3.Error):
+            pass
+    g = od.path / "gains.toml"
+    if g.is_file():
+        try:
+            gf = load_gains(g)
+        except QuadbenchError:
+            gf = None
+        # tune writes a [tuning.NAME] record, with the study name, for every [gains.NAME]
+        if gf is not None and gf.gains and all(
+                "study" in gf.tuning.get(c, {}) for c in gf.gains):
+            old.append("gains.toml")
+    if old:
+        od.adopt(old)
 
 
 def _cmd_tune(ns: argparse.Namespace) -> int:
     import time
-    from pathlib import Path
 
     from rich.progress import BarColumn, TextColumn, TimeRemainingColumn
 
@@ -360,11 +522,12 @@ def _cmd_tune(ns: argparse.Namespace) -> int:
         DEFAULT_SCENARIOS,
         TuneObjective,
         TuneSpec,
+        check_tune,
         parse_scenarios,
         tune,
     )
-    from .gainsfile import GainsFile, load_gains, save_gains
-    from .progress import Progress, compile_kernels, tasks_for
+    from .gainsfile import GainsFile, dumps_gains, load_gains
+    from .outdir import OutputDir, preflight
     from .provenance import provenance
 
     if ns.controller is not None:  # -c wins over the file's controllers
@@ -381,92 +544,97 @@ def _cmd_tune(ns: argparse.Namespace) -> int:
         parse_scenarios(",".join(cfg.scenarios)) if cfg.scenarios else DEFAULT_SCENARIOS)
     trials = ns.trials if ns.trials is not None else cfg.trials
     jobs = ns.jobs if ns.jobs is not None else cfg.jobs
-    if trials < 1:
-        raise QuadbenchError(f"--trials must be >= 1, got {trials}")
-    if jobs < 1:
-        raise QuadbenchError(f"--jobs must be >= 1, got {jobs}")
     objective = TuneObjective(**cfg.objective.model_dump())
     specs = [TuneSpec(c, scenarios=scns, trials=trials, sampler=ns.sampler or cfg.sampler,
                       seed=ns.seed if ns.seed is not None else cfg.seed,
                       setting=ns.setting or cfg.setting, separation=cfg.separation,
                       duration=ns.duration if ns.duration is not None else cfg.duration,
                       objective=objective) for c in names]
-    if ns.force:
-        import shutil
-
-        from .atomic import check_replaceable
-
-        check_replaceable(ns.out, True, ("gains.toml", "study.db"))
-        shutil.rmtree(ns.out, ignore_errors=True)
-    out = Path(ns.out)
-    if out.exists() and not out.is_dir():
-        raise QuadbenchError(f"--out {ns.out!r} exists and is not a folder")
-    gains_path = out / "gains.toml"
-    existing = load_gains(gains_path) if gains_path.exists() else GainsFile()
-    out.mkdir(parents=True, exist_ok=True)
-    storage = ns.storage or cfg.storage or f"sqlite:///{(out / 'study.db').resolve()}"
-    columns = (TextColumn("{task.description}"), BarColumn(),
-               TextColumn("trial {task.completed}/{task.total}"),
-               TextColumn("best {task.fields[best]}"), TimeRemainingColumn())
+    for spec in specs:
+        check_tune(spec)  # every objective run is valid and fits: before any study exists
     from .experiments.paper import SETTINGS
+    from .progress import Progress, compile_kernels, tasks_for
     from .simulate import PLANTS
 
     compile_kernels(tasks_for([sp.controller for sp in specs],
                               [PLANTS.index(SETTINGS[sp.setting]["plant"]) for sp in specs]))
-    for spec in specs:
-        with Progress(f"tune {spec.controller}", total=spec.trials, columns=columns) as bar:
-            bar.update(description=f"tune {spec.controller}", completed=0, best="-")
+    explicit = ns.storage or cfg.storage
+    real = preflight(ns.out)
+    with OutputDir(real, "tune") as od:
+        _adopt_old_tuning(od)
+        od.refuse_foreign(["gains.toml", *([] if explicit else _STUDY_FILES)])
+        if ns.force:
+            od.remove_owned()
+        gains_rel = "gains.toml"
+        existing = load_gains(od.path / gains_rel) if od.exists(gains_rel) else GainsFile()
+        if not explicit:
+            od.claim(_STUDY_FILES)
+        storage = explicit or f"sqlite:///{od.path / 'study.db'}"
+        columns = (TextColumn("{task.description}"), BarColumn(),
+                   TextColumn("trial {task.completed}/{task.total}"),
+                   TextColumn("best {task.fields[best]}"), TimeRemainingColumn())
+        for spec in specs:
+            with Progress(f"tune {spec.controller}", total=spec.trials, columns=columns) as bar:
+                bar.update(description=f"tune {spec.controller}", completed=0, best="-")
 
-            def tick(done: int, total: int, best: float, bar: Any = bar) -> None:
-                bar.update(completed=done, best=f"{best:.4g}")
+                def tick(done: int, total: int, best: float, bar: Any = bar) -> None:
+                    bar.update(completed=done, best=f"{best:.4g}")
 
-            t0 = time.perf_counter()
-            r = tune(spec, storage, jobs=jobs, progress=tick)
-        existing = existing.merged(GainsFile({spec.controller: r.best_gains},
-                                             {spec.controller: r.tuning_record(spec)},
-                                             {spec.controller: provenance()}))
-        save_gains(gains_path, existing)  # after every controller: finished work is kept
-        change = (r.best_objective / r.default_objective - 1) * 100 \
-            if r.default_objective > 0 else 0.0
-        print(f"{spec.controller}: objective {r.default_objective:.4g} (default) -> "
-              f"{r.best_objective:.4g} ({change:+.0f} %), {r.trials} trials, "
-              f"{time.perf_counter() - t0:.1f} s")
-    print(f"wrote {gains_path} (study: {storage})")
+                t0 = time.perf_counter()
+                r = tune(spec, storage, jobs=jobs, exclusive=not explicit, progress=tick)
+            existing = existing.merged(GainsFile({spec.controller: r.best_gains},
+                                                 {spec.controller: r.tuning_record(spec)},
+                                                 {spec.controller: provenance()}))
+            od.write_bytes(gains_rel, dumps_gains(existing).encode())  # kept per controller
+            change = (r.best_objective / r.default_objective - 1) * 100 \
+                if r.default_objective > 0 else 0.0
+            print(f"{spec.controller}: objective {r.default_objective:.4g} (default) -> "
+                  f"{r.best_objective:.4g} ({change:+.0f} %), {r.trials} trials, "
+                  f"{time.perf_counter() - t0:.1f} s")
+            if r.settled:
+                print(f"  resumed: {r.settled} trial(s) left running by a stopped process "
+                      "were marked failed and drawn again")
+            if len(r.seeds) > 1:
+                print(f"  note: this study has trials from seeds {', '.join(map(str, r.seeds))}"
+                      " (recorded in gains.toml)")
+    print(f"wrote {real / gains_rel} (study: {storage})")
     return 0
 
 
 def _cmd_animate(ns: argparse.Namespace) -> int:
+    import shutil
     from pathlib import Path
 
+    from .outdir import preflight_file
     from .params import P_G, P_M
     from .progress import Progress, compile_kernels, tasks_for
     from .report.animate import animate
 
-    if Path(ns.out).suffix not in (".gif", ".mp4"):  # before any work (and progress lines)
-        raise QuadbenchError(f"cannot animate to {ns.out!r}: use .gif or .mp4")
+    out = preflight_file(ns.out, "--out", ns.force, (".gif", ".mp4"))  # before any work
+    if out.suffix.lower() == ".mp4" and shutil.which("ffmpeg") is None:
+        raise QuadbenchError("MP4 needs ffmpeg (apt-get install ffmpeg); or use .gif")
+    if ns.frames < 2:
+        raise QuadbenchError(f"--frames must be >= 2, got {ns.frames}")
     src = Path(ns.run)
     if src.suffix == ".npz":
-        if not src.is_file():
-            raise QuadbenchError(f"run file {ns.run!r} does not exist")
-        from .export import load_npz
+        from .export import load_run_npz
 
-        run = load_npz(src)
-        cfg = run["info"]["config"]
-        mass, g = float(cfg["params"]["m"]), float(cfg["params"]["g"])
+        run = load_run_npz(src)
+        mass, g = run["mass"], run["g"]
         t, x, u, ref = run["t"], run["x"], run["u"], run["ref"]
         title = f"{run['info']['controller']} on {run['info']['scenario']}"
     else:
         from .simulate import prepare, run_setup
 
         if ns.controller is None:
-            raise QuadbenchError(f"{ns.run!r} is not a .npz run file; to simulate a scenario, "
-                                 "give -c CONTROLLER")
+            raise QuadbenchError(f"{quote(ns.run)} is not a .npz run file; to simulate a "
+                                 "scenario, give -c CONTROLLER")
         kw: dict[str, Any] = {}
         if ns.duration is not None:
             kw["duration"] = ns.duration
         if ns.disturbance_scale is not None:
             kw["disturbance_scale"] = ns.disturbance_scale
-        setup = prepare(ns.controller, ns.run, **kw)
+        setup = prepare(ns.controller, ns.run, log_every=10, **kw)
         compile_kernels(tasks_for([ns.controller], [setup.plant]))
         with Progress("animate") as bar:
             bar.update(description=f"simulate: {ns.controller} on {ns.run}")
@@ -476,8 +644,8 @@ def _cmd_animate(ns: argparse.Namespace) -> int:
         title = f"{res.controller} on {res.scenario}: {res.status}"
     with Progress("animate") as bar:
         bar.update(description="render: frames")
-        path = animate(t, x, u, ref, ns.out, mass=mass, g=g, fps=max(ns.fps, 1),
-                       max_frames=ns.frames, title=title, progress=bar)
+        path = animate(t, x, u, ref, out, mass=mass, g=g, fps=ns.fps, max_frames=ns.frames,
+                       title=title, progress=bar)
     print(f"wrote {path}")
     return 0
 
@@ -508,13 +676,13 @@ def _cmd_list(ns: argparse.Namespace) -> int:
         t.add_row(name, str(scn.version), scn.description)
     con.print(t)
     con.print("trajectories: " + ", ".join(TRAJECTORIES))
+    from rich.markup import escape
+
     from .disturbances import DISTURBANCES
 
     t = Table(title="disturbance types")
     t.add_column("name")
     t.add_column("description")
-    from rich.markup import escape
-
     for name, cls in DISTURBANCES.items():  # units in brackets are text, not rich markup
         t.add_row(name, escape((cls.__doc__ or "").strip().splitlines()[0].replace("``", "")))
     con.print(t)
@@ -523,10 +691,16 @@ def _cmd_list(ns: argparse.Namespace) -> int:
 
 
 def _cmd_bench(ns: argparse.Namespace) -> int:
+    from . import resources
     from .bench import run_benchmark
 
-    if ns.runs < 1:
-        raise QuadbenchError(f"--runs must be >= 1, got {ns.runs}")
+    if ns.runs > MAX_BENCH_RUNS:
+        raise QuadbenchError(f"--runs {ns.runs} is more than {MAX_BENCH_RUNS:,} (the batch "
+                             "would run for hours); use fewer runs")
+    # the batch's per-run input and output arrays (parameters, gains, states, metrics)
+    resources.require_memory(f"bench --runs {ns.runs}",
+                             {"batch arrays": ns.runs * _BENCH_RUN_BYTES},
+                             "use fewer --runs")
     r = run_benchmark(batch_runs=ns.runs)
     if ns.json:
         print(json.dumps(r.as_dict()))
@@ -538,6 +712,39 @@ def _cmd_bench(ns: argparse.Namespace) -> int:
     print(f"  batch of {r.batch_runs}: {r.batch_ns_per_run_step:9.1f} ns/run-step = "
           f"{r.batch_run_steps_per_s:.3g} run-steps/s on {r.threads} threads")
     return 0
+
+
+MAX_BENCH_RUNS = 1_000_000
+"""Most runs of ``quadbench bench --runs``."""
+_BENCH_RUN_BYTES = 8 * 400
+"""Bytes per batch run in ``bench`` (two parameter arrays, gains, state, metrics), rounded up."""
+
+_interrupted = False
+
+
+def _silence_stderr() -> None:
+    # after the one line, nothing else: library shutdown noise (threads, Dask, Optuna) is
+    # not the user's business
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, 2)
+        os.close(devnull)
+        sys.stderr = open(os.devnull, "w")  # noqa: SIM115 - lives until the process ends
+    except OSError:
+        pass
+
+
+def _on_sigint(signum: int, frame: Any) -> None:
+    global _interrupted
+    if not _interrupted:
+        _interrupted = True
+        try:
+            sys.stderr.flush()
+            os.write(2, (INTERRUPTED + "\n").encode())
+        except (OSError, ValueError):
+            pass
+        _silence_stderr()
+    raise KeyboardInterrupt
 
 
 def _cmd_screenshots(ns: argparse.Namespace) -> int:
@@ -552,22 +759,57 @@ def _cmd_screenshots(ns: argparse.Namespace) -> int:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``quadbench`` console script; returns the exit status."""
-    ns = _build_parser().parse_args(argv)
-    handler = {"run": _cmd_run, "list": _cmd_list, "bench": _cmd_bench,
-               "paper": _cmd_paper, "sweep": _cmd_sweep, "tune": _cmd_tune,
-               "animate": _cmd_animate, "screenshots": _cmd_screenshots}[ns.command]
+    global _interrupted
+    _interrupted = False
+    previous = None
+    if threading.current_thread() is threading.main_thread():
+        previous = signal.signal(signal.SIGINT, _on_sigint)
     try:
-        if ns.plugin:
+        try:
+            ns = _build_parser().parse_args(argv)
+        except SystemExit as exc:  # a usage error (2), --help or --version (0)
+            return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 2)
+        handler = {"run": _cmd_run, "list": _cmd_list, "bench": _cmd_bench,
+                   "paper": _cmd_paper, "sweep": _cmd_sweep, "tune": _cmd_tune,
+                   "animate": _cmd_animate, "screenshots": _cmd_screenshots}[ns.command]
+        if getattr(ns, "plugin", None):
             from .plugins import load_plugins
 
             load_plugins(ns.plugin)
-        return handler(ns)
+        status = handler(ns)
+        return 130 if _interrupted else status
     except QuadbenchError as exc:
+        if _interrupted:
+            return 130
         sys.stderr.write(f"quadbench: error: {exc}\n")
         return 2
     except KeyboardInterrupt:
-        sys.stderr.write("quadbench: interrupted\n")
+        if not _interrupted:  # raised without our handler (e.g. main called from a thread)
+            sys.stderr.write(INTERRUPTED + "\n")
         return 130
+    except OSError as exc:  # the machine, not the user: one line, no traceback
+        if _interrupted:
+            return 130
+        sys.stderr.write(f"quadbench: error: {exc.strerror or exc}"
+                         + (f": {quote(exc.filename)}" if exc.filename else "") + "\n")
+        return 1
+    except BaseException:
+        if _interrupted:  # whatever the interrupt turned into while unwinding
+            return 130
+        raise
+    finally:
+        if _interrupted:
+            # CPython quirk: a KeyboardInterrupt raised inside code run by exec() of a
+            # string (SciPy runs "from numpy import *" that way while importing) sets an
+            # interpreter flag that makes the process kill itself with SIGINT at exit even
+            # though the interrupt was handled here; the next exec() of a string resets it
+            exec("pass", {})  # noqa: S102 - a constant, to reset that flag
+        if previous is not None:
+            # as the process's entry point (no argv): the work is over, so a late Ctrl-C
+            # during interpreter shutdown is ignored rather than killing the process with
+            # SIGINT's status; called in-process (argv given), the caller's handler returns
+            done = _interrupted or argv is None
+            signal.signal(signal.SIGINT, signal.SIG_IGN if done else previous)
 
 
 if __name__ == "__main__":  # pragma: no cover

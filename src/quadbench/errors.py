@@ -9,8 +9,33 @@ from __future__ import annotations
 
 import difflib
 from collections.abc import Sequence
+from typing import Any
 
-__all__ = ["InvalidParameterError", "QuadbenchError", "UnknownNameError", "suggest"]
+__all__ = ["InvalidParameterError", "OutputError", "QUOTE_LIMIT", "QuadbenchError",
+           "ResourceError", "UnknownNameError", "quote", "shorten", "suggest"]
+
+QUOTE_LIMIT = 200
+"""Most characters of a bad value that an error message quotes."""
+
+
+def quote(value: Any, limit: int = QUOTE_LIMIT) -> str:
+    """Return ``repr(value)`` cut to ``limit`` characters (a message quotes, never floods).
+
+    A huge integer is not even converted in full (Python refuses ``repr`` of integers over
+    4300 digits): it is shown by its digit count.
+    """
+    if isinstance(value, int) and not isinstance(value, bool) and value.bit_length() > 600:
+        return f"<an integer of about {int(value.bit_length() * 0.30103) + 1} digits>"
+    try:
+        text = repr(value)
+    except Exception:  # a repr that fails must not hide the real error
+        text = f"<{type(value).__name__}>"
+    return text if len(text) <= limit else text[:limit] + f"... ({len(text)} characters)"
+
+
+def shorten(text: str, limit: int = 2 * QUOTE_LIMIT) -> str:
+    """Return ``text`` cut to ``limit`` characters (for messages that embed other messages)."""
+    return text if len(text) <= limit else text[:limit] + "..."
 
 
 class QuadbenchError(ValueError):
@@ -27,12 +52,22 @@ def suggest(name: object, choices: Sequence[str], n: int = 2) -> list[str]:
     A choice that differs only in case is the only answer (``BSC`` → ``bsc``); otherwise
     ``difflib``'s close matches (similarity 0.6 or more), e.g. ``pdc`` → ``pd``, ``pid``.
     """
-    text = str(name)
+    text = str(name) if isinstance(name, str) else ""
+    if not text or len(text) > 64:  # not a mistyped name (and difflib is quadratic)
+        return []
     folded = {c.lower(): c for c in choices}
     if text.lower() in folded:  # only the case differs: that is the one meant
         return [folded[text.lower()]]
     return [folded[m] for m in difflib.get_close_matches(text.lower(), list(folded), n=n,
                                                          cutoff=0.6)]
+
+
+class ResourceError(QuadbenchError):
+    """The work asked for does not fit this machine's memory or disk, or a folder is busy."""
+
+
+class OutputError(QuadbenchError):
+    """An output cannot be written (disk full, read-only, permission); nothing partial is left."""
 
 
 class UnknownNameError(QuadbenchError):
@@ -44,5 +79,5 @@ class UnknownNameError(QuadbenchError):
         self.choices = tuple(choices)
         self.suggestions = tuple(suggest(name, self.choices))
         hint = (f" (did you mean {' / '.join(self.suggestions)}?)" if self.suggestions else "")
-        super().__init__(f"unknown {kind} {name!r}{hint}; valid choices: "
+        super().__init__(f"unknown {kind} {quote(name)}{hint}; valid choices: "
                          f"{', '.join(self.choices)}")

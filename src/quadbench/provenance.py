@@ -1,7 +1,7 @@
 """Provenance of a result: which quadbench, which commit, which machine, which command.
 
 Every file quadbench publishes as a result (the paper report and its ``metrics.json``, a
-sweep's ``sweep.json`` and ``summary.html``, a gains file written by ``tune``) records
+sweep's ``_sweep.json`` and ``_summary.html``, a gains file written by ``tune``) records
 :func:`provenance`, so a number can be traced to the code and the environment that made
 it.
 """

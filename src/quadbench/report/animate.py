@@ -7,14 +7,17 @@ ffmpeg``).
 from __future__ import annotations
 
 import math
+import os
 import shutil
+import tempfile
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from ..errors import InvalidParameterError
+from ..atomic import publish_file
+from ..errors import InvalidParameterError, OutputError
 from ..layout import R_P, X_PHI, X_PSI, X_THETA, X_X, X_Y, X_Z
 
 __all__ = ["animate", "rotation"]
@@ -65,10 +68,27 @@ def animate(t: np.ndarray, x: np.ndarray, u: np.ndarray, ref: np.ndarray, path: 
         raise InvalidParameterError(f"cannot animate to {str(p)!r}: use .gif or .mp4")
     if p.suffix == ".mp4" and shutil.which("ffmpeg") is None:
         raise InvalidParameterError("MP4 needs ffmpeg (apt-get install ffmpeg); or use .gif")
-    if t.size < 2:
+    if not p.parent.is_dir():
+        raise InvalidParameterError(f"cannot animate to {str(p)!r}: the folder does not exist")
+    if p.is_dir():
+        raise InvalidParameterError(f"cannot animate to {str(p)!r}: it is a folder")
+    if t.ndim != 1 or t.size < 2:
         raise InvalidParameterError("the run has fewer than two logged steps to animate")
+    n = t.size
+    if x.shape != (n, 12) or u.shape[0] != n or u.ndim != 2 or u.shape[1] < 1 or \
+            ref.ndim != 2 or ref.shape[0] != n or ref.shape[1] < R_P + 3:
+        raise InvalidParameterError(f"the run's arrays do not match: t {t.shape}, x {x.shape}, "
+                                    f"u {u.shape}, ref {ref.shape}")
     if fps < 1 or max_frames < 2:
         raise InvalidParameterError(f"fps must be >= 1 and frames >= 2, got {fps}, {max_frames}")
+    if not (math.isfinite(mass) and mass > 0 and math.isfinite(g)):
+        raise InvalidParameterError(f"mass must be > 0 and g finite, got {mass!r}, {g!r}")
+    keep = (np.isfinite(t) & np.all(np.isfinite(x), axis=1) & np.all(np.isfinite(u), axis=1)
+            & np.all(np.isfinite(ref[:, R_P:R_P + 3]), axis=1))
+    if not keep.all():  # a diverged run: draw its finite part
+        t, x, u, ref = t[keep], x[keep], u[keep], ref[keep]
+        if t.size < 2:
+            raise InvalidParameterError("the run has fewer than two finite logged steps")
     idx = np.unique(np.linspace(0, t.size - 1, min(max_frames, t.size)).astype(int))
     pos = x[:, [X_X, X_Y, X_Z]]
     rpos = ref[:, R_P:R_P + 3]
@@ -83,6 +103,39 @@ def animate(t: np.ndarray, x: np.ndarray, u: np.ndarray, ref: np.ndarray, path: 
     ring = np.stack([np.cos(np.linspace(0, 2 * np.pi, 13)), np.sin(np.linspace(0, 2 * np.pi, 13)),
                      np.zeros(13)], axis=1) * 0.35 * arm_len
 
+    # the temporary file first: a folder that cannot be written fails before any drawing
+    try:
+        fd, tmp_name = tempfile.mkstemp(dir=p.parent, prefix=f".{p.stem[:64]}.",
+                                        suffix=p.suffix)
+        os.close(fd)
+    except OSError as exc:
+        raise OutputError(f"cannot write {str(p)!r}: {exc.strerror or exc}") from None
+    tmp: str | None = tmp_name
+    fig = None
+    try:
+        fig, draw = _figure(plt, t, x, u, pos, rpos, idx, centre, span, arm_len, rotors_b,
+                            ring, mass, g, title, progress)
+        anim = FuncAnimation(fig, draw, frames=len(idx), blit=False)
+        writer = PillowWriter(fps=fps) if p.suffix == ".gif" else FFMpegWriter(fps=fps)
+        # written next to the target, then renamed: the file is complete or absent
+        anim.save(tmp_name, writer=writer)
+        publish_file(tmp_name, p)
+        tmp = None
+    except OSError as exc:
+        raise OutputError(f"cannot write {str(p)!r}: {exc.strerror or exc}") from None
+    finally:
+        if fig is not None:
+            plt.close(fig)
+        if tmp is not None and os.path.exists(tmp):
+            os.unlink(tmp)
+    return p
+
+
+def _figure(plt: Any, t: np.ndarray, x: np.ndarray, u: np.ndarray, pos: np.ndarray,
+            rpos: np.ndarray, idx: np.ndarray, centre: np.ndarray, span: float,
+            arm_len: float, rotors_b: np.ndarray, ring: np.ndarray, mass: float, g: float,
+            title: str, progress: Callable[[str], None] | None) -> tuple[Any, Any]:
+    """Build the figure and its per-frame draw function."""
     fig = plt.figure(figsize=(6, 5), dpi=80)
     ax: Any = fig.add_subplot(projection="3d")
     ax.plot(*rpos.T, "--", color="0.6", lw=1, label="reference")
@@ -116,15 +169,4 @@ def animate(t: np.ndarray, x: np.ndarray, u: np.ndarray, ref: np.ndarray, path: 
         stamp.set_text(f"t = {t[i]:.2f} s")
         return [*arms, *rings, thrust, trail, stamp]
 
-    anim = FuncAnimation(fig, draw, frames=len(idx), blit=False)
-    writer = PillowWriter(fps=fps) if p.suffix == ".gif" else FFMpegWriter(fps=fps)
-    # written next to the target, then renamed: the file is complete or absent
-    tmp = p.with_name(f".{p.stem}.partial{p.suffix}")
-    try:
-        anim.save(str(tmp), writer=writer)
-        tmp.replace(p)
-    finally:
-        plt.close(fig)
-        if tmp.exists():
-            tmp.unlink()
-    return p
+    return fig, draw

@@ -444,7 +444,12 @@ def fig_fair(res: PaperResults) -> Figure:
         ax.bar(x + 0.2, t, 0.4, color=[COLORS[n] for n in names])
         vals = np.concatenate([d, t])
         vals = vals[np.isfinite(vals) & (vals > 0)]
-        if vals.size and vals.max() / vals.min() > 100.0:
+        if not vals.size:
+            # hand-written gains carry no tuning record: no objective to show
+            ax.text(0.5, 0.5, "not recorded", ha="center", va="center",
+                    transform=ax.transAxes)
+            ax.set_yticks([])
+        elif vals.max() / vals.min() > 100.0:
             ax.set_yscale("log")
             label += ", log"
         ax.set_ylabel(label)

@@ -11,7 +11,6 @@ has at least two distinct outcomes and never across grid values.
 from __future__ import annotations
 
 import html
-import json
 import math
 from pathlib import Path
 from typing import Any
@@ -25,11 +24,12 @@ from ..experiments.summary import (
     outcome,
     summarize,
 )
+from ..outdir import OutputDir  # noqa: E402
 from .interactive import FigureSet
 from .plots import FONT
 from .style import hex_color
 
-__all__ = ["write_sweep_summary"]
+__all__ = ["write_dataset_summary", "write_sweep_summary"]
 
 
 def _distinct(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
@@ -165,17 +165,16 @@ def write_sweep_summary(rows: list[dict[str, Any]], path: Path,
     """Write a self-contained ``summary.html`` for the sweep rows.
 
     ``provenance`` describes the command writing the summary (default: this process);
-    the dataset's own provenance is read from ``sweep.json`` next to ``path`` when present.
+    the dataset's own provenance is read from ``_sweep.json`` (or an old ``sweep.json``)
+    next to ``path`` when present.
     """
+    from ..experiments.dataset import read_meta
     from ..provenance import provenance as current
 
     e = html.escape
     prov = provenance if provenance is not None else current()
-    meta_file = Path(path).parent / "sweep.json"
-    try:
-        dataset_prov = json.loads(meta_file.read_text()).get("provenance")
-    except (OSError, ValueError, AttributeError):
-        dataset_prov = None
+    meta = read_meta(Path(path).parent)
+    dataset_prov = meta.get("provenance") if meta is not None else None
     summ = summarize(rows)
     cell_list = [c for s in summ.values() for c in s["cells"]]
     axes = [k for k in CELL_KEYS if len({c[k] for c in cell_list}) > 1] or ["scenario"]
@@ -232,9 +231,30 @@ smallest scale that failed (identical seeds count once).</p>
 <th>median</th><th>75 %</th></tr>{brows}</table>
 {figs}
 <h2>Provenance</h2>
-{_provenance(dataset_prov, "dataset (sweep.json)")}
+{_provenance(dataset_prov, "dataset (_sweep.json)")}
 {_provenance(prov, "this summary")}
 {fs.script()}
 </body></html>"""
     atomic_write_bytes(path, doc.encode())
+    return path
+
+
+def write_dataset_summary(out: str | Path | OutputDir) -> Path:
+    """Write ``_summary.html`` into a sweep folder (taking its lock unless given one open).
+
+    The summary is recorded as quadbench's in the folder's manifest; an old-format
+    ``summary.html`` that quadbench wrote is replaced by it.
+    """
+    from ..experiments import dataset
+    from ..outdir import preflight
+
+    if not isinstance(out, OutputDir):
+        with OutputDir(preflight(out), "sweep", patterns=[dataset.CHUNK_PATTERN]) as od:
+            return write_dataset_summary(od)
+    out.refuse_foreign([dataset.SUMMARY])
+    out.claim([dataset.SUMMARY])
+    path = write_sweep_summary(dataset.load_rows(out.path), out.path / dataset.SUMMARY)
+    if out.owns(dataset.LEGACY_SUMMARY) and out.exists(dataset.LEGACY_SUMMARY):
+        out.remove(dataset.LEGACY_SUMMARY)  # migrated to _summary.html
+        out.save()
     return path
