@@ -71,12 +71,11 @@ def closed_loop_damping(controller: str, gains: Gains | None = None) -> Damping:
     -------
     Damping
         The smallest damping ratio and its pole, or a reason when the law cannot be
-        linearised (not differentiable at hover, or a controller the compiled kernel
-        dispatch does not know).
+        linearised (not differentiable at hover, or a law whose loop rebuilt here does not
+        reproduce its engine run).
     """
-    from ..control.cascade import NMEM
-    from ..control.dispatch import NWORK, control_step
-    from ..engine import step_plant
+    from ..control.contract import NMEM, NWORK
+    from ..engine import step_lanes
     from ..layout import NAUX, NS, NX
     from ..simulate import prepare
     from ..trajectories import Hover
@@ -87,23 +86,27 @@ def closed_loop_damping(controller: str, gains: Gains | None = None) -> Damping:
                     actuators="ideal", trajectory=Hover(x=_HOVER[0], y=_HOVER[1], z=_HOVER[2]),
                     **kw)
     tc = setup.dt * setup.ctrl_every
-    ref = setup.ref[0].copy()
+    ref = np.ascontiguousarray(setup.reference(np.zeros(1))[0])
+    law = setup.spec.law
     u = np.zeros(4)
     aux = np.zeros(NAUX)
     work = np.zeros(NWORK)
-    pwork = np.zeros(8 * NS + 32)
+    s2 = np.zeros((1, NS))
+    u2 = np.zeros((1, 4))
+    scale2 = setup.dist_scale.reshape(1, -1).copy()
+    flags = np.zeros(1, dtype=np.int64)
     nx = NX
 
     def step(x: np.ndarray, mem: np.ndarray, first: bool = False) -> np.ndarray:
         """One control period from (x, mem): returns the next [x, mem]."""
-        s = np.zeros(NS)
-        s[:NX] = x
+        s2[0, :] = 0.0
+        s2[0, :NX] = x
         m2 = mem.copy()
-        control_step(setup.cid, 0.0, x.copy(), ref, setup.gains, setup.p_ctrl, m2, tc, u, aux,
-                     work)
-        step_plant(setup.plant, setup.physical, setup.p_plant, setup.eff, s, u, setup.dist, 0,
-                   setup.dist_scale, setup.dt, setup.ctrl_every, False, first, pwork)
-        return np.concatenate([s[:NX], m2])
+        law(0.0, x.copy(), ref, setup.gains, setup.p_ctrl, m2, tc, u, aux, work)
+        u2[0] = u
+        step_lanes(setup.plant, setup.physical, setup.p_plant, setup.eff, s2, u2, setup.dprog,
+                   setup.dtable, 0, scale2, setup.dt, setup.ctrl_every, False, first, flags)
+        return np.concatenate([s2[0, :NX], m2])
 
     z = np.concatenate([setup.x0, np.zeros(NMEM)])
     # the loop built here must be the engine's: compare the first input with a real run
@@ -112,7 +115,7 @@ def closed_loop_damping(controller: str, gains: Gains | None = None) -> Damping:
     first_u = run_setup(replace(setup, n_steps=2), log_every=1).u[0]
     step(z[:nx], z[nx:], True)
     if not np.allclose(u, first_u, rtol=1e-9, atol=1e-12):
-        return Damping(None, None, (), "the compiled kernel dispatch does not reproduce this "
+        return Damping(None, None, (), "the law called on its own does not reproduce this "
                        "controller's engine run")
     for k in range(_WARMUP):
         z = step(z[:nx], z[nx:], k == 0)
