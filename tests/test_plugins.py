@@ -25,6 +25,12 @@ def _cli(*args, env=None, timeout=600):
                           env=dict(os.environ, **(env or {})))
 
 
+def _problems(stderr):
+    # stderr without the compilation notices (a fresh kernel cache prints them first)
+    return [ln for ln in stderr.strip().splitlines()
+            if not ln.startswith(("quadbench: compiling ", "quadbench: compiled in "))]
+
+
 @pytest.fixture(scope="module")
 def my_pd():
     load_plugin_file(MY_PD)
@@ -151,7 +157,7 @@ def test_plugin_failures_are_one_line_naming_the_file(tmp_path, body, message):
     f = _write(tmp_path, "bad.py", _HEADER + body)
     out = _cli("run", "--plugin", f, "-c", "bsc", "-s", "hover", "--duration", 1)
     assert out.returncode == 2, out.stderr
-    lines = out.stderr.strip().splitlines()
+    lines = _problems(out.stderr)
     assert len(lines) == 1 and "Traceback" not in out.stderr
     assert str(f) in lines[0]
     assert __import__("re").search(message, lines[0]), lines[0]
@@ -172,7 +178,7 @@ def test_a_law_that_raises_stops_with_one_line_and_leaves_other_caches_alone(tmp
     """)
     out = _cli("run", "--plugin", f, "-c", "p-raises", "-s", "hover", "--duration", 1, env=env)
     assert out.returncode == 2
-    assert len(out.stderr.strip().splitlines()) == 1
+    assert len(_problems(out.stderr)) == 1 and "Traceback" not in out.stderr
     assert str(f) in out.stderr and "raised an exception at t = 0.50" in out.stderr
     after = {p: p.stat().st_mtime_ns for p in cache.rglob("*") if p.is_file()}
     assert all(after.get(p) == m for p, m in before.items())  # nothing else touched
