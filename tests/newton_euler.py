@@ -2,7 +2,7 @@
 
 Nothing here imports quadbench's kernels: rotations come from
 ``scipy.spatial.transform.Rotation``, rotor forces and moments from the rotor geometry
-(SPEC §1: rotor 1 at −x_b, 2 at −y_b, 3 at +x_b, 4 at +y_b; rotors 1 and 3 spin
+(docs/model.md §1: rotor 1 at −x_b, 2 at −y_b, 3 at +x_b, 4 at +y_b; rotors 1 and 3 spin
 counter-clockwise seen from +z_b), rigid-body rates from Euler's equations with the rotors'
 angular momentum. Parameters are read by field name from a ``QuadParams``.
 """
@@ -62,7 +62,7 @@ def inertia(p) -> np.ndarray:
 
 
 def paper_rhs_ref(x, u, p, force=(0.0, 0.0, 0.0), omega_r=0.0, torque=(0.0, 0.0, 0.0)):
-    """Right-hand side of the small-angle model (SPEC §1), from Newton–Euler.
+    """Right-hand side of the small-angle model (docs/model.md §1), from Newton–Euler.
 
     The paper model takes the Euler-angle rates for the body rates ω; with that
     simplification Euler's equations ``I ω̇ = τ − ω × Iω − ω × h`` (h = Jr Ωr e3) give the
@@ -100,7 +100,7 @@ def rotation_of(q_wxyz: np.ndarray) -> np.ndarray:
 
 def full_rhs_ref(s, omega_cmd, p, force=(0.0, 0.0, 0.0), torque=(0.0, 0.0, 0.0),
                  rotor_reaction=False):
-    """Right-hand side of the full rigid body with motors (SPEC §2), from Newton–Euler.
+    """Right-hand side of the full rigid body with motors (docs/model.md §2), from Newton–Euler.
 
     State: p_W, v_W, q (w, x, y, z) body→world, ω_B, rotor speeds Ω (17,).
     """

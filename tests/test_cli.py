@@ -1,4 +1,4 @@
-"""CLI contract (SPEC §10): JSON output and one-line errors with exit status 2."""
+"""CLI contract (docs/model.md §10): JSON output and one-line errors with exit status 2."""
 
 import json
 import subprocess

@@ -171,7 +171,7 @@ def test_se3_tracks_aggressive_lemniscate_better_than_pd(setting):
 
 @pytest.mark.parametrize("seed", range(3))
 def test_exact_allocation_matches_geometry(seed):
-    """allocate() against the geometry of its targets (SPEC §4), inside and on the tilt cone.
+    """allocate() against its targets' geometry (docs/model.md §4), inside and on the tilt cone.
 
     Independent check: the body z axis of R = Rz(ψ)Ry(θd)Rx(φd), computed from the rotation
     matrix, must be the commanded direction (ax, ay, az + g) inside the cone; outside it

@@ -122,7 +122,7 @@ def test_backstepping_altitude_step_response_has_kp_1_plus_k1k2_kd_k1_plus_k2(co
 
 
 def test_paper_backstepping_lags_a_ramp_by_k1_plus_k2_over_1_plus_k1k2():
-    # no feedforward: on z = v t, e1 → (k1 + k2) v / (1 + k1 k2) (SPEC §5 law, ẋ1d = 0)
+    # no feedforward: on z = v t, e1 → (k1 + k2) v / (1 + k1 k2) (docs/model.md §5 law, ẋ1d = 0)
     k1, k2 = 2.0, 4.0
     v = Helix().climb
     res = qb.simulate("bsc-paper", "paper-nominal", gains={"k1_z": k1, "k2_z": k2},

@@ -60,7 +60,7 @@ def test_feasibility_bound_matches_hand_calculation():
     hand_tilt = w * ta / (9 * math.sqrt(2) + 9 * ta)  # F_h <= (mg - F_z) tan(a)
     b = feasibility_bound(p, math.radians(40.0))
     assert b["s_tilt"] == pytest.approx(hand_tilt, rel=1e-12)
-    assert b["s_tilt"] == pytest.approx(0.0812, abs=1e-4)  # SPEC §8: 0.081
+    assert b["s_tilt"] == pytest.approx(0.0812, abs=1e-4)  # docs/model.md §8: 0.081
     assert b["s_thrust_up"] == pytest.approx(w / 9)  # 0.218
     assert b["s_max"] == b["s_tilt"]
     # thrust bound: (9 s sqrt 2)^2 + (mg - 9 s)^2 = Tmax^2 at s_thrust_max

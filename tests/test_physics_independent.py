@@ -248,7 +248,7 @@ def test_body_rates_from_euler_rates_match_the_rotation_derivative():
 
 def test_mixer_matches_the_matrix_written_from_the_rotor_geometry(paper):
     a = geometry_matrix(paper)
-    # the geometry gives exactly SPEC §1's signs
+    # the geometry gives exactly docs/model.md §1's signs
     kf, km = paper.kf, paper.km
     np.testing.assert_allclose(a, [[kf, kf, kf, kf], [0, -kf, 0, kf], [kf, 0, -kf, 0],
                                    [-km, km, -km, km]], rtol=1e-15, atol=0)

@@ -1,4 +1,4 @@
-"""Command-line interface (SPEC §10): ``quadbench run|paper|sweep|tune|animate|list|bench``.
+"""Command-line interface (docs/model.md §10): ``quadbench run|paper|sweep|tune|...``.
 
 A user's mistake (unknown name, bad value, a folder in use) prints one line on stderr and
 exits with status 2; it never shows a traceback. Ctrl-C prints one line

@@ -56,7 +56,7 @@ class ParamsTable(_Model):
     Ixx: Positive | None = None
     Iyy: Positive | None = None
     Izz: Positive | None = None
-    l: Positive | None = None  # noqa: E741 (the arm length is called l in SPEC §1)
+    l: Positive | None = None  # noqa: E741 (the arm length is called l in docs/model.md §1)
     kf: Positive | None = None
     km: Positive | None = None
     jr: NonNegative | None = None

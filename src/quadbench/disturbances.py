@@ -1,4 +1,4 @@
-"""Time-dependent disturbances (SPEC §7), evaluated by the engine at every RK4 half step.
+"""Time-dependent disturbances (docs/model.md §7), evaluated by the engine at every RK4 half step.
 
 Each disturbance is a frozen dataclass whose :meth:`Disturbance.sample` returns rows of
 shape ``(n, NDIST)``: force in the world frame [N], torque in the body frame [N·m] and wind
@@ -137,7 +137,7 @@ class Disturbance:
 class PaperRamp(Disturbance):
     """The paper's ramp: F_i = min(rate (t − t0), limit) N for t ≥ t0 on x, y and z.
 
-    Defaults are the paper's 9 N/s from t0 = 10 s saturating at 9 N (SPEC §7).
+    Defaults are the paper's 9 N/s from t0 = 10 s saturating at 9 N (docs/model.md §7).
     """
 
     rate: float = 9.0

@@ -411,7 +411,7 @@ def run_impl(plant, L, law, grp, n_runs, physical, p_plant, eff, per_run, refere
     Parameters
     ----------
     plant : int
-        ``PLANT_PAPER`` (12-state model, SPEC §1) or ``PLANT_FULL`` (SPEC §2).
+        ``PLANT_PAPER`` (12-state model, docs/model.md §1) or ``PLANT_FULL`` (docs/model.md §2).
     L : int
         Lanes per group.
     law : int

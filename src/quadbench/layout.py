@@ -2,7 +2,7 @@
 
 One place names every index so kernels, Python wrappers and tests agree.
 
-Paper state (SPEC §1, eq. 15 order), shape ``(12,)``:
+Paper state (docs/model.md §1, eq. 15 order), shape ``(12,)``:
 ``[phi, dphi, theta, dtheta, psi, dpsi, z, dz, x, dx, y, dy]`` [rad, rad/s, m, m/s].
 
 Full rigid-body state, shape ``(17,)``: ``p_W`` (3) [m], ``v_W`` (3) [m/s],

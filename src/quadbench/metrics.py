@@ -1,4 +1,4 @@
-"""Tracking metrics (SPEC §8): streaming accumulator layout and final values.
+"""Tracking metrics (docs/model.md §8): streaming accumulator layout and final values.
 
 The engine accumulates plain sums over the control steps into a flat array (slots
 ``M_*``: Σe², Σ|e|, Σt|e|, Σu², ...); :func:`finalize` applies the control period and turns
@@ -17,7 +17,7 @@ __all__ = ["AXES", "NUMERICAL_FLOOR", "finalize", "metrics_from_log", "total_var
 
 AXES = ("x", "y", "z", "psi")
 NUMERICAL_FLOOR = 1e-12
-"""Errors below this are round-off, not control performance (SPEC §8)."""
+"""Errors below this are round-off, not control performance (docs/model.md §8)."""
 
 M_N = 0  # control steps evaluated
 M_SSE_N = 1  # of which in the final 10 %

@@ -2,7 +2,7 @@
 
 The compiled kernels take parameters as a flat ``float64`` array; the ``P_*``
 constants below name its slots. Derived coefficients of the paper model
-(SPEC §1: a1..a5, b1..b3) are computed once in :meth:`QuadParams.to_array`.
+(docs/model.md §1: a1..a5, b1..b3) are computed once in :meth:`QuadParams.to_array`.
 """
 
 from __future__ import annotations
@@ -157,7 +157,7 @@ class QuadParams:
     # -- presets -------------------------------------------------------------
     @classmethod
     def paper(cls) -> QuadParams:
-        """Return the paper's vehicle (UPenn nanoplus class, SPEC §3), drag off."""
+        """Return the paper's vehicle (UPenn nanoplus class, docs/model.md §3), drag off."""
         return cls(
             m=0.2, Ixx=2.5e-4, Iyy=2.32e-4, Izz=3.738e-4, l=0.086, kf=3.0e-7, km=7.4e-9,
             jr=3.0e-6, omega_min=0.0, omega_max=2020.0, tau_m=0.02,
@@ -165,7 +165,7 @@ class QuadParams:
 
     @classmethod
     def crazyflie(cls) -> QuadParams:
-        """Return a Bitcraze Crazyflie 2.x (SPEC §3); jr and tau_m are class estimates."""
+        """Return a Bitcraze Crazyflie 2.x (docs/model.md §3); jr and tau_m are class estimates."""
         return cls(
             m=0.027, Ixx=1.395e-5, Iyy=1.436e-5, Izz=2.173e-5, l=0.0397, kf=2.88e-8,
             km=7.24e-10, jr=1.0e-8, omega_min=0.0, omega_max=2273.0, tau_m=0.015,
@@ -173,14 +173,14 @@ class QuadParams:
 
     @classmethod
     def os4(cls) -> QuadParams:
-        """Return Bouabdallah's OS4 (SPEC §3); omega_max and tau_m are class estimates."""
+        """Return Bouabdallah's OS4 (docs/model.md §3); omega_max and tau_m are class estimates."""
         return cls(
             m=0.65, Ixx=7.5e-3, Iyy=7.5e-3, Izz=1.3e-2, l=0.23, kf=3.13e-5, km=7.5e-7,
             jr=6.0e-5, omega_min=0.0, omega_max=400.0, tau_m=0.02,
         )
 
     def with_physical_drag(self) -> QuadParams:
-        """Return a copy with the physical-setting drag of SPEC §3 (kt 0.01, kr 1e-5)."""
+        """Return a copy with the physical-setting drag of docs/model.md §3 (kt 0.01, kr 1e-5)."""
         return replace(self, kt=0.01, kr=1.0e-5)
 
     # -- derived ---------------------------------------------------------------

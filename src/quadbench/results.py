@@ -52,7 +52,7 @@ class SimResult:
         Raw plant state: the full plant's p, v, q, ω, Ω; for the paper plant its state is
         ``x`` itself (the same array).
     metrics : dict
-        SPEC §8 metrics (see :func:`quadbench.metrics.finalize`).
+        docs/model.md §8 metrics (see :func:`quadbench.metrics.finalize`).
     status : ExitStatus
         How the run ended.
     collapse_time : float or None

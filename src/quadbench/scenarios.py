@@ -1,4 +1,4 @@
-"""Named, versioned scenarios (SPEC §8) shared by the CLI, the report and the tests."""
+"""Named, versioned scenarios (docs/model.md §8) shared by the CLI, the report and the tests."""
 
 from __future__ import annotations
 
@@ -34,7 +34,7 @@ class Scenario:
     disturbances : tuple of Disturbance
         Time-dependent disturbances (summed).
     plant : str
-        ``"paper"`` (SPEC §1) or ``"full"`` (SPEC §2).
+        ``"paper"`` (docs/model.md §1) or ``"full"`` (docs/model.md §2).
     actuators : str
         ``"ideal"`` (U passes unchanged; tilt limit 80°) or ``"physical"`` (rotor-speed
         limits; the vehicle's tilt limit).

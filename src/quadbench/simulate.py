@@ -228,7 +228,7 @@ def _prepare(controller: Any, scenario: Any, overrides: dict[str, Any], sample: 
     if not isinstance(params, QuadParams):
         raise InvalidParameterError(f"params must be a QuadParams, got {quote(params)}")
     if plant == "full" and "params" not in ov and params.kt == 0.0 and params.kr == 0.0:
-        params = params.with_physical_drag()  # the truth plant has drag (SPEC §3)
+        params = params.with_physical_drag()  # the truth plant has drag (docs/model.md §3)
     ctrl_params: QuadParams = ov.get(
         "ctrl_params", replace(params, m=params.m * scn.model_mass_factor))
     if not isinstance(ctrl_params, QuadParams):
@@ -291,7 +291,7 @@ def _prepare(controller: Any, scenario: Any, overrides: dict[str, Any], sample: 
         r0 = traj.sample(np.zeros(1))[0]
     if x0_given is not None:
         x0 = x0_given
-    else:  # at rest and level on the reference start point (SPEC §8)
+    else:  # at rest and level on the reference start point (docs/model.md §8)
         x0 = np.zeros(NX)
         x0[X_X], x0[X_Y], x0[X_Z] = r0[R_P], r0[R_P + 1], r0[R_P + 2]
         x0[X_PSI] = r0[R_PSI]
@@ -505,7 +505,7 @@ def simulate(controller: str, scenario: str | Scenario, **overrides: Any) -> Sim
         ``disturbance_scale``, ``actuators`` (``ideal|physical``), ``plant``
         (``paper|full``), ``seed``, ``gains`` (Gains or mapping of gain names),
         ``params`` (plant QuadParams; without it the full plant gets the physical drag of
-        SPEC §3), ``ctrl_params`` (the controller's model, default the plant's), ``x0``
+        docs/model.md §3), ``ctrl_params`` (the controller's model, default the plant's), ``x0``
         (12,), ``trajectory``, ``disturbances``, ``noise_std`` (12,),
         ``rotor_effectiveness`` (4,), ``rotor_reaction`` (yaw reaction −Jr dΩr/dt of
         accelerating rotors; default on for the full plant), ``collapse_radius`` [m],

@@ -1,4 +1,4 @@
-"""Reference trajectories with analytic derivatives (SPEC §6).
+"""Reference trajectories with analytic derivatives (docs/model.md §6).
 
 Each trajectory is a frozen dataclass whose :meth:`Trajectory.sample` returns reference rows
 (shape ``(n, NREF)``, world frame, z up): position [m], velocity [m/s], acceleration

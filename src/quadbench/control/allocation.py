@@ -1,11 +1,11 @@
-"""Shared allocation: commanded acceleration → thrust and attitude references (SPEC §4).
+"""Shared allocation: commanded acceleration → thrust and attitude references (docs/model.md §4).
 
 The tilt limit is a cone on the real tilt, the angle between body z and world z
 (``cos tilt = cφ cθ``, PX4's meaning of a tilt limit), never a clip of φd and θd one by
 one (that lets the real tilt reach ``acos(cos²α)``, 54° for α = 40°). When the commanded
 thrust direction ``(ax, ay, az + g)`` lies outside the cone its horizontal part is shrunk,
 keeping its heading, until it lies on the cone; thrust and angles are computed from the
-result (SPEC §4). The physical setting uses the vehicle's ``max_tilt`` (40° for the
+result (docs/model.md §4). The physical setting uses the vehicle's ``max_tilt`` (40° for the
 ``paper`` preset), the ideal setting 80°.
 """
 
@@ -111,7 +111,7 @@ def cone_angles(phi, theta, tilt):
 
 @njit(cache=True, forceinline=True, error_model="numpy")
 def allocate(ax, ay, az, psi, pm, out):
-    """Exact, asin-free allocation with the tilt cone (SPEC §4), into ``out = [U1, φd, θd]``.
+    """Allocate exactly, asin-free, with the tilt cone (docs/model.md §4): ``out = [U1, φd, θd]``.
 
     Parameters
     ----------
@@ -150,7 +150,7 @@ def allocate(ax, ay, az, psi, pm, out):
 
 @njit(cache=True, forceinline=True, error_model="numpy")
 def allocate_paper(ax, ay, az, phi, theta, psi, pm, out):
-    """Allocate as the paper does (SPEC §4), with the tilt cone; ``out = [U1, φd, θd]``.
+    """Allocate as the paper does (docs/model.md §4), with the tilt cone; ``out = [U1, φd, θd]``.
 
     ``U1 = m (az + g)/(cφ cθ)`` with the measured angles, ``Ux = m ax/U1``,
     ``Uy = m ay/U1``, ``φd = asin(Ux sψ − Uy cψ)``, ``θd = asin((Ux cψ + Uy sψ)/cφd)``.

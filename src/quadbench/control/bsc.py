@@ -1,4 +1,4 @@
-"""Backstepping (`bsc`, SPEC §5) and its paper-faithful variant (`bsc-paper`).
+"""Backstepping (`bsc`, docs/model.md §5) and its paper-faithful variant (`bsc-paper`).
 
 Law per channel (Lyapunov ``V = ½e1² + ½e2²``, ``V̇ = −k1e1² − k2e2²``)::
 
@@ -11,7 +11,7 @@ Equivalent to PD with ``Kp = 1 + k1k2, Kd = k1 + k2`` plus feedforward and cance
 so a constant force leaves ``e1 → −(F/m)/(1 + k1k2)``.
 
 ``bsc-paper`` keeps the paper's omissions (Saibi et al., eqs. 19–29, with the sign and index
-errors of SPEC §9 corrected): no reference feedforward anywhere, the paper's asin
+errors of docs/model.md §9 corrected): no reference feedforward anywhere, the paper's asin
 allocation, zero attitude-reference derivatives.
 """
 

@@ -1,4 +1,4 @@
-"""The cascade shared by every controller: outer acceleration → attitude targets (SPEC §4).
+"""The cascade shared by every controller: outer acceleration → attitude targets (docs/model.md §4).
 
 Memory slots used here (every controller's memory array starts with them): the roll
 and pitch command filters and the residual rotor speed implied by the last command.
@@ -114,7 +114,7 @@ def remember_input(u, pm, mem):
 
 @njit(cache=True, forceinline=True, error_model="numpy")
 def attitude_model(xm, pm, mem):
-    """Return the model terms f(x) of roll, pitch and yaw [rad/s²] (SPEC §1, §5).
+    """Return the model terms f(x) of roll, pitch and yaw [rad/s²] (docs/model.md §1, §5).
 
     ``f_φ = a1 θ̇ψ̇ − a2 θ̇ Ωr``, ``f_θ = a3 φ̇ψ̇ + a4 φ̇ Ωr``, ``f_ψ = a5 φ̇θ̇``, with Ωr the
     residual rotor speed implied by the previous command.

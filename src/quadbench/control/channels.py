@@ -1,4 +1,4 @@
-"""Per-channel laws shared by the model-based controllers (SPEC §5).
+"""Per-channel laws shared by the model-based controllers (docs/model.md §5).
 
 Each channel is a double integrator ``ẋ1 = x2, ẋ2 = f(x) + b U (+ d)`` with error
 ``e1 = x1d − x1``. The functions return ``v = b U + f`` minus the cancelled model, i.e. the

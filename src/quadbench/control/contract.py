@@ -21,7 +21,7 @@ argument   shape        meaning
 ``mem``    (NMEM,)      memory owned by the run, zero at its start (integrators, filters,
                         observers); slots below ``M_FREE`` belong to the shared cascade
 ``dtc``    scalar       control period [s]
-``u``      (4,)         output: U1 [N], U2 [N], U3 [N], U4 [N·m] (SPEC §1)
+``u``      (4,)         output: U1 [N], U2 [N], U3 [N], U4 [N·m] (docs/model.md §1)
 ``aux``    (NAUX,)      output, logged: φd, θd, ψd [rad] (``A_*`` slots), free slots
 ``work``   (NWORK,)     scratch space, not kept between calls
 =========  ===========  ==================================================================

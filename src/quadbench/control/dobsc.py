@@ -1,4 +1,4 @@
-"""Disturbance-observer backstepping (`dobsc`, SPEC §5).
+"""Disturbance-observer backstepping (`dobsc`, docs/model.md §5).
 
 ``bsc`` plus a linear extended state observer per channel (Han 2009; Gao 2003 bandwidth
 parametrisation): states x̂1, x̂2 and the lumped disturbance d̂ of

@@ -1,4 +1,4 @@
-"""Second-order command filter giving attitude references and their derivatives (SPEC §4)."""
+"""Second-order command filter: attitude references and their derivatives (docs/model.md §4)."""
 
 from __future__ import annotations
 

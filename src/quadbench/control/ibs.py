@@ -1,4 +1,4 @@
-"""Integral backstepping (`ibs`; Bouabdallah & Siegwart, IROS 2007), SPEC §5.
+"""Integral backstepping (`ibs`; Bouabdallah & Siegwart, IROS 2007), docs/model.md §5.
 
 Per channel, with ``χ = ∫e1 dt``::
 

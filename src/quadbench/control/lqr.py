@@ -1,4 +1,4 @@
-"""Hover-linearised LQR with reference feedforward (`lqr`), SPEC §5.
+"""Hover-linearised LQR with reference feedforward (`lqr`), docs/model.md §5.
 
 Model about hover in the yaw-aligned frame, inputs normalised to accelerations
 ``v = [z̈, φ̈, θ̈, ψ̈]`` (``U1 = m(g + v0)/(cφcθ)``, ``U2 = v1/b1``, ...)::

@@ -2,7 +2,7 @@
 
 Position: ``a = Kp e + Kd ė`` (gravity compensated in the allocation); attitude:
 ``U = (1/b)(Kp e1 + Kd ė1)`` with ``e1`` the angle error and ``ė1`` its rate error
-(SPEC §5; the paper's "PDC").
+(docs/model.md §5; the paper's "PDC").
 """
 
 from __future__ import annotations

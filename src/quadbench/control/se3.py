@@ -105,7 +105,7 @@ def se3_compute(t, xm, r, g, pm, mem, dtc, u, aux, w):
     RD = 25
     E = 34
     _rot_zyx(phi, theta, psi, w, R)
-    # body rates from Euler rates (SPEC §2)
+    # body rates from Euler rates (docs/model.md §2)
     dphi, dth, dpsi = xm[X_DPHI], xm[X_DTHETA], xm[X_DPSI]
     om0 = dphi - math.sin(theta) * dpsi
     om1 = math.cos(phi) * dth + math.sin(phi) * math.cos(theta) * dpsi

@@ -1,4 +1,4 @@
-"""Sliding-mode cascade (`smc`, SPEC §5; the paper's SMC with its sign switching).
+"""Sliding-mode cascade (`smc`, docs/model.md §5; the paper's SMC with its sign switching).
 
 Per channel: surface ``s = ė1 + λ e1``, reaching law ``ṡ = −K sw(s) − η s``::
 

@@ -1,6 +1,6 @@
-"""Mixing between the virtual inputs U and the rotor speeds (SPEC §1.1).
+"""Mixing between the virtual inputs U and the rotor speeds (docs/model.md §1.1).
 
-Rotor layout (SPEC §1): rotor 1 at −x_b, 2 at −y_b, 3 at +x_b, 4 at +y_b; rotors 1 and 3
+Rotor layout (docs/model.md §1): rotor 1 at −x_b, 2 at −y_b, 3 at +x_b, 4 at +y_b; rotors 1 and 3
 spin counter-clockwise seen from +z_b.
 
 :func:`mix` and :func:`unmix` are the public, checked functions. The compiled kernels

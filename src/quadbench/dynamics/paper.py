@@ -1,4 +1,4 @@
-"""The paper's nonlinear model (SPEC §1), corrected, as a compiled right-hand side.
+"""The paper's nonlinear model (docs/model.md §1), corrected, as a compiled right-hand side.
 
 :func:`paper_dynamics` is the public, checked function; the kernel ``paper_rhs_lane`` is
 internal (no bounds checks on its arrays) and called by the engine only.
@@ -134,7 +134,7 @@ def paper_dynamics(
     force: Sequence[float] | np.ndarray = (0.0, 0.0, 0.0),
     omega_r: float = 0.0,
 ) -> np.ndarray:
-    """Evaluate the paper model's right-hand side for one state (SPEC §1).
+    """Evaluate the paper model's right-hand side for one state (docs/model.md §1).
 
     Parameters
     ----------

@@ -1,4 +1,4 @@
-"""The full rigid-body "truth" plant (SPEC §2): quaternion attitude, body rates, motors.
+"""The full rigid-body "truth" plant (docs/model.md §2): quaternion attitude, body rates, motors.
 
 State layout: see :mod:`quadbench.layout` (17 slots). Rotor thrust is ``kf Ω|Ω|``, so a
 negative speed (reachable only with ideal actuators) pushes down, as U1 < 0 does in the
@@ -67,7 +67,7 @@ def state_to_paper_lane(b, so, L, l, x):
 
     The full state of lane ``l`` is ``b[so + i·L + l]`` for slot ``i`` (see
     :func:`full_rhs_lane`). Uses the exact Z-Y-X conversion: angles from the rotation
-    matrix and ``η̇ = W(η)⁻¹ ω`` (SPEC §2).
+    matrix and ``η̇ = W(η)⁻¹ ω`` (docs/model.md §2).
     """
     qw = b[so + 6 * L + l]
     qx = b[so + 7 * L + l]
@@ -135,7 +135,7 @@ def paper_to_state_lane(x, b, so, L, l):
     b[so + 9 * L + l] = cr * cp * sy - sr * sp * cy
     phi, theta = x[0], x[2]
     dphi, dtheta, dpsi = x[1], x[3], x[5]
-    # ω = W(η) η̇ for Z-Y-X angles (SPEC §2).
+    # ω = W(η) η̇ for Z-Y-X angles (docs/model.md §2).
     b[so + 10 * L + l] = dphi - math.sin(theta) * dpsi
     b[so + 11 * L + l] = math.cos(phi) * dtheta + math.sin(phi) * math.cos(theta) * dpsi
     b[so + 12 * L + l] = -math.sin(phi) * dtheta + math.cos(phi) * math.cos(theta) * dpsi
@@ -238,7 +238,7 @@ def full_rhs_lane(b, so, ko, wo, fo, po, eo, l, L, rotor_reaction):  # noqa: D41
     b[ko + 14 * L + l] = d2
     b[ko + 15 * L + l] = d3
     b[ko + 16 * L + l] = d4
-    # I ω̇ = M − ω×Iω − ω×h − Kr ω + τ_d with h = Jr Ωr e3 (SPEC §2).
+    # I ω̇ = M − ω×Iω − ω×h − Kr ω + τ_d with h = Jr Ωr e3 (docs/model.md §2).
     b[ko + 10 * L + l] = (mx - (izz - iyy) * wq * wr - wq * h - kr * wp
                           + b[fo + 3 * L + l]) * b[po + P_INV_IXX]
     b[ko + 11 * L + l] = (my - (ixx - izz) * wr * wp + wp * h - kr * wq

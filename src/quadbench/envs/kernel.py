@@ -70,7 +70,7 @@ def _command(mode, a, x, p, u):
         u[2] = a[2] * u_rp
         u[3] = a[3] * u_rp * p[P_L]
     else:
-        # U2 = Ixx/l · φ̈_cmd, U3 = Iyy/l · θ̈_cmd, U4 = Izz · ψ̈_cmd (paper model, SPEC §1)
+        # U2 = Ixx/l · φ̈_cmd, U3 = Iyy/l · θ̈_cmd, U4 = Izz · ψ̈_cmd (paper model, docs/model.md §1)
         tilt = p[P_TILT]
         phi_acc = _KP * (a[1] * tilt - x[0]) - _KD * x[1]
         th_acc = _KP * (a[2] * tilt - x[2]) - _KD * x[3]

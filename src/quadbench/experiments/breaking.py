@@ -1,4 +1,4 @@
-"""Breaking-point search and the physical feasibility bound of a constant force (SPEC §8).
+"""Breaking-point search and the physical feasibility bound of a constant force (docs/model.md §8).
 
 The bounds assume the tilt limit is a cone on the real tilt (the angle between body z and
 world z), which is how every controller applies ``max_tilt`` (docs/model.md §4).

@@ -52,7 +52,7 @@ INPUT_WINDOW = 20
 ZOOM = (30.0, 30.2)
 """Close-up window of the inputs at the full control rate [s]."""
 RAMP_SCALE = 0.05
-"""Disturbance scale of the ramp runs: 0.45 N per axis, feasible within 40° (SPEC §8)."""
+"""Disturbance scale of the ramp runs: 0.45 N per axis, feasible within 40° (docs/model.md §8)."""
 
 COLLAPSE_RADIUS = 2.0
 """Collapse radius of the breaking points [m] (the default of every run)."""

@@ -24,7 +24,7 @@ __all__ = ["animate", "rotation"]
 
 
 def rotation(phi: float, theta: float, psi: float) -> np.ndarray:
-    """Body-to-world rotation R = Rz(ψ) Ry(θ) Rx(φ) (SPEC §1, Z-Y-X), shape (3, 3)."""
+    """Body-to-world rotation R = Rz(ψ) Ry(θ) Rx(φ) (docs/model.md §1, Z-Y-X), shape (3, 3)."""
     cf, sf = math.cos(phi), math.sin(phi)
     ct, st = math.cos(theta), math.sin(theta)
     cp, sp = math.cos(psi), math.sin(psi)
