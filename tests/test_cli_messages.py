@@ -57,7 +57,10 @@ def test_run_log_every_sets_the_rows_of_the_saved_log(tmp_path, capsys):
     assert "--save" in capsys.readouterr().err
 
 
-def test_progress_prints_a_line_per_phase_without_a_terminal():
+def test_progress_prints_a_line_per_phase_without_a_terminal(monkeypatch):
+    import quadbench.progress
+
+    monkeypatch.setattr(quadbench.progress, "QUIET_START", 0.0)
     buf = io.StringIO()
     with Progress("paper", tty=False, stream=buf, every=60.0) as bar:
         bar("ideal setting: pd")
@@ -71,7 +74,19 @@ def test_progress_prints_a_line_per_phase_without_a_terminal():
     assert lines[-1].startswith("quadbench paper: done in")
 
 
-def test_progress_counts_and_estimates_with_a_total():
+def test_progress_stays_quiet_when_the_work_fails_at_once():
+    # a user's mistake found in the first second: its error line is the only line
+    buf = io.StringIO()
+    with pytest.raises(ValueError), Progress("sweep", tty=False, stream=buf, every=0.0) as bar:
+        bar("runs")
+        raise ValueError("bad input")
+    assert buf.getvalue() == ""
+
+
+def test_progress_counts_and_estimates_with_a_total(monkeypatch):
+    import quadbench.progress
+
+    monkeypatch.setattr(quadbench.progress, "QUIET_START", 0.0)
     buf = io.StringIO()
     with Progress("sweep", total=100, tty=False, stream=buf, every=0.0) as bar:
         bar.update(description="runs", completed=25)
@@ -80,10 +95,12 @@ def test_progress_counts_and_estimates_with_a_total():
 
 
 def test_sweep_in_a_pipe_prints_progress_on_stderr(tmp_path):
+    # 100 runs of 100 s (1e7 run-steps): longer than the quiet first second
+    scales = ",".join(str(0.004 * i) for i in range(25))
     proc = subprocess.run([sys.executable, "-m", "quadbench", "sweep", "--controllers", "pd",
-                           "--scales", "0,0.05", "--mass-errors", "0", "--seeds", "1",
-                           "--out", str(tmp_path / "s")], capture_output=True, text=True,
-                          timeout=600)
+                           "--scales", scales, "--mass-errors=-0.1,0,0.1,0.2", "--seeds", "1",
+                           "--duration", "100", "--out", str(tmp_path / "s")],
+                          capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr
     lines = [ln for ln in proc.stderr.splitlines() if ln.startswith("quadbench sweep: ")]
     assert lines and lines[-1].startswith("quadbench sweep: done in")

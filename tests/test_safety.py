@@ -139,7 +139,9 @@ def test_paper_one_writer_out_dot_and_force(tmp_path):
     out, err = first.communicate(timeout=900)
     assert first.returncode == 0, err
     page = (folder / "report.html").read_text()
-    assert 'id="fair"' in page and "k1_att&quot;: 25.0" in page or '"k1_att": 25.0' in page
+    # the hand-written gain is in the fair comparison's gains table (name, then value)
+    fair = page[page.index('id="fair"'):]
+    assert __import__("re").search(r"k1_att.{0,400}?>25(\.0)?<", fair, __import__("re").S)
     _assert_only_ours_added(folder, before)
     assert "--force" in _one_line_2(_cli("paper", "--quick", "--out", ".", cwd=folder))
     report = (folder / "report.html").read_bytes()
@@ -329,7 +331,9 @@ def test_ctrl_c_is_one_line_exit_130_and_the_command_resumes(tmp_path, case):
             return _count(out / "study.db", "COMPLETE") >= 2 and \
                 _count(out / "study.db", "RUNNING") >= 1
     else:
+        # 1e7 steps of the full plant (seconds): the signal lands while it simulates
         argv = ["run", "-c", "bsc", "-s", "paper-ramp", "--disturbance-scale", "0.05",
+                "--plant", "full", "--duration", "10000", "--log-every", "100",
                 "--save", str(tmp_path / "r.npz")]
         t0 = time.time()
 
@@ -337,7 +341,10 @@ def test_ctrl_c_is_one_line_exit_130_and_the_command_resumes(tmp_path, case):
             return time.time() - t0 > 1.5
     rc, err = _interrupt(_popen(*argv), when)
     assert rc == 130, err
-    assert err.strip() == INTERRUPTED, err
+    # one line for the interruption; before it, only the progress lines of the work done
+    lines = err.strip().splitlines()
+    assert lines[-1] == INTERRUPTED and "Traceback" not in err, err
+    assert all(ln.startswith(("quadbench tune", "quadbench sweep")) for ln in lines[:-1]), err
     again = _cli(*argv)
     assert again.returncode == 0, again.stderr
     if case == "sweep":
@@ -350,21 +357,31 @@ def test_ctrl_c_is_one_line_exit_130_and_the_command_resumes(tmp_path, case):
 
 # -- disk full ------------------------------------------------------------------------------
 
-@pytest.fixture
-def small_disk(tmp_path):
-    d = tmp_path / "small"
+def _tmpfs(d, size):
     d.mkdir()
     if os.geteuid() != 0:
         pytest.skip("mounting a small tmpfs needs root")
-    proc = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=2m", "tmpfs", str(d)],
+    proc = subprocess.run(["mount", "-t", "tmpfs", "-o", f"size={size}", "tmpfs", str(d)],
                           capture_output=True)
     if proc.returncode != 0:
         pytest.skip(f"cannot mount a tmpfs here: {proc.stderr!r}")
-    yield d
-    subprocess.run(["umount", str(d)], check=True)
+    return d
 
 
-def test_a_full_disk_is_one_line_and_leaves_nothing_partial(small_disk, tmp_path):
+@pytest.fixture
+def small_disk(tmp_path):
+    yield _tmpfs(tmp_path / "small", "2m")
+    subprocess.run(["umount", str(tmp_path / "small")], check=True)
+
+
+@pytest.fixture
+def sweep_disk(tmp_path):
+    # room for a sweep's summary page (it embeds the plotting library, ~5 MB)
+    yield _tmpfs(tmp_path / "mid", "16m")
+    subprocess.run(["umount", str(tmp_path / "mid")], check=True)
+
+
+def test_a_full_disk_is_one_line_and_leaves_nothing_partial(small_disk, sweep_disk, tmp_path):
     (small_disk / "keep.txt").write_text("mine")
     line = _one_line_2(_cli("run", "-c", "bsc", "-s", "paper-ramp", "--duration", "30",
                             "--save", str(small_disk / "big.csv")))
@@ -374,17 +391,18 @@ def test_a_full_disk_is_one_line_and_leaves_nothing_partial(small_disk, tmp_path
     assert "No space left" in line  # found full while writing: nothing partial is left
     assert sorted(p.name for p in small_disk.iterdir()) == ["keep.txt"]
     # a sweep whose disk fills up midway: finished chunks are complete, the rest resumes
+    (sweep_disk / "keep.txt").write_text("mine")
     f = tmp_path / "chunky.toml"
     f.write_text('controllers = ["bsc", "pd"]\nscenarios = ["paper-ramp"]\nseeds = 4\n'
                  'duration = 2.0\nchunk_size = 2\n[grid]\n'
                  'disturbance_scale = [0.0, 0.05, 0.1, 0.15, 0.2]\n')
-    argv = ["sweep", str(f), "--out", str(small_disk / "s")]
+    argv = ["sweep", str(f), "--out", str(sweep_disk / "s")]
     proc = subprocess.Popen([sys.executable, "-m", "quadbench", *argv], text=True,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     deadline = time.time() + 300
-    while time.time() < deadline and len(list((small_disk / "s").glob("chunk-*"))) < 2:
+    while time.time() < deadline and len(list((sweep_disk / "s").glob("chunk-*"))) < 2:
         time.sleep(0.002)
-    filler = small_disk / "filler.bin"
+    filler = sweep_disk / "filler.bin"
     with open(filler, "wb") as fill:  # someone else fills the disk
         try:
             while True:
@@ -397,17 +415,17 @@ def test_a_full_disk_is_one_line_and_leaves_nothing_partial(small_disk, tmp_path
     assert len(err.strip().splitlines()) == 1 and "No space left" in err, err
     from quadbench.experiments import dataset
 
-    files = dataset.chunk_files(small_disk / "s")
+    files = dataset.chunk_files(sweep_disk / "s")
     assert 2 <= len(files) < 20
     for c in files:
         assert dataset.is_chunk(c), c
-    assert not [p for p in (small_disk / "s").iterdir() if p.name.startswith(".")]
-    assert (small_disk / "keep.txt").read_text() == "mine"
+    assert not [p for p in (sweep_disk / "s").iterdir() if p.name.startswith(".")]
+    assert (sweep_disk / "keep.txt").read_text() == "mine"
     filler.unlink()
     assert _cli(*argv).returncode == 0
     from quadbench.experiments.summary import load_rows
 
-    assert len(load_rows(small_disk / "s")) == 40
+    assert len(load_rows(sweep_disk / "s")) == 40
 
 
 # -- item 8: --sampler cmaes ----------------------------------------------------------------

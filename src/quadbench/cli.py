@@ -245,8 +245,8 @@ def _cmd_run(ns: argparse.Namespace) -> int:
         if g is None:
             raise QuadbenchError(f"gains file {quote(ns.gains)} has no [gains.{controller}]")
         overrides["gains"] = g
-    log_every = overrides.pop("log_every")
-    setup = prepare(controller, scenario, **overrides)
+    log_every = overrides["log_every"]
+    setup = prepare(controller, scenario, **overrides)  # log_every: in the memory estimate
     if save is not None:
         from . import resources
 

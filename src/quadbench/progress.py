@@ -16,7 +16,7 @@ from collections.abc import Iterable
 from types import TracebackType
 from typing import Any, TextIO
 
-__all__ = ["Progress", "compile_kernels", "tasks_for"]
+__all__ = ["QUIET_START", "Progress", "compile_kernels", "tasks_for"]
 
 
 def compile_kernels(tasks: Iterable[Any], stream: TextIO | None = None) -> None:
@@ -43,6 +43,11 @@ def tasks_for(controllers: Iterable[str], plants: Iterable[int], lanes: int = 1)
 
     return [*(Task(plant=p, lanes=lanes) for p in dict.fromkeys(plants)),
             *(Task(controller=c) for c in dict.fromkeys(controllers))]
+
+
+QUIET_START = 1.0
+"""Seconds of work before the first plain progress line: a command that fails at once
+(a user's mistake, Ctrl-C) then prints its one error line and nothing else."""
 
 
 class Progress:
@@ -107,7 +112,7 @@ class Progress:
         if self._bar is not None:
             self._bar.__exit__(exc_type, exc, tb)
             self._bar = None
-        elif exc_type is None and self.lines:
+        elif exc_type is None and (self.lines or time.monotonic() - self._t0 >= QUIET_START):
             self._write(f"done in {time.monotonic() - self._t0:.0f} s")
 
     def _write(self, text: str) -> None:
@@ -132,6 +137,8 @@ class Progress:
             self._bar.update(self._task, **kw)
             return
         now = time.monotonic()
+        if now - self._t0 < QUIET_START:
+            return  # the first line waits: quick work (or a quick failure) stays quiet
         phase = self.description.split(":", 1)[0]
         if phase == self._phase and now - self._last < self.every:
             return
