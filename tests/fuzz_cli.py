@@ -40,6 +40,13 @@ PY = [sys.executable, "-m", "quadbench"]
 _EXC = re.compile(r"^(Traceback|\w+(Error|Exception|Interrupt)\b)", re.M)
 
 
+def _interrupted_line(err: str) -> bool:
+    # the interruption is one line, the last; before it only progress lines of the work done
+    lines = err.strip().splitlines()
+    return bool(lines) and lines[-1] == INTERRUPTED and all(
+        re.match(r"quadbench [\w -]+: ", ln) for ln in lines[:-1])
+
+
 @dataclass
 class Tally:
     cases: int = 0
@@ -330,7 +337,7 @@ def _interrupt_case(cls: str, argv: list[str], delay: float, sig: int, sent: dic
     if _EXC.search(err):
         t.tracebacks += 1
         t.notes.append(f"traceback at {delay:.2f} s {argv[:2]}: {err[-400:]!r}")
-    if sig == signal.SIGINT and p.returncode == 130 and err.strip() != INTERRUPTED:
+    if sig == signal.SIGINT and p.returncode == 130 and not _interrupted_line(err):
         t.bad_message += 1
         t.notes.append(f"message at {delay:.2f} s: {err[-300:]!r}")
     if sig == signal.SIGINT and p.returncode not in (0, 130):

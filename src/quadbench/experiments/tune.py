@@ -423,7 +423,13 @@ def _tune(spec: TuneSpec, study: Any, name: str, storage: str | None, defaults: 
         # Optuna's threaded loop was seen finishing one trial fewer than asked (7 of 8 with
         # two jobs, cause not pinned down), so the budget is topped up until it is reached
         while (remaining := spec.trials - len(finished())) > 0:
-            study.optimize(objective, n_trials=remaining, n_jobs=jobs, callbacks=[callback])
+            try:
+                study.optimize(objective, n_trials=remaining, n_jobs=jobs, callbacks=[callback])
+            except ValueError as exc:
+                # Optuna's threads were seen telling a trial another thread had completed
+                # ("Cannot tell a COMPLETE trial"): that trial is done; go on topping up
+                if "Cannot tell a" not in str(exc):
+                    raise
     done = finished()
     best = min(done, key=lambda t: t.value)
     best_gains = defaults.with_values(**best.params)
