@@ -21,18 +21,27 @@ KW = {"scenario": "paper-ramp", "disturbance_scale": 0.05}
 
 
 def single_rate(mode: str, steps: int = 20000) -> float:
-    """Random-action steps per second (resets included) of one environment."""
+    """Random-action steps per second (resets included) of one environment.
+
+    The actions are drawn beforehand (64 of them, cycled), as in :func:`vector_rate`: the
+    figure is the environment's, not that of the policy's random number generator
+    (``action_space.sample()`` alone costs about 10 µs).
+    """
     env = gym.make("quadbench/Tracking-v0", action_mode=mode, **KW)
     env.reset(seed=0)
     env.action_space.seed(0)
-    for _ in range(200):  # warm up (compiled step loaded from the cache)
-        env.step(env.action_space.sample())
-    t0 = time.perf_counter()
-    for _ in range(steps):
-        _, _, term, trunc, _ = env.step(env.action_space.sample())
-        if term or trunc:
-            env.reset()
-    return steps / (time.perf_counter() - t0)
+    actions = [env.action_space.sample() for _ in range(64)]
+    for k in range(200):  # warm up (compiled step loaded from the cache)
+        env.step(actions[k % 64])
+    best = float("inf")
+    for _ in range(3):
+        t0 = time.perf_counter()
+        for k in range(steps):
+            _, _, term, trunc, _ = env.step(actions[k % 64])
+            if term or trunc:
+                env.reset()
+        best = min(best, time.perf_counter() - t0)
+    return steps / best
 
 
 def vector_rate(mode: str, n: int = 1024, steps: int = 300) -> float:

@@ -9,8 +9,10 @@ against the numbers. Every sentence of the claims table is computed from the res
 from __future__ import annotations
 
 import math
+import os
 import time
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -653,15 +655,23 @@ def run_paper(quick: bool = False, progress: Callable[[str], None] | None = None
             QuadParams.from_array(setup.p_plant), tilt, setup.reference(setup.grid(10)),
             setup.disturbance(setup.grid(10))[:, 0:3],
             kt=float(QuadParams.from_array(setup.p_plant).kt), thrust_limit=physical)
-        for c in names:
-            tick(f"{setting} setting, breaking points: {c}")
-            res.breaking[(setting, c)] = breaking_point(
-                c, "paper-ramp", rel_tol=rel_tol, collapse_radius=COLLAPSE_RADIUS, **kw,
-                **gkw(c))
-            for radius in ALT_RADII:
-                tick(f"{setting} setting, breaking points: {c} (collapse radius {radius:g} m)")
-                res.breaking_alt[(setting, c, radius)] = breaking_point(
-                    c, "paper-ramp", rel_tol=rel_tol, collapse_radius=radius, **kw, **gkw(c))
+        # the searches are independent and the compiled runs release the GIL: two threads
+        # (same results, in the same order, as one after the other)
+        searches = [(c, r) for c in names for r in (None, *ALT_RADII)]
+
+        def search(job: tuple[str, float | None], kw: dict[str, Any] = kw) -> Any:
+            c, radius = job
+            return breaking_point(c, "paper-ramp", rel_tol=rel_tol,
+                                  collapse_radius=COLLAPSE_RADIUS if radius is None else radius,
+                                  **kw, **gkw(c))
+
+        with ThreadPoolExecutor(max(1, min(2, os.cpu_count() or 1))) as pool:
+            for (c, radius), bp in zip(searches, pool.map(search, searches), strict=True):
+                if radius is None:
+                    tick(f"{setting} setting, breaking points: {c}")
+                    res.breaking[(setting, c)] = bp
+                else:
+                    res.breaking_alt[(setting, c, radius)] = bp
         for c in names:
             tick(f"{setting} setting, literal 9 N ramp: {c}")
             res.literal[(setting, c)] = simulate(c, "paper-ramp", disturbance_scale=LITERAL_SCALE,
