@@ -15,7 +15,7 @@ Run: ``python tests/fuzz_cli.py [--quick] [--seed N] [--out table.md]``. Every c
 It prints a Markdown table: class, cases, outcomes by exit status, and the four counts.
 Classes: bad values and overflow, special files, over-large and deep files, output paths,
 bad scheduler URLs, concurrency, Ctrl-C at random moments, kill -9 at random moments,
-disk full on a 2 MiB tmpfs (root only). Nothing here is part of the test suite's timing;
+disk full on a 16 MiB tmpfs (root only). Nothing here is part of the test suite's timing;
 ``tests/test_inputs.py`` runs a quick in-process sample of the value class.
 """
 
@@ -38,6 +38,11 @@ from pathlib import Path
 INTERRUPTED = "quadbench: interrupted; run the same command again to resume"
 PY = [sys.executable, "-m", "quadbench"]
 _EXC = re.compile(r"^(Traceback|\w+(Error|Exception|Interrupt)\b)", re.M)
+
+
+def _informational(line: str) -> bool:
+    return bool(re.match(r"quadbench [\w -]+: ", line)) or line.startswith(
+        ("quadbench: compiling ", "quadbench: compiled in "))
 
 
 def _interrupted_line(err: str) -> bool:
@@ -93,9 +98,11 @@ def run(cls: str, argv: list[str], *, timeout: float = 300, cwd: Path | None = N
     if _EXC.search(proc.stderr):
         t.tracebacks += 1
         t.notes.append(f"traceback: {note or argv[:4]}: {proc.stderr[-300:]!r}")
-    lines = proc.stderr.strip().splitlines()
+    # progress lines of long work ("quadbench sweep: [3 s] ...") and the one-time compilation
+    # notice are information, not messages about the input
+    lines = [ln for ln in proc.stderr.strip().splitlines() if not _informational(ln)]
     if proc.returncode not in expect or (proc.returncode != 0 and one_line and len(lines) != 1) \
-            or (proc.returncode == 0 and lines):  # a success prints nothing on stderr
+            or (proc.returncode == 0 and lines):  # a success prints nothing else on stderr
         t.bad_message += 1
         t.notes.append(f"rc {proc.returncode}, {len(lines)} lines: {note or argv[:6]}: "
                        f"{proc.stderr[-200:]!r}")
@@ -401,13 +408,14 @@ def _tune_trials(out: Path) -> list:
 
 
 def disk_full_cases(tmp: Path, reference: Path) -> None:
-    cls = "disk full (2 MiB tmpfs)"
+    # 16 MiB: a report embeds its plotting library (~5 MB), so a smaller disk never fits it
+    cls = "disk full (16 MiB tmpfs)"
     if os.geteuid() != 0:
         TABLE.setdefault(cls, Tally()).notes.append("skipped: needs root to mount a tmpfs")
         return
     mnt = tmp / "tmpfs"
     mnt.mkdir()
-    if subprocess.run(["mount", "-t", "tmpfs", "-o", "size=2m", "tmpfs", str(mnt)]).returncode:
+    if subprocess.run(["mount", "-t", "tmpfs", "-o", "size=16m", "tmpfs", str(mnt)]).returncode:
         TABLE.setdefault(cls, Tally()).notes.append("skipped: mount failed")
         return
     try:
@@ -423,7 +431,7 @@ def disk_full_cases(tmp: Path, reference: Path) -> None:
             ["tune", "-c", "pd", "--trials", "4", "--duration", "2", "--scenarios", "hover",
              "--out", str(mnt / "tu")],
         ]
-        for fill in (1_500_000, 1_900_000, 2_040_000):
+        for fill in (12_500_000, 15_900_000, 16_700_000):
             for argv in cases:
                 filler = mnt / "filler"
                 free = os.statvfs(mnt).f_bavail * os.statvfs(mnt).f_frsize

@@ -556,8 +556,6 @@ def _cmd_tune(ns: argparse.Namespace) -> int:
     from .progress import Progress, compile_kernels, tasks_for
     from .simulate import PLANTS
 
-    compile_kernels(tasks_for([sp.controller for sp in specs],
-                              [PLANTS.index(SETTINGS[sp.setting]["plant"]) for sp in specs]))
     explicit = ns.storage or cfg.storage
     real = preflight(ns.out)
     with OutputDir(real, "tune") as od:
@@ -570,6 +568,9 @@ def _cmd_tune(ns: argparse.Namespace) -> int:
         if not explicit:
             od.claim(_STUDY_FILES)
         storage = explicit or f"sqlite:///{od.path / 'study.db'}"
+        # after every check of the input and the folder: a mistake is reported first
+        compile_kernels(tasks_for([sp.controller for sp in specs],
+                                  [PLANTS.index(SETTINGS[sp.setting]["plant"]) for sp in specs]))
         columns = (TextColumn("{task.description}"), BarColumn(),
                    TextColumn("trial {task.completed}/{task.total}"),
                    TextColumn("best {task.fields[best]}"), TimeRemainingColumn())
