@@ -200,8 +200,9 @@ class TrackingEnv(gym.Env[np.ndarray, np.ndarray]):
         self._a = np.zeros((1, 4))
 
     def _build(self, scenario: str, scale: float) -> None:
-        if getattr(self, "_w", None) is not None:
-            self._w.close()
+        old: _Worlds | None = getattr(self, "_w", None)
+        if old is not None:
+            old.close()
         self._w = _Worlds(1, scenario, self.action_mode, self.control_period,
                           {**self._kw, "disturbance_scale": scale}, self.initial_offset)
         self.scenario = scenario
@@ -268,6 +269,9 @@ class TrackingVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         self._a = np.zeros((self.num_envs, 4))
 
     def _build(self, scenario: str, scale: float) -> None:
+        old: _Worlds | None = getattr(self, "_w", None)
+        if old is not None:
+            old.close()
         self._w = _Worlds(self.num_envs, scenario, self.action_mode, self.control_period,
                           {**self._kw, "disturbance_scale": scale}, self.initial_offset)
         self.scenario = scenario
