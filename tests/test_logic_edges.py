@@ -7,6 +7,7 @@ gives free fall, hover thrust holds any offset. From those the collapse step, th
 the tuning objective and the breaking scale follow by hand.
 """
 
+import dataclasses
 import math
 import os
 from dataclasses import replace
@@ -154,6 +155,31 @@ def test_diverged_run_collapse_status_in_simulate_and_in_a_sweep(tmp_path):
                       duration=0.5)
     assert res.status is qb.ExitStatus.DIVERGED and res.status.failed
     assert np.all(np.isfinite(res.x)) and res.collapse_time == res.metrics["t_end"]
+
+
+@pytest.mark.parametrize("plant", ["paper", "full"])
+def test_a_diverging_lane_of_a_batch_is_told_apart_from_its_neighbours(plant):
+    # lanes side by side in one buffer: the divergence check must read its own lane. Runs
+    # 3 and 9 (second lane group) diverge, the others hover; each ends with its own status
+    from quadbench.engine import ST_DIVERGED, ST_OK
+    from quadbench.simulate import prepare, run_batch
+
+    # ideal actuators: nothing limits the rotor speeds, so the state blows up to infinity
+    s = prepare("bsc", "hover", duration=0.3, plant=plant, actuators="ideal")
+    n = 11
+    gains = np.tile(s.gains, (n, 1))
+    names = [f.name for f in dataclasses.fields(type(qb.controller_spec("bsc").default_gains()))]
+    for run in (3, 9):
+        gains[run, names.index("k1_att")] = gains[run, names.index("k2_att")] = 1e150
+    x0 = np.tile(s.x0, (n, 1))
+    x0[:, 0] = 0.1  # a roll error: the huge gains act at once
+    _, status, stop = run_batch(s, gains, np.tile(s.p_ctrl, (n, 1)), x0,
+                                np.tile(s.dist_scale, (n, 1)), np.tile(s.noise_std, (n, 1)),
+                                np.arange(n, dtype=np.int64))
+    want = [ST_DIVERGED if run in (3, 9) else ST_OK for run in range(n)]
+    assert status.tolist() == want
+    assert all(stop[run] < s.n_steps for run in (3, 9))
+    assert all(stop[run] == s.n_steps for run in range(n) if run not in (3, 9))
 
 
 def test_default_radius_and_grace_are_2_m_and_5_s():
