@@ -83,6 +83,7 @@ class Progress:
         self._t0 = time.monotonic()
         self._last = -1e9
         self._phase: str | None = None
+        self._held: list[str] = []  # phase lines of the quiet first second, not yet written
         self.description = label
         self.completed = 0
         self.lines = 0
@@ -113,7 +114,13 @@ class Progress:
             self._bar.__exit__(exc_type, exc, tb)
             self._bar = None
         elif exc_type is None and (self.lines or time.monotonic() - self._t0 >= QUIET_START):
+            self._flush_held()
             self._write(f"done in {time.monotonic() - self._t0:.0f} s")
+
+    def _flush_held(self) -> None:
+        held, self._held = self._held, []
+        for text in held:
+            self._write(text)
 
     def _write(self, text: str) -> None:
         out = self.stream or sys.stderr
@@ -137,8 +144,6 @@ class Progress:
             self._bar.update(self._task, **kw)
             return
         now = time.monotonic()
-        if now - self._t0 < QUIET_START:
-            return  # the first line waits: quick work (or a quick failure) stays quiet
         phase = self.description.split(":", 1)[0]
         if phase == self._phase and now - self._last < self.every:
             return
@@ -152,6 +157,12 @@ class Progress:
                 left = elapsed * (self.total - self.completed) / self.completed
                 parts.append(f"about {left:.0f} s left")
         parts += [f"{k} {v}" for k, v in fields.items()]
+        if elapsed < QUIET_START:
+            # held back: quick work (or a quick failure) prints nothing; longer work gets
+            # these lines, one per phase, once the first second has passed
+            self._held.append(" ".join(parts))
+            return
+        self._flush_held()
         self._write(" ".join(parts))
 
     def __call__(self, description: str) -> None:
