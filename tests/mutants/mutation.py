@@ -37,6 +37,9 @@ import tempfile
 import tomllib
 from pathlib import Path
 
+# the cosmic-ray next to this interpreter (the venv need not be activated), else on PATH
+_NEXT = Path(sys.executable).with_name("cosmic-ray")
+_COSMIC_RAY = [str(_NEXT)] if _NEXT.exists() else ["cosmic-ray"]
 ROOT = Path(__file__).resolve().parents[2]
 
 
@@ -165,7 +168,7 @@ def _recheck(work: Path, groups: list[dict], cfg: dict, args: argparse.Namespace
             n = con.execute("DELETE FROM work_results WHERE test_outcome = 'SURVIVED' "
                             "OR output = 'timeout'").rowcount
         print(f"[{g['name']}] re-running {n} surviving or timed-out mutants", flush=True)
-        subprocess.run(["cosmic-ray", "exec", str(conf), str(session)], cwd=tree, env=env,
+        subprocess.run([*_COSMIC_RAY, "exec", str(conf), str(session)], cwd=tree, env=env,
                        check=True)
         out_lines.extend(_report_group(g["name"], session, tree))
     text = "\n".join(out_lines) + "\n"
@@ -222,7 +225,7 @@ def main(argv: list[str] | None = None) -> int:
         session = work / f"{name}.sqlite"
         test_args = args.tests if args.tests is not None else g["tests"]
         _write_config(conf, g["paths"], test_args, g.get("timeout", cfg["timeout"]))
-        subprocess.run(["cosmic-ray", "init", str(conf), str(session)], cwd=tree, env=env,
+        subprocess.run([*_COSMIC_RAY, "init", str(conf), str(session)], cwd=tree, env=env,
                        check=True)
         # the unmutated tree must pass, or every mutant would count as killed
         base = subprocess.run([sys.executable, "-m", "pytest", "-x", "-q", "-p",
@@ -239,7 +242,7 @@ def main(argv: list[str] | None = None) -> int:
               flush=True)
         if args.count_only:
             continue
-        subprocess.run(["cosmic-ray", "exec", str(conf), str(session)], cwd=tree, env=env,
+        subprocess.run([*_COSMIC_RAY, "exec", str(conf), str(session)], cwd=tree, env=env,
                        check=True)
         out_lines.extend(_report_group(name, session, tree))
     text = "\n".join(out_lines) + "\n"
