@@ -452,9 +452,9 @@ def _stored_hash(od: OutputDir, spec: SweepSpec, force: bool) -> None:
                 old.append(dataset.LEGACY_SUMMARY)
             od.adopt(old)
     if not od.had_manifest and meta is None:
-        # a folder quadbench has not written: chunk-like files must really be chunks
-        foreign = [f.name for f in dataset.chunk_files(folder)
-                   if f.stat().st_size > 0 and not dataset.is_chunk(f)]
+        # a folder quadbench has not written: chunk-like files must really be chunks (an
+        # empty one too: it is not ours to overwrite)
+        foreign = [f.name for f in dataset.chunk_files(folder) if not dataset.is_chunk(f)]
         if foreign:
             raise InvalidParameterError(
                 f"--out {quote(str(folder))} holds {foreign[0]}, which is not a quadbench "
