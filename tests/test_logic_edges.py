@@ -8,6 +8,7 @@ the tuning objective and the breaking scale follow by hand.
 """
 
 import dataclasses
+import json
 import math
 import os
 from dataclasses import replace
@@ -346,7 +347,7 @@ def test_tune_objective_effort_term_by_hand():
 @pytest.mark.parametrize("penalty", [100.0, 37.5])
 def test_tune_collapse_penalty_is_penalty_times_one_plus_the_unflown_fraction(penalty):
     radius = 0.3
-    duration = 1.0
+    duration = 2.0  # not 1 s: the flown fraction t_c / T differs from t_c · T
     res = _open((0, 0, 0, 0), duration=duration, collapse_grace=0.0, collapse_radius=radius)
     t_c = _first_step_at_or_above(math.sqrt(2 * radius / P.g))
     assert res.collapse_time == t_c
@@ -359,6 +360,14 @@ def test_tune_collapse_penalty_is_penalty_times_one_plus_the_unflown_fraction(pe
     tracking = TuneObjective(collapse_penalty=0.0).of_run(res, duration)
     assert full.of_run(res, duration) == pytest.approx(
         tracking + penalty * (2 - t_c / duration), rel=1e-12)
+    # a collapse at the first control instant has flown nothing: twice the penalty
+    x0 = np.zeros(12)
+    x0[[8, 10, 6]] = REF
+    x0[0] = math.radians(95.0)  # beyond the collapse tilt (90°) from the start
+    at_once = _open((0, 0, 0, 0), x0=x0, duration=duration)
+    assert at_once.collapse_time == 0.0
+    assert TuneObjective(collapse_penalty=penalty, w_ise=0.0, w_itae=0.0, w_yaw=0.0,
+                         w_effort=0.0).of_run(at_once, duration) == 2.0 * penalty
 
 
 def _quick_spec(controller="bsc", **kw):
@@ -391,11 +400,16 @@ def test_tune_evaluate_adds_the_scenarios_and_passes_their_scales():
     phys = evaluate(_quick_spec(scenarios=(("hover-gust", 1.0),), duration=6.0,
                                 setting="physical"), g)
     assert phys != a
+    # the spec's duration is the runs' duration: the gust starts at 5 s, so 4 s is plain hover
+    short = evaluate(_quick_spec(scenarios=(("hover-gust", 1.0),), duration=4.0), g)
+    hover4 = evaluate(_quick_spec(scenarios=(("hover", 1.0),), duration=4.0), g)
+    assert short == pytest.approx(hover4, abs=1e-12) and a > 0.0
 
 
 def test_tune_spec_and_scenario_list_reject_bad_values():
     for kw in ({"trials": 0}, {"trials": True}, {"sampler": "grid"}, {"setting": "real"},
-               {"separation": 0.5}, {"duration": -1.0}, {"scenarios": ()}):
+               {"separation": 0.5}, {"duration": -1.0}, {"duration": 0.0},
+               {"scenarios": ()}):
         with pytest.raises(qb.QuadbenchError):
             _quick_spec(**kw)
     with pytest.raises(qb.QuadbenchError):
@@ -440,6 +454,46 @@ def test_tune_runs_the_defaults_first_and_reports_the_best_trial(tmp_path):
         tune(_quick_spec("pd", trials=4, duration=0.25), f"sqlite:///{tmp_path / 's.db'}")
     # and a finished budget adds nothing
     assert tune(spec, f"sqlite:///{tmp_path / 's.db'}").trials == 4
+    # a larger budget adds exactly the missing trials, one included
+    assert tune(replace(spec, trials=5), f"sqlite:///{tmp_path / 's.db'}").trials == 5
+    # the record names every seed of a shared study, and only then
+    one = r.tuning_record(spec)
+    assert one["seed"] == 3 and "seeds" not in one
+    shared = tune(replace(spec, trials=6, seed=4), f"sqlite:///{tmp_path / 's.db'}")
+    assert shared.tuning_record(spec)["seeds"] == ["3", "4"]
+
+
+def test_tune_resuming_an_exclusive_study_with_another_seed_names_the_stored_one(tmp_path):
+    url = f"sqlite:///{tmp_path / 's.db'}"
+    tune(_quick_spec("pd", trials=1, seed=7), url, exclusive=True)
+    with pytest.raises(qb.QuadbenchError, match="started with seed 7; resume it with --seed 7 "):
+        tune(_quick_spec("pd", trials=2, seed=8), url, exclusive=True)
+
+
+def test_tune_owner_liveness_check_sends_no_signal_and_sees_the_process_end():
+    import socket
+    import subprocess
+    import sys
+
+    from quadbench.experiments.tune import _owner_dead, _start_time
+
+    child = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+    try:
+        start = _start_time(child.pid)
+        # field 22 of /proc/PID/stat: clock ticks since boot, so a process started just now
+        # started about /proc/uptime seconds after boot
+        with open("/proc/uptime") as f:
+            uptime = float(f.read().split()[0])
+        assert start is not None and abs(int(start) / os.sysconf("SC_CLK_TCK") - uptime) < 30
+        owner = f"{socket.gethostname()}|{child.pid}|{start}"
+        assert not _owner_dead(owner)
+        with pytest.raises(subprocess.TimeoutExpired):
+            child.wait(timeout=0.5)  # still running: the check sent no signal
+        assert _owner_dead(f"{socket.gethostname()}|{child.pid}|{int(start) + 1}")  # reused
+    finally:
+        child.kill()
+        child.wait()
+    assert _owner_dead(owner)
 
 
 # -- breaking point ------------------------------------------------------------------------
@@ -566,6 +620,85 @@ def test_sweep_refuses_a_folder_holding_another_sweep(tmp_path):
         with pytest.raises(qb.QuadbenchError):
             run_sweep(other, out)
         assert _files(out) == before
+
+
+def _tiny_sweep(**kw):
+    return _spec(controllers=("pd",), seeds=1, grid=(("disturbance_scale", (0.0, 1.0)),),
+                 duration=0.1, **kw)
+
+
+def test_sweep_rewrites_an_empty_description_file_of_its_own_folder(tmp_path):
+    from quadbench.experiments import dataset
+
+    spec = _tiny_sweep()
+    out = tmp_path / "s"
+    run_sweep(spec, out)
+    rows = load_rows(out)
+    (out / dataset.META).write_bytes(b"")  # e.g. a crash on a filesystem without rename
+    run_sweep(spec, out)
+    assert json.loads((out / dataset.META).read_text())["config_hash"] == spec.config_hash()
+    assert load_rows(out) == rows
+
+
+def test_sweep_resumes_an_old_format_folder_and_migrates_its_names(tmp_path):
+    from quadbench.experiments import dataset
+    from quadbench.outdir import MANIFEST_NAME
+
+    spec = _tiny_sweep(chunk_size=1)
+    out = tmp_path / "s"
+    run_sweep(spec, out)
+    rows = load_rows(out)
+    # the layout of an earlier quadbench: sweep.json and summary.html, no manifest
+    (out / dataset.META).rename(out / dataset.LEGACY_META)
+    (out / dataset.LEGACY_SUMMARY).write_text("<html><!-- quadbench sweep summary -->")
+    (out / MANIFEST_NAME).unlink()
+    chunks = sorted(out.glob("chunk-*.parquet"))
+    chunks[-1].unlink()  # one chunk to compute again
+    run_sweep(spec, out)
+    names = {p.name for p in out.iterdir()}
+    assert dataset.META in names and dataset.LEGACY_META not in names
+    assert load_rows(out) == rows
+
+
+def test_sweep_refuses_a_foreign_folder_with_an_empty_chunk_named_file(tmp_path):
+    out = tmp_path / "mine"
+    out.mkdir()
+    (out / "chunk-000000.parquet").write_bytes(b"")  # not ours, even if empty
+    with pytest.raises(qb.QuadbenchError, match="not a quadbench"):
+        run_sweep(_tiny_sweep(), out)
+    assert [(p.name, p.read_bytes()) for p in out.iterdir()] == [("chunk-000000.parquet", b"")]
+
+
+@pytest.mark.parametrize("address", ["tcp://user@host:8786", "tcp://:pw@host:8786",
+                                     "tcp://user:pw@host:8786", "tcp://host:8786#x"])
+def test_sweep_scheduler_address_with_credentials_or_a_fragment_is_refused(address):
+    from quadbench.experiments.sweep import check_scheduler
+
+    assert check_scheduler("tcp://host:8786") == "tcp://host:8786"
+    with pytest.raises(qb.QuadbenchError, match="expected tcp://HOST:PORT"):
+        check_scheduler(address)
+
+
+def test_sweep_memory_estimate_bounds_what_a_chunk_allocates():
+    # the estimate is checked against the allocation it bounds: the peak of computing one
+    # chunk of a sweep whose runs need sampled tables (Dryden wind), measured by tracemalloc
+    import tracemalloc
+
+    from quadbench.experiments.sweep import check_sweep, chunk_runs, run_chunk
+
+    spec = _spec(controllers=("pd", "bsc"), scenarios=("lemniscate-dryden",), seeds=1,
+                 grid=(("disturbance_scale", (0.0,)),), duration=0.3, chunk_size=2)
+    items = check_sweep(spec)
+    runs = chunk_runs(spec, 0)
+    run_chunk(spec, runs)  # imports and caches first: they are not the chunk's memory
+    tracemalloc.start()
+    try:
+        run_chunk(spec, runs)
+        _, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    bound = items["chunk tables"] + items["chunk rows"]
+    assert peak <= bound <= 6 * peak, (peak, items)
 
 
 def test_sweep_rows_are_the_runs_that_simulate_gives(tmp_path):
