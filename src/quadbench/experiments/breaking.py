@@ -140,7 +140,8 @@ class BreakingPoint:
         ``(last scale that held, first that collapsed)``: the breaking scale lies in it, so
         its width is the search's resolution.
     runs : int
-        Simulations used.
+        Scales evaluated (a run shared with another search, see :func:`breaking_point`,
+        counts as one).
     samples : tuple
         ``(scale, collapsed, rmse_pos [m])`` of every simulation of the search, in the
         order run: the report draws position RMSE against the disturbance scale from them
@@ -155,14 +156,27 @@ class BreakingPoint:
 
 def breaking_point(controller: str, scenario: str | Scenario, *, rel_tol: float = 0.01,
                    s_start: float = 0.01, s_cap: float = 16.0,
-                   on_run: Callable[[], None] | None = None, **overrides: Any) -> BreakingPoint:
+                   on_run: Callable[[], None] | None = None,
+                   shared: dict[float, list[tuple[float, float]]] | None = None,
+                   **overrides: Any) -> BreakingPoint:
     """Find the smallest disturbance scale at which ``controller`` collapses.
 
     Brackets by doubling from ``s_start`` (or halving if it already collapses), then
     bisects until the bracket is within ``rel_tol`` of its upper end.
+
+    ``shared`` lets searches that differ only in ``collapse_radius`` share runs: it maps a
+    scale to ``(collapse radius, rmse_pos)`` of the runs at that scale that did not
+    collapse. A run that held with radius ``r`` never had its position error above ``r``
+    after the grace period, so with any radius ``≥ r`` it is the same run, to the bit;
+    such a run is taken from ``shared`` instead of simulated again (search the smaller
+    radii first). Every search adds its own runs that held.
     """
     if not 0.0 < rel_tol < 1.0:
         raise InvalidParameterError(f"rel_tol must be in (0, 1), got {rel_tol!r}")
+    radius = overrides.get("collapse_radius")
+    if shared is not None and radius is None:
+        raise InvalidParameterError("breaking_point: shared runs need an explicit "
+                                    "collapse_radius")
     runs = 0
     samples: list[tuple[float, bool, float]] = []
 
@@ -171,8 +185,15 @@ def breaking_point(controller: str, scenario: str | Scenario, *, rel_tol: float 
         runs += 1
         if on_run is not None:
             on_run()
+        held = [rmse for r, rmse in (shared or {}).get(s, ()) if r <= radius]
+        if held:
+            samples.append((s, False, held[0]))
+            return False
         res = simulate(controller, scenario, disturbance_scale=s, log_every=0, **overrides)
-        samples.append((s, res.status.failed, float(res.metrics["rmse_pos"])))
+        rmse = float(res.metrics["rmse_pos"])
+        samples.append((s, res.status.failed, rmse))
+        if shared is not None and not res.status.failed:
+            shared.setdefault(s, []).append((float(radius), rmse))
         return res.status.failed
 
     lo, hi = 0.0, s_start

@@ -655,23 +655,22 @@ def run_paper(quick: bool = False, progress: Callable[[str], None] | None = None
             QuadParams.from_array(setup.p_plant), tilt, setup.reference(setup.grid(10)),
             setup.disturbance(setup.grid(10))[:, 0:3],
             kt=float(QuadParams.from_array(setup.p_plant).kt), thrust_limit=physical)
-        # the searches are independent and the compiled runs release the GIL: two threads
-        # (same results, in the same order, as one after the other)
-        searches = [(c, r) for c in names for r in (None, *ALT_RADII)]
-
-        def search(job: tuple[str, float | None], kw: dict[str, Any] = kw) -> Any:
-            c, radius = job
-            return breaking_point(c, "paper-ramp", rel_tol=rel_tol,
-                                  collapse_radius=COLLAPSE_RADIUS if radius is None else radius,
-                                  **kw, **gkw(c))
+        # one job per controller: its searches with the smaller collapse radii first, so
+        # the larger ones take the runs that held from them (the same runs, see
+        # breaking_point); the jobs are independent and the compiled runs release the GIL:
+        # two threads (same results, in the same order, as one after the other)
+        def search(c: str, kw: dict[str, Any] = kw) -> dict[float, Any]:
+            shared: dict[float, list[tuple[float, float]]] = {}
+            return {r: breaking_point(c, "paper-ramp", rel_tol=rel_tol, collapse_radius=r,
+                                      shared=shared, **kw, **gkw(c))
+                    for r in sorted((COLLAPSE_RADIUS, *ALT_RADII))}
 
         with ThreadPoolExecutor(max(1, min(2, os.cpu_count() or 1))) as pool:
-            for (c, radius), bp in zip(searches, pool.map(search, searches), strict=True):
-                if radius is None:
-                    tick(f"{setting} setting, breaking points: {c}")
-                    res.breaking[(setting, c)] = bp
-                else:
-                    res.breaking_alt[(setting, c, radius)] = bp
+            for c, found in zip(names, pool.map(search, names), strict=True):
+                tick(f"{setting} setting, breaking points: {c}")
+                res.breaking[(setting, c)] = found[COLLAPSE_RADIUS]
+                for r in ALT_RADII:
+                    res.breaking_alt[(setting, c, r)] = found[r]
         for c in names:
             tick(f"{setting} setting, literal 9 N ramp: {c}")
             res.literal[(setting, c)] = simulate(c, "paper-ramp", disturbance_scale=LITERAL_SCALE,
