@@ -531,6 +531,38 @@ def test_breaking_point_brackets_the_analytic_scale():
         breaking_point("open-loop", _sinking_scenario(force), rel_tol=0.0, **kw)
 
 
+def test_breaking_point_searches_over_radii_share_the_runs_that_held(monkeypatch):
+    # s*(R) = 2 R m / (F T²) for every radius; a run that held with a smaller radius is
+    # the same run with a larger one, so the searches share it and find the same points
+    import quadbench.experiments.breaking as B
+
+    force, t_end = 0.5, 0.5
+    radii = (0.21, 0.31, 0.43)
+    kw = dict(gains=OpenLoopInput(P.m * P.g, 0, 0, 0), params=P, duration=t_end, dt=DT,
+              collapse_grace=0.0, rel_tol=0.05)
+    simulated = []
+    real = B.simulate
+    monkeypatch.setattr(B, "simulate", lambda *a, **k: simulated.append(k) or real(*a, **k))
+
+    def searches(order, shared):
+        return {r: breaking_point("open-loop", _sinking_scenario(force), collapse_radius=r,
+                                  shared=shared, **kw) for r in order}
+
+    alone = {r: breaking_point("open-loop", _sinking_scenario(force), collapse_radius=r, **kw)
+             for r in radii}
+    n_alone = len(simulated)
+    simulated.clear()
+    assert searches(radii, {}) == alone  # scales, brackets, run counts and samples
+    assert len(simulated) < n_alone
+    for r, bp in alone.items():
+        assert bp.bracket[0] < 2 * r * P.m / (force * t_end**2) <= bp.bracket[1]
+    # the larger radii first: their runs that held say nothing about a smaller radius
+    simulated.clear()
+    assert searches(radii[::-1], {}) == alone and len(simulated) == n_alone
+    with pytest.raises(qb.QuadbenchError, match="collapse_radius"):
+        breaking_point("open-loop", _sinking_scenario(force), shared={}, params=P)
+
+
 def test_feasibility_bound_of_a_horizontal_force_by_hand():
     w = P.m * P.g
     alpha = math.radians(30.0)
