@@ -434,6 +434,8 @@ def test_tune_defaults_are_the_documented_objective_and_sampler():
     assert isinstance(_sampler(_quick_spec(sampler="tpe")), optuna.samplers.TPESampler)
     assert isinstance(_sampler(_quick_spec(sampler="cmaes")), optuna.samplers.CmaEsSampler)
     assert TuneSpec("bsc").sampler == "tpe"
+    with pytest.raises(dataclasses.FrozenInstanceError):  # part of a study's fingerprint
+        TuneObjective().w_ise = 2.0  # type: ignore[misc]
 
 
 def test_tune_runs_the_defaults_first_and_reports_the_best_trial(tmp_path):
@@ -456,10 +458,12 @@ def test_tune_runs_the_defaults_first_and_reports_the_best_trial(tmp_path):
     assert tune(spec, f"sqlite:///{tmp_path / 's.db'}").trials == 4
     # a larger budget adds exactly the missing trials, one included
     assert tune(replace(spec, trials=5), f"sqlite:///{tmp_path / 's.db'}").trials == 5
+    # with parallel trials too (their loop tops the budget up)
+    assert tune(replace(spec, trials=6), f"sqlite:///{tmp_path / 's.db'}", jobs=2).trials == 6
     # the record names every seed of a shared study, and only then
     one = r.tuning_record(spec)
     assert one["seed"] == 3 and "seeds" not in one
-    shared = tune(replace(spec, trials=6, seed=4), f"sqlite:///{tmp_path / 's.db'}")
+    shared = tune(replace(spec, trials=7, seed=4), f"sqlite:///{tmp_path / 's.db'}")
     assert shared.tuning_record(spec)["seeds"] == ["3", "4"]
 
 
