@@ -229,7 +229,7 @@ def test_decimated_full_rate_run_is_the_10_ms_log_bit_for_bit():
                        duration=3.0)
     ten = qb.simulate("smc", "paper-ramp", disturbance_scale=RAMP_SCALE, log_every=10,
                       duration=3.0)
-    d = _decimate(full, 10)
+    d = _decimate(full, 10, "paper-ramp")
     for name in ("t", "x", "u", "ref", "aux", "s"):
         assert np.array_equal(getattr(d, name), getattr(ten, name)), name
     assert d.metrics == ten.metrics
@@ -337,3 +337,83 @@ def test_static_figures_are_written_as_png_svg_and_pdf_at_one_width(res, tmp_pat
         assert pdf[:5] == b"%PDF-"
         box = re.search(rb"/MediaBox \[ *0 0 ([\d.]+) ([\d.]+) *\]", pdf)
         assert float(box.group(1)) == pytest.approx(width_pt)
+
+
+def test_pdf_fonts_are_subset_from_copies_without_the_layout_tables(tmp_path, monkeypatch):
+    import io
+    import zlib
+
+    import matplotlib.pyplot as plt
+    from fontTools.ttLib import TTFont
+    from matplotlib import font_manager
+    from matplotlib.backends import _backend_pdf_ps as pdfps
+
+    from quadbench.report.pdffonts import LAYOUT_TABLES, _lean_copy, lean_pdf_fonts
+
+    monkeypatch.setenv("QUADBENCH_CACHE_DIR", str(tmp_path))
+    path = font_manager.findfont("DejaVu Sans")
+    full, lean = TTFont(path), TTFont(_lean_copy(path, 0))
+    # the same glyphs, numbered alike, with the same outlines and advances; no shaping tables
+    assert lean.getGlyphOrder() == full.getGlyphOrder()
+    assert all(t in full and t not in lean for t in LAYOUT_TABLES)
+    for name in ("A", "psi", "degree", "minus"):
+        assert lean["glyf"][name].getCoordinates(lean["glyf"])[0] == \
+            full["glyf"][name].getCoordinates(full["glyf"])[0]
+        assert lean["hmtx"][name] == full["hmtx"][name]
+    # a PDF saved within: its fonts are subset from the copy and embedded as TrueType
+    used = []
+    original = pdfps.get_glyphs_subset
+    monkeypatch.setattr(pdfps, "get_glyphs_subset",
+                        lambda f, g: used.append(str(f)) or original(f, g))
+    buf = io.BytesIO()
+    with publication_style():  # TrueType (Type 42) fonts in PDFs
+        fig, ax = plt.subplots()
+        ax.set_xlabel("ψ [°] − 2 m")
+        with lean_pdf_fonts():
+            fig.savefig(buf, format="pdf")
+        plt.close(fig)
+    assert used
+    assert all(u.startswith(str(tmp_path / "fonts")) for u in used)
+    pdf = buf.getvalue()
+    assert b"/CIDFontType2" in pdf and b"/FontFile2" in pdf
+    # the embedded font programs hold the glyphs of the label
+    import re
+
+    glyphs: set[str] = set()
+    refs = re.findall(rb"/FontFile2 (\d+) 0 R", pdf)
+    assert refs
+    for ref in refs:
+        obj = pdf.index(b"\n" + ref + b" 0 obj")
+        start = pdf.index(b"stream", obj) + len(b"stream\n")
+        font = TTFont(io.BytesIO(zlib.decompressobj().decompress(pdf[start:])))
+        assert not any(t in font for t in LAYOUT_TABLES)
+        glyphs |= set(font.getGlyphOrder())
+    assert {"psi", "degree", "minus", "two", "m"} <= glyphs
+
+
+def test_figure_jobs_draw_the_state_they_forked_with_and_give_back_the_rest(tmp_path):
+    # early workers see the results as they were when they started; figures they had not
+    # begun are drawn by new workers, which see the results as they are then
+    from quadbench.report.drawing import FigureJobs, write_figures
+
+    state = {"title": "early"}
+
+    def make():
+        fig, ax = plt.subplots()
+        ax.set_title(state["title"])
+        return fig
+
+    specs = [(f"f{i}", "", make) for i in range(6)]
+    jobs = FigureJobs(specs[:3], ("svg",), tmp_path, 1)
+    try:
+        state["title"] = "late"
+        pngs = write_figures(specs, ("svg",), tmp_path, 2, started=jobs)
+        drawn_early = set(jobs.stems)
+    finally:
+        jobs.close()
+    assert pngs == [None] * 6  # none of them is embedded in a page
+    texts = {p.stem: p.read_text() for p in tmp_path.glob("*.svg")}
+    assert set(texts) == {s for s, _c, _m in specs}  # each written once, all there
+    said_early = {s for s, t in texts.items() if ">early<" in t}
+    assert said_early == drawn_early and drawn_early <= {"f0", "f1", "f2"}
+    assert all(">late<" in texts[s] for s in set(texts) - said_early)

@@ -361,26 +361,38 @@ def _cmd_paper(ns: argparse.Namespace) -> int:
             raise QuadbenchError(f"--out {quote(ns.out)} holds a report from an earlier run; use "
                                  "--force to replace it (only the files quadbench wrote are "
                                  "replaced)")
-        with Progress("paper") as bar:
-            # run_paper compiles the kernels it needs first (in parallel) and says so
-            res = run_paper(quick=ns.quick, progress=bar, controller_names=names, gains=gains,
-                            tuned=tuned, tuning=tuning)
-            bar.update(description="report: figures and page")
-            from .report.figures import figure_specs
-            from .report.html import write_report
+        formats = ("png",) if ns.quick else ("png", "svg", "pdf")
+        # built in a scratch folder and moved into place file by file, report.html last:
+        # a killed run leaves no report that looks done, and other files are untouched
+        staged = od.scratch("quadbench-partial")
+        early: list[Any] = []
+        try:
+            with Progress("paper") as bar:
+                from .report.drawing import FigureJobs, can_fork
+                from .report.figures import figure_specs, paper_figure_specs
+                from .report.html import write_report
 
-            # built in a scratch folder and moved into place file by file, report.html last:
-            # a killed run leaves no report that looks done, and other files are untouched
-            staged = od.scratch("quadbench-partial")
-            try:
-                write_report(res, staged, figure_specs(res),
-                             formats=("png",) if ns.quick else ("png", "svg", "pdf"),
-                             note=ns.note)
-                od.publish(staged, last="report.html")
-            finally:
-                shutil.rmtree(staged, ignore_errors=True)
-                od.dirs.discard(staged.name)
-                od.save()
+                def draw_paper_figures(partial: Any) -> None:
+                    # one worker draws the paper's figures while the rest is simulated
+                    if can_fork():
+                        (staged / "figures").mkdir(exist_ok=True)
+                        early.append(FigureJobs(paper_figure_specs(partial), formats,
+                                                staged / "figures", 1))
+
+                # run_paper compiles the kernels it needs first (in parallel) and says so
+                res = run_paper(quick=ns.quick, progress=bar, controller_names=names,
+                                gains=gains, tuned=tuned, tuning=tuning,
+                                on_paper_runs=draw_paper_figures)
+                bar.update(description="report: figures and page")
+                write_report(res, staged, figure_specs(res), formats=formats, note=ns.note,
+                             started=early[0] if early else None)
+            od.publish(staged, last="report.html")
+        finally:
+            for jobs in early:
+                jobs.close()
+            shutil.rmtree(staged, ignore_errors=True)
+            od.dirs.discard(staged.name)
+            od.save()
     print(f"wrote {real / 'report.html'} ({res.seconds:.1f} s of simulation)")
     for c in res.claims:
         print(f"  [{c.verdict}] {c.claim}")

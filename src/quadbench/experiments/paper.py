@@ -23,6 +23,7 @@ from ..control.registry import controller_spec, controllers
 from ..metrics import NUMERICAL_FLOOR
 from ..params import QuadParams
 from ..results import SimResult
+from ..scenarios import scenario
 from ..simulate import IDEAL_TILT, prepare, simulate
 from .breaking import BreakingPoint, breaking_point, feasibility_bound, tracking_bound
 from .damping import Damping, closed_loop_damping
@@ -126,10 +127,16 @@ def input_trace(res: SimResult, window: int = INPUT_WINDOW,
                       zoom_t=res.t[sel], zoom_u=res.u[sel], window=window * step)
 
 
-def _decimate(res: SimResult, every: int) -> SimResult:
-    """Return the same run as if logged every ``every`` control steps (rows 0, every, ...)."""
-    return replace(res, t=res.t[::every], x=res.x[::every], u=res.u[::every],
-                   _ref=res.ref[::every], aux=res.aux[::every], s=res.s[::every])
+def _decimate(res: SimResult, every: int, scn: str) -> SimResult:
+    """Return the same run as if logged every ``every`` control steps (rows 0, every, ...).
+
+    The reference rows are those of scenario ``scn``'s trajectory at the rows kept (the
+    run's own, which it evaluates at every logged step, are not needed).
+    """
+    t = res.t[::every]
+    return replace(res, t=t, x=res.x[::every], u=res.u[::every],
+                   _ref=scenario(scn).trajectory.sample(t), aux=res.aux[::every],
+                   s=res.s[::every])
 
 
 @dataclass(frozen=True)
@@ -594,7 +601,8 @@ def run_paper(quick: bool = False, progress: Callable[[str], None] | None = None
               controller_names: tuple[str, ...] | None = None,
               gains: dict[str, Gains] | None = None,
               tuned: dict[str, Gains] | None = None,
-              tuning: dict[str, dict[str, Any]] | None = None) -> PaperResults:
+              tuning: dict[str, dict[str, Any]] | None = None,
+              on_paper_runs: Callable[[PaperResults], None] | None = None) -> PaperResults:
     """Run the reproduction; ``quick`` keeps the paper's three controllers and ``bsc``.
 
     Parameters
@@ -612,6 +620,10 @@ def run_paper(quick: bool = False, progress: Callable[[str], None] | None = None
     tuned, tuning : dict or None
         Tuned gains (and their tuning records) for the fair-comparison section: every
         controller's default-gain results next to its tuned-gain results.
+    on_paper_runs : callable or None
+        Called once with the results so far when the ideal setting's paper-scenario runs
+        (``runs`` and ``inputs``, what the paper's figures show) are done: the caller may
+        start drawing them while the rest is simulated.
     """
     from ..kernels import Task, ensure
     from ..provenance import provenance
@@ -641,11 +653,13 @@ def run_paper(quick: bool = False, progress: Callable[[str], None] | None = None
                     # every control step, for the input envelope; then the usual 10 ms log
                     full = simulate(c, scn, log_every=1, **kw, **extra, **gkw(c))
                     res.inputs[(scn, c)] = input_trace(full)
-                    res.runs[(setting, scn, c)] = _decimate(full, RUN_LOG_EVERY)
+                    res.runs[(setting, scn, c)] = _decimate(full, RUN_LOG_EVERY, scn)
                     del full
                 else:
                     res.runs[(setting, scn, c)] = simulate(c, scn, log_every=RUN_LOG_EVERY,
                                                            **kw, **extra, **gkw(c))
+        if setting == "ideal" and on_paper_runs is not None:
+            on_paper_runs(res)
         tilt = setting_tilt(setting)
         physical = kw["actuators"] == "physical"
         res.feasibility[setting] = feasibility_bound(QuadParams.paper(), tilt,

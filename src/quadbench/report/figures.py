@@ -54,7 +54,7 @@ from .style import (  # noqa: E402
 )
 
 __all__ = ["COLORS", "EMBEDDED", "FULL_WIDTH", "STYLE", "FigureSpec", "all_figures",
-           "figure_specs", "publication_style"]
+           "figure_specs", "paper_figure_specs", "publication_style"]
 
 FULL_WIDTH = 7.16
 """Width of every figure [in]: a full two-column page."""
@@ -471,11 +471,11 @@ FigureSpec = tuple[str, str, Callable[[], Figure]]
 """``(file stem, caption, make)``: a static figure not drawn yet."""
 
 
-def figure_specs(res: PaperResults) -> list[FigureSpec]:
-    """Return every static figure of the report, not drawn yet (see :func:`all_figures`).
+def paper_figure_specs(res: PaperResults) -> list[FigureSpec]:
+    """Return the paper's figures (3D paths, per-controller sheets), not drawn yet.
 
-    Drawing is the slow part (text layout, rasterising); :func:`quadbench.report.html.
-    write_report` draws these in worker processes.
+    They show only the ideal setting's paper-scenario runs (``res.runs``, ``res.inputs``),
+    so they can be drawn as soon as those are done (see :mod:`quadbench.report.drawing`).
     """
     out: list[FigureSpec] = []
     figset = [c for c in res.controllers if c in FIGURE_SET and ("paper-ramp", c) in res.inputs]
@@ -490,6 +490,17 @@ def figure_specs(res: PaperResults) -> list[FigureSpec]:
             out.append((f"paper_{c}_{scn}", f"{c}: states, errors, inputs and the applied "
                         f"force (paper Figs. 2–7), {what}, ideal setting.",
                         partial(fig_sheet, res, c, scn)))
+    return out
+
+
+def figure_specs(res: PaperResults) -> list[FigureSpec]:
+    """Return every static figure of the report, not drawn yet (see :func:`all_figures`).
+
+    The paper's figures (:func:`paper_figure_specs`) first. Drawing is the slow part
+    (text layout, rasterising); :func:`quadbench.report.html.write_report` draws these in
+    worker processes.
+    """
+    out = paper_figure_specs(res)
     out.append(("compare_breaking", "Breaking scale of every controller with its range and "
                 "the feasibility bound.", partial(fig_breaking, res)))
     out.append(("compare_rmse_scale", "Position RMSE against the ramp scale, one panel per "

@@ -39,6 +39,7 @@ from ..metrics import NUMERICAL_FLOOR
 from ..params import QuadParams
 from ..scenarios import scenario
 from . import plots
+from .drawing import FigureJobs, write_figures
 from .interactive import FigureSet
 from .style import DEG, hex_color, ramp_text
 
@@ -630,64 +631,10 @@ def _files_html(written: list[tuple[str, str, list[str]]]) -> str:
 
 
 # -- the page -----------------------------------------------------------------------------
-_JOB: tuple[list[tuple[str, str, Any]], tuple[str, ...], Path] | None = None
-"""The static figures a worker process draws (inherited through fork, never pickled)."""
-
-
-def _save(stem: str, fig: Any, formats: tuple[str, ...], figdir: Path) -> bytes | None:
-    """Write ``fig`` in every format; return its PNG when the page shows it."""
-    import matplotlib.pyplot as plt
-
-    from .figures import EMBEDDED
-
-    png = None
-    for ext in formats:
-        buf = io.BytesIO()
-        fig.savefig(buf, format=ext)
-        atomic_write_bytes(figdir / f"{stem}.{ext}", buf.getvalue())
-        if ext == "png" and stem.startswith(EMBEDDED):
-            png = buf.getvalue()
-    plt.close(fig)
-    return png
-
-
-def _draw(i: int) -> bytes | None:
-    """Draw and write static figure ``i`` of :data:`_JOB` (in a worker process)."""
-    from .figures import publication_style
-
-    assert _JOB is not None  # set by the parent before the workers fork
-    figures, formats, figdir = _JOB
-    stem, _caption, make = figures[i]
-    with publication_style():
-        return _save(stem, make(), formats, figdir)
-
-
-def _write_figures(figures: list[tuple[str, str, Any]], formats: tuple[str, ...],
-                   figdir: Path, jobs: int) -> list[bytes | None]:
-    """Write every static figure; figures not drawn yet are drawn by ``jobs`` processes."""
-    import multiprocessing as mp
-    from concurrent.futures import ProcessPoolExecutor
-
-    from .figures import publication_style
-
-    global _JOB
-    lazy = bool(figures) and all(callable(f[2]) for f in figures)
-    if lazy and jobs > 1 and "fork" in mp.get_all_start_methods():
-        _JOB = (figures, formats, figdir)
-        try:
-            with ProcessPoolExecutor(min(jobs, len(figures)),
-                                     mp_context=mp.get_context("fork")) as pool:
-                return list(pool.map(_draw, range(len(figures))))
-        finally:
-            _JOB = None
-    with publication_style():
-        return [_save(stem, make() if lazy else make, formats, figdir)
-                for stem, _cap, make in figures]
-
-
 def write_report(res: PaperResults, out: Path, figures: list[tuple[str, str, Any]],
                  formats: tuple[str, ...] = ("png", "svg", "pdf"),
-                 note: str | None = None, jobs: int | None = None) -> Path:
+                 note: str | None = None, jobs: int | None = None,
+                 started: FigureJobs | None = None) -> Path:
     """Write ``report.html``, ``metrics.csv``, ``metrics.json`` and ``figures/`` into ``out``.
 
     Parameters
@@ -707,6 +654,9 @@ def write_report(res: PaperResults, out: Path, figures: list[tuple[str, str, Any
         A note shown at the top of the page.
     jobs : int or None
         Worker processes drawing static figures (default: up to 2, the CPU count).
+    started : FigureJobs or None
+        Figures of ``figures`` already being drawn (see :mod:`quadbench.report.drawing`):
+        waited for, not drawn again.
     """
     import os
 
@@ -717,7 +667,7 @@ def write_report(res: PaperResults, out: Path, figures: list[tuple[str, str, Any
     figdir.mkdir(exist_ok=True)
     e = html.escape
     jobs = jobs if jobs is not None else min(2, os.cpu_count() or 1)
-    pngs = _write_figures(figures, formats, figdir, jobs)
+    pngs = write_figures(figures, formats, figdir, jobs, started)
     images = {stem: (base64.b64encode(png).decode(), cap)
               for (stem, cap, _), png in zip(figures, pngs, strict=True) if png is not None}
     written = [(stem, cap, list(formats)) for stem, cap, _ in figures]

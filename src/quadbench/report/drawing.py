@@ -1,0 +1,145 @@
+"""Drawing the report's static figures in worker processes.
+
+Drawing (text layout, rasterising, PDF font embedding) is the slow part of a report, and
+it is plain single-threaded Python: worker processes draw figures in parallel. A
+:class:`FigureJobs` forks its workers when it is created, so they see the results as they
+are at that moment: ``quadbench paper`` starts the paper figures as soon as the runs they
+show are done and draws them while the rest of the reproduction is simulated.
+"""
+
+from __future__ import annotations
+
+import io
+import multiprocessing as mp
+import signal
+from collections.abc import Sequence
+from concurrent.futures import Future, ProcessPoolExecutor
+from contextlib import nullcontext
+from pathlib import Path
+from typing import Any
+
+from ..atomic import atomic_write_bytes
+from .pdffonts import lean_pdf_fonts
+
+__all__ = ["FigureJobs", "can_fork", "write_figures"]
+
+Spec = tuple[str, str, Any]
+"""``(file stem, caption, figure or function that draws it)``."""
+
+_WORK: tuple[Sequence[Spec], tuple[str, ...], Path] | None = None
+"""A worker's figures, formats and folder (set by the initializer; never pickled)."""
+
+
+def _save(stem: str, fig: Any, formats: tuple[str, ...], figdir: Path) -> bytes | None:
+    """Write ``fig`` in every format; return its PNG when the page shows it."""
+    import matplotlib.pyplot as plt
+
+    from .figures import EMBEDDED
+
+    png = None
+    for ext in formats:
+        buf = io.BytesIO()
+        with lean_pdf_fonts() if ext == "pdf" else nullcontext():
+            fig.savefig(buf, format=ext)
+        atomic_write_bytes(figdir / f"{stem}.{ext}", buf.getvalue())
+        if ext == "png" and stem.startswith(EMBEDDED):
+            png = buf.getvalue()
+    plt.close(fig)
+    return png
+
+
+def _init(figures: Sequence[Spec], formats: tuple[str, ...], figdir: Path) -> None:
+    global _WORK
+    _WORK = (figures, formats, figdir)
+    # Ctrl-C reaches the whole process group: the parent handles it and shuts the workers
+    # down, so a worker waiting for its next figure prints no traceback
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _draw(i: int) -> bytes | None:
+    """Draw and write figure ``i`` of this worker's figures."""
+    from .figures import publication_style
+
+    assert _WORK is not None  # set by _init in every worker
+    figures, formats, figdir = _WORK
+    stem, _caption, make = figures[i]
+    with publication_style():
+        return _save(stem, make(), formats, figdir)
+
+
+def can_fork() -> bool:
+    """Whether figures can be drawn by forked workers here (POSIX; not Windows)."""
+    return "fork" in mp.get_all_start_methods()
+
+
+class FigureJobs:
+    """Figures being drawn by ``jobs`` forked worker processes (see the module docstring).
+
+    Parameters
+    ----------
+    figures : sequence
+        ``(stem, caption, make)``: ``make()`` returns a matplotlib figure.
+    formats : tuple of str
+        Formats to write (``png``, ``svg``, ``pdf``).
+    figdir : Path
+        Folder the files go to (it must exist).
+    jobs : int
+        Worker processes.
+    """
+
+    def __init__(self, figures: Sequence[Spec], formats: tuple[str, ...], figdir: Path,
+                 jobs: int) -> None:
+        self.stems = [stem for stem, _cap, _make in figures]
+        self._pool = ProcessPoolExecutor(max(1, min(jobs, len(figures))),
+                                         mp_context=mp.get_context("fork"), initializer=_init,
+                                         initargs=(list(figures), formats, figdir))
+        self._futures: list[Future[bytes | None]] = [self._pool.submit(_draw, i)
+                                                     for i in range(len(figures))]
+
+    def take_back(self) -> list[str]:
+        """Withdraw the figures not started yet; return their stems (to draw elsewhere)."""
+        back = [stem for stem, f in zip(self.stems, self._futures, strict=True) if f.cancel()]
+        self.stems = [s for s in self.stems if s not in back]
+        self._futures = [f for f in self._futures if not f.cancelled()]
+        return back
+
+    def results(self) -> dict[str, bytes | None]:
+        """Wait for every figure; return the embedded PNGs by stem (None: not embedded)."""
+        return {stem: f.result() for stem, f in zip(self.stems, self._futures, strict=True)}
+
+    def close(self) -> None:
+        """Stop: figures not started are dropped, the workers end."""
+        for f in self._futures:
+            f.cancel()
+        self._pool.shutdown(wait=True, cancel_futures=True)
+
+
+def write_figures(figures: Sequence[Spec], formats: tuple[str, ...], figdir: Path, jobs: int,
+                  started: FigureJobs | None = None) -> list[bytes | None]:
+    """Write every static figure; return the embedded PNGs, in the order of ``figures``.
+
+    Figures of ``started`` that its workers have begun are waited for; the others are
+    drawn by ``jobs`` new worker processes when they are not drawn yet (functions) and the
+    platform can fork, else here (the new workers see the results as they are now).
+    """
+    from .figures import publication_style
+
+    done: dict[str, bytes | None] = {}
+    if started is not None:
+        started.take_back()
+    rest = [f for f in figures if started is None or f[0] not in started.stems]
+    lazy = bool(rest) and all(callable(f[2]) for f in rest)
+    if lazy and jobs > 1 and can_fork():
+        more = FigureJobs(rest, formats, figdir, jobs)
+        try:
+            done.update(more.results())
+        finally:
+            more.close()
+    else:
+        with publication_style():
+            for stem, _cap, make in rest:
+                done[stem] = _save(stem, make() if lazy else make, formats, figdir)
+    if started is not None:
+        done.update(started.results())
+    return [done[stem] for stem, _cap, _make in figures]
+
