@@ -173,10 +173,10 @@ def breaking_point(controller: str, scenario: str | Scenario, *, rel_tol: float 
     """
     if not 0.0 < rel_tol < 1.0:
         raise InvalidParameterError(f"rel_tol must be in (0, 1), got {rel_tol!r}")
-    radius = overrides.get("collapse_radius")
-    if shared is not None and radius is None:
+    if shared is not None and overrides.get("collapse_radius") is None:
         raise InvalidParameterError("breaking_point: shared runs need an explicit "
                                     "collapse_radius")
+    radius = float(overrides["collapse_radius"]) if shared is not None else math.inf
     runs = 0
     samples: list[tuple[float, bool, float]] = []
 
@@ -193,7 +193,7 @@ def breaking_point(controller: str, scenario: str | Scenario, *, rel_tol: float 
         rmse = float(res.metrics["rmse_pos"])
         samples.append((s, res.status.failed, rmse))
         if shared is not None and not res.status.failed:
-            shared.setdefault(s, []).append((float(radius), rmse))
+            shared.setdefault(s, []).append((radius, rmse))
         return res.status.failed
 
     lo, hi = 0.0, s_start
