@@ -265,6 +265,29 @@ def test_mixer_matches_the_matrix_written_from_the_rotor_geometry(paper):
     assert omega_residual(np.array([-0.5, 0.0, 0.09, -0.2])) == 0.3
 
 
+def test_ideal_actuators_flag_any_negative_squared_speed_or_thrust(paper):
+    # ideal actuators pass U unchanged, but a command that needs Ω² < 0 on any rotor, or a
+    # negative total thrust, is not physical: flagged, however small the excess
+    from quadbench.dynamics.mixer import FLAG_NONPHYSICAL, FLAG_SATURATED, actuate
+
+    p, eff = paper.to_array(), np.ones(4)
+    hover = np.full(4, paper.hover_omega**2)
+
+    def flags(u):
+        w2, out = np.zeros(4), np.zeros(4)
+        f = actuate(np.asarray(u, dtype=float), p, False, eff, w2, out)
+        assert np.array_equal(out, u)  # passed on unchanged
+        return f
+
+    assert flags(unmix(hover, paper)) == 0
+    for i in range(4):
+        w2 = hover.copy()
+        w2[i] = -0.25  # rad²/s²: a hair below zero
+        assert flags(unmix(w2, paper)) == FLAG_NONPHYSICAL, i
+    assert flags([-1e-3, 0.0, 0.0, 0.0]) & FLAG_NONPHYSICAL
+    assert not flags([-1e-3, 0.0, 0.0, 0.0]) & FLAG_SATURATED
+
+
 def test_rotor_loss_of_effectiveness_scales_each_rotor_in_the_geometry_matrix(paper):
     from quadbench.dynamics.mixer import actuate
 

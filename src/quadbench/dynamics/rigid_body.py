@@ -5,8 +5,8 @@ negative speed (reachable only with ideal actuators) pushes down, as U1 < 0 does
 paper model; physical actuators never command one.
 
 The three public functions check their arguments; the compiled kernels
-(``full_rhs_lane``, ``state_to_paper[_lane]``, ``paper_to_state[_lane]``,
-``euler_to_quat``) are internal: they read their arrays without bounds checks and only the
+(``full_rhs_lane``, ``state_to_paper[_lane]``, ``paper_to_state[_lane]``) are
+internal: they read their arrays without bounds checks and only the
 engine calls them.
 """
 
@@ -44,21 +44,6 @@ from ..params import (
 )
 
 __all__ = ["full_dynamics", "full_state_from_paper", "paper_state_from_full"]
-
-
-@njit(cache=True, forceinline=True, error_model="numpy")
-def euler_to_quat(phi, theta, psi, q):
-    """Write the unit quaternion (w, x, y, z) of R = Rz(ψ) Ry(θ) Rx(φ) into ``q``."""
-    cr = math.cos(0.5 * phi)
-    sr = math.sin(0.5 * phi)
-    cp = math.cos(0.5 * theta)
-    sp = math.sin(0.5 * theta)
-    cy = math.cos(0.5 * psi)
-    sy = math.sin(0.5 * psi)
-    q[0] = cr * cp * cy + sr * sp * sy
-    q[1] = sr * cp * cy - cr * sp * sy
-    q[2] = cr * sp * cy + sr * cp * sy
-    q[3] = cr * cp * sy - sr * sp * cy
 
 
 @njit(cache=True, forceinline=True, error_model="numpy")
@@ -128,7 +113,7 @@ def paper_to_state_lane(x, b, so, L, l):
     sp = math.sin(0.5 * x[2])
     cy = math.cos(0.5 * x[4])
     sy = math.sin(0.5 * x[4])
-    # the quaternion of R = Rz(ψ) Ry(θ) Rx(φ), as in euler_to_quat
+    # the quaternion of R = Rz(ψ) Ry(θ) Rx(φ)
     b[so + 6 * L + l] = cr * cp * cy + sr * sp * sy
     b[so + 7 * L + l] = sr * cp * cy - cr * sp * sy
     b[so + 8 * L + l] = cr * sp * cy + sr * cp * sy
