@@ -159,6 +159,16 @@ def test_diverged_run_collapse_status_in_simulate_and_in_a_sweep(tmp_path):
 
 
 @pytest.mark.parametrize("plant", ["paper", "full"])
+def test_diverged_position_is_seen_at_the_first_check_with_a_finite_attitude(plant):
+    # a force that overflows to infinity moves the position only: the attitude and its
+    # sines and cosines stay finite, so only a check of every state slot sees it, at once
+    res = qb.simulate("pd", "hover", disturbances=(ConstantForce(force=(1e10, 0.0, 0.0)),),
+                      disturbance_scale=1e300, duration=0.05, plant=plant)
+    assert res.status is qb.ExitStatus.DIVERGED
+    assert res.collapse_time == res.config["dt"]  # the check after the first step
+
+
+@pytest.mark.parametrize("plant", ["paper", "full"])
 def test_a_diverging_lane_of_a_batch_is_told_apart_from_its_neighbours(plant):
     # lanes side by side in one buffer: the divergence check must read its own lane. Runs
     # 3 and 9 (second lane group) diverge, the others hover; each ends with its own status
