@@ -69,7 +69,9 @@ def test_scenario_set_parsing():
 
 def _count(db: Path, state: str) -> int:
     try:
-        with sqlite3.connect(db) as con:
+        # read-only: a plain connect would create an empty study.db in the output folder
+        # before the tune process does, which it then rightly refuses as not its own
+        with sqlite3.connect(f"file:{db}?mode=ro", uri=True) as con:
             return con.execute("SELECT COUNT(*) FROM trials WHERE state = ?",
                                (state,)).fetchone()[0]
     except sqlite3.OperationalError:  # not created yet
@@ -87,8 +89,9 @@ def test_kill_9_then_resume_continues_the_stored_study(tmp_path):
     proc = subprocess.Popen(_tune_cmd(out, 80), stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL)
     deadline = time.time() + 300
-    while time.time() < deadline and _count(db, "COMPLETE") < 5:
+    while time.time() < deadline and _count(db, "COMPLETE") < 5 and proc.poll() is None:
         time.sleep(0.02)
+    assert proc.poll() is None, f"tune ended early with exit status {proc.returncode}"
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait()
     before = _count(db, "COMPLETE")
