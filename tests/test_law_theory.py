@@ -218,6 +218,20 @@ def test_dobsc_observer_converges_at_its_bandwidth():
     assert d_hat[-1] == pytest.approx(d, rel=1e-3)
 
 
+def test_dobsc_publishes_its_x_disturbance_estimate():
+    # aux[A_S] is the x-channel estimate d̂ [m/s²]: under a constant force along x it
+    # settles on F/m (the y channel, with no force, estimates nothing)
+    from quadbench.layout import A_S
+
+    fx = 0.2
+    x0 = np.zeros(12)
+    x0[6] = Z_REF
+    res = qb.simulate("dobsc", "hover", x0=x0, duration=3.0, trajectory=Hover(z=Z_REF),
+                      disturbances=(ConstantForce(force=(fx, 0.0, 0.0)),))
+    assert res.aux[0, A_S] == 0.0
+    assert res.aux[-1, A_S] == pytest.approx(fx / P.m, rel=0.02)
+
+
 # -- geometric SE(3) --------------------------------------------------------------------
 
 
