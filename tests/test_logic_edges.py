@@ -259,6 +259,13 @@ def test_peak_after_onset_and_steady_error_window():
                                                             rel=2e-3)
     assert res.metrics["recovery_time"] == 0.0  # never left the (wide) band
     assert res.metrics["max_err_z"] == pytest.approx(res.metrics["peak_after_onset"], rel=1e-12)
+    # a narrow band: the error leaves it and is still outside at the last control instant,
+    # so the run never recovered (NaN), although it did not collapse
+    out = _open((P.m * P.g, 0, 0, 0), duration=n * DT, collapse_grace=1e9,
+                disturbances=(ConstantForce(force=(0.0, 0.0, -f), t0=t0),),
+                recovery_band=1e-3)
+    assert out.ok and 0.5 * a * (t_last - t0) ** 2 > 1e-3
+    assert math.isnan(out.metrics["recovery_time"])
     # a collapse before the final 10 % leaves sse undefined
     crash = _open((0, 0, 0, 0), collapse_grace=0.0, collapse_radius=0.3)
     assert all(math.isnan(crash.metrics[f"sse_{ax}"]) for ax in ("x", "y", "z", "psi"))
