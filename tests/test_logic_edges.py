@@ -546,6 +546,13 @@ def test_breaking_point_brackets_the_analytic_scale():
     capped = breaking_point("open-loop", _sinking_scenario(force), s_cap=s_star / 2, **kw)
     assert capped.scale == math.inf and capped.bracket[1] == math.inf
     assert capped.bracket[0] < s_star / 2
+    # no thrust at all: every scale collapses, and the halving stops at its 1e-6 floor
+    falling = dict(kw, gains=OpenLoopInput(0.0, 0, 0, 0))
+    floor = breaking_point("open-loop", _sinking_scenario(force), s_start=4e-6, **falling)
+    assert floor.samples[:3] == tuple((s, True, floor.samples[i][2])
+                                      for i, s in enumerate((4e-6, 2e-6, 1e-6)))
+    # then it bisects [5e-7, 1e-6] (everything fails, so the upper end comes down)
+    assert floor.samples[3][0] == 0.5 * (5e-7 + 1e-6) and floor.bracket[0] == 5e-7
     with pytest.raises(qb.QuadbenchError):
         breaking_point("open-loop", _sinking_scenario(force), rel_tol=1.5, **kw)
     with pytest.raises(qb.QuadbenchError):

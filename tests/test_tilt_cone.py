@@ -132,6 +132,11 @@ def test_ideal_bound_has_no_thrust_limit_and_hover_tracking_matches_the_closed_f
         closed = feasibility_bound(PAPER, tilt, thrust_limit=limit)["s_max"]
         assert tracking_bound(PAPER, tilt, ref, force, thrust_limit=limit) == pytest.approx(
             closed, rel=1e-12)
+    # a horizontal force with a wide cone: the thrust limit is what binds
+    side = feasibility_bound(PAPER, math.radians(89), (9.0, 9.0, 0.0))
+    assert side["s_max"] == side["s_thrust_max"] < side["s_tilt"]
+    assert tracking_bound(PAPER, math.radians(89), ref, np.tile([9.0, 9.0, 0.0], (t.size, 1))
+                          ) == pytest.approx(side["s_max"], rel=1e-12)
     helix = prepare("pd", "paper-ramp", plant="full", actuators="physical")
     tb = tracking_bound(PAPER, PAPER.max_tilt, helix.reference(helix.grid(10)),
                         helix.disturbance(helix.grid(10))[:, 0:3], kt=0.01)
