@@ -643,21 +643,28 @@ def run_paper(quick: bool = False, progress: Callable[[str], None] | None = None
     def gkw(c: str) -> dict[str, Any]:
         return {"gains": chosen[c]} if c in chosen else {}
 
+    threads = max(1, min(2, os.cpu_count() or 1))
     for setting, kw in SETTINGS.items():
-        for scn in SCENARIOS:
-            for c in names:
+        def scenario_run(job: tuple[str, str], setting: str = setting, kw: dict[str, Any] = kw
+                         ) -> tuple[InputTrace | None, SimResult]:
+            scn, c = job
+            extra: dict[str, Any] = {"disturbance_scale": RAMP_SCALE} if scn == "paper-ramp" \
+                else {}
+            if setting == "ideal" and c in FIGURE_SET:
+                # every control step, for the input envelope; then the usual 10 ms log
+                full = simulate(c, scn, log_every=1, **kw, **extra, **gkw(c))
+                return input_trace(full), _decimate(full, RUN_LOG_EVERY, scn)
+            return None, simulate(c, scn, log_every=RUN_LOG_EVERY, **kw, **extra, **gkw(c))
+
+        # independent runs on two threads (the compiled runs release the GIL), stored in
+        # the order of the serial loop
+        jobs = [(scn, c) for scn in SCENARIOS for c in names]
+        with ThreadPoolExecutor(threads) as pool:
+            for (scn, c), (trace, run) in zip(jobs, pool.map(scenario_run, jobs), strict=True):
                 tick(f"{setting} setting, paper scenarios: {scn} {c}")
-                extra: dict[str, Any] = {"disturbance_scale": RAMP_SCALE} if scn == "paper-ramp" \
-                    else {}
-                if setting == "ideal" and c in FIGURE_SET:
-                    # every control step, for the input envelope; then the usual 10 ms log
-                    full = simulate(c, scn, log_every=1, **kw, **extra, **gkw(c))
-                    res.inputs[(scn, c)] = input_trace(full)
-                    res.runs[(setting, scn, c)] = _decimate(full, RUN_LOG_EVERY, scn)
-                    del full
-                else:
-                    res.runs[(setting, scn, c)] = simulate(c, scn, log_every=RUN_LOG_EVERY,
-                                                           **kw, **extra, **gkw(c))
+                if trace is not None:
+                    res.inputs[(scn, c)] = trace
+                res.runs[(setting, scn, c)] = run
         if setting == "ideal" and on_paper_runs is not None:
             on_paper_runs(res)
         tilt = setting_tilt(setting)
@@ -679,7 +686,7 @@ def run_paper(quick: bool = False, progress: Callable[[str], None] | None = None
                                       shared=shared, **kw, **gkw(c))
                     for r in sorted((COLLAPSE_RADIUS, *ALT_RADII))}
 
-        with ThreadPoolExecutor(max(1, min(2, os.cpu_count() or 1))) as pool:
+        with ThreadPoolExecutor(threads) as pool:
             for c, found in zip(names, pool.map(search, names), strict=True):
                 tick(f"{setting} setting, breaking points: {c}")
                 res.breaking[(setting, c)] = found[COLLAPSE_RADIUS]
