@@ -758,7 +758,7 @@ def test_sweep_memory_estimate_bounds_what_a_chunk_allocates():
     finally:
         tracemalloc.stop()
     bound = items["chunk tables"] + items["chunk rows"]
-    assert peak <= bound <= 6 * peak, (peak, items)
+    assert peak <= bound <= 6 * peak, (peak, items)  # a bound, and not a vacuous one
 
 
 def test_sweep_rows_are_the_runs_that_simulate_gives(tmp_path):

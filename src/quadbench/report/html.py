@@ -655,8 +655,9 @@ def write_report(res: PaperResults, out: Path, figures: list[tuple[str, str, Any
     jobs : int or None
         Worker processes drawing static figures (default: up to 2, the CPU count).
     started : FigureJobs or None
-        Figures of ``figures`` already being drawn (see :mod:`quadbench.report.drawing`):
-        waited for, not drawn again.
+        Figures of ``figures`` already handed to worker processes (see
+        :mod:`quadbench.report.drawing`): those they have begun are waited for, the others
+        are taken back and drawn with the rest.
     """
     import os
 
