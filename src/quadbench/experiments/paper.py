@@ -234,6 +234,8 @@ class PaperResults:
         ``controller -> {tv_u2_noisy, tv_u2_clean}`` (helix with and without sensor noise).
     claims : list of Claim
         The paper's claims with measured verdicts (:func:`paper_claims`).
+    seconds : float
+        Wall time of the reproduction [s], after the kernels are compiled or loaded.
     provenance : dict
         :func:`quadbench.provenance.provenance` of the run.
     """
@@ -628,7 +630,6 @@ def run_paper(quick: bool = False, progress: Callable[[str], None] | None = None
     from ..kernels import Task, ensure
     from ..provenance import provenance
 
-    t0 = time.perf_counter()
     names = controller_names or (PAPER_TRIO + ("bsc",) if quick else tuple(controllers()))
     names = tuple(dict.fromkeys((*names, *PAPER_TRIO)))
     for c in names:
@@ -636,6 +637,7 @@ def run_paper(quick: bool = False, progress: Callable[[str], None] | None = None
     tick = progress or (lambda _msg: None)
     # every kernel the reproduction needs, compiled in parallel processes the first time
     ensure([Task(plant=0), Task(plant=1), *(Task(controller=c) for c in names)], tick)
+    t0 = time.perf_counter()  # simulation time: a first run's compilation is not part of it
     chosen = dict(gains or {})
     res = PaperResults(controllers=names, quick=quick, gains=chosen, provenance=provenance())
     rel_tol = 0.05 if quick else 0.01
