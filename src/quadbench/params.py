@@ -51,7 +51,9 @@ P_INV_TAUM = 29
 P_INV_B1 = 30
 P_INV_B2 = 31
 P_INV_B3 = 32
-NP = 33
+# tan of the tilt limit: the cone allocation needs it every control step
+P_TAN_TILT = 33
+NP = 34
 
 
 @dataclass(frozen=True)
@@ -219,6 +221,7 @@ class QuadParams:
         a[P_INV_B1] = self.Ixx / self.l
         a[P_INV_B2] = self.Iyy / self.l
         a[P_INV_B3] = self.Izz
+        a[P_TAN_TILT] = math.tan(self.max_tilt)
         return a
 
     @classmethod

@@ -15,7 +15,7 @@ import math
 
 from numba import njit
 
-from ..params import P_G, P_M, P_TILT
+from ..params import P_G, P_M, P_TAN_TILT, P_TILT
 
 __all__ = ["ACC_Z_FLOOR", "allocate", "allocate_paper", "cone_angles", "cone_horizontal",
            "wrap_angle"]
@@ -42,7 +42,7 @@ def _clip(v, lim):
 
 
 @njit(cache=True, forceinline=True, error_model="numpy")
-def cone_horizontal(ax, ay, bz, tilt):
+def cone_horizontal(ax, ay, bz, tan_tilt):
     """Shrink the horizontal part of ``(ax, ay, bz)`` onto the tilt cone, keeping its heading.
 
     Parameters
@@ -51,8 +51,8 @@ def cone_horizontal(ax, ay, bz, tilt):
         Horizontal part of the commanded thrust direction (acceleration, world frame).
     bz : float
         Its vertical part, ``az + g`` floored (> 0).
-    tilt : float
-        Cone half-angle α [rad], in (0, π/2).
+    tan_tilt : float
+        tan α of the cone half-angle α ∈ (0, π/2) (``P_TAN_TILT``) [-].
 
     Returns
     -------
@@ -60,7 +60,7 @@ def cone_horizontal(ax, ay, bz, tilt):
         ``(ax, ay)`` unchanged if ``‖(ax, ay)‖ ≤ bz tan α``, else scaled by
         ``bz tan α/‖(ax, ay)‖``: the direction then makes exactly the angle α with world z.
     """
-    lim = bz * math.tan(tilt)
+    lim = bz * tan_tilt
     h2 = ax * ax + ay * ay
     if h2 > lim * lim:
         k = lim / math.sqrt(h2)
@@ -137,7 +137,7 @@ def allocate(ax, ay, az, psi, pm, out):
     bz = az + pm[P_G]
     if bz < ACC_Z_FLOOR:
         bz = ACC_Z_FLOOR
-    ax, ay = cone_horizontal(ax, ay, bz, pm[P_TILT])
+    ax, ay = cone_horizontal(ax, ay, bz, pm[P_TAN_TILT])
     cpsi = math.cos(psi)
     spsi = math.sin(psi)
     n = ax * cpsi + ay * spsi

@@ -48,7 +48,7 @@ from ..layout import (
     X_Y,
     X_Z,
 )
-from ..params import P_G, P_IXX, P_IYY, P_IZZ, P_L, P_M, P_TILT
+from ..params import P_G, P_IXX, P_IYY, P_IZZ, P_L, P_M, P_TAN_TILT
 from .allocation import ACC_Z_FLOOR
 from .gains import Gains, gain
 
@@ -118,7 +118,7 @@ def se3_compute(t, xm, r, g, pm, mem, dtc, u, aux, w):
     if fz < m * ACC_Z_FLOOR:
         fz = m * ACC_Z_FLOOR
     fh = math.sqrt(fx * fx + fy * fy)
-    lim = fz * math.tan(pm[P_TILT])
+    lim = fz * pm[P_TAN_TILT]
     if fh > lim:
         fx *= lim / fh
         fy *= lim / fh
