@@ -72,6 +72,27 @@ def test_batch_rows_equal_single_runs_bit_for_bit(controller, plant):
         assert (single.collapse_time is None) == (status[i] == 0)
 
 
+@pytest.mark.parametrize("fast", [(1,), (0, 3, 9), tuple(range(8))])
+def test_batch_rows_equal_single_runs_when_some_lanes_spin_fast(fast):
+    # The RK4 stages of a batch take their sines and cosines from a series in one pass
+    # over the lanes, then recompute with the library the lanes whose angles moved more
+    # than NEAR in a half step; a single run decides the same per run. Lanes spinning at
+    # 40-70 rad/s (0.02-0.035 rad per half step) about one axis (roll, pitch or yaw by
+    # lane) sit next to slow ones.
+    setups, x0 = _variations("bsc", "paper-ramp", "paper", 11, duration=3.0)
+    for i in fast:
+        x0[i, (1, 3, 5)[i % 3]] = 70.0 - 3.0 * i
+    acc, status, stop = run_batch(
+        setups[0], np.stack([s.gains for s in setups]), np.stack([s.p_ctrl for s in setups]),
+        x0, np.stack([s.dist_scale for s in setups]), np.stack([s.noise_std for s in setups]),
+        np.array([s.seed_key for s in setups]))
+    for i, s in enumerate(setups):
+        single = run_setup(prepare("bsc", "paper-ramp", disturbance_scale=s.config[
+            "disturbance_scale"], seed=s.seed, duration=3.0, x0=x0[i]), log_every=0)
+        assert single.metrics == finalize(acc[i], s.onset, status[i] != 0), i
+        assert (single.collapse_time is None) == (status[i] == 0), i
+
+
 def test_a_batch_is_the_same_with_one_thread_or_two():
     setups, x0 = _variations("pid", "paper-ramp", "paper", 20, duration=8.0)
     args = (np.stack([s.gains for s in setups]), np.stack([s.p_ctrl for s in setups]), x0,

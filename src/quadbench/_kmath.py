@@ -20,7 +20,7 @@ import math
 
 from numba import njit
 
-__all__ = ["sin_cos", "sincos", "sincos_near"]
+__all__ = ["NEAR", "sin_cos", "sincos", "sincos_near", "sincos_series"]
 
 _PI_A = 3.1415926218032836914
 _PI_B = 3.1786509424591713469e-08
@@ -97,8 +97,18 @@ def sincos_near(x, s0, c0, dx):
     step's start by ``h·θ̇``, a few milliradians.
     """
     if abs(dx) <= NEAR:
-        d2 = dx * dx
-        sd = dx * (1.0 - d2 * (_S3 - d2 * (_S5 - d2 * _S7)))
-        cd = 1.0 - d2 * (0.5 - d2 * (_C4 - d2 * _C6))
-        return s0 * cd + c0 * sd, c0 * cd - s0 * sd
+        return sincos_series(s0, c0, dx)
     return sin_cos(x)
+
+
+@njit(cache=True, forceinline=True, error_model="numpy")
+def sincos_series(s0, c0, dx):
+    """Return (sin x, cos x) by the series of :func:`sincos_near`, for ``|dx| ≤ NEAR`` only.
+
+    Straight-line arithmetic, so that a loop over lanes vectorises; the caller replaces
+    the lanes whose step is larger (or not finite) by the library's values.
+    """
+    d2 = dx * dx
+    sd = dx * (1.0 - d2 * (_S3 - d2 * (_S5 - d2 * _S7)))
+    cd = 1.0 - d2 * (0.5 - d2 * (_C4 - d2 * _C6))
+    return s0 * cd + c0 * sd, c0 * cd - s0 * sd

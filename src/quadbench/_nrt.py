@@ -10,6 +10,11 @@ step: half the run time, and a cache line that batch threads fought over.
 ``NRT_incref``/``NRT_decref`` return at once on a null pointer. The caller must keep the
 owning array alive for as long as the view is used: function arguments are (the caller
 holds them), and a local owner must be used again after the loop.
+
+:func:`ld` and :func:`st` read and write one element without Numba's wraparound of a
+negative index, for the loops over lanes that should become SIMD code (the paper plant's
+RK4 stages): with the wraparound each index is a select, LLVM cannot see that lane
+``l + 1`` follows lane ``l`` in memory, and its loop vectoriser gives up.
 """
 
 from __future__ import annotations
@@ -20,7 +25,7 @@ from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic, overload
 
-__all__ = ["unmanaged"]
+__all__ = ["ld", "st", "unmanaged"]
 
 
 @intrinsic
@@ -54,3 +59,58 @@ def _unmanaged_overload(arr: Any) -> Any:
             return _unmanaged(arr)  # type: ignore[call-arg]
         return impl
     return None
+
+
+@intrinsic
+def _load(typingctx: Any, arr: Any, i: Any) -> Any:
+    if not (isinstance(arr, types.Array) and isinstance(i, types.Integer)):
+        return None
+
+    def codegen(context: Any, builder: Any, sig: Any, args: Any) -> Any:
+        a = context.make_array(sig.args[0])(context, builder, args[0])
+        return builder.load(builder.gep(a.data, [args[1]], inbounds=True))
+
+    return arr.dtype(arr, i), codegen
+
+
+@intrinsic
+def _store(typingctx: Any, arr: Any, i: Any, v: Any) -> Any:
+    if not (isinstance(arr, types.Array) and isinstance(i, types.Integer)):
+        return None
+
+    def codegen(context: Any, builder: Any, sig: Any, args: Any) -> Any:
+        a = context.make_array(sig.args[0])(context, builder, args[0])
+        val = context.cast(builder, args[2], sig.args[2], sig.args[0].dtype)
+        builder.store(val, builder.gep(a.data, [args[1]], inbounds=True))
+        return context.get_dummy_value()
+
+    return types.void(arr, i, v), codegen
+
+
+def ld(arr: Any, i: int) -> Any:
+    """Return ``arr[i]`` of a flat array, for ``0 <= i < arr.size`` only (not checked).
+
+    Compiled, a plain load: no wraparound of a negative index, which turns the index into
+    a select that hides from LLVM that consecutive lanes are consecutive in memory (the
+    loop vectoriser then gives up).
+    """
+    return arr[i]
+
+
+def st(arr: Any, i: int, v: float) -> None:
+    """``arr[i] = v`` of a flat array, for ``0 <= i < arr.size`` only (see :func:`ld`)."""
+    arr[i] = v
+
+
+@overload(ld, inline="always")
+def _ld_overload(arr: Any, i: Any) -> Any:
+    def impl(arr: Any, i: Any) -> Any:
+        return _load(arr, i)  # type: ignore[call-arg]
+    return impl
+
+
+@overload(st, inline="always")
+def _st_overload(arr: Any, i: Any, v: Any) -> Any:
+    def impl(arr: Any, i: Any, v: Any) -> Any:
+        _store(arr, i, v)  # type: ignore[call-arg]
+    return impl

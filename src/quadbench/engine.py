@@ -28,14 +28,14 @@ import math
 import numpy as np
 from numba import literally, njit, types
 
-from ._kmath import sin_cos, sincos_near
+from ._kmath import NEAR, sin_cos, sincos_series
 from ._lawcall import call_law
-from ._nrt import unmanaged
+from ._nrt import ld, st, unmanaged
 from .control.allocation import wrap_angle
 from .control.contract import NMEM, NWORK
 from .disturbances import dist_eval
 from .dynamics.mixer import FLAG_NONPHYSICAL, FLAG_SATURATED, actuate
-from .dynamics.paper import paper_rhs_lane
+from .dynamics.paper import paper_rhs_lane, paper_rhs_params
 from .dynamics.rigid_body import full_rhs_lane, paper_to_state_lane, state_to_paper_lane
 from .layout import NAUX, NDIST, NREF, NS, NU, NX, R_P, R_PSI
 from .metrics import (
@@ -70,7 +70,7 @@ from .params import NP, P_KT, P_TAUM
 from .rng import rng_init, rng_normal
 from .trajectories import ref_eval
 
-__all__ = ["ENTRY_SIGNATURE", "PLANT_FULL", "PLANT_PAPER", "ST_COLLAPSED", "ST_DIVERGED",
+__all__ = ["ENTRY_SIGNATURE", "NTRIG", "PLANT_FULL", "PLANT_PAPER", "ST_COLLAPSED", "ST_DIVERGED",
            "ST_LAW_ERROR", "ST_OK", "run_impl", "step_lanes"]
 
 PLANT_PAPER = 0
@@ -121,8 +121,8 @@ def _offsets(ns, L):
     return S, T, K1, K2, K3, K4, U, W, F0, F1, F2, DS, DB, P, EF, EF + 4
 
 
-# rows of the angles φ, θ, ψ in the paper state
-S_ANGLE = (0, 2, 4)
+NTRIG = 7
+"""Rows per lane after a lane buffer that the paper plant's RK4 uses (sines and cosines)."""
 
 
 @njit(forceinline=True, error_model="numpy")
@@ -163,28 +163,55 @@ def _disturbances(b, ns, L, k, dprog, dtable, dt, kt, first_only):
 
 @njit(forceinline=True, error_model="numpy")
 def _paper_stage(b, L, src, dst, U, fo, P, TR, first):
-    # one right-hand side per lane; the stage's sines and cosines come from the step's
-    # start (TR block, library calls on the first stage) by angle addition
-    for l in range(L):
-        if first:
+    # one right-hand side per lane. The first stage's sines and cosines come from the
+    # library (TR block, kept for the step); a later stage's from the first's by angle
+    # addition (sincos_series), in one loop over the lanes that is straight-line arithmetic
+    # (SIMD). A lane where an angle moved more than NEAR from the step's start (or is not
+    # finite) is computed again with the library's values, after that loop.
+    prm = paper_rhs_params(b, P)
+    OK = TR + 6 * L  # per lane: 1.0 where the series holds
+    if first:
+        for l in range(L):
             for a in range(3):
-                sa, ca = sin_cos(b[S_ANGLE[a] * L + l])
+                sa, ca = sin_cos(b[2 * a * L + l])
                 b[TR + (2 * a) * L + l] = sa
                 b[TR + (2 * a + 1) * L + l] = ca
-            sphi = b[TR + l]
-            cphi = b[TR + L + l]
-            sth = b[TR + 2 * L + l]
-            cth = b[TR + 3 * L + l]
-            spsi = b[TR + 4 * L + l]
-            cpsi = b[TR + 5 * L + l]
+        for l in range(L):
+            paper_rhs_lane(b, src, dst, U, fo, prm, l, L, ld(b, TR + l), ld(b, TR + L + l),
+                           ld(b, TR + 2 * L + l), ld(b, TR + 3 * L + l), ld(b, TR + 4 * L + l),
+                           ld(b, TR + 5 * L + l))
+        return
+    if L == 1:
+        # a single run: the same rule without the second pass (no SIMD to gain here)
+        d0 = b[src] - b[0]
+        d1 = b[src + 2] - b[2]
+        d2 = b[src + 4] - b[4]
+        if (abs(d0) <= NEAR) & (abs(d1) <= NEAR) & (abs(d2) <= NEAR):
+            sphi, cphi = sincos_series(b[TR], b[TR + 1], d0)
+            sth, cth = sincos_series(b[TR + 2], b[TR + 3], d1)
+            spsi, cpsi = sincos_series(b[TR + 4], b[TR + 5], d2)
         else:
-            x = b[src + l]
-            sphi, cphi = sincos_near(x, b[TR + l], b[TR + L + l], x - b[l])
-            x = b[src + 2 * L + l]
-            sth, cth = sincos_near(x, b[TR + 2 * L + l], b[TR + 3 * L + l], x - b[2 * L + l])
-            x = b[src + 4 * L + l]
-            spsi, cpsi = sincos_near(x, b[TR + 4 * L + l], b[TR + 5 * L + l], x - b[4 * L + l])
-        paper_rhs_lane(b, src, dst, U, fo, P, l, L, sphi, cphi, sth, cth, spsi, cpsi)
+            sphi, cphi = sin_cos(b[src])
+            sth, cth = sin_cos(b[src + 2])
+            spsi, cpsi = sin_cos(b[src + 4])
+        paper_rhs_lane(b, src, dst, U, fo, prm, 0, 1, sphi, cphi, sth, cth, spsi, cpsi)
+        return
+    for l in range(L):
+        d0 = ld(b, src + l) - ld(b, l)
+        d1 = ld(b, src + 2 * L + l) - ld(b, 2 * L + l)
+        d2 = ld(b, src + 4 * L + l) - ld(b, 4 * L + l)
+        sphi, cphi = sincos_series(ld(b, TR + l), ld(b, TR + L + l), d0)
+        sth, cth = sincos_series(ld(b, TR + 2 * L + l), ld(b, TR + 3 * L + l), d1)
+        spsi, cpsi = sincos_series(ld(b, TR + 4 * L + l), ld(b, TR + 5 * L + l), d2)
+        near = (abs(d0) <= NEAR) & (abs(d1) <= NEAR) & (abs(d2) <= NEAR)
+        st(b, OK + l, 1.0 if near else 0.0)
+        paper_rhs_lane(b, src, dst, U, fo, prm, l, L, sphi, cphi, sth, cth, spsi, cpsi)
+    for l in range(L):
+        if b[OK + l] == 0.0:
+            sphi, cphi = sin_cos(b[src + l])
+            sth, cth = sin_cos(b[src + 2 * L + l])
+            spsi, cpsi = sin_cos(b[src + 4 * L + l])
+            paper_rhs_lane(b, src, dst, U, fo, prm, l, L, sphi, cphi, sth, cth, spsi, cpsi)
 
 
 @njit(forceinline=True, error_model="numpy")
@@ -192,22 +219,23 @@ def _rk4_paper(L, b, dt):
     # one RK4 step of every lane of the paper plant (U, Ωr and forces held); the state
     # block starts at 0
     S, T, K1, K2, K3, K4, U, W, F0, F1, F2, DS, DB, P, EF, NB = _offsets(NX, L)
-    TR = NB  # sines and cosines of the step's start, 6 rows
+    TR = NB  # sines and cosines of the step's start (6 rows), then a flag row
     h = 0.5 * dt
     n = NX * L
     _paper_stage(b, L, S, K1, U, F0, P, TR, True)
     for j in range(n):
-        b[T + j] = b[S + j] + h * b[K1 + j]
+        st(b, T + j, ld(b, S + j) + h * ld(b, K1 + j))
     _paper_stage(b, L, T, K2, U, F1, P, TR, False)
     for j in range(n):
-        b[T + j] = b[S + j] + h * b[K2 + j]
+        st(b, T + j, ld(b, S + j) + h * ld(b, K2 + j))
     _paper_stage(b, L, T, K3, U, F1, P, TR, False)
     for j in range(n):
-        b[T + j] = b[S + j] + dt * b[K3 + j]
+        st(b, T + j, ld(b, S + j) + dt * ld(b, K3 + j))
     _paper_stage(b, L, T, K4, U, F2, P, TR, False)
     dt6 = dt / 6.0
     for j in range(n):
-        b[S + j] += dt6 * (b[K1 + j] + 2.0 * b[K2 + j] + 2.0 * b[K3 + j] + b[K4 + j])
+        st(b, S + j, ld(b, S + j) + dt6 * (ld(b, K1 + j) + 2.0 * ld(b, K2 + j)
+                                           + 2.0 * ld(b, K3 + j) + ld(b, K4 + j)))
 
 
 @njit(forceinline=True, error_model="numpy")
@@ -471,7 +499,7 @@ def run_impl(plant, L, law, grp, n_runs, physical, p_plant, eff, per_run, refere
     ns = NX if plant == PLANT_PAPER else NS
     base = grp * L
     S, T, K1, K2, K3, K4, U, W, F0, F1, F2, DS, DB, P, EF, NB = _offsets(ns, L)
-    own = np.zeros(NB + 6 * L)  # and the RK4's sines and cosines
+    own = np.zeros(NB + NTRIG * L)  # and the RK4's sines and cosines
     b = unmanaged(own)
     # per-lane arrays of the control section
     own_a = np.zeros(L * (2 * NX + 3 * NU + 4 + NAUX + NWORK + NMEM + NMET + 1) + NREF)
@@ -590,10 +618,10 @@ def _step_lanes(plant, L, physical, p_plant, eff, s, u_cmd, dprog, dtable, row0,
     literally(plant)
     ns = NX if plant == PLANT_PAPER else NS
     S, T, K1, K2, K3, K4, U, W, F0, F1, F2, DS, DB, P, EF, NB = _offsets(ns, L)
-    own = np.zeros(NB + 6 * L + 8)
+    own = np.zeros(NB + NTRIG * L + 8)
     b = unmanaged(own)
-    w2 = b[NB + 6 * L:NB + 6 * L + 4]
-    ua = b[NB + 6 * L + 4:NB + 6 * L + 8]
+    w2 = b[NB + NTRIG * L:NB + NTRIG * L + 4]
+    ua = b[NB + NTRIG * L + 4:NB + NTRIG * L + 8]
     for i in range(NP):
         b[P + i] = p_plant[i]
     for i in range(4):

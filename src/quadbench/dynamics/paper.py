@@ -13,6 +13,7 @@ import numpy as np
 from numba import njit
 
 from .._checks import real, vector
+from .._nrt import ld, st
 from ..errors import InvalidParameterError, quote
 from ..layout import NX
 from ..params import (
@@ -39,7 +40,7 @@ __all__ = ["paper_dynamics"]
 
 
 @njit(cache=True, forceinline=True, error_model="numpy")
-def paper_rhs_lane(b, xo, ko, uo, fo, po, l, L, sphi, cphi, sth, cth, spsi, cpsi):  # noqa: D417
+def paper_rhs_lane(b, xo, ko, uo, fo, prm, l, L, sphi, cphi, sth, cth, spsi, cpsi):  # noqa: D417
     """Write dx/dt of the paper model for lane ``l`` of a structure-of-arrays buffer.
 
     Every quantity of lane ``l`` lives at ``b[offset + i·L + l]`` (row ``i`` of a block of
@@ -61,56 +62,61 @@ def paper_rhs_lane(b, xo, ko, uo, fo, po, l, L, sphi, cphi, sth, cth, spsi, cpsi
     fo : int
         Offset of the disturbance block: force, world frame [N] (3 rows), then torque about
         the body axes [N·m] (3 rows), entering as +τ/I.
-    po : int
-        Offset of the parameter vector (``QuadParams.to_array``; shared by all lanes).
+    prm : tuple of float
+        The parameters the model reads, from :func:`paper_rhs_params` (shared by all
+        lanes; passed as values, so that a loop over the lanes reads them once).
     l, L : int
         Lane and number of lanes.
     sphi, cphi, sth, cth, spsi, cpsi : float
         sin and cos of φ, θ, ψ of this state.
     """
-    dphi = b[xo + L + l]
-    dtheta = b[xo + 3 * L + l]
-    dpsi = b[xo + 5 * L + l]
-    u1 = b[uo + l]
-    u2 = b[uo + L + l]
-    u3 = b[uo + 2 * L + l]
-    u4 = b[uo + 3 * L + l]
-    omega_r = b[uo + 4 * L + l]
-    fx = b[fo + l]
-    fy = b[fo + L + l]
-    fz = b[fo + 2 * L + l]
-    tx = b[fo + 3 * L + l]
-    ty = b[fo + 4 * L + l]
-    tz = b[fo + 5 * L + l]
-    m = b[po + P_M]
-    im = b[po + P_INV_M]
-    kt = b[po + P_KT]
-    kr = b[po + P_KR]
-    b[ko + l] = dphi
-    b[ko + L + l] = (b[po + P_A1] * dtheta * dpsi - b[po + P_A2] * dtheta * omega_r
-                     + b[po + P_B1] * u2 + (tx - kr * dphi) * b[po + P_INV_IXX])
-    b[ko + 2 * L + l] = dtheta
-    b[ko + 3 * L + l] = (b[po + P_A3] * dphi * dpsi + b[po + P_A4] * dphi * omega_r
-                         + b[po + P_B2] * u3 + (ty - kr * dtheta) * b[po + P_INV_IYY])
-    b[ko + 4 * L + l] = dpsi
-    b[ko + 5 * L + l] = (b[po + P_A5] * dphi * dtheta + b[po + P_B3] * u4
-                         + (tz - kr * dpsi) * b[po + P_INV_IZZ])
+    dphi = ld(b, xo + L + l)
+    dtheta = ld(b, xo + 3 * L + l)
+    dpsi = ld(b, xo + 5 * L + l)
+    u1 = ld(b, uo + l)
+    u2 = ld(b, uo + L + l)
+    u3 = ld(b, uo + 2 * L + l)
+    u4 = ld(b, uo + 3 * L + l)
+    omega_r = ld(b, uo + 4 * L + l)
+    fx = ld(b, fo + l)
+    fy = ld(b, fo + L + l)
+    fz = ld(b, fo + 2 * L + l)
+    tx = ld(b, fo + 3 * L + l)
+    ty = ld(b, fo + 4 * L + l)
+    tz = ld(b, fo + 5 * L + l)
+    a1, a2, a3, a4, a5, b1, b2, b3, iixx, iiyy, iizz, m, im, g, kt, kr = prm
+    st(b, ko + l, dphi)
+    st(b, ko + L + l, a1 * dtheta * dpsi - a2 * dtheta * omega_r + b1 * u2
+       + (tx - kr * dphi) * iixx)
+    st(b, ko + 2 * L + l, dtheta)
+    st(b, ko + 3 * L + l, a3 * dphi * dpsi + a4 * dphi * omega_r + b2 * u3
+       + (ty - kr * dtheta) * iiyy)
+    st(b, ko + 4 * L + l, dpsi)
+    st(b, ko + 5 * L + l, a5 * dphi * dtheta + b3 * u4 + (tz - kr * dpsi) * iizz)
     # Written as (thrust - weight)/m so that U1 = m g holds hover bit-exactly.
-    vz = b[xo + 7 * L + l]
-    vx = b[xo + 9 * L + l]
-    vy = b[xo + 11 * L + l]
-    b[ko + 6 * L + l] = vz
-    b[ko + 7 * L + l] = (cphi * cth * u1 - m * b[po + P_G] - kt * vz + fz) * im
-    b[ko + 8 * L + l] = vx
-    b[ko + 9 * L + l] = ((cphi * sth * cpsi + sphi * spsi) * u1 - kt * vx + fx) * im
-    b[ko + 10 * L + l] = vy
-    b[ko + 11 * L + l] = ((cphi * sth * spsi - sphi * cpsi) * u1 - kt * vy + fy) * im
+    vz = ld(b, xo + 7 * L + l)
+    vx = ld(b, xo + 9 * L + l)
+    vy = ld(b, xo + 11 * L + l)
+    st(b, ko + 6 * L + l, vz)
+    st(b, ko + 7 * L + l, (cphi * cth * u1 - m * g - kt * vz + fz) * im)
+    st(b, ko + 8 * L + l, vx)
+    st(b, ko + 9 * L + l, ((cphi * sth * cpsi + sphi * spsi) * u1 - kt * vx + fx) * im)
+    st(b, ko + 10 * L + l, vy)
+    st(b, ko + 11 * L + l, ((cphi * sth * spsi - sphi * cpsi) * u1 - kt * vy + fy) * im)
+
+
+@njit(cache=True, forceinline=True, error_model="numpy")
+def paper_rhs_params(p, po):
+    """Return the parameters :func:`paper_rhs_lane` reads, from ``p[po:po + NP]``."""
+    return (p[po + P_A1], p[po + P_A2], p[po + P_A3], p[po + P_A4], p[po + P_A5], p[po + P_B1],
+            p[po + P_B2], p[po + P_B3], p[po + P_INV_IXX], p[po + P_INV_IYY], p[po + P_INV_IZZ],
+            p[po + P_M], p[po + P_INV_M], p[po + P_G], p[po + P_KT], p[po + P_KR])
 
 
 @njit(cache=True, error_model="numpy")
 def _paper_eval(x, u, omega_r, f, p, out):
-    # one lane: the buffer holds state, derivative, inputs, disturbance and parameters
-    b = np.empty(2 * NX + 5 + 6 + p.size)
+    # one lane: the buffer holds state, derivative, inputs and disturbance
+    b = np.empty(2 * NX + 5 + 6)
     for i in range(NX):
         b[i] = x[i]
     for i in range(4):
@@ -118,9 +124,7 @@ def _paper_eval(x, u, omega_r, f, p, out):
     b[2 * NX + 4] = omega_r
     for i in range(6):
         b[2 * NX + 5 + i] = f[i]
-    for i in range(p.size):
-        b[2 * NX + 11 + i] = p[i]
-    paper_rhs_lane(b, 0, NX, 2 * NX, 2 * NX + 5, 2 * NX + 11, 0, 1, math.sin(x[0]),
+    paper_rhs_lane(b, 0, NX, 2 * NX, 2 * NX + 5, paper_rhs_params(p, 0), 0, 1, math.sin(x[0]),
                    math.cos(x[0]), math.sin(x[2]), math.cos(x[2]), math.sin(x[4]),
                    math.cos(x[4]))
     for i in range(NX):

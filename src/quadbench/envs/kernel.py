@@ -23,6 +23,7 @@ from numba import literally, njit
 from .._nrt import unmanaged
 from ..dynamics.rigid_body import paper_to_state_lane, state_to_paper_lane
 from ..engine import (
+    NTRIG,
     PLANT_FULL,
     PLANT_PAPER,
     _actuate_lane,
@@ -180,9 +181,9 @@ def env_step(plant, physical, mode, p_plant, eff, s, actions, k, first, dist_sca
     literally(plant)
     ns = NX if plant == PLANT_PAPER else NS
     S, T, K1, K2, K3, K4, U, W, F0, F1, F2, DS, DB, P, EF, NB = _offsets(ns, 1)
-    own = np.zeros(NB + 6 + 16 + 2 * NX + NREF)
+    own = np.zeros(NB + NTRIG + 16 + 2 * NX + NREF)
     b = unmanaged(own)
-    o = NB + 6
+    o = NB + NTRIG
     w2 = b[o:o + 4]
     ua = b[o + 4:o + 8]
     u = b[o + 8:o + 12]
