@@ -18,9 +18,12 @@ from quadbench.simulate import prepare, run_batch, run_setup
 
 DATA = Path(__file__).parent / "data"
 sys.path.insert(0, str(DATA))
+from make_mixer_reference import CASES as MIXER_CASES  # noqa: E402
+from make_mixer_reference import X0 as MIXER_X0  # noqa: E402
 from make_reference_metrics import CASES  # noqa: E402
 
 REF = json.loads((DATA / "reference_metrics_pre_issue17.json").read_text())
+MIXER_REF = json.loads((DATA / "reference_metrics_mixer.json").read_text())
 
 
 @pytest.mark.parametrize("name", sorted(CASES))
@@ -36,6 +39,21 @@ def test_same_numbers_as_before_the_rebuild(name):
     assert old["metrics"], name
     for k, v in old["metrics"].items():
         assert res.metrics[k] == pytest.approx(v, rel=1e-7, abs=1e-13), k
+
+
+@pytest.mark.parametrize("name", sorted(MIXER_CASES))
+def test_paper_plant_mixer_same_numbers_as_before_it_became_a_lane_pass(name):
+    # tests/data/reference_metrics_mixer.json: computed at the commit it names, where the
+    # paper plant's mixer ran lane by lane (dynamics.mixer.actuate). Rotors clip, a rotor
+    # is weak, ideal actuators are asked for negative squared speeds.
+    controller, scn, kw = MIXER_CASES[name]
+    old = MIXER_REF["cases"][name]
+    res = qb.simulate(controller, scn, duration=6.0, log_every=0, **{"x0": MIXER_X0, **kw})
+    assert str(res.status) == old["status"]
+    flags = ("sat_fraction", "nonphysical_steps")
+    assert any(old["metrics"][k] > 0 for k in flags)  # the case exercises the mixer
+    for k, v in old["metrics"].items():
+        assert res.metrics[k] == pytest.approx(v, rel=1e-9, abs=1e-15), k
 
 
 def _variations(controller, scn, plant, n, **kw):

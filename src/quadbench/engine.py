@@ -66,7 +66,7 @@ from .metrics import (
     O_ROTOR_REACTION,
     O_SSE_START,
 )
-from .params import NP, P_KT, P_TAUM
+from .params import NP, P_INV_KF, P_INV_KM, P_KF, P_KM, P_KT, P_TAUM, P_WMAX, P_WMIN
 from .rng import rng_init, rng_normal
 from .trajectories import ref_eval
 
@@ -297,69 +297,152 @@ def _actuate_lane(plant, L, l, b, ul, p_plant, physical, eff, wl, ua, first):
 
 
 @njit(forceinline=True, error_model="numpy")
-def _accumulate(al, up, r, xl, ul, t, c, flags, opts):
-    # streaming metrics of one control step: plain sums here, the factors Tc
-    # (integrals) are applied once in metrics.finalize
-    ex = r[R_P] - xl[8]
-    ey = r[R_P + 1] - xl[10]
-    ez = r[R_P + 2] - xl[6]
-    en = math.sqrt(ex * ex + ey * ey + ez * ez)
-    epsi = wrap_angle(r[R_PSI] - xl[4])
-    al[M_N] += 1.0
-    late = t >= opts[O_SSE_START]
-    if late:
-        al[M_SSE_N] += 1.0
-    for j in range(4):
-        if j == 0:
-            e = ex
-        elif j == 1:
-            e = ey
-        elif j == 2:
-            e = ez
-        else:
-            e = epsi
-        ae = abs(e)
-        al[M_SUMSQ + j] += e * e
-        al[M_IAE + j] += ae
-        al[M_ITAE + j] += t * ae
-        if ae > al[M_MAX + j]:
-            al[M_MAX + j] = ae
-        if late:
-            al[M_SSE + j] += ae
-        al[M_EFFORT + j] += ul[j] * ul[j]
-        if c > 0:
-            al[M_TV + j] += abs(ul[j] - up[j])
-        up[j] = ul[j]
-    if en > al[M_POS_MAX]:
-        al[M_POS_MAX] = en
-    if t >= opts[O_ONSET]:
-        if en > al[M_PEAK_ONSET]:
-            al[M_PEAK_ONSET] = en
-        if en > opts[O_BAND]:
-            al[M_LAST_OUT] = t
-    ang = max(abs(xl[0]), abs(xl[2]))
-    if ang > al[M_ANGLE_MAX]:
-        al[M_ANGLE_MAX] = ang
-    if flags & FLAG_SATURATED:
-        al[M_SAT] += 1.0
-    if flags & FLAG_NONPHYSICAL:
-        al[M_NONPHYS] += 1.0
-    if ul[0] < 0.0:
-        al[M_U1_NEG] += 1.0
+def _control_rows(L):
+    # rows of the control block after the lane buffer and the RK4's trig rows (each L
+    # wide): position and yaw errors ex, ey, ez, eψ, ‖e_pos‖, max(|φ|, |θ|), GO (1.0: the
+    # lane was controlled this instant), saturated and non-physical flags (1.0 or 0.0),
+    # the previous command (4 rows), the command (4 rows), the metric accumulators (NMET
+    # rows), then the laws' output vectors (L × NU, run-major: each law writes a vector;
+    # copied into the command rows, as a pass over lanes that reads with a stride does not
+    # vectorise). Returns the offsets from the start of the block and its length.
+    E = 0
+    GO = E + 6 * L
+    SAT = GO + L
+    NPH = SAT + L
+    UP = NPH + L
+    UC = UP + NU * L
+    MET = UC + NU * L
+    OUT = MET + NMET * L
+    return E, GO, SAT, NPH, UP, UC, MET, OUT, OUT + NU * L
 
 
 @njit(forceinline=True, error_model="numpy")
-def _control_lanes(plant, L, law, base, n_runs, k, t, n_steps, c, tc, physical, b, lane, ints,
-                   per_run, p_plant, eff, r, opts, status, stop, logs, li, log_every):
-    # one control instant of every active lane: state, checks, measurement, the law, the
-    # mixer, metrics and (first lane) the log. Returns (lanes that ended, log rows written).
-    xt, xm, ucmd, uprev, uact, w2, aux, work, mem, a, spare = lane
+def _mix_paper_lanes(L, b, U, C, p, physical, eff):
+    # the mixer of every lane controlled at this instant (paper plant), one straight-line
+    # pass (SIMD): the same arithmetic as dynamics.mixer.actuate and omega_residual, with
+    # selects for the clips and the flags; other lanes keep their held inputs
+    E, GO, SAT, NPH, UP, UC, MET, OUT, NC = _control_rows(L)
+    E, GO, SAT, NPH, UP, UC, MET = E + C, GO + C, SAT + C, NPH + C, UP + C, UC + C, MET + C
+    kf = p[P_KF]
+    km = p[P_KM]
+    ikf = p[P_INV_KF]
+    ikm = p[P_INV_KM]
+    lo = p[P_WMIN] * p[P_WMIN]
+    hi = p[P_WMAX] * p[P_WMAX]
+    e0, e1, e2, e3 = eff[0], eff[1], eff[2], eff[3]
+    healthy = e0 == 1.0 and e1 == 1.0 and e2 == 1.0 and e3 == 1.0
+    for l in range(L):
+        go = ld(b, GO + l) != 0.0
+        u1 = ld(b, UC + l)
+        u2 = ld(b, UC + L + l)
+        u3 = ld(b, UC + 2 * L + l)
+        u4 = ld(b, UC + 3 * L + l)
+        a = u1 * (0.25 * ikf)
+        bb = u2 * (0.5 * ikf)
+        c = u3 * (0.5 * ikf)
+        d = u4 * (0.25 * ikm)
+        w0 = a + c - d
+        w1 = a - bb + d
+        w2 = a - c - d
+        w3 = a + bb + d
+        # both settings computed, one selected: no branch in the loop
+        sat = physical & ((w0 < lo) | (w0 > hi) | (w1 < lo) | (w1 > hi) | (w2 < lo)
+                          | (w2 > hi) | (w3 < lo) | (w3 > hi))
+        nph = (not physical) & ((u1 < 0.0) | (w0 < 0.0) | (w1 < 0.0) | (w2 < 0.0)
+                                | (w3 < 0.0))
+        w0 = w0 if not physical else (lo if w0 < lo else (hi if w0 > hi else w0))
+        w1 = w1 if not physical else (lo if w1 < lo else (hi if w1 > hi else w1))
+        w2 = w2 if not physical else (lo if w2 < lo else (hi if w2 > hi else w2))
+        w3 = w3 if not physical else (lo if w3 < lo else (hi if w3 > hi else w3))
+        f0 = e0 * w0
+        f1 = e1 * w1
+        f2 = e2 * w2
+        f3 = e3 * w3
+        keep = healthy & (not sat)  # U passes unchanged: no round-off from the round trip
+        o1 = u1 if keep else kf * (f0 + f1 + f2 + f3)
+        o2 = u2 if keep else kf * (f3 - f1)
+        o3 = u3 if keep else kf * (f0 - f2)
+        o4 = u4 if keep else km * (-f0 + f1 - f2 + f3)
+        om = (math.sqrt(max(w0, 0.0)) - math.sqrt(max(w1, 0.0))
+              + math.sqrt(max(w2, 0.0)) - math.sqrt(max(w3, 0.0)))
+        st(b, U + l, o1 if go else ld(b, U + l))
+        st(b, U + L + l, o2 if go else ld(b, U + L + l))
+        st(b, U + 2 * L + l, o3 if go else ld(b, U + 2 * L + l))
+        st(b, U + 3 * L + l, o4 if go else ld(b, U + 3 * L + l))
+        st(b, U + 4 * L + l, om if go else ld(b, U + 4 * L + l))
+        st(b, SAT + l, 1.0 if sat else 0.0)
+        st(b, NPH + l, 1.0 if nph else 0.0)
+
+
+@njit(forceinline=True, error_model="numpy")
+def _add(b, i, v, go):
+    # accumulator i += v on a controlled lane
+    old = ld(b, i)
+    st(b, i, old + v if go else old)
+
+
+@njit(forceinline=True, error_model="numpy")
+def _raise(b, i, v, go):
+    # accumulator i = max(i, v) on a controlled lane (a NaN never replaces it)
+    old = ld(b, i)
+    st(b, i, v if go & (v > old) else old)
+
+
+@njit(forceinline=True, error_model="numpy")
+def _metrics_lanes(L, b, C, t, c, opts):
+    # streaming metrics of one control step of every controlled lane, one straight-line
+    # pass (SIMD): plain sums here, the factors Tc (integrals) are applied once in
+    # metrics.finalize
+    E, GO, SAT, NPH, UP, UC, MET, OUT, NC = _control_rows(L)
+    E, GO, SAT, NPH, UP, UC, MET = E + C, GO + C, SAT + C, NPH + C, UP + C, UC + C, MET + C
+    late = t >= opts[O_SSE_START]
+    after = t >= opts[O_ONSET]
+    band = opts[O_BAND]
+    for l in range(L):
+        go = ld(b, GO + l) != 0.0
+        _add(b, MET + M_N * L + l, 1.0, go)
+        _add(b, MET + M_SSE_N * L + l, 1.0, go & late)
+        for j in range(4):
+            e = ld(b, E + j * L + l)
+            ae = abs(e)
+            _add(b, MET + (M_SUMSQ + j) * L + l, e * e, go)
+            _add(b, MET + (M_IAE + j) * L + l, ae, go)
+            _add(b, MET + (M_ITAE + j) * L + l, t * ae, go)
+            _raise(b, MET + (M_MAX + j) * L + l, ae, go)
+            _add(b, MET + (M_SSE + j) * L + l, ae, go & late)
+            u = ld(b, UC + j * L + l)
+            _add(b, MET + (M_EFFORT + j) * L + l, u * u, go)
+            up = ld(b, UP + j * L + l)
+            _add(b, MET + (M_TV + j) * L + l, abs(u - up), go & (c > 0))
+            st(b, UP + j * L + l, u if go else up)
+        en = ld(b, E + 4 * L + l)
+        _raise(b, MET + M_POS_MAX * L + l, en, go)
+        _raise(b, MET + M_PEAK_ONSET * L + l, en, go & after)
+        old = ld(b, MET + M_LAST_OUT * L + l)
+        st(b, MET + M_LAST_OUT * L + l, t if go & after & (en > band) else old)
+        _raise(b, MET + M_ANGLE_MAX * L + l, ld(b, E + 5 * L + l), go)
+        _add(b, MET + M_SAT * L + l, 1.0, go & (ld(b, SAT + l) != 0.0))
+        _add(b, MET + M_NONPHYS * L + l, 1.0, go & (ld(b, NPH + l) != 0.0))
+        _add(b, MET + M_U1_NEG * L + l, 1.0, go & (ld(b, UC + l) < 0.0))
+
+
+@njit(forceinline=True, error_model="numpy")
+def _control_lanes(plant, L, law, base, n_runs, k, t, n_steps, c, tc, physical, b, C, lane,
+                   ints, per_run, p_plant, eff, r, opts, status, stop, logs, li, log_every):
+    # one control instant of every active lane: lane by lane the state, checks,
+    # measurement and the law; then the mixer (paper plant: in one pass over the lanes) and
+    # the metrics (one pass); the log of the first lane. ``C``: offset of the control
+    # block in ``b``. Returns (lanes that ended, log rows written).
+    xt, xm, ucmd, uact, w2, aux, work, mem, spare = lane
     rng, act, noisy = ints
     gains, p_ctrl, x0, dist_scale, noise_std, seeds = per_run
     log_t, log_x, log_s, log_u, log_aux = logs
     ns = NX if plant == PLANT_PAPER else NS
+    E, GO, SAT, NPH, UP, UC, MET, OUT, NC = _control_rows(L)
+    E, GO, SAT, NPH, UC = E + C, GO + C, SAT + C, NPH + C, UC + C
     ended = 0
     for l in range(L):
+        b[GO + l] = 0.0
         if act[l] == 0:
             continue
         run = base + l
@@ -402,9 +485,20 @@ def _control_lanes(plant, L, law, base, n_runs, k, t, n_steps, c, tc, physical, 
             act[l] = 0
             ended += 1
             continue
-        flags = _actuate_lane(plant, L, l, b, ul, p_plant, physical, eff, w2[l], uact[l],
-                              k == 0)
-        _accumulate(a[l], uprev[l], r, xl, ul, t, c, flags, opts)
+        b[GO + l] = 1.0
+        for i in range(NU):
+            b[UC + i * L + l] = ul[i]
+        b[E + l] = ex
+        b[E + L + l] = ey
+        b[E + 2 * L + l] = ez
+        b[E + 3 * L + l] = wrap_angle(r[R_PSI] - xl[4])
+        b[E + 4 * L + l] = en
+        b[E + 5 * L + l] = max(abs(xl[0]), abs(xl[2]))
+        if plant == PLANT_FULL:
+            flags = _actuate_lane(plant, L, l, b, ul, p_plant, physical, eff, w2[l], uact[l],
+                                  k == 0)
+            b[SAT + l] = 1.0 if flags & FLAG_SATURATED else 0.0
+            b[NPH + l] = 1.0 if flags & FLAG_NONPHYSICAL else 0.0
         if l == 0 and log_every > 0 and c % log_every == 0 and li < log_t.shape[0]:
             log_t[li] = t
             for i in range(NX):
@@ -417,6 +511,10 @@ def _control_lanes(plant, L, law, base, n_runs, k, t, n_steps, c, tc, physical, 
             for i in range(NAUX):
                 log_aux[li, i] = aux[0, i]
             li += 1
+    if plant == PLANT_PAPER:
+        S, T, K1, K2, K3, K4, U, W, F0, F1, F2, DS, DB, P, EF, NB = _offsets(NX, L)
+        _mix_paper_lanes(L, b, U, C, p_plant, physical, eff)
+    _metrics_lanes(L, b, C, t, c, opts)
     return ended, li
 
 
@@ -499,21 +597,24 @@ def run_impl(plant, L, law, grp, n_runs, physical, p_plant, eff, per_run, refere
     ns = NX if plant == PLANT_PAPER else NS
     base = grp * L
     S, T, K1, K2, K3, K4, U, W, F0, F1, F2, DS, DB, P, EF, NB = _offsets(ns, L)
-    own = np.zeros(NB + NTRIG * L)  # and the RK4's sines and cosines
+    # the lane buffer, the RK4's sines and cosines, then the control block (commands,
+    # errors and metric accumulators of every lane, see _control_rows)
+    C = NB + NTRIG * L
+    E, GO, SAT, NPH, UP, UC, MET, OUT, NC = _control_rows(L)
+    own = np.zeros(C + NC)
     b = unmanaged(own)
+    ucmd, o = _carve2(b, C + OUT, L, NU)
+    MET = C + MET
     # per-lane arrays of the control section
-    own_a = np.zeros(L * (2 * NX + 3 * NU + 4 + NAUX + NWORK + NMEM + NMET + 1) + NREF)
+    own_a = np.zeros(L * (2 * NX + 2 * NU + NAUX + NWORK + NMEM + 1) + NREF)
     ba = unmanaged(own_a)
     xt, o = _carve2(ba, 0, L, NX)
     xm, o = _carve2(ba, o, L, NX)
-    ucmd, o = _carve2(ba, o, L, NU)
-    uprev, o = _carve2(ba, o, L, NU)
     uact, o = _carve2(ba, o, L, NU)
     w2, o = _carve2(ba, o, L, 4)
     aux, o = _carve2(ba, o, L, NAUX)
     work, o = _carve2(ba, o, L, NWORK)
     mem, o = _carve2(ba, o, L, NMEM)
-    a, o = _carve2(ba, o, L, NMET)
     spare, o = _carve2(ba, o, L, 1)  # the normal generator's cached second variate
     r = ba[o:o + NREF]
     own_i = np.zeros(6 * L, dtype=np.int64)
@@ -533,7 +634,7 @@ def run_impl(plant, L, law, grp, n_runs, physical, p_plant, eff, per_run, refere
             continue
         act[l] = 1
         n_active += 1
-        a[l, M_LAST_OUT] = -1.0
+        b[MET + M_LAST_OUT * L + l] = -1.0
         status[run] = ST_OK
         stop[run] = n_steps
         rng_init(seeds[run], rng[l])
@@ -553,19 +654,20 @@ def run_impl(plant, L, law, grp, n_runs, physical, p_plant, eff, per_run, refere
     li = 0
     c = 0  # control steps evaluated
     ci = 0  # control instants (table rows of a sampled reference)
-    lane = (xt, xm, ucmd, uprev, uact, w2, aux, work, mem, a, spare)
+    lane = (xt, xm, ucmd, uact, w2, aux, work, mem, spare)
     ints = (rng, act, noisy)
-    # plain (not literal) copies for the helpers compiled once for every plant and width
-    kind = plant + 0
+    # a plain (not literal) copy for the helpers compiled once for every width
     lanes = L + 0
     for k in range(n_steps + 1):
         if countdown == 0 or k == n_steps:
             countdown = ctrl_every
             ref_eval(traj, tdata, ref_table, ci, k * dt, r)
             ci += 1
-            ended, li = _control_lanes(kind, lanes, law, base, n_runs, k, k * dt, n_steps, c, tc,
-                                       physical, b, lane, ints, per_run, p_plant, eff, r, opts,
-                                       status, stop, logs, li, log_every)
+            # literal plant and width: the control block's offsets are constants, which
+            # the mixer and metrics passes need to become SIMD code
+            ended, li = _control_lanes(plant, L, law, base, n_runs, k, k * dt, n_steps, c, tc,
+                                       physical, b, C, lane, ints, per_run, p_plant, eff, r,
+                                       opts, status, stop, logs, li, log_every)
             c += 1
             n_active -= ended
             if n_active == 0:
@@ -580,10 +682,10 @@ def run_impl(plant, L, law, grp, n_runs, physical, p_plant, eff, per_run, refere
         run = base + l
         if run >= n_runs:
             continue
-        a[l, M_T_END] = stop[run] * dt
-        a[l, M_TC] = tc
+        b[MET + M_T_END * L + l] = stop[run] * dt
+        b[MET + M_TC * L + l] = tc
         for i in range(NMET):
-            acc[run, i] = a[l, i]
+            acc[run, i] = b[MET + i * L + l]
     # the owners are used here, after every use of their views, so they outlive them
     own[0] = own[0]
     own_a[0] = own_a[0]
