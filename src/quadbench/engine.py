@@ -36,7 +36,12 @@ from .control.contract import NMEM, NWORK
 from .disturbances import dist_eval
 from .dynamics.mixer import FLAG_NONPHYSICAL, FLAG_SATURATED, actuate
 from .dynamics.paper import paper_rhs_lane, paper_rhs_params
-from .dynamics.rigid_body import full_rhs_lane, paper_to_state_lane, state_to_paper_lane
+from .dynamics.rigid_body import (
+    full_rhs_lane,
+    full_rhs_params,
+    paper_to_state_lane,
+    state_to_paper_lane,
+)
 from .layout import NAUX, NDIST, NREF, NS, NU, NX, R_P, R_PSI
 from .metrics import (
     M_ANGLE_MAX,
@@ -245,34 +250,36 @@ def _rk4_full(L, b, rotor_reaction, dt):
     S, T, K1, K2, K3, K4, U, W, F0, F1, F2, DS, DB, P, EF, NB = _offsets(NS, L)
     h = 0.5 * dt
     n = NS * L
+    prm = full_rhs_params(b, P, EF)
     for l in range(L):
-        full_rhs_lane(b, S, K1, W, F0, P, EF, l, L, rotor_reaction)
+        full_rhs_lane(b, S, K1, W, F0, prm, l, L, rotor_reaction)
     for j in range(n):
-        b[T + j] = b[S + j] + h * b[K1 + j]
+        st(b, T + j, ld(b, S + j) + h * ld(b, K1 + j))
     for l in range(L):
-        full_rhs_lane(b, T, K2, W, F1, P, EF, l, L, rotor_reaction)
+        full_rhs_lane(b, T, K2, W, F1, prm, l, L, rotor_reaction)
     for j in range(n):
-        b[T + j] = b[S + j] + h * b[K2 + j]
+        st(b, T + j, ld(b, S + j) + h * ld(b, K2 + j))
     for l in range(L):
-        full_rhs_lane(b, T, K3, W, F1, P, EF, l, L, rotor_reaction)
+        full_rhs_lane(b, T, K3, W, F1, prm, l, L, rotor_reaction)
     for j in range(n):
-        b[T + j] = b[S + j] + dt * b[K3 + j]
+        st(b, T + j, ld(b, S + j) + dt * ld(b, K3 + j))
     for l in range(L):
-        full_rhs_lane(b, T, K4, W, F2, P, EF, l, L, rotor_reaction)
+        full_rhs_lane(b, T, K4, W, F2, prm, l, L, rotor_reaction)
     dt6 = dt / 6.0
     for j in range(n):
-        b[S + j] += dt6 * (b[K1 + j] + 2.0 * b[K2 + j] + 2.0 * b[K3 + j] + b[K4 + j])
+        st(b, S + j, ld(b, S + j) + dt6 * (ld(b, K1 + j) + 2.0 * ld(b, K2 + j)
+                                           + 2.0 * ld(b, K3 + j) + ld(b, K4 + j)))
     for l in range(L):
-        qw = b[S + 6 * L + l]
-        qx = b[S + 7 * L + l]
-        qy = b[S + 8 * L + l]
-        qz = b[S + 9 * L + l]
+        qw = ld(b, S + 6 * L + l)
+        qx = ld(b, S + 7 * L + l)
+        qy = ld(b, S + 8 * L + l)
+        qz = ld(b, S + 9 * L + l)
         qn = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
         d = qn if qn > 0.0 else 1.0
-        b[S + 6 * L + l] = qw / d
-        b[S + 7 * L + l] = qx / d
-        b[S + 8 * L + l] = qy / d
-        b[S + 9 * L + l] = qz / d
+        st(b, S + 6 * L + l, qw / d)
+        st(b, S + 7 * L + l, qx / d)
+        st(b, S + 8 * L + l, qy / d)
+        st(b, S + 9 * L + l, qz / d)
 
 
 @njit(forceinline=True, error_model="numpy")

@@ -19,6 +19,7 @@ import numpy as np
 from numba import njit
 
 from .._checks import boolean, vector
+from .._nrt import ld, st
 from ..errors import InvalidParameterError, quote
 from ..layout import NS, NX
 from ..params import (
@@ -133,7 +134,7 @@ def paper_to_state(x, s):
 
 
 @njit(cache=True, forceinline=True, error_model="numpy")
-def full_rhs_lane(b, so, ko, wo, fo, po, eo, l, L, rotor_reaction):  # noqa: D417
+def full_rhs_lane(b, so, ko, wo, fo, prm, l, L, rotor_reaction):  # noqa: D417
     """Write ds/dt of the full rigid-body model for lane ``l`` of a structure-of-arrays buffer.
 
     Every quantity of lane ``l`` lives at ``b[offset + i·L + l]`` (see
@@ -152,84 +153,83 @@ def full_rhs_lane(b, so, ko, wo, fo, po, eo, l, L, rotor_reaction):  # noqa: D41
     fo : int
         Offset of the disturbance block: force, world frame [N] (3 rows), then torque, body
         frame [N·m] (3 rows).
-    po, eo : int
-        Offsets of the plant parameters (``QuadParams.to_array``) and of the four rotor
-        effectiveness factors (1 = healthy), shared by all lanes.
+    prm : tuple of float
+        The plant parameters and rotor effectiveness factors (1 = healthy) the model
+        reads, from :func:`full_rhs_params` (shared by all lanes; passed as values, so that
+        a loop over the lanes reads them once).
     l, L : int
         Lane and number of lanes.
     rotor_reaction : bool
         Include the yaw reaction −Jr dΩr/dt of accelerating rotors.
     """
-    m = b[po + P_M]
-    kf = b[po + P_KF]
-    km = b[po + P_KM]
-    arm = b[po + P_L]
-    jr = b[po + P_JR]
-    kt = b[po + P_KT]
-    kr = b[po + P_KR]
-    ixx = b[po + P_IXX]
-    iyy = b[po + P_IYY]
-    izz = b[po + P_IZZ]
-    tau_m = b[po + P_TAUM]
-    w1 = b[so + 13 * L + l]
-    w2 = b[so + 14 * L + l]
-    w3 = b[so + 15 * L + l]
-    w4 = b[so + 16 * L + l]
-    t1 = b[eo] * kf * w1 * abs(w1)
-    t2 = b[eo + 1] * kf * w2 * abs(w2)
-    t3 = b[eo + 2] * kf * w3 * abs(w3)
-    t4 = b[eo + 3] * kf * w4 * abs(w4)
-    ratio = km * b[po + P_INV_KF]
-    im = b[po + P_INV_M]
+    (m, kf, km, arm, jr, kt, kr, ixx, iyy, izz, tau_m, ratio, im, g, inv_tau, iixx, iiyy, iizz,
+     e0, e1, e2, e3) = prm
+    w1 = ld(b, so + 13 * L + l)
+    w2 = ld(b, so + 14 * L + l)
+    w3 = ld(b, so + 15 * L + l)
+    w4 = ld(b, so + 16 * L + l)
+    t1 = e0 * kf * w1 * abs(w1)
+    t2 = e1 * kf * w2 * abs(w2)
+    t3 = e2 * kf * w3 * abs(w3)
+    t4 = e3 * kf * w4 * abs(w4)
     thrust = t1 + t2 + t3 + t4
-    qw = b[so + 6 * L + l]
-    qx = b[so + 7 * L + l]
-    qy = b[so + 8 * L + l]
-    qz = b[so + 9 * L + l]
-    vx = b[so + 3 * L + l]
-    vy = b[so + 4 * L + l]
-    vz = b[so + 5 * L + l]
+    qw = ld(b, so + 6 * L + l)
+    qx = ld(b, so + 7 * L + l)
+    qy = ld(b, so + 8 * L + l)
+    qz = ld(b, so + 9 * L + l)
+    vx = ld(b, so + 3 * L + l)
+    vy = ld(b, so + 4 * L + l)
+    vz = ld(b, so + 5 * L + l)
     bx = 2.0 * (qx * qz + qw * qy)
     by = 2.0 * (qy * qz - qw * qx)
     bz = 1.0 - 2.0 * (qx * qx + qy * qy)
-    b[ko + l] = vx
-    b[ko + L + l] = vy
-    b[ko + 2 * L + l] = vz
-    b[ko + 3 * L + l] = (bx * thrust - kt * vx + b[fo + l]) * im
-    b[ko + 4 * L + l] = (by * thrust - kt * vy + b[fo + L + l]) * im
-    b[ko + 5 * L + l] = (bz * thrust - m * b[po + P_G] - kt * vz + b[fo + 2 * L + l]) * im
-    wp = b[so + 10 * L + l]
-    wq = b[so + 11 * L + l]
-    wr = b[so + 12 * L + l]
-    b[ko + 6 * L + l] = -0.5 * (qx * wp + qy * wq + qz * wr)
-    b[ko + 7 * L + l] = 0.5 * (qw * wp + qy * wr - qz * wq)
-    b[ko + 8 * L + l] = 0.5 * (qw * wq - qx * wr + qz * wp)
-    b[ko + 9 * L + l] = 0.5 * (qw * wr + qx * wq - qy * wp)
+    st(b, ko + l, vx)
+    st(b, ko + L + l, vy)
+    st(b, ko + 2 * L + l, vz)
+    st(b, ko + 3 * L + l, (bx * thrust - kt * vx + ld(b, fo + l)) * im)
+    st(b, ko + 4 * L + l, (by * thrust - kt * vy + ld(b, fo + L + l)) * im)
+    st(b, ko + 5 * L + l, (bz * thrust - m * g - kt * vz + ld(b, fo + 2 * L + l)) * im)
+    wp = ld(b, so + 10 * L + l)
+    wq = ld(b, so + 11 * L + l)
+    wr = ld(b, so + 12 * L + l)
+    st(b, ko + 6 * L + l, -0.5 * (qx * wp + qy * wq + qz * wr))
+    st(b, ko + 7 * L + l, 0.5 * (qw * wp + qy * wr - qz * wq))
+    st(b, ko + 8 * L + l, 0.5 * (qw * wq - qx * wr + qz * wp))
+    st(b, ko + 9 * L + l, 0.5 * (qw * wr + qx * wq - qy * wp))
     mx = arm * (t4 - t2)
     my = arm * (t1 - t3)
     mz = ratio * (-t1 + t2 - t3 + t4)
     h = jr * (w1 - w2 + w3 - w4)
     if tau_m > 0.0:
-        inv_tau = b[po + P_INV_TAUM]
-        d1 = (b[wo + l] - w1) * inv_tau
-        d2 = (b[wo + L + l] - w2) * inv_tau
-        d3 = (b[wo + 2 * L + l] - w3) * inv_tau
-        d4 = (b[wo + 3 * L + l] - w4) * inv_tau
+        d1 = (ld(b, wo + l) - w1) * inv_tau
+        d2 = (ld(b, wo + L + l) - w2) * inv_tau
+        d3 = (ld(b, wo + 2 * L + l) - w3) * inv_tau
+        d4 = (ld(b, wo + 3 * L + l) - w4) * inv_tau
         if rotor_reaction:
             mz -= jr * (d1 - d2 + d3 - d4)
     else:
         d1 = d2 = d3 = d4 = 0.0
-    b[ko + 13 * L + l] = d1
-    b[ko + 14 * L + l] = d2
-    b[ko + 15 * L + l] = d3
-    b[ko + 16 * L + l] = d4
+    st(b, ko + 13 * L + l, d1)
+    st(b, ko + 14 * L + l, d2)
+    st(b, ko + 15 * L + l, d3)
+    st(b, ko + 16 * L + l, d4)
     # I ω̇ = M − ω×Iω − ω×h − Kr ω + τ_d with h = Jr Ωr e3 (docs/model.md §2).
-    b[ko + 10 * L + l] = (mx - (izz - iyy) * wq * wr - wq * h - kr * wp
-                          + b[fo + 3 * L + l]) * b[po + P_INV_IXX]
-    b[ko + 11 * L + l] = (my - (ixx - izz) * wr * wp + wp * h - kr * wq
-                          + b[fo + 4 * L + l]) * b[po + P_INV_IYY]
-    b[ko + 12 * L + l] = (mz - (iyy - ixx) * wp * wq - kr * wr
-                          + b[fo + 5 * L + l]) * b[po + P_INV_IZZ]
+    st(b, ko + 10 * L + l, (mx - (izz - iyy) * wq * wr - wq * h - kr * wp
+                            + ld(b, fo + 3 * L + l)) * iixx)
+    st(b, ko + 11 * L + l, (my - (ixx - izz) * wr * wp + wp * h - kr * wq
+                            + ld(b, fo + 4 * L + l)) * iiyy)
+    st(b, ko + 12 * L + l, (mz - (iyy - ixx) * wp * wq - kr * wr
+                            + ld(b, fo + 5 * L + l)) * iizz)
+
+
+@njit(cache=True, forceinline=True, error_model="numpy")
+def full_rhs_params(p, po, eo):
+    """Return what :func:`full_rhs_lane` reads: parameters ``p[po:]``, effectiveness ``p[eo:]``."""
+    return (p[po + P_M], p[po + P_KF], p[po + P_KM], p[po + P_L], p[po + P_JR], p[po + P_KT],
+            p[po + P_KR], p[po + P_IXX], p[po + P_IYY], p[po + P_IZZ], p[po + P_TAUM],
+            p[po + P_KM] * p[po + P_INV_KF], p[po + P_INV_M], p[po + P_G], p[po + P_INV_TAUM],
+            p[po + P_INV_IXX], p[po + P_INV_IYY], p[po + P_INV_IZZ], p[eo], p[eo + 1],
+            p[eo + 2], p[eo + 3])
 
 
 @njit(cache=True, error_model="numpy")
@@ -247,7 +247,8 @@ def _full_eval(s, w_cmd, f, p, eff, rotor_reaction, out):
         b[po + i] = p[i]
     for i in range(4):
         b[po + p.size + i] = eff[i]
-    full_rhs_lane(b, 0, NS, 2 * NS, 2 * NS + 4, po, po + p.size, 0, 1, rotor_reaction)
+    full_rhs_lane(b, 0, NS, 2 * NS, 2 * NS + 4, full_rhs_params(b, po, po + p.size), 0, 1,
+                  rotor_reaction)
     for i in range(NS):
         out[i] = b[NS + i]
 
