@@ -51,9 +51,11 @@ P_INV_TAUM = 29
 P_INV_B1 = 30
 P_INV_B2 = 31
 P_INV_B3 = 32
-# tan of the tilt limit: the cone allocation needs it every control step
+# tan, cos and sin of the tilt limit: the cone allocations need them every control step
 P_TAN_TILT = 33
-NP = 34
+P_COS_TILT = 34
+P_SIN_TILT = 35
+NP = 36
 
 
 @dataclass(frozen=True)
@@ -222,6 +224,8 @@ class QuadParams:
         a[P_INV_B2] = self.Iyy / self.l
         a[P_INV_B3] = self.Izz
         a[P_TAN_TILT] = math.tan(self.max_tilt)
+        a[P_COS_TILT] = math.cos(self.max_tilt)
+        a[P_SIN_TILT] = math.sin(self.max_tilt)
         return a
 
     @classmethod

@@ -15,9 +15,10 @@ import math
 
 from numba import njit
 
-from ..params import P_G, P_M, P_TAN_TILT, P_TILT
+from ..params import P_G, P_M, P_SIN_TILT, P_TAN_TILT
 
-__all__ = ["ACC_Z_FLOOR", "allocate", "allocate_paper", "cone_angles", "cone_horizontal",
+__all__ = ["ACC_Z_FLOOR", "allocate", "allocate_paper", "cone_angles", "cone_angles_cs",
+           "cone_horizontal",
            "wrap_angle"]
 
 ACC_Z_FLOOR = 0.5
@@ -69,7 +70,7 @@ def cone_horizontal(ax, ay, bz, tan_tilt):
 
 
 @njit(cache=True, forceinline=True, error_model="numpy")
-def cone_angles(phi, theta, tilt):
+def cone_angles_cs(phi, theta, ct, st):
     """Bring a roll/pitch target inside the tilt cone ``acos(cos φ cos θ) ≤ α``.
 
     For laws that produce attitude angles rather than an acceleration (the small-angle
@@ -84,8 +85,9 @@ def cone_angles(phi, theta, tilt):
     ----------
     phi, theta : float
         Roll and pitch target [rad].
-    tilt : float
-        Cone half-angle α [rad], in (0, π/2).
+    ct, st : float
+        cos α and sin α of the cone half-angle α ∈ (0, π/2) (``P_COS_TILT``,
+        ``P_SIN_TILT``) [-].
 
     Returns
     -------
@@ -98,15 +100,19 @@ def cone_angles(phi, theta, tilt):
         phi *= half_pi / big
         theta *= half_pi / big
     cphi = math.cos(phi)
-    ct = math.cos(tilt)
     if cphi * math.cos(theta) >= ct:
         return phi, theta
     hx = cphi * math.sin(theta)
     hy = -math.sin(phi)
     hn = math.sqrt(hx * hx + hy * hy)
-    st = math.sin(tilt)
     dy = st * hy / hn
     return -math.asin(dy), math.atan2(st * hx / hn, ct)
+
+
+@njit(cache=True, forceinline=True, error_model="numpy")
+def cone_angles(phi, theta, tilt):
+    """:func:`cone_angles_cs` for a cone half-angle ``tilt`` [rad] in (0, π/2)."""
+    return cone_angles_cs(phi, theta, math.cos(tilt), math.sin(tilt))
 
 
 @njit(cache=True, forceinline=True, error_model="numpy")
@@ -161,14 +167,13 @@ def allocate_paper(ax, ay, az, phi, theta, psi, pm, out):
     """
     g = pm[P_G]
     m = pm[P_M]
-    tilt = pm[P_TILT]
     bz = az + g
     if bz < ACC_Z_FLOOR:
         bz = ACC_Z_FLOOR
     u1 = m * bz / (math.cos(phi) * math.cos(theta))
     ux = m * ax / u1
     uy = m * ay / u1
-    lim = math.sin(tilt)
+    lim = pm[P_SIN_TILT]
     h2 = ux * ux + uy * uy
     if h2 > lim * lim:
         k = lim / math.sqrt(h2)

@@ -60,8 +60,17 @@ from ..layout import (
     X_Y,
     X_Z,
 )
-from ..params import P_G, P_INV_B1, P_INV_B2, P_INV_B3, P_M, P_TILT, QuadParams
-from .allocation import ACC_Z_FLOOR, cone_angles, wrap_angle
+from ..params import (
+    P_COS_TILT,
+    P_G,
+    P_INV_B1,
+    P_INV_B2,
+    P_INV_B3,
+    P_M,
+    P_SIN_TILT,
+    QuadParams,
+)
+from .allocation import ACC_Z_FLOOR, cone_angles_cs, wrap_angle
 from .gains import Gains, gain
 
 __all__ = ["LQRGains", "lqr_design", "lqr_compute", "lqr_prepare"]
@@ -162,7 +171,7 @@ def lqr_compute(t, xm, r, g, pm, mem, dtc, u, aux, w):
     k_th = g[26]
     phi_c = phi_r - o1 / k_phi if k_phi > 0.0 else phi_r
     theta_c = theta_r - o2 / k_th if k_th > 0.0 else theta_r
-    phi_c, theta_c = cone_angles(phi_c, theta_c, pm[P_TILT])
+    phi_c, theta_c = cone_angles_cs(phi_c, theta_c, pm[P_COS_TILT], pm[P_SIN_TILT])
     v1 = -sy / grav - k_phi * (xm[X_PHI] - phi_c) - g[13] * w[d + 1]
     v2 = sx / grav - k_th * (xm[X_THETA] - theta_c) - g[27] * w[d + 3]
     if k_phi <= 0.0:

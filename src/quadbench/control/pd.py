@@ -33,8 +33,8 @@ from ..layout import (
     X_Y,
     X_Z,
 )
-from ..params import P_G, P_INV_B1, P_INV_B2, P_INV_B3, P_M, P_TILT
-from .allocation import cone_angles, wrap_angle
+from ..params import P_COS_TILT, P_G, P_INV_B1, P_INV_B2, P_INV_B3, P_M, P_SIN_TILT
+from .allocation import cone_angles_cs, wrap_angle
 from .cascade import MODE_EXACT, outer_to_attitude, publish_targets
 from .gains import Gains, gain
 
@@ -97,8 +97,9 @@ def pd_hover_compute(t, xm, r, g, pm, mem, dtc, u, aux, att):
     grav = pm[P_G]
     cpsi = math.cos(xm[X_PSI])
     spsi = math.sin(xm[X_PSI])
-    phi_d, theta_d = cone_angles((ax * spsi - ay * cpsi) / grav, (ax * cpsi + ay * spsi) / grav,
-                                 pm[P_TILT])
+    phi_d, theta_d = cone_angles_cs((ax * spsi - ay * cpsi) / grav,
+                                    (ax * cpsi + ay * spsi) / grav, pm[P_COS_TILT],
+                                    pm[P_SIN_TILT])
     u[0] = pm[P_M] * (grav + az)
     u[1] = (g[0] * (phi_d - xm[X_PHI]) - g[1] * xm[X_DPHI]) * pm[P_INV_B1]
     u[2] = (g[0] * (theta_d - xm[X_THETA]) - g[1] * xm[X_DTHETA]) * pm[P_INV_B2]
