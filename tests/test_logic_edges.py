@@ -973,6 +973,28 @@ def test_tune_jobs_samplers_and_progress():
         tune(_quick_spec("pd", trials=1), "nosuchdb://x")
 
 
+def test_tune_jobs_goes_on_after_optunas_double_tell_race(monkeypatch):
+    # With threads, Optuna was seen running one enqueued trial in two threads; the second
+    # result then fails in the storage (UpdateFinishedTrialError) and ends the optimize
+    # call. The trial is finished: tune tops the budget up and completes it.
+    import optuna
+
+    real = optuna.study.Study.optimize
+    calls = []
+
+    def racy(self, func, n_trials=None, n_jobs=1, **kw):
+        calls.append(n_trials)
+        if len(calls) == 1:
+            real(self, func, n_trials=1, n_jobs=1, **kw)
+            raise optuna.exceptions.UpdateFinishedTrialError(
+                "Trial#0 has already finished and can not be updated.")
+        return real(self, func, n_trials=n_trials, n_jobs=n_jobs, **kw)
+
+    monkeypatch.setattr(optuna.study.Study, "optimize", racy)
+    assert tune(_quick_spec("pd", trials=3), None, jobs=2).trials == 3
+    assert calls == [3, 2]
+
+
 def test_tune_record_and_fingerprint_name_what_was_tuned():
     spec = _quick_spec("bsc", trials=2, seed=7, sampler="tpe", separation=4.0)
     r = tune(spec, None)

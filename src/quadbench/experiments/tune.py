@@ -425,6 +425,10 @@ def _tune(spec: TuneSpec, study: Any, name: str, storage: str | None, defaults: 
         while (remaining := spec.trials - len(finished())) > 0:
             try:
                 study.optimize(objective, n_trials=remaining, n_jobs=jobs, callbacks=[callback])
+            except optuna.exceptions.UpdateFinishedTrialError:
+                # the same race seen from the storage: two threads ran one enqueued trial,
+                # and the second one's result came after the first had finished it
+                pass
             except ValueError as exc:
                 # Optuna's threads were seen telling a trial another thread had completed
                 # ("Cannot tell a COMPLETE trial"): that trial is done; go on topping up
