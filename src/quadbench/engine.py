@@ -4,11 +4,16 @@ One loop body, :func:`run_impl`, simulates a *group* of ``L`` runs ("lanes") tha
 controller, a plant, a time grid, a reference and a disturbance program, and differ in
 initial state, gains, the controller's model, disturbance scale, noise and seed. The
 plant state of the group is stored structure-of-arrays (slot ``i`` of lane ``l`` at
-``b[offset + i·L + l]``), so the RK4 stages are one instruction stream over the lanes
-that the compiler turns into SIMD code; the control law, the mixer and the metrics run
-lane by lane. With ``L = 1`` the same body is the single-run engine, and because every
-lane performs exactly the operations a single run performs, a batch row equals the single
-run bit for bit.
+``b[offset + i·L + l]``), and so are the commands, errors and metric accumulators of the
+control section. The RK4 stages, the paper plant's mixer and the streaming metrics are
+each one straight-line loop over the lanes, which LLVM's loop vectoriser turns into SIMD
+code: they read and write through :func:`quadbench._nrt.ld` / ``st`` (no index
+wraparound), read shared parameters once before the loop, and use selects, not branches
+(a rare per-lane case, such as a stage angle that moved too far for the series, is
+redone after the loop). The checks, the measurement and the control law run lane by
+lane. With ``L = 1`` the same body is the single-run engine, and because every lane
+performs exactly the operations a single run performs, a batch row equals the single run
+bit for bit.
 
 :mod:`quadbench.kernels` compiles ``run_impl`` once per plant and lane count into a small
 generated entry module (cached on disk, keyed by the source of the kernels). The
