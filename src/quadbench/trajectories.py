@@ -45,7 +45,8 @@ __all__ = [
 # coefficients in the data vector)
 TK_TABLE, TK_TERMS, TK_STEP, TK_POLY = 0, 1, 2, 3
 T_KIND, T_PSI, T_ATT, T_PHI, T_THETA, T_PAR = 0, 1, 2, 3, 4, 5
-NTRAJ = T_PAR + 24
+_AXIS = 12
+NTRAJ = T_PAR + 3 * _AXIS
 _DEG = 7  # minimum snap: Euler–Lagrange gives degree-7 polynomials, C⁶ at waypoints
 
 
@@ -78,8 +79,14 @@ def ref_eval(traj, tdata, table, c, t, r):
     for i in range(NREF):
         r[i] = 0.0
     if kind == TK_TERMS:
+        # sin and cos of ωt + φ by angle addition from sin ωt, cos ωt and the program's
+        # sin φ, cos φ: one library call per distinct frequency (the helix's two axes
+        # share one), and no rounding of the argument ωt + φ
+        w_known = math.nan
+        s_wt = 0.0
+        c_wt = 1.0
         for a in range(3):
-            o = T_PAR + 8 * a
+            o = T_PAR + _AXIS * a
             pos = traj[o] + traj[o + 1] * t
             vel = traj[o + 1]
             acc = 0.0
@@ -89,9 +96,14 @@ def ref_eval(traj, tdata, table, c, t, r):
                 amp = traj[o + 2 + 3 * term]
                 if amp != 0.0:
                     w = traj[o + 3 + 3 * term]
-                    arg = w * t + traj[o + 4 + 3 * term]
-                    sn = math.sin(arg)
-                    cs = math.cos(arg)
+                    if w != w_known:
+                        s_wt = math.sin(w * t)
+                        c_wt = math.cos(w * t)
+                        w_known = w
+                    s_ph = traj[o + 8 + 2 * term]
+                    c_ph = traj[o + 9 + 2 * term]
+                    sn = s_wt * c_ph + c_wt * s_ph
+                    cs = c_wt * c_ph - s_wt * s_ph
                     aw = amp * w
                     aw2 = aw * w
                     aw3 = aw2 * w
@@ -209,10 +221,15 @@ class Trajectory:
 
 
 def _terms(x: Sequence[float], y: Sequence[float], z: Sequence[float]) -> list[float]:
-    """Program parameters of three axes given as (c, v, A1, ω1, φ1[, A2, ω2, φ2])."""
+    """Program parameters of three axes given as (c, v, A1, ω1, φ1[, A2, ω2, φ2]).
+
+    Each axis takes :data:`_AXIS` slots: those eight (zeros for missing terms), then
+    sin φ1, cos φ1, sin φ2, cos φ2.
+    """
     out: list[float] = []
     for axis in (x, y, z):
-        out.extend(list(axis) + [0.0] * (8 - len(axis)))
+        p = list(axis) + [0.0] * (8 - len(axis))
+        out.extend(p + [math.sin(p[4]), math.cos(p[4]), math.sin(p[7]), math.cos(p[7])])
     return out
 
 
