@@ -111,6 +111,36 @@ def test_batch_rows_equal_single_runs_when_some_lanes_spin_fast(fast):
         assert (single.collapse_time is None) == (status[i] == 0), i
 
 
+def test_rk4_carried_sines_and_cosines_stay_within_a_few_ulp_of_the_library():
+    # The paper plant's RK4 carries sin and cos of φ, θ, ψ from step to step by angle
+    # addition and takes them from the library every ANCHOR steps. A plant tumbling about
+    # all three axes (ψ passes 60 rad) for 14,800 steps, in calls of 37 steps that keep
+    # the carried values between calls: every value within 4e-15 of the library's (an
+    # unanchored chain drifts to 1e-14, a chain over the computed increments instead of
+    # the steps the state took to 4e-14).
+    from quadbench.engine import PLANT_PAPER, step_lanes
+    from quadbench.layout import NS
+    from quadbench.params import P_G, P_M
+
+    s = prepare("open-loop", "hover", duration=30.0)
+    st = np.zeros((1, NS))
+    st[0, :12] = s.x0
+    st[0, [1, 3, 5]] = (3.0, -2.0, 4.0)
+    trig = np.zeros((1, 6))
+    u = np.array([[s.p_plant[P_M] * s.p_plant[P_G], 0.0, 0.0, 0.0]])
+    flags = np.zeros(1, dtype=np.int64)
+    k, worst = 0, 0.0
+    for _ in range(400):
+        step_lanes(PLANT_PAPER, s.physical, s.p_plant, s.eff, st, trig, u, s.dprog, s.dtable,
+                   2 * k, s.dist_scale[None, :], s.dt, 37, False, k == 0, flags)
+        k += 37
+        ang = st[0, [0, 2, 4]]
+        lib = np.ravel(np.column_stack([np.sin(ang), np.cos(ang)]))
+        worst = max(worst, float(np.max(np.abs(trig[0] - lib))))
+    assert abs(st[0, 4]) > 50.0
+    assert worst <= 4e-15, worst
+
+
 def test_a_batch_is_the_same_with_one_thread_or_two():
     setups, x0 = _variations("pid", "paper-ramp", "paper", 20, duration=8.0)
     args = (np.stack([s.gains for s in setups]), np.stack([s.p_ctrl for s in setups]), x0,

@@ -80,8 +80,8 @@ from .params import NP, P_INV_KF, P_INV_KM, P_KF, P_KM, P_KT, P_TAUM, P_WMAX, P_
 from .rng import rng_init, rng_normal
 from .trajectories import ref_eval
 
-__all__ = ["ENTRY_SIGNATURE", "NTRIG", "PLANT_FULL", "PLANT_PAPER", "ST_COLLAPSED", "ST_DIVERGED",
-           "ST_LAW_ERROR", "ST_OK", "run_impl", "step_lanes"]
+__all__ = ["ANCHOR", "ENTRY_SIGNATURE", "NTRIG", "PLANT_FULL", "PLANT_PAPER", "ST_COLLAPSED",
+           "ST_DIVERGED", "ST_LAW_ERROR", "ST_OK", "run_impl", "step_lanes"]
 
 PLANT_PAPER = 0
 PLANT_FULL = 1
@@ -171,21 +171,30 @@ def _disturbances(b, ns, L, k, dprog, dtable, dt, kt, first_only):
                 b[fo + i * L + l] = b[DS + i * L + l] * b[do + i]
 
 
+ANCHOR = 64
+"""Every ``ANCHOR``-th step (by the run's step index) the paper plant's RK4 takes the sines
+and cosines of the step's start from the C library; in between it carries them over from
+the previous step by angle addition over the step the state took (:func:`_advance_trig`):
+a fraction of the cost of three library calls, and within a few ulp of the library's
+values (6 ulp at most measured over 15,000 steps of a tumbling plant; a test checks)."""
+
+
+@njit(forceinline=True, error_model="numpy")
+def _lane_near(d0, d1, d2):
+    # the rule for the series, per lane: every angle moved at most NEAR (NaN: no)
+    return (abs(d0) <= NEAR) & (abs(d1) <= NEAR) & (abs(d2) <= NEAR)
+
+
 @njit(forceinline=True, error_model="numpy")
 def _paper_stage(b, L, src, dst, U, fo, P, TR, first):
-    # one right-hand side per lane. The first stage's sines and cosines come from the
-    # library (TR block, kept for the step); a later stage's from the first's by angle
-    # addition (sincos_series), in one loop over the lanes that is straight-line arithmetic
-    # (SIMD). A lane where an angle moved more than NEAR from the step's start (or is not
-    # finite) is computed again with the library's values, after that loop.
+    # one right-hand side per lane. The first stage's sines and cosines are the TR block
+    # (the step's start); a later stage's come from them by angle addition
+    # (sincos_series), in one loop over the lanes that is straight-line arithmetic (SIMD).
+    # A lane where an angle moved more than NEAR from the step's start (or is not finite)
+    # is computed again with the library's values, after that loop.
     prm = paper_rhs_params(b, P)
     OK = TR + 6 * L  # per lane: 1.0 where the series holds
     if first:
-        for l in range(L):
-            for a in range(3):
-                sa, ca = sin_cos(b[2 * a * L + l])
-                b[TR + (2 * a) * L + l] = sa
-                b[TR + (2 * a + 1) * L + l] = ca
         for l in range(L):
             paper_rhs_lane(b, src, dst, U, fo, prm, l, L, ld(b, TR + l), ld(b, TR + L + l),
                            ld(b, TR + 2 * L + l), ld(b, TR + 3 * L + l), ld(b, TR + 4 * L + l),
@@ -196,7 +205,7 @@ def _paper_stage(b, L, src, dst, U, fo, P, TR, first):
         d0 = b[src] - b[0]
         d1 = b[src + 2] - b[2]
         d2 = b[src + 4] - b[4]
-        if (abs(d0) <= NEAR) & (abs(d1) <= NEAR) & (abs(d2) <= NEAR):
+        if _lane_near(d0, d1, d2):
             sphi, cphi = sincos_series(b[TR], b[TR + 1], d0)
             sth, cth = sincos_series(b[TR + 2], b[TR + 3], d1)
             spsi, cpsi = sincos_series(b[TR + 4], b[TR + 5], d2)
@@ -213,8 +222,7 @@ def _paper_stage(b, L, src, dst, U, fo, P, TR, first):
         sphi, cphi = sincos_series(ld(b, TR + l), ld(b, TR + L + l), d0)
         sth, cth = sincos_series(ld(b, TR + 2 * L + l), ld(b, TR + 3 * L + l), d1)
         spsi, cpsi = sincos_series(ld(b, TR + 4 * L + l), ld(b, TR + 5 * L + l), d2)
-        near = (abs(d0) <= NEAR) & (abs(d1) <= NEAR) & (abs(d2) <= NEAR)
-        st(b, OK + l, 1.0 if near else 0.0)
+        st(b, OK + l, 1.0 if _lane_near(d0, d1, d2) else 0.0)
         paper_rhs_lane(b, src, dst, U, fo, prm, l, L, sphi, cphi, sth, cth, spsi, cpsi)
     for l in range(L):
         if b[OK + l] == 0.0:
@@ -225,13 +233,54 @@ def _paper_stage(b, L, src, dst, U, fo, P, TR, first):
 
 
 @njit(forceinline=True, error_model="numpy")
-def _rk4_paper(L, b, dt):
+def _anchor_trig(b, L, TR):
+    # the TR block from the library: sines and cosines of the state's angles
+    for l in range(L):
+        for a in range(3):
+            sa, ca = sin_cos(b[2 * a * L + l])
+            b[TR + (2 * a) * L + l] = sa
+            b[TR + (2 * a + 1) * L + l] = ca
+
+
+@njit(forceinline=True, error_model="numpy")
+def _advance_trig(b, L, TR, D):
+    # the TR block of the next step from this one's by angle addition over the step's
+    # increments of the angles (rows 0, 2, 4 of the D block); lanes whose angles moved more
+    # than NEAR take the library's values (the rule of _paper_stage)
+    OK = TR + 6 * L
+    for l in range(L):
+        d0 = ld(b, D + l)
+        d1 = ld(b, D + 2 * L + l)
+        d2 = ld(b, D + 4 * L + l)
+        sphi, cphi = sincos_series(ld(b, TR + l), ld(b, TR + L + l), d0)
+        sth, cth = sincos_series(ld(b, TR + 2 * L + l), ld(b, TR + 3 * L + l), d1)
+        spsi, cpsi = sincos_series(ld(b, TR + 4 * L + l), ld(b, TR + 5 * L + l), d2)
+        st(b, TR + l, sphi)
+        st(b, TR + L + l, cphi)
+        st(b, TR + 2 * L + l, sth)
+        st(b, TR + 3 * L + l, cth)
+        st(b, TR + 4 * L + l, spsi)
+        st(b, TR + 5 * L + l, cpsi)
+        st(b, OK + l, 1.0 if _lane_near(d0, d1, d2) else 0.0)
+    for l in range(L):
+        if b[OK + l] == 0.0:
+            for a in range(3):
+                sa, ca = sin_cos(b[2 * a * L + l])
+                b[TR + (2 * a) * L + l] = sa
+                b[TR + (2 * a + 1) * L + l] = ca
+
+
+@njit(forceinline=True, error_model="numpy")
+def _rk4_paper(L, b, dt, anchor):
     # one RK4 step of every lane of the paper plant (U, Ωr and forces held); the state
-    # block starts at 0
+    # block starts at 0. The TR block holds the sines and cosines of the step's start:
+    # from the library when ``anchor``, else as the previous step left them.
     S, T, K1, K2, K3, K4, U, W, F0, F1, F2, DS, DB, P, EF, NB = _offsets(NX, L)
     TR = NB  # sines and cosines of the step's start (6 rows), then a flag row
     h = 0.5 * dt
     n = NX * L
+    if anchor:
+        _anchor_trig(b, L, TR)
     _paper_stage(b, L, S, K1, U, F0, P, TR, True)
     for j in range(n):
         st(b, T + j, ld(b, S + j) + h * ld(b, K1 + j))
@@ -244,8 +293,14 @@ def _rk4_paper(L, b, dt):
     _paper_stage(b, L, T, K4, U, F2, P, TR, False)
     dt6 = dt / 6.0
     for j in range(n):
-        st(b, S + j, ld(b, S + j) + dt6 * (ld(b, K1 + j) + 2.0 * ld(b, K2 + j)
-                                           + 2.0 * ld(b, K3 + j) + ld(b, K4 + j)))
+        old = ld(b, S + j)
+        new = old + dt6 * (ld(b, K1 + j) + 2.0 * ld(b, K2 + j) + 2.0 * ld(b, K3 + j)
+                           + ld(b, K4 + j))
+        st(b, S + j, new)
+        # the step the state really took (exact for a small step: Sterbenz), kept in K1
+        # (no longer needed): the next step's sines and cosines start from it
+        st(b, K1 + j, new - old)
+    _advance_trig(b, L, TR, K1)
 
 
 @njit(forceinline=True, error_model="numpy")
@@ -687,7 +742,7 @@ def run_impl(plant, L, law, grp, n_runs, physical, p_plant, eff, per_run, refere
         countdown -= 1
         _disturbances(b, ns + 0, lanes, k, dprog, dtable, dt, kt, False)
         if plant == PLANT_PAPER:
-            _rk4_paper(L, b, dt)
+            _rk4_paper(L, b, dt, k % ANCHOR == 0)
         else:
             _rk4_full(L, b, rotor_reaction, dt)
     for l in range(L):
@@ -705,8 +760,8 @@ def run_impl(plant, L, law, grp, n_runs, physical, p_plant, eff, per_run, refere
 
 
 @njit(nogil=True, error_model="numpy")
-def _step_lanes(plant, L, physical, p_plant, eff, s, u_cmd, dprog, dtable, row0, dist_scale,
-                dt, n_sub, rotor_reaction, first, flags):
+def _step_lanes(plant, L, physical, p_plant, eff, s, trig, u_cmd, dprog, dtable, row0,
+                dist_scale, dt, n_sub, rotor_reaction, first, flags):
     """Advance ``N`` plants ``n_sub`` RK4 steps with their commands held (no controller).
 
     The counterpart of :func:`run_impl` for Python-side controllers (the Gymnasium
@@ -718,6 +773,11 @@ def _step_lanes(plant, L, physical, p_plant, eff, s, u_cmd, dprog, dtable, row0,
     ----------
     s : ndarray (N, NS)
         Plant states (paper plant: first 12 slots), advanced in place.
+    trig : ndarray (N, 6)
+        Paper plant: sin and cos of φ, θ, ψ of each state as the RK4 carries them from
+        step to step (see :data:`ANCHOR`; at a step whose index ``row0 // 2 + j`` is a
+        multiple of it they are computed afresh), advanced in place. Unused for the
+        full plant.
     u_cmd : ndarray (N, 4)
         Commanded U [N, N, N, N·m] per plant.
     dprog, dtable : ndarray
@@ -749,6 +809,9 @@ def _step_lanes(plant, L, physical, p_plant, eff, s, u_cmd, dprog, dtable, row0,
                 b[S + i * L + l] = s[w, i]
             for i in range(NDIST):
                 b[DS + i * L + l] = dist_scale[w, i]
+            if plant == PLANT_PAPER:
+                for i in range(6):
+                    b[NB + i * L + l] = trig[w, i]
             f = _actuate_lane(plant + 0, L + 0, l, b, u_cmd[w], p_plant, physical, eff, w2, ua,
                               first)
             if g0 + l < n:
@@ -757,18 +820,21 @@ def _step_lanes(plant, L, physical, p_plant, eff, s, u_cmd, dprog, dtable, row0,
             # the table rows of step j start at half step row0 + 2 j
             _disturbances(b, ns + 0, L + 0, (row0 // 2) + j, dprog, dtable, dt, kt, True)
             if plant == PLANT_PAPER:
-                _rk4_paper(L, b, dt)
+                _rk4_paper(L, b, dt, (row0 // 2 + j) % ANCHOR == 0)
             else:
                 _rk4_full(L, b, rotor_reaction, dt)
         for l in range(L):
             if g0 + l < n:
                 for i in range(ns):
                     s[g0 + l, i] = b[S + i * L + l]
+                if plant == PLANT_PAPER:
+                    for i in range(6):
+                        trig[g0 + l, i] = b[NB + i * L + l]
     own[0] = own[0]
 
 
-def step_lanes(plant, physical, p_plant, eff, s, u_cmd, dprog, dtable, row0, dist_scale, dt,
-               n_sub, rotor_reaction, first, flags):  # noqa: D417
+def step_lanes(plant, physical, p_plant, eff, s, trig, u_cmd, dprog, dtable, row0, dist_scale,
+               dt, n_sub, rotor_reaction, first, flags):  # noqa: D417
     """Advance ``N`` plants ``n_sub`` RK4 steps with their commands held (no controller).
 
     The counterpart of :func:`run_impl` for Python-side controllers (user policies, see
@@ -781,6 +847,9 @@ def step_lanes(plant, physical, p_plant, eff, s, u_cmd, dprog, dtable, row0, dis
         ``PLANT_PAPER`` or ``PLANT_FULL``.
     s : ndarray (N, NS)
         Plant states (paper plant: first 12 slots), advanced in place.
+    trig : ndarray (N, 6)
+        The RK4's sines and cosines of each state (paper plant; see :func:`_step_lanes`),
+        advanced in place: keep it with ``s`` from call to call (any values at step 0).
     u_cmd : ndarray (N, 4)
         Commanded U [N, N, N, N·m] per plant.
     dprog, dtable : ndarray
@@ -796,5 +865,5 @@ def step_lanes(plant, physical, p_plant, eff, s, u_cmd, dprog, dtable, row0, dis
 
     # a compiled entry per plant: a literal argument passed from Python would re-dispatch
     # on every call
-    wrapped("step", plant, 1)(physical, p_plant, eff, s, u_cmd, dprog, dtable, row0,
+    wrapped("step", plant, 1)(physical, p_plant, eff, s, trig, u_cmd, dprog, dtable, row0,
                               dist_scale, dt, n_sub, rotor_reaction, first, flags)

@@ -220,10 +220,10 @@ def engine(plant: int, lanes: int = 1) -> Callable[..., None]:
 # function, its module, and the parameters after the literal ones
 _WRAPPED = {
     "step": ("quadbench.engine", "_step_lanes", True,
-             "physical, p_plant, eff, s, u_cmd, dprog, dtable, row0, dist_scale, dt, n_sub, "
-             "rotor_reaction, first, flags"),
+             "physical, p_plant, eff, s, trig, u_cmd, dprog, dtable, row0, dist_scale, dt, "
+             "n_sub, rotor_reaction, first, flags"),
     "env_step": ("quadbench.envs.kernel", "env_step", False,
-                 "physical, mode, p_plant, eff, s, actions, k, first, dist_scale, dprog, "
+                 "physical, mode, p_plant, eff, s, trig, actions, k, first, dist_scale, dprog, "
                  "dtable, traj, tdata, ref_table, dt, n_sub, n_steps, rotor_reaction, "
                  "noise_std, rng, spare, opts, w0, w1, live, obs, reward, terminated, truncated, "
                  "err, flags"),

@@ -49,6 +49,7 @@ class PlantStepper:
     def __init__(self, setup: RunSetup) -> None:
         self.setup = setup
         self._s2 = np.zeros((1, NS))
+        self._trig2 = np.zeros((1, 6))  # the RK4's sines and cosines (paper plant)
         self._s = self._s2[0]
         self._x = np.zeros(NX)
         self._u2 = np.zeros((1, NU))
@@ -103,9 +104,9 @@ class PlantStepper:
             raise InvalidParameterError("the run is over; call reset()")
         st = self.setup
         reaction = bool(st.opts[O_ROTOR_REACTION] != 0.0)
-        step_lanes(st.plant, st.physical, st.p_plant, st.eff, self._s2, self._u2, st.dprog,
-                   st.dtable, 2 * self.k, self._scale2, st.dt, n, reaction, self._first,
-                   self._flags)
+        step_lanes(st.plant, st.physical, st.p_plant, st.eff, self._s2, self._trig2, self._u2,
+                   st.dprog, st.dtable, 2 * self.k, self._scale2, st.dt, n, reaction,
+                   self._first, self._flags)
         self._first = False
         self.k += n
         return int(self._flags[0])

@@ -23,6 +23,7 @@ from numba import literally, njit
 from .._nrt import unmanaged
 from ..dynamics.rigid_body import paper_to_state_lane, state_to_paper_lane
 from ..engine import (
+    ANCHOR,
     NTRIG,
     PLANT_FULL,
     PLANT_PAPER,
@@ -130,7 +131,7 @@ def env_observe(plant, s, k, dt, traj, tdata, ref_table, n_sub, noise_std, rng, 
 
 
 @njit(nogil=True, error_model="numpy")
-def env_step(plant, physical, mode, p_plant, eff, s, actions, k, first, dist_scale, dprog,
+def env_step(plant, physical, mode, p_plant, eff, s, trig, actions, k, first, dist_scale, dprog,
              dtable, traj, tdata, ref_table, dt, n_sub, n_steps, rotor_reaction, noise_std,
              rng, spare, opts, w0, w1, live, obs, reward, terminated, truncated, err, flags):
     """Advance worlds ``w0 .. w1 − 1`` one environment step each (see the module doc).
@@ -147,6 +148,9 @@ def env_step(plant, physical, mode, p_plant, eff, s, actions, k, first, dist_sca
         Plant parameters (NP,) and rotor effectiveness (4,), shared.
     s : ndarray (N, NS)
         World states (paper plant: first 12 slots), advanced in place.
+    trig : ndarray (N, 6)
+        Paper plant: the RK4's sines and cosines of each world's angles, carried from step
+        to step (:data:`quadbench.engine.ANCHOR`), advanced in place.
     actions : ndarray (N, 4)
         Actions in [−1, 1] (clipped here).
     k : ndarray (N,) int64
@@ -201,6 +205,9 @@ def env_step(plant, physical, mode, p_plant, eff, s, actions, k, first, dist_sca
             continue
         for i in range(ns):
             b[S + i] = s[w, i]
+        if plant == PLANT_PAPER:
+            for i in range(6):
+                b[NB + i] = trig[w, i]
         for i in range(9):
             b[DS + i] = dist_scale[w, i]
         for i in range(4):
@@ -215,13 +222,16 @@ def env_step(plant, physical, mode, p_plant, eff, s, actions, k, first, dist_sca
                                    first[w] and j == 0)
             _disturbances(b, ns + 0, 1, k[w] + j, dprog, dtable, dt, kt, True)
             if plant == PLANT_PAPER:
-                _rk4_paper(1, b, dt)
+                _rk4_paper(1, b, dt, (k[w] + j) % ANCHOR == 0)
             else:
                 _rk4_full(1, b, rotor_reaction, dt)
         first[w] = False
         k[w] += n_sub
         for i in range(ns):
             s[w, i] = b[S + i]
+        if plant == PLANT_PAPER:
+            for i in range(6):
+                trig[w, i] = b[NB + i]
         _true_state(plant, b, x)
         t = k[w] * dt
         ref_eval(traj, tdata, ref_table, k[w] // n_sub, t, r)

@@ -77,6 +77,7 @@ class _Worlds:
         self.setup = st = prepare("open-loop", scenario, ctrl_every=int(round(ratio)), **kw)
         self.n = n
         self.s = np.zeros((n, NS))
+        self.trig = np.zeros((n, 6))  # the RK4's sines and cosines (paper plant)
         self.k = np.zeros(n, dtype=np.int64)
         self.first = np.ones(n, dtype=np.bool_)
         self.scale = np.tile(st.dist_scale, (n, 1))
@@ -117,8 +118,8 @@ class _Worlds:
             live = self.live
 
         def part(a: int, b: int) -> None:
-            self._step(st.physical, self.mode, st.p_plant, st.eff, self.s, actions, self.k,
-                       self.first, self.scale, st.dprog, st.dtable, st.traj, st.tdata,
+            self._step(st.physical, self.mode, st.p_plant, st.eff, self.s, self.trig, actions,
+                       self.k, self.first, self.scale, st.dprog, st.dtable, st.traj, st.tdata,
                        st.ref_table, st.dt, st.ctrl_every, st.n_steps, self._reaction,
                        st.noise_std, self.rng, self.spare, st.opts, a, b, live, self.obs,
                        self.reward, self.terminated, self.truncated, self.err, self.flags)

@@ -93,6 +93,7 @@ def closed_loop_damping(controller: str, gains: Gains | None = None) -> Damping:
     work = np.zeros(NWORK)
     s2 = np.zeros((1, NS))
     u2 = np.zeros((1, 4))
+    trig2 = np.zeros((1, 6))  # each call starts at step 0, where the RK4 recomputes it
     scale2 = setup.dist_scale.reshape(1, -1).copy()
     flags = np.zeros(1, dtype=np.int64)
     nx = NX
@@ -104,8 +105,9 @@ def closed_loop_damping(controller: str, gains: Gains | None = None) -> Damping:
         m2 = mem.copy()
         law(0.0, x.copy(), ref, setup.gains, setup.p_ctrl, m2, tc, u, aux, work)
         u2[0] = u
-        step_lanes(setup.plant, setup.physical, setup.p_plant, setup.eff, s2, u2, setup.dprog,
-                   setup.dtable, 0, scale2, setup.dt, setup.ctrl_every, False, first, flags)
+        step_lanes(setup.plant, setup.physical, setup.p_plant, setup.eff, s2, trig2, u2,
+                   setup.dprog, setup.dtable, 0, scale2, setup.dt, setup.ctrl_every, False,
+                   first, flags)
         return np.concatenate([s2[0, :NX], m2])
 
     z = np.concatenate([setup.x0, np.zeros(NMEM)])
