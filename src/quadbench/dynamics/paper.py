@@ -46,7 +46,7 @@ def paper_rhs_lane(b, xo, ko, uo, fo, prm, l, L, sphi, cphi, sth, cth, spsi, cps
     Every quantity of lane ``l`` lives at ``b[offset + i·L + l]`` (row ``i`` of a block of
     ``L`` lanes); with ``L = 1`` a block is a plain vector. The sines and cosines of the
     lane's angles are arguments, so the RK4 stages can share them (see
-    :func:`quadbench._kmath.sincos_near`).
+    :func:`quadbench._kmath.sincos_series`).
 
     Parameters
     ----------
