@@ -12,9 +12,9 @@ owning array alive for as long as the view is used: function arguments are (the 
 holds them), and a local owner must be used again after the loop.
 
 :func:`ld` and :func:`st` read and write one element without Numba's wraparound of a
-negative index, for the loops over lanes that should become SIMD code (the paper plant's
-RK4 stages): with the wraparound each index is a select, LLVM cannot see that lane
-``l + 1`` follows lane ``l`` in memory, and its loop vectoriser gives up.
+negative index, for the loops over lanes that should become SIMD code (the engine's RK4
+stages, mixer and metrics): with the wraparound each index is a select, LLVM cannot see
+that lane ``l + 1`` follows lane ``l`` in memory, and its loop vectoriser gives up.
 """
 
 from __future__ import annotations

@@ -18,8 +18,7 @@ from numba import njit
 from ..params import P_G, P_M, P_SIN_TILT, P_TAN_TILT
 
 __all__ = ["ACC_Z_FLOOR", "allocate", "allocate_paper", "cone_angles", "cone_angles_cs",
-           "cone_horizontal",
-           "wrap_angle"]
+           "cone_horizontal", "wrap_angle"]
 
 ACC_Z_FLOOR = 0.5
 """Floor on az + g [m/s²]: thrust can only push up, and the atan2 form needs a sign."""
