@@ -102,14 +102,14 @@ def st(arr: Any, i: int, v: float) -> None:
     arr[i] = v
 
 
-@overload(ld, inline="always")
+@overload(ld)
 def _ld_overload(arr: Any, i: Any) -> Any:
     def impl(arr: Any, i: Any) -> Any:
         return _load(arr, i)  # type: ignore[call-arg]
     return impl
 
 
-@overload(st, inline="always")
+@overload(st)
 def _st_overload(arr: Any, i: Any, v: Any) -> Any:
     def impl(arr: Any, i: Any, v: Any) -> Any:
         _store(arr, i, v)  # type: ignore[call-arg]
