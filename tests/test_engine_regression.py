@@ -111,13 +111,15 @@ def test_batch_rows_equal_single_runs_when_some_lanes_spin_fast(fast):
         assert (single.collapse_time is None) == (status[i] == 0), i
 
 
-def test_rk4_carried_sines_and_cosines_stay_within_a_few_ulp_of_the_library():
+@pytest.mark.parametrize("rates, calls", [((3.0, -2.0, 4.0), 400), ((0.0, 0.0, 300.0), 20)])
+def test_rk4_carried_sines_and_cosines_stay_within_a_few_ulp_of_the_library(rates, calls):
     # The paper plant's RK4 carries sin and cos of φ, θ, ψ from step to step by angle
     # addition and takes them from the library every ANCHOR steps. A plant tumbling about
     # all three axes (ψ passes 60 rad) for 14,800 steps, in calls of 37 steps that keep
     # the carried values between calls: every value within 4e-15 of the library's (an
     # unanchored chain drifts to 1e-14, a chain over the computed increments instead of
-    # the steps the state took to 4e-14).
+    # the steps the state took to 4e-14). Spinning at 300 rad/s (0.3 rad per step) the
+    # series would be off by 5e-11: steps larger than NEAR take the library's values.
     from quadbench.engine import PLANT_PAPER, step_lanes
     from quadbench.layout import NS
     from quadbench.params import P_G, P_M
@@ -125,19 +127,19 @@ def test_rk4_carried_sines_and_cosines_stay_within_a_few_ulp_of_the_library():
     s = prepare("open-loop", "hover", duration=30.0)
     st = np.zeros((1, NS))
     st[0, :12] = s.x0
-    st[0, [1, 3, 5]] = (3.0, -2.0, 4.0)
+    st[0, [1, 3, 5]] = rates
     trig = np.zeros((1, 6))
     u = np.array([[s.p_plant[P_M] * s.p_plant[P_G], 0.0, 0.0, 0.0]])
     flags = np.zeros(1, dtype=np.int64)
     k, worst = 0, 0.0
-    for _ in range(400):
+    for _ in range(calls):
         step_lanes(PLANT_PAPER, s.physical, s.p_plant, s.eff, st, trig, u, s.dprog, s.dtable,
                    2 * k, s.dist_scale[None, :], s.dt, 37, False, k == 0, flags)
         k += 37
         ang = st[0, [0, 2, 4]]
         lib = np.ravel(np.column_stack([np.sin(ang), np.cos(ang)]))
         worst = max(worst, float(np.max(np.abs(trig[0] - lib))))
-    assert abs(st[0, 4]) > 50.0
+    assert abs(st[0, 4]) > 50.0 and np.all(np.isfinite(st[0]))
     assert worst <= 4e-15, worst
 
 
