@@ -233,13 +233,12 @@ def _paper_stage(b, L, src, dst, U, fo, P, TR, first):
 
 
 @njit(forceinline=True, error_model="numpy")
-def _anchor_trig(b, L, TR):
-    # the TR block from the library: sines and cosines of the state's angles
-    for l in range(L):
-        for a in range(3):
-            sa, ca = sin_cos(b[2 * a * L + l])
-            b[TR + (2 * a) * L + l] = sa
-            b[TR + (2 * a + 1) * L + l] = ca
+def _library_trig(b, L, TR, l):
+    # lane l of the TR block from the library: sines and cosines of the state's angles
+    for a in range(3):
+        sa, ca = sin_cos(b[2 * a * L + l])
+        b[TR + (2 * a) * L + l] = sa
+        b[TR + (2 * a + 1) * L + l] = ca
 
 
 @njit(forceinline=True, error_model="numpy")
@@ -264,10 +263,7 @@ def _advance_trig(b, L, TR, D):
         st(b, OK + l, 1.0 if _lane_near(d0, d1, d2) else 0.0)
     for l in range(L):
         if b[OK + l] == 0.0:
-            for a in range(3):
-                sa, ca = sin_cos(b[2 * a * L + l])
-                b[TR + (2 * a) * L + l] = sa
-                b[TR + (2 * a + 1) * L + l] = ca
+            _library_trig(b, L, TR, l)
 
 
 @njit(forceinline=True, error_model="numpy")
@@ -280,7 +276,8 @@ def _rk4_paper(L, b, dt, anchor):
     h = 0.5 * dt
     n = NX * L
     if anchor:
-        _anchor_trig(b, L, TR)
+        for l in range(L):
+            _library_trig(b, L, TR, l)
     _paper_stage(b, L, S, K1, U, F0, P, TR, True)
     for j in range(n):
         st(b, T + j, ld(b, S + j) + h * ld(b, K1 + j))
