@@ -19,7 +19,7 @@ from quadbench.simulate import prepare, run_batch, run_setup
 DATA = Path(__file__).parent / "data"
 sys.path.insert(0, str(DATA))
 from make_mixer_reference import CASES as MIXER_CASES  # noqa: E402
-from make_mixer_reference import X0 as MIXER_X0  # noqa: E402
+from make_mixer_reference import X0 as MIXER_X0  # noqa: E402  (the cases' default x0)
 from make_reference_metrics import CASES  # noqa: E402
 
 REF = json.loads((DATA / "reference_metrics_pre_issue17.json").read_text())

@@ -6,13 +6,8 @@ paper plant (clipping to [Ωmin², Ωmax²], rotor effectiveness, the non-physic
 ideal actuators) at a commit before the mixer became a pass over the lanes.
 """
 
-import json
-import math
-import subprocess
-
 import numpy as np
-
-import quadbench as qb
+from make_reference_metrics import write_reference
 
 X0 = np.zeros(12)
 X0[[0, 2, 4, 8]] = (0.6, -0.5, 1.0, 2.0)  # tilted, turned and off to the side: rotors clip
@@ -31,15 +26,7 @@ CASES = {
 
 
 def main() -> None:
-    commit = subprocess.check_output(["git", "rev-parse", "HEAD"], text=True).strip()
-    out: dict = {"commit": commit, "cases": {}}
-    for name, (controller, scn, kw) in CASES.items():
-        res = qb.simulate(controller, scn, duration=6.0, log_every=0, **{"x0": X0, **kw})
-        metrics = {k: v for k, v in res.metrics.items()
-                   if math.isfinite(v) and k != "recovery_time"}
-        out["cases"][name] = {"status": str(res.status), "metrics": metrics}
-    with open("tests/data/reference_metrics_mixer.json", "w") as f:
-        json.dump(out, f, indent=1)
+    write_reference(CASES, "tests/data/reference_metrics_mixer.json", x0=X0, duration=6.0)
 
 
 if __name__ == "__main__":

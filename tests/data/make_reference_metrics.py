@@ -52,16 +52,22 @@ CASES = {
 }
 
 
-def main() -> None:
+def write_reference(cases: dict, path: str, **common: object) -> None:
+    """Simulate every case ``(controller, scenario, overrides)`` and write its status and
+    finite metrics, with the commit, to ``path``; ``common`` overrides come first."""
     commit = subprocess.check_output(["git", "rev-parse", "HEAD"], text=True).strip()
     out: dict = {"commit": commit, "cases": {}}
-    for name, (controller, scn, kw) in CASES.items():
-        res = qb.simulate(controller, scn, log_every=0, **kw)
+    for name, (controller, scn, kw) in cases.items():
+        res = qb.simulate(controller, scn, log_every=0, **{**common, **kw})
         metrics = {k: v for k, v in res.metrics.items()
                    if math.isfinite(v) and k != "recovery_time"}
         out["cases"][name] = {"status": str(res.status), "metrics": metrics}
-    with open("tests/data/reference_metrics_pre_issue17.json", "w") as f:
+    with open(path, "w") as f:
         json.dump(out, f, indent=1)
+
+
+def main() -> None:
+    write_reference(CASES, "tests/data/reference_metrics_pre_issue17.json")
 
 
 if __name__ == "__main__":
