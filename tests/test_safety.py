@@ -4,7 +4,6 @@ tuning resumes exactly after kill -9 mid-trial; Ctrl-C; full disks; cmaes."""
 import json
 import os
 import signal
-import sqlite3
 import subprocess
 import sys
 import time
@@ -14,6 +13,7 @@ import pytest
 
 from quadbench.cli import INTERRUPTED
 from quadbench.outdir import LOCK_NAME, MANIFEST_NAME, OutputDir
+from studydb import count_trials
 
 SWEEP = ["sweep", "--controllers", "bsc,pd", "--scenarios", "paper-ramp", "--scales", "0,0.1",
          "--duration", "2"]
@@ -197,15 +197,6 @@ def test_rejected_values_leave_nothing_behind(tmp_path):
 TUNE12 = ["tune", "-c", "pd", "--trials", "12", "--duration", "10"]
 
 
-def _count(db: Path, state: str) -> int:
-    try:
-        with sqlite3.connect(f"file:{db}?mode=ro", uri=True, timeout=0.1) as con:
-            return con.execute("SELECT COUNT(*) FROM trials WHERE state = ?",
-                               (state,)).fetchone()[0]
-    except sqlite3.OperationalError:  # not created yet, or busy
-        return -1
-
-
 def _trials(db: Path) -> list[tuple]:
     import optuna
 
@@ -234,20 +225,20 @@ def test_kill_9_mid_trial_resumes_to_the_uninterrupted_study(tmp_path, uninterru
     proc = _popen(*TUNE12, "--out", str(out))
     deadline = time.time() + 300
     while time.time() < deadline and proc.poll() is None:
-        if _count(db, "COMPLETE") == complete_before and _count(db, "RUNNING") == 1:
+        if count_trials(db, "COMPLETE") == complete_before and count_trials(db, "RUNNING") == 1:
             break
         time.sleep(0.003)
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait()
-    assert _count(db, "RUNNING") == 1, "the kill must land while a trial runs"
-    assert _count(db, "COMPLETE") == complete_before
+    assert count_trials(db, "RUNNING") == 1, "the kill must land while a trial runs"
+    assert count_trials(db, "COMPLETE") == complete_before
     res = _cli(*TUNE12, "--out", str(out))
     assert res.returncode == 0, res.stderr
     assert "marked failed and drawn again" in res.stdout
     trials, gains = uninterrupted
     assert _trials(db) == trials  # the same completed trials, in the same order
     assert load_gains(out / "gains.toml").gains == gains
-    assert _count(db, "RUNNING") == 0 and _count(db, "FAIL") == 1
+    assert count_trials(db, "RUNNING") == 0 and count_trials(db, "FAIL") == 1
 
 
 def test_a_running_trial_of_a_live_worker_is_not_settled(tmp_path):
@@ -328,8 +319,8 @@ def test_ctrl_c_is_one_line_exit_130_and_the_command_resumes(tmp_path, case):
         argv = [*TUNE12, "--out", str(out)] + (["--jobs", "2"] if case == "tune-jobs" else [])
 
         def when():
-            return _count(out / "study.db", "COMPLETE") >= 2 and \
-                _count(out / "study.db", "RUNNING") >= 1
+            return count_trials(out / "study.db", "COMPLETE") >= 2 and \
+                count_trials(out / "study.db", "RUNNING") >= 1
     else:
         # 1e7 steps of the full plant (seconds): the signal lands while it simulates
         argv = ["run", "-c", "bsc", "-s", "paper-ramp", "--disturbance-scale", "0.05",
@@ -352,7 +343,7 @@ def test_ctrl_c_is_one_line_exit_130_and_the_command_resumes(tmp_path, case):
 
         assert len(load_rows(out)) == 2 * 4 * 3
     elif case.startswith("tune"):
-        assert _count(out / "study.db", "COMPLETE") == 12
+        assert count_trials(out / "study.db", "COMPLETE") == 12
 
 
 # -- disk full ------------------------------------------------------------------------------

@@ -4,7 +4,6 @@ import html
 import math
 import os
 import signal
-import sqlite3
 import subprocess
 import sys
 import time
@@ -23,6 +22,7 @@ from quadbench.experiments.tune import (
     tune,
 )
 from quadbench.gainsfile import GainsFile, dumps_gains, load_gains, parse_gains, save_gains
+from studydb import count_trials
 
 
 @pytest.mark.parametrize("controller", ["pd", "bsc", "smc"])
@@ -67,17 +67,6 @@ def test_scenario_set_parsing():
         parse_scenarios("paper-ramp:x")
 
 
-def _count(db: Path, state: str) -> int:
-    try:
-        # read-only: a plain connect would create an empty study.db in the output folder
-        # before the tune process does, which it then rightly refuses as not its own
-        with sqlite3.connect(f"file:{db}?mode=ro", uri=True) as con:
-            return con.execute("SELECT COUNT(*) FROM trials WHERE state = ?",
-                               (state,)).fetchone()[0]
-    except sqlite3.OperationalError:  # not created yet
-        return 0
-
-
 def _tune_cmd(out: Path, trials: int) -> list[str]:
     return [sys.executable, "-m", "quadbench", "tune", "-c", "pd", "--trials", str(trials),
             "--duration", "10", "--out", str(out)]
@@ -89,21 +78,21 @@ def test_kill_9_then_resume_continues_the_stored_study(tmp_path):
     proc = subprocess.Popen(_tune_cmd(out, 80), stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL)
     deadline = time.time() + 300
-    while time.time() < deadline and _count(db, "COMPLETE") < 5 and proc.poll() is None:
+    while time.time() < deadline and count_trials(db, "COMPLETE") < 5 and proc.poll() is None:
         time.sleep(0.02)
     assert proc.poll() is None, f"tune ended early with exit status {proc.returncode}"
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait()
-    before = _count(db, "COMPLETE")
+    before = count_trials(db, "COMPLETE")
     assert 5 <= before < 80, "the kill must land midway"
     assert not (out / "gains.toml").exists()  # nothing that looks finished
     subprocess.run(_tune_cmd(out, 80), check=True, capture_output=True, timeout=600)
-    assert _count(db, "COMPLETE") == 80  # the stored trials count: 80 in all, not 80 more
+    assert count_trials(db, "COMPLETE") == 80  # the stored trials count: 80 in all, not 80 more
     gf = load_gains(out / "gains.toml")
     assert gf.tuning["pd"]["trials"] == 80
     # a rerun with the budget reached adds nothing
     subprocess.run(_tune_cmd(out, 80), check=True, capture_output=True, timeout=600)
-    assert _count(db, "COMPLETE") == 80
+    assert count_trials(db, "COMPLETE") == 80
     # and the resumed study is the uninterrupted one: same trials, same best gains
     ref = tmp_path / "ref"
     subprocess.run(_tune_cmd(ref, 80), check=True, capture_output=True, timeout=600)
