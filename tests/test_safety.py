@@ -393,14 +393,18 @@ def test_a_full_disk_is_one_line_and_leaves_nothing_partial(small_disk, sweep_di
     deadline = time.time() + 300
     while time.time() < deadline and len(list((sweep_disk / "s").glob("chunk-*"))) < 2:
         time.sleep(0.002)
+    # someone else fills the disk; the sweep is held meanwhile, so that it cannot finish
+    # its remaining chunks before the disk is full (it simulates them faster than that)
+    proc.send_signal(signal.SIGSTOP)
     filler = sweep_disk / "filler.bin"
-    with open(filler, "wb") as fill:  # someone else fills the disk
+    with open(filler, "wb") as fill:
         try:
             while True:
                 fill.write(b"\0" * 65536)
                 fill.flush()
         except OSError:
             pass
+    proc.send_signal(signal.SIGCONT)
     out, err = proc.communicate(timeout=300)
     assert proc.returncode == 2, err
     assert len(err.strip().splitlines()) == 1 and "No space left" in err, err
