@@ -15,6 +15,7 @@ import math
 
 from numba import njit
 
+from .._kmath import fast_atan, fast_atan2, fast_sincos
 from ..params import P_G, P_M, P_SIN_TILT, P_TAN_TILT
 
 __all__ = ["ACC_Z_FLOOR", "allocate", "allocate_paper", "cone_angles", "cone_angles_cs",
@@ -98,14 +99,15 @@ def cone_angles_cs(phi, theta, ct, st):
     if big > half_pi:
         phi *= half_pi / big
         theta *= half_pi / big
-    cphi = math.cos(phi)
-    if cphi * math.cos(theta) >= ct:
+    sphi, cphi = fast_sincos(phi)
+    sth, cth = fast_sincos(theta)
+    if cphi * cth >= ct:
         return phi, theta
-    hx = cphi * math.sin(theta)
-    hy = -math.sin(phi)
+    hx = cphi * sth
+    hy = -sphi
     hn = math.sqrt(hx * hx + hy * hy)
     dy = st * hy / hn
-    return -math.asin(dy), math.atan2(st * hx / hn, ct)
+    return -math.asin(dy), fast_atan2(st * hx / hn, ct)
 
 
 @njit(cache=True, forceinline=True, error_model="numpy")
@@ -143,14 +145,13 @@ def allocate(ax, ay, az, psi, pm, out):
     if bz < ACC_Z_FLOOR:
         bz = ACC_Z_FLOOR
     ax, ay = cone_horizontal(ax, ay, bz, pm[P_TAN_TILT])
-    cpsi = math.cos(psi)
-    spsi = math.sin(psi)
+    spsi, cpsi = fast_sincos(psi)
     n = ax * cpsi + ay * spsi
     e = ax * spsi - ay * cpsi
     d = math.sqrt(n * n + bz * bz)
     out[0] = pm[P_M] * math.sqrt(d * d + e * e)
-    out[1] = math.atan(e / d)
-    out[2] = math.atan2(n, bz)
+    out[1] = fast_atan(e / d)
+    out[2] = fast_atan2(n, bz)
 
 
 @njit(cache=True, forceinline=True, error_model="numpy")
@@ -169,7 +170,7 @@ def allocate_paper(ax, ay, az, phi, theta, psi, pm, out):
     bz = az + g
     if bz < ACC_Z_FLOOR:
         bz = ACC_Z_FLOOR
-    u1 = m * bz / (math.cos(phi) * math.cos(theta))
+    u1 = m * bz / (fast_sincos(phi)[1] * fast_sincos(theta)[1])
     ux = m * ax / u1
     uy = m * ay / u1
     lim = pm[P_SIN_TILT]
@@ -178,8 +179,7 @@ def allocate_paper(ax, ay, az, phi, theta, psi, pm, out):
         k = lim / math.sqrt(h2)
         ux *= k
         uy *= k
-    cpsi = math.cos(psi)
-    spsi = math.sin(psi)
+    spsi, cpsi = fast_sincos(psi)
     sphi = ux * spsi - uy * cpsi
     phi_d = math.asin(sphi)
     # |ux cψ + uy sψ| ≤ √(sin²α − sφd²) ≤ cφd: no clip needed beyond round-off

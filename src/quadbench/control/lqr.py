@@ -35,6 +35,7 @@ import numpy as np
 import scipy.linalg
 from numba import njit
 
+from .._kmath import fast_sincos
 from ..layout import (
     A_PHID,
     A_PSID,
@@ -128,8 +129,7 @@ def lqr_compute(t, xm, r, g, pm, mem, dtc, u, aux, w):
     """LQR law; ``g`` is K (4×12) row-major; scratch ``w[16:32]`` holds δx and v."""
     grav = pm[P_G]
     psi = xm[X_PSI]
-    c = math.cos(psi)
-    s = math.sin(psi)
+    s, c = fast_sincos(psi)
     dx = xm[X_X] - r[R_P]
     dy = xm[X_Y] - r[R_P + 1]
     dvx = xm[X_DX] - r[R_V]

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 from numba import njit
 
+from .._kmath import fast_sincos
 from ..layout import (
     A_PHID,
     A_PSID,
@@ -95,8 +96,7 @@ def pd_hover_compute(t, xm, r, g, pm, mem, dtc, u, aux, att):
     ay = g[6] * (r[R_P + 1] - xm[X_Y]) + g[7] * (r[R_V + 1] - xm[X_DY])
     az = g[4] * (r[R_P + 2] - xm[X_Z]) + g[5] * (r[R_V + 2] - xm[X_DZ])
     grav = pm[P_G]
-    cpsi = math.cos(xm[X_PSI])
-    spsi = math.sin(xm[X_PSI])
+    spsi, cpsi = fast_sincos(xm[X_PSI])
     phi_d, theta_d = cone_angles_cs((ax * spsi - ay * cpsi) / grav,
                                     (ax * cpsi + ay * spsi) / grav, pm[P_COS_TILT],
                                     pm[P_SIN_TILT])

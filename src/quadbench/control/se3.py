@@ -25,6 +25,7 @@ from dataclasses import dataclass
 
 from numba import njit
 
+from .._kmath import fast_atan2, fast_sincos
 from ..layout import (
     A_PHID,
     A_PSID,
@@ -76,12 +77,9 @@ class SE3Gains(Gains):
 @njit(cache=True, forceinline=True, error_model="numpy")
 def _rot_zyx(phi, theta, psi, w, o):
     """Write R = Rz(ψ)Ry(θ)Rx(φ) row-major into ``w[o:o+9]``."""
-    cf = math.cos(phi)
-    sf = math.sin(phi)
-    ct = math.cos(theta)
-    st = math.sin(theta)
-    cp = math.cos(psi)
-    sp = math.sin(psi)
+    sf, cf = fast_sincos(phi)
+    st, ct = fast_sincos(theta)
+    sp, cp = fast_sincos(psi)
     w[o + 0] = cp * ct
     w[o + 1] = cp * st * sf - sp * cf
     w[o + 2] = cp * st * cf + sp * sf
@@ -107,9 +105,11 @@ def se3_compute(t, xm, r, g, pm, mem, dtc, u, aux, w):
     _rot_zyx(phi, theta, psi, w, R)
     # body rates from Euler rates (docs/model.md §2)
     dphi, dth, dpsi = xm[X_DPHI], xm[X_DTHETA], xm[X_DPSI]
-    om0 = dphi - math.sin(theta) * dpsi
-    om1 = math.cos(phi) * dth + math.sin(phi) * math.cos(theta) * dpsi
-    om2 = -math.sin(phi) * dth + math.cos(phi) * math.cos(theta) * dpsi
+    sphi, cphi = fast_sincos(phi)
+    sth, cth = fast_sincos(theta)
+    om0 = dphi - sth * dpsi
+    om1 = cphi * dth + sphi * cth * dpsi
+    om2 = -sphi * dth + cphi * cth * dpsi
     # translational law
     fx = m * (-g[0] * (xm[X_X] - r[R_P]) - g[1] * (xm[X_DX] - r[R_V]) + r[R_A])
     fy = m * (-g[0] * (xm[X_Y] - r[R_P + 1]) - g[1] * (xm[X_DY] - r[R_V + 1]) + r[R_A + 1])
@@ -125,7 +125,7 @@ def se3_compute(t, xm, r, g, pm, mem, dtc, u, aux, w):
     u[0] = fx * w[R + 2] + fy * w[R + 5] + fz * w[R + 8]
     fn = math.sqrt(fx * fx + fy * fy + fz * fz)
     b3x, b3y, b3z = fx / fn, fy / fn, fz / fn
-    c1x, c1y = math.cos(r[R_PSI]), math.sin(r[R_PSI])
+    c1y, c1x = fast_sincos(r[R_PSI])
     # b2d = b3d × b1c, b1c = (c1x, c1y, 0)
     b2x = -b3z * c1y
     b2y = b3z * c1x
@@ -173,6 +173,6 @@ def se3_compute(t, xm, r, g, pm, mem, dtc, u, aux, w):
     u[1] = mx / pm[P_L]
     u[2] = my / pm[P_L]
     u[3] = mz
-    aux[A_PHID] = math.atan2(w[RD + 7], w[RD + 8])
+    aux[A_PHID] = fast_atan2(w[RD + 7], w[RD + 8])
     aux[A_THETAD] = -math.asin(max(-1.0, min(1.0, w[RD + 6])))
     aux[A_PSID] = r[R_PSI]

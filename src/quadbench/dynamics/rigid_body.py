@@ -19,6 +19,7 @@ import numpy as np
 from numba import njit
 
 from .._checks import boolean, vector
+from .._kmath import fast_atan2, fast_sincos
 from .._nrt import ld, st
 from ..errors import InvalidParameterError, quote
 from ..layout import NS, NX
@@ -64,23 +65,22 @@ def state_to_paper_lane(b, so, L, l, x):
     r31 = 2.0 * (qx * qz - qw * qy)
     r32 = 2.0 * (qy * qz + qw * qx)
     r33 = 1.0 - 2.0 * (qx * qx + qy * qy)
-    phi = math.atan2(r32, r33)
+    phi = fast_atan2(r32, r33)
     st = -r31
     if st > 1.0:
         st = 1.0
     elif st < -1.0:
         st = -1.0
     theta = math.asin(st)
-    psi = math.atan2(r21, r11)
+    psi = fast_atan2(r21, r11)
     p = b[so + 10 * L + l]
     q = b[so + 11 * L + l]
     r = b[so + 12 * L + l]
-    cphi = math.cos(phi)
-    sphi = math.sin(phi)
-    cth = math.cos(theta)
+    sphi, cphi = fast_sincos(phi)
+    sth, cth = fast_sincos(theta)
     a = sphi * q + cphi * r
     x[0] = phi
-    x[1] = p + a * math.tan(theta)
+    x[1] = p + a * (sth / cth)
     x[2] = theta
     x[3] = cphi * q - sphi * r
     x[4] = psi

@@ -1,0 +1,103 @@
+"""The kernels' own sin, cos, atan and atan2 against mpmath (200-bit reference values).
+
+:mod:`quadbench._kmath` claims 1 ulp for atan, 2 ulp for atan2, sin and cos (and, near
+the zeros of sin and cos, an absolute error below 1e-30·(1 + |x|) from the reduction by
+π/2), the C library's values outside the range it reduces, and the same results compiled
+and as plain Python.
+"""
+
+import math
+
+import mpmath
+import numpy as np
+import pytest
+
+from quadbench._kmath import fast_atan, fast_atan2, fast_sincos
+
+mpmath.mp.prec = 200
+
+RNG = np.random.default_rng(20261219)
+SIGN = RNG.choice([-1.0, 1.0], 3000)
+ATAN_X = np.concatenate([
+    RNG.uniform(-3.0, 3.0, 4000),
+    SIGN * 10.0 ** RNG.uniform(-12.0, 12.0, 3000),
+    # both sides of the reduction's boundaries (0.66 and tan 3π/8) and of 1
+    [b * (1.0 + k * 2.0 ** -52) for b in (0.66, 2.414213562373095, 1.0) for k in range(-20, 21)],
+    [5e-324, 1e-308, 1.7976931348623157e308],
+])
+SINCOS_X = np.concatenate([
+    RNG.uniform(-7.0, 7.0, 4000),
+    SIGN * 10.0 ** RNG.uniform(-12.0, 6.0, 3000),
+    # the doubles nearest k·π/2, where sin or cos is tiny
+    [float(mpmath.pi / 2 * k) for k in (1, 2, 3, 4, 5, 7, 11, 100, 1001, 12345, 600000)],
+    [-float(mpmath.pi / 2 * k) for k in (1, 2, 3, 99999)],
+])
+
+
+def ulp_error(got, exact):
+    """|got − exact| in units of the last place of the double nearest ``exact``."""
+    return float(abs(mpmath.mpf(got) - exact) / math.ulp(float(exact)))
+
+
+def test_atan_within_one_ulp():
+    worst = max(ulp_error(fast_atan(x), mpmath.atan(mpmath.mpf(x))) for x in ATAN_X)
+    assert worst <= 1.0, worst
+
+
+def test_atan2_within_two_ulp_in_every_quadrant():
+    wide = RNG.choice([-1.0, 1.0], (2, 1000)) * 10.0 ** RNG.uniform(-9, 9, (2, 1000))
+    y = np.concatenate([RNG.uniform(-5.0, 5.0, 3000), wide[0]])
+    x = np.concatenate([RNG.uniform(-5.0, 5.0, 3000), wide[1]])
+    worst = 0.0
+    for yi, xi in zip(y, x, strict=True):
+        exact = mpmath.atan2(mpmath.mpf(yi), mpmath.mpf(xi))
+        worst = max(worst, ulp_error(fast_atan2(yi, xi), exact))
+    assert worst <= 2.0, worst
+
+
+@pytest.mark.parametrize("y, x", [(0.0, 1.0), (-0.0, 1.0), (0.0, -1.0), (-0.0, -1.0),
+                                  (0.0, 0.0), (-0.0, -0.0), (1.0, 0.0), (-1.0, -0.0),
+                                  (math.inf, math.inf), (-math.inf, math.inf),
+                                  (math.inf, -math.inf), (math.inf, 1.0), (1.0, math.inf),
+                                  (-1.0, -math.inf), (1e308, 1e-308), (math.nan, 1.0),
+                                  (1.0, math.nan)])
+def test_atan2_special_values_as_the_library(y, x):
+    got, want = fast_atan2(y, x), math.atan2(y, x)
+    assert (math.isnan(got) and math.isnan(want)) or (got == want
+                                                       and math.copysign(1, got)
+                                                       == math.copysign(1, want))
+
+
+def test_atan_special_values():
+    assert fast_atan(math.inf) == math.pi / 2 and fast_atan(-math.inf) == -math.pi / 2
+    assert math.copysign(1.0, fast_atan(-0.0)) == -1.0 and fast_atan(0.0) == 0.0
+    assert math.isnan(fast_atan(math.nan))
+
+
+def test_sin_and_cos_within_two_ulp_or_the_reduction_error():
+    worst = 0.0
+    for x in SINCOS_X:
+        s, c = fast_sincos(x)
+        bound = 1e-30 * (1.0 + abs(x))
+        for got, exact in ((s, mpmath.sin(mpmath.mpf(x))), (c, mpmath.cos(mpmath.mpf(x)))):
+            err = abs(mpmath.mpf(got) - exact)
+            if err > bound:
+                worst = max(worst, ulp_error(got, exact))
+    assert worst <= 2.0, worst
+
+
+def test_sin_and_cos_far_out_and_non_finite_are_the_library_values():
+    far = np.concatenate([[1.0000001e6, -3e7, 1e300], SIGN[:40] * 10.0 ** RNG.uniform(6.01, 9, 40)])
+    for x in far:
+        assert fast_sincos(x) == (math.sin(x), math.cos(x)), x
+    for x in (math.inf, -math.inf, math.nan):
+        assert all(math.isnan(v) for v in fast_sincos(x))
+
+
+def test_same_results_compiled_and_as_plain_python():
+    # the engine's bit-identity of batch rows and single runs, and of runs with the JIT
+    # disabled, needs this: no fused multiply-add, no reassociation
+    for x in np.concatenate([ATAN_X[::7], SINCOS_X[::7]]):
+        assert fast_atan(x) == fast_atan.py_func(x)
+        assert fast_sincos(x) == fast_sincos.py_func(x)
+        assert fast_atan2(x, 0.7) == fast_atan2.py_func(x, 0.7)
