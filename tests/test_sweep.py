@@ -190,3 +190,32 @@ mass_error = [-0.2, 0.2]
 """)
     ref = run_sweep(read_sweep_file(f), tmp_path / "file")
     assert load_rows(out) == load_rows(ref) and len(load_rows(out)) == 16
+
+
+def test_model_error_rows_equal_single_runs_with_that_model(tmp_path):
+    # each row's controller model (mass, inertia and kf errors) is the one a single run
+    # with that model uses: the sweep makes each distinct model once and reuses it
+    from dataclasses import replace
+
+    import quadbench as qb
+    from quadbench.scenarios import scenario
+
+    spec = read_sweep_file(_write(tmp_path / "m.toml", """
+controllers = ["bsc"]
+scenarios = ["paper-ramp"]
+duration = 2.0
+[grid]
+mass_error = [-0.2, 0.2]
+inertia_error = [0.0, 0.3]
+kf_error = [0.0, -0.1]
+"""))
+    rows = load_rows(run_sweep(spec, tmp_path / "out"))
+    assert len(rows) == 8
+    p = scenario("paper-ramp").params
+    for r in rows:
+        model = replace(p, m=p.m * (1 + r["mass_error"]), Ixx=p.Ixx * (1 + r["inertia_error"]),
+                        Iyy=p.Iyy * (1 + r["inertia_error"]),
+                        Izz=p.Izz * (1 + r["inertia_error"]), kf=p.kf * (1 + r["kf_error"]))
+        res = qb.simulate("bsc", "paper-ramp", duration=2.0, ctrl_params=model)
+        assert res.metrics["rmse_pos"] == r["rmse_pos"], r
+    assert len({r["rmse_pos"] for r in rows}) == 8  # every error reaches the law

@@ -103,12 +103,10 @@ def chunk_table(rows: list[dict[str, Any]]) -> pa.Table:
     """Return the rows of a chunk as an Arrow table with :func:`chunk_schema`."""
     import pyarrow as pa
 
-    cols: list[str] = []
+    cols: dict[str, None] = {}  # the keys of every row, in order of first appearance
     for r in rows:
-        for k in r:
-            if k not in cols:
-                cols.append(k)
-    schema = chunk_schema(cols)
+        cols.update(dict.fromkeys(r))
+    schema = chunk_schema(list(cols))
     data = {f.name: [_cell(r.get(f.name)) for r in rows] for f in schema}
     return pa.Table.from_pydict(data, schema=schema)
 

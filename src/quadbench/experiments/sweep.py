@@ -248,14 +248,19 @@ def run_chunk(spec: SweepSpec, runs: Sequence[dict[str, Any]]) -> list[dict[str,
         noise = np.empty((n, t.noise_std.size))
         base_model = QuadParams.from_array(t.p_ctrl)
         gains_obj = spec_c.gains_type(**t.config["gains"])
+        # the controller's model and prepared gains of each model error, made once (a
+        # grid sweeps a few errors over many runs; validating a model costs ~0.1 ms)
+        models: dict[tuple[float, float, float], tuple[np.ndarray, np.ndarray]] = {}
         for i, r in enumerate(group):
-            model = replace(base_model, m=base_model.m * (1 + r["mass_error"]),
-                            Ixx=base_model.Ixx * (1 + r["inertia_error"]),
-                            Iyy=base_model.Iyy * (1 + r["inertia_error"]),
-                            Izz=base_model.Izz * (1 + r["inertia_error"]),
-                            kf=base_model.kf * (1 + r["kf_error"]))
-            p_ctrl[i] = model.to_array()
-            gains[i] = spec_c.prepare(gains_obj, model)
+            err = (r["mass_error"], r["inertia_error"], r["kf_error"])
+            if err not in models:
+                model = replace(base_model, m=base_model.m * (1 + err[0]),
+                                Ixx=base_model.Ixx * (1 + err[1]),
+                                Iyy=base_model.Iyy * (1 + err[1]),
+                                Izz=base_model.Izz * (1 + err[1]),
+                                kf=base_model.kf * (1 + err[2]))
+                models[err] = (model.to_array(), spec_c.prepare(gains_obj, model))
+            p_ctrl[i], gains[i] = models[err]
             x0[i] = t.x0
             if r["initial_offset"] > 0:  # a seeded random direction, fixed length
                 d = np.random.default_rng(r["seed"]).standard_normal(3)
