@@ -6,12 +6,13 @@ by angle addition from known values (:func:`sincos_series`): straight-line arith
 that LLVM vectorises across lanes, accurate to a few ulp for a step of at most
 :data:`NEAR` rad.
 
-The control laws and the full plant's attitude conversion evaluate sin, cos, atan and
-atan2 at every control step, and the C library's versions cost 12–16 ns each there (a
-quarter of a ``bsc`` run-step): :func:`fast_sincos`, :func:`fast_atan` and
-:func:`fast_atan2` are Cephes-style polynomial and rational approximations, within 2 ulp
-of the exact values (tested against mpmath; sin and cos near their zeros within
-1e-30·(1 + |x|) absolute, the error of the reduction by π/2), at 60–75 % of the cost.
+The control laws, the analytic references and the full plant's attitude conversion
+evaluate sin, cos, atan and atan2 at every control step; the C library's versions cost
+11–16 ns each there (about a quarter of a ``bsc`` batch run-step). :func:`fast_sincos`,
+:func:`fast_atan` and :func:`fast_atan2` are Cephes-style polynomial and rational
+approximations, within 2 ulp of the exact values (tested against mpmath; sin and cos near
+their zeros within 1e-30·(1 + |x|) absolute, the error of the reduction by π/2), at
+64–78 % of the cost.
 
 The results are the same compiled, vectorised, or as plain Python
 (``NUMBA_DISABLE_JIT=1``): the engine relies on that for batch runs that equal single

@@ -140,7 +140,7 @@ def _finite_lane(b, so, ns, L, l):
     # One test on the sum: a NaN or infinity anywhere makes the sum non-finite.
     total = 0.0
     for i in range(ns):
-        total += b[so + i * L + l]
+        total += ld(b, so + i * L + l)
     return math.isfinite(total)
 
 
@@ -159,16 +159,20 @@ def _disturbances(b, ns, L, k, dprog, dtable, dt, kt, first_only):
             b[DB + i] = b[DB + 2 * NDIST + i]
     dist_eval(dprog, dtable, row + 1, (row + 1) * half, b, DB + NDIST)
     dist_eval(dprog, dtable, row + 2, (row + 2) * half, b, DB + 2 * NDIST)
+    # ld/st: plain loads and stores, so that the lane loops become SIMD code
     for h in range(3):
         fo = F0 + 6 * L * h
         do = DB + NDIST * h
         for i in range(3):
+            f = ld(b, do + i)
+            w = ld(b, do + 6 + i)
             for l in range(L):
-                b[fo + i * L + l] = (b[DS + i * L + l] * b[do + i]
-                                     + kt * b[DS + (6 + i) * L + l] * b[do + 6 + i])
+                st(b, fo + i * L + l, ld(b, DS + i * L + l) * f
+                   + kt * ld(b, DS + (6 + i) * L + l) * w)
         for i in range(3, 6):
+            f = ld(b, do + i)
             for l in range(L):
-                b[fo + i * L + l] = b[DS + i * L + l] * b[do + i]
+                st(b, fo + i * L + l, ld(b, DS + i * L + l) * f)
 
 
 ANCHOR = 64
@@ -515,7 +519,7 @@ def _control_lanes(plant, L, law, base, n_runs, k, t, n_steps, c, tc, physical, 
             state_to_paper_lane(b, 0, L, l, xl)
         else:
             for i in range(NX):
-                xl[i] = b[i * L + l]
+                st(xl, i, ld(b, i * L + l))
         ex = r[R_P] - xl[8]
         ey = r[R_P + 1] - xl[10]
         ez = r[R_P + 2] - xl[6]
@@ -549,15 +553,15 @@ def _control_lanes(plant, L, law, base, n_runs, k, t, n_steps, c, tc, physical, 
             act[l] = 0
             ended += 1
             continue
-        b[GO + l] = 1.0
+        st(b, GO + l, 1.0)
         for i in range(NU):
-            b[UC + i * L + l] = ul[i]
-        b[E + l] = ex
-        b[E + L + l] = ey
-        b[E + 2 * L + l] = ez
-        b[E + 3 * L + l] = wrap_angle(r[R_PSI] - xl[4])
-        b[E + 4 * L + l] = en
-        b[E + 5 * L + l] = max(abs(xl[0]), abs(xl[2]))
+            st(b, UC + i * L + l, ld(ul, i))
+        st(b, E + l, ex)
+        st(b, E + L + l, ey)
+        st(b, E + 2 * L + l, ez)
+        st(b, E + 3 * L + l, wrap_angle(r[R_PSI] - xl[4]))
+        st(b, E + 4 * L + l, en)
+        st(b, E + 5 * L + l, max(abs(xl[0]), abs(xl[2])))
         if plant == PLANT_FULL:
             flags = _actuate_lane(plant, L, l, b, ul, p_plant, physical, eff, w2[l], uact[l],
                                   k == 0)

@@ -23,6 +23,7 @@ import numpy as np
 from numba import njit
 
 from ._checks import check_fields
+from ._kmath import fast_sincos
 from .errors import InvalidParameterError, UnknownNameError, quote
 from .layout import NREF, R_A, R_ATT_MODE, R_J, R_P, R_PHI, R_PSI, R_S, R_THETA, R_V
 
@@ -80,7 +81,7 @@ def ref_eval(traj, tdata, table, c, t, r):
         r[i] = 0.0
     if kind == TK_TERMS:
         # sin and cos of ωt + φ by angle addition from sin ωt, cos ωt and the program's
-        # sin φ, cos φ: one library call per distinct frequency (the helix's two axes
+        # sin φ, cos φ: one evaluation per distinct frequency (the helix's two axes
         # share one), and no rounding of the argument ωt + φ
         w_known = math.nan
         s_wt = 0.0
@@ -97,8 +98,7 @@ def ref_eval(traj, tdata, table, c, t, r):
                 if amp != 0.0:
                     w = traj[o + 3 + 3 * term]
                     if w != w_known:
-                        s_wt = math.sin(w * t)
-                        c_wt = math.cos(w * t)
+                        s_wt, c_wt = fast_sincos(w * t)
                         w_known = w
                     s_ph = traj[o + 8 + 2 * term]
                     c_ph = traj[o + 9 + 2 * term]
