@@ -93,9 +93,11 @@ def fast_atan(x):
         extra = 0.5 * _MOREBITS
         z = (a - 1.0) / (a + 1.0)
     zz = z * z
-    p = (((_AP[0] * zz + _AP[1]) * zz + _AP[2]) * zz + _AP[3]) * zz + _AP[4]
-    q = ((((zz + _AQ[0]) * zz + _AQ[1]) * zz + _AQ[2]) * zz + _AQ[3]) * zz + _AQ[4]
-    r = y + ((z * (zz * p / q) + z) + extra)
+    z4 = zz * zz
+    # Estrin's scheme: half the dependent steps of Horner's (the law waits for this)
+    p = (_AP[4] + _AP[3] * zz) + z4 * ((_AP[2] + _AP[1] * zz) + z4 * _AP[0])
+    q = (_AQ[4] + _AQ[3] * zz) + z4 * ((_AQ[2] + _AQ[1] * zz) + z4 * (_AQ[0] + zz))
+    r = y + (((z * zz) * p / q + z) + extra)
     if x < 0.0:
         return -r
     if x > 0.0:
@@ -138,16 +140,23 @@ def fast_sincos(x):
     argument is tiny) within 1e-30·(1 + |x|) absolute; the C library's values for
     ``|x| > 1e6``.
     """
-    if not abs(x) <= _REDUCE_MAX:  # also NaN
+    a = abs(x)
+    if a <= _PIO4:  # attitude angles: no reduction (it would give x itself)
+        z = x
+        quadrant = 0
+    elif a <= _REDUCE_MAX:
+        j = math.floor(x * _TWO_OVER_PI + 0.5)
+        z = ((x - j * _DP1) - j * _DP2) - j * _DP3
+        quadrant = int(j) & 3
+    else:  # also NaN
         return sin_cos(x)
-    j = math.floor(x * _TWO_OVER_PI + 0.5)
-    z = ((x - j * _DP1) - j * _DP2) - j * _DP3
     zz = z * z
-    s = z + z * zz * (((((_SP[0] * zz + _SP[1]) * zz + _SP[2]) * zz + _SP[3]) * zz
-                       + _SP[4]) * zz + _SP[5])
-    c = (1.0 - 0.5 * zz) + zz * zz * (((((_CP[0] * zz + _CP[1]) * zz + _CP[2]) * zz
-                                        + _CP[3]) * zz + _CP[4]) * zz + _CP[5])
-    quadrant = int(j) & 3
+    z4 = zz * zz
+    # Estrin's scheme: half the dependent steps of Horner's
+    ps = (_SP[5] + _SP[4] * zz) + z4 * ((_SP[3] + _SP[2] * zz) + z4 * (_SP[1] + _SP[0] * zz))
+    pc = (_CP[5] + _CP[4] * zz) + z4 * ((_CP[3] + _CP[2] * zz) + z4 * (_CP[1] + _CP[0] * zz))
+    s = z + (z * zz) * ps
+    c = (1.0 - 0.5 * zz) + z4 * pc
     if quadrant == 0:
         return s, c
     if quadrant == 1:
