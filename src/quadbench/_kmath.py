@@ -11,8 +11,10 @@ evaluate sin, cos, atan and atan2 at every control step; the C library's version
 11–16 ns each there (about a quarter of a ``bsc`` batch run-step). :func:`fast_sincos`,
 :func:`fast_atan` and :func:`fast_atan2` are Cephes-style polynomial and rational
 approximations, within 2 ulp of the exact values (tested against mpmath; sin and cos near
-their zeros within 1e-30·(1 + |x|) absolute, the error of the reduction by π/2), at
-64–78 % of the cost.
+their zeros within 1e-30·(1 + |x|) absolute, the error of the reduction by π/2). Their
+polynomials use Estrin's scheme, since a law waits for each result: in a dependent chain
+sin and cos together cost 12 ns against the library's 23, atan 16 against 19, atan2 about
+the same as the library's; over independent arguments 64–78 % of the library's cost.
 
 The results are the same compiled, vectorised, or as plain Python
 (``NUMBA_DISABLE_JIT=1``): the engine relies on that for batch runs that equal single
