@@ -16,7 +16,7 @@ from quadbench._kmath import fast_atan, fast_atan2, fast_sincos
 
 mpmath.mp.prec = 200
 
-RNG = np.random.default_rng(20261219)
+RNG = np.random.default_rng(20261219)  # drawn from at import only: inputs fixed per run
 SIGN = RNG.choice([-1.0, 1.0], 3000)
 ATAN_X = np.concatenate([
     RNG.uniform(-3.0, 3.0, 4000),
@@ -32,6 +32,14 @@ SINCOS_X = np.concatenate([
     [float(mpmath.pi / 2 * k) for k in (1, 2, 3, 4, 5, 7, 11, 100, 1001, 12345, 600000)],
     [-float(mpmath.pi / 2 * k) for k in (1, 2, 3, 99999)],
 ])
+_WIDE = RNG.choice([-1.0, 1.0], (2, 1000)) * 10.0 ** RNG.uniform(-9, 9, (2, 1000))
+ATAN2_Y = np.concatenate([RNG.uniform(-5.0, 5.0, 3000), _WIDE[0]])
+ATAN2_X = np.concatenate([RNG.uniform(-5.0, 5.0, 3000), _WIDE[1]])
+FAR_X = np.concatenate([[1.0000001e6, -3e7, 1e300], SIGN[:40] * 10.0 ** RNG.uniform(6.01, 9, 40)])
+ATAN2_SPECIAL = [(0.0, 1.0), (-0.0, 1.0), (0.0, -1.0), (-0.0, -1.0), (0.0, 0.0), (-0.0, -0.0),
+                 (1.0, 0.0), (-1.0, -0.0), (math.inf, math.inf), (-math.inf, math.inf),
+                 (math.inf, -math.inf), (math.inf, 1.0), (1.0, math.inf), (-1.0, -math.inf),
+                 (1e308, 1e-308), (math.nan, 1.0), (1.0, math.nan)]
 
 
 def ulp_error(got, exact):
@@ -45,22 +53,14 @@ def test_atan_within_one_ulp():
 
 
 def test_atan2_within_two_ulp_in_every_quadrant():
-    wide = RNG.choice([-1.0, 1.0], (2, 1000)) * 10.0 ** RNG.uniform(-9, 9, (2, 1000))
-    y = np.concatenate([RNG.uniform(-5.0, 5.0, 3000), wide[0]])
-    x = np.concatenate([RNG.uniform(-5.0, 5.0, 3000), wide[1]])
     worst = 0.0
-    for yi, xi in zip(y, x, strict=True):
+    for yi, xi in zip(ATAN2_Y, ATAN2_X, strict=True):
         exact = mpmath.atan2(mpmath.mpf(yi), mpmath.mpf(xi))
         worst = max(worst, ulp_error(fast_atan2(yi, xi), exact))
     assert worst <= 2.0, worst
 
 
-@pytest.mark.parametrize("y, x", [(0.0, 1.0), (-0.0, 1.0), (0.0, -1.0), (-0.0, -1.0),
-                                  (0.0, 0.0), (-0.0, -0.0), (1.0, 0.0), (-1.0, -0.0),
-                                  (math.inf, math.inf), (-math.inf, math.inf),
-                                  (math.inf, -math.inf), (math.inf, 1.0), (1.0, math.inf),
-                                  (-1.0, -math.inf), (1e308, 1e-308), (math.nan, 1.0),
-                                  (1.0, math.nan)])
+@pytest.mark.parametrize("y, x", ATAN2_SPECIAL)
 def test_atan2_special_values_as_the_library(y, x):
     got, want = fast_atan2(y, x), math.atan2(y, x)
     assert (math.isnan(got) and math.isnan(want)) or (got == want
@@ -87,8 +87,7 @@ def test_sin_and_cos_within_two_ulp_or_the_reduction_error():
 
 
 def test_sin_and_cos_far_out_and_non_finite_are_the_library_values():
-    far = np.concatenate([[1.0000001e6, -3e7, 1e300], SIGN[:40] * 10.0 ** RNG.uniform(6.01, 9, 40)])
-    for x in far:
+    for x in FAR_X:
         assert fast_sincos(x) == (math.sin(x), math.cos(x)), x
     for x in (math.inf, -math.inf, math.nan):
         assert all(math.isnan(v) for v in fast_sincos(x))
@@ -97,7 +96,12 @@ def test_sin_and_cos_far_out_and_non_finite_are_the_library_values():
 def test_same_results_compiled_and_as_plain_python():
     # the engine's bit-identity of batch rows and single runs, and of runs with the JIT
     # disabled, needs this: no fused multiply-add, no reassociation
-    for x in np.concatenate([ATAN_X[::7], SINCOS_X[::7]]):
-        assert fast_atan(x) == fast_atan.py_func(x)
-        assert fast_sincos(x) == fast_sincos.py_func(x)
-        assert fast_atan2(x, 0.7) == fast_atan2.py_func(x, 0.7)
+    def same(a, b):
+        return all(u == v or (math.isnan(u) and math.isnan(v)) for u, v in zip(a, b, strict=True))
+
+    for x in np.concatenate([ATAN_X[::7], SINCOS_X[::7], FAR_X, [math.inf, -math.inf, math.nan]]):
+        assert same([fast_atan(x)], [fast_atan.py_func(x)]), x
+        assert same(fast_sincos(x), fast_sincos.py_func(x)), x
+    # every quadrant and the special values, x = 0 included (y / x must not be reached)
+    for y, x in [*zip(ATAN2_Y[::7], ATAN2_X[::7], strict=True), *ATAN2_SPECIAL]:
+        assert same([fast_atan2(y, x)], [fast_atan2.py_func(y, x)]), (y, x)

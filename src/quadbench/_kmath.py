@@ -13,8 +13,9 @@ evaluate sin, cos, atan and atan2 at every control step; the C library's version
 approximations, within 2 ulp of the exact values (tested against mpmath; sin and cos near
 their zeros within 1e-30·(1 + |x|) absolute, the error of the reduction by π/2). Their
 polynomials use Estrin's scheme, since a law waits for each result: in a dependent chain
-sin and cos together cost 12 ns against the library's 23, atan 16 against 19, atan2 about
-the same as the library's; over independent arguments 64–78 % of the library's cost.
+sin and cos together cost 12 ns against the library's 22, atan 16 against 19, atan2 20
+against 18; over independent arguments (which LLVM can overlap or vectorise) a quarter to
+a half of the library's cost.
 
 The results are the same compiled, vectorised, or as plain Python
 (``NUMBA_DISABLE_JIT=1``): the engine relies on that for batch runs that equal single
@@ -114,9 +115,10 @@ def fast_atan2(y, x):
     The right half-plane (``x > 0``, the case of a thrust direction or a level attitude) is
     ``atan(y/x)``; the rest, and a NaN ratio (``inf/inf``), go to the C library.
     """
-    q = y / x
-    if x > 0.0 and q == q:
-        return fast_atan(q)
+    if x > 0.0:  # tested first: plain Python raises on a division by zero
+        q = y / x
+        if q == q:
+            return fast_atan(q)
     return math.atan2(y, x)
 
 
