@@ -75,11 +75,8 @@ class SE3Gains(Gains):
 
 
 @njit(cache=True, forceinline=True, error_model="numpy")
-def _rot_zyx(phi, theta, psi, w, o):
-    """Write R = Rz(ψ)Ry(θ)Rx(φ) row-major into ``w[o:o+9]``."""
-    sf, cf = fast_sincos(phi)
-    st, ct = fast_sincos(theta)
-    sp, cp = fast_sincos(psi)
+def _rot_zyx(sf, cf, st, ct, sp, cp, w, o):
+    """Write R = Rz(ψ)Ry(θ)Rx(φ) row-major into ``w[o:o+9]`` from the angles' sin and cos."""
     w[o + 0] = cp * ct
     w[o + 1] = cp * st * sf - sp * cf
     w[o + 2] = cp * st * cf + sp * sf
@@ -102,11 +99,12 @@ def se3_compute(t, xm, r, g, pm, mem, dtc, u, aux, w):
     R = 16
     RD = 25
     E = 34
-    _rot_zyx(phi, theta, psi, w, R)
-    # body rates from Euler rates (docs/model.md §2)
-    dphi, dth, dpsi = xm[X_DPHI], xm[X_DTHETA], xm[X_DPSI]
     sphi, cphi = fast_sincos(phi)
     sth, cth = fast_sincos(theta)
+    spsi, cpsi = fast_sincos(psi)
+    _rot_zyx(sphi, cphi, sth, cth, spsi, cpsi, w, R)
+    # body rates from Euler rates (docs/model.md §2)
+    dphi, dth, dpsi = xm[X_DPHI], xm[X_DTHETA], xm[X_DPSI]
     om0 = dphi - sth * dpsi
     om1 = cphi * dth + sphi * cth * dpsi
     om2 = -sphi * dth + cphi * cth * dpsi
