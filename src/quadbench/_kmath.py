@@ -25,10 +25,44 @@ runs bit for bit.
 from __future__ import annotations
 
 import math
+from typing import Any
 
-from numba import njit
+from numba import njit, types
+from numba.extending import intrinsic, overload
 
-__all__ = ["NEAR", "fast_atan", "fast_atan2", "fast_sincos", "sin_cos", "sincos_series"]
+__all__ = ["NEAR", "fast_atan", "fast_atan2", "fast_atan2_ok", "fast_sincos", "fast_sincos_ok",
+           "sin_cos", "sincos_series", "sqrt"]
+
+
+@intrinsic
+def _llvm_sqrt(typingctx: Any, x: Any) -> Any:
+    if x != types.float64:
+        return None
+
+    def codegen(context: Any, builder: Any, sig: Any, args: Any) -> Any:
+        fn = builder.module.declare_intrinsic("llvm.sqrt", [args[0].type])
+        return builder.call(fn, [args[0]])
+
+    return types.float64(x), codegen
+
+
+def sqrt(x: float) -> float:
+    """Return the square root of ``x >= 0`` (correctly rounded, as :func:`math.sqrt`).
+
+    Compiled, the LLVM intrinsic (one instruction) rather than the C library's ``sqrt``,
+    which Numba calls as an opaque function: a loop over lanes with such a call cannot
+    become SIMD code. NaN for a negative ``x`` when compiled (plain Python raises).
+    """
+    return math.sqrt(x)
+
+
+@overload(sqrt)
+def _sqrt_overload(x: Any) -> Any:
+    if x == types.float64:
+        def impl(x: Any) -> Any:
+            return _llvm_sqrt(x)  # type: ignore[call-arg]
+        return impl
+    return None
 
 
 @njit(cache=True, forceinline=True, error_model="numpy")
@@ -109,16 +143,28 @@ def fast_atan(x):
 
 
 @njit(cache=True, forceinline=True, error_model="numpy")
+def fast_atan2_ok(y, x):
+    """Return ``(atan2(y, x), ok)`` without a library call; the value holds only where ``ok``.
+
+    ``ok`` is the right half-plane (``x > 0``) with a ratio that is a number (not
+    ``inf/inf``): there ``atan2 = atan(y/x)``. Branch-free (selects), so a loop over lanes
+    stays SIMD code; the lanes where ``ok`` is false are redone with :func:`fast_atan2`.
+    """
+    pos = x > 0.0
+    q = y / (x if pos else 1.0)  # the select first: plain Python raises on y / 0
+    return fast_atan(q), pos & (q == q)
+
+
+@njit(cache=True, forceinline=True, error_model="numpy")
 def fast_atan2(y, x):
     """Return ``atan2(y, x)`` [rad] within 2 ulp.
 
     The right half-plane (``x > 0``, the case of a thrust direction or a level attitude) is
     ``atan(y/x)``; the rest, and a NaN ratio (``inf/inf``), go to the C library.
     """
-    if x > 0.0:  # tested first: plain Python raises on a division by zero
-        q = y / x
-        if q == q:
-            return fast_atan(q)
+    v, ok = fast_atan2_ok(y, x)
+    if ok:
+        return v
     return math.atan2(y, x)
 
 
@@ -137,23 +183,20 @@ _REDUCE_MAX = 1.0e6
 
 
 @njit(cache=True, forceinline=True, error_model="numpy")
-def fast_sincos(x):
-    """Return ``(sin x, cos x)``; NaN for a non-finite ``x``.
+def fast_sincos_ok(x):
+    """Return ``(sin x, cos x, ok)`` without a library call; the values hold where ``ok``.
 
-    Within 2 ulp of the exact values, or (near the zeros of sin and cos, where the reduced
-    argument is tiny) within 1e-30·(1 + |x|) absolute; the C library's values for
-    ``|x| > 1e6``.
+    ``ok``: ``|x| ≤ 1e6`` (false for NaN and ±inf). Branch-free (selects), so a loop over
+    lanes stays SIMD code; the lanes where ``ok`` is false are redone with
+    :func:`fast_sincos`.
     """
     a = abs(x)
-    if a <= _PIO4:  # attitude angles: no reduction (it would give x itself)
-        z = x
-        quadrant = 0
-    elif a <= _REDUCE_MAX:
-        j = math.floor(x * _TWO_OVER_PI + 0.5)
-        z = ((x - j * _DP1) - j * _DP2) - j * _DP3
-        quadrant = int(j) & 3
-    else:  # also NaN
-        return sin_cos(x)
+    ok = a <= _REDUCE_MAX
+    # |x| ≤ π/4 (attitude angles) is not reduced: j = 0 gives z = x exactly. The select
+    # comes before floor and int, which plain Python refuses for NaN.
+    j = math.floor(x * _TWO_OVER_PI + 0.5) if ok & (a > _PIO4) else 0.0
+    z = ((x - j * _DP1) - j * _DP2) - j * _DP3
+    quadrant = int(j) & 3
     zz = z * z
     z4 = zz * zz
     # Estrin's scheme: half the dependent steps of Horner's
@@ -161,10 +204,22 @@ def fast_sincos(x):
     pc = (_CP[5] + _CP[4] * zz) + z4 * ((_CP[3] + _CP[2] * zz) + z4 * (_CP[1] + _CP[0] * zz))
     s = z + (z * zz) * ps
     c = (1.0 - 0.5 * zz) + z4 * pc
-    if quadrant == 0:
+    odd = (quadrant & 1) != 0
+    s1 = c if odd else s
+    c1 = -s if odd else c
+    flip = (quadrant & 2) != 0
+    return (-s1 if flip else s1), (-c1 if flip else c1), ok
+
+
+@njit(cache=True, forceinline=True, error_model="numpy")
+def fast_sincos(x):
+    """Return ``(sin x, cos x)``; NaN for a non-finite ``x``.
+
+    Within 2 ulp of the exact values, or (near the zeros of sin and cos, where the reduced
+    argument is tiny) within 1e-30·(1 + |x|) absolute; the C library's values for
+    ``|x| > 1e6``.
+    """
+    s, c, ok = fast_sincos_ok(x)
+    if ok:
         return s, c
-    if quadrant == 1:
-        return c, -s
-    if quadrant == 2:
-        return -s, -c
-    return -c, s
+    return sin_cos(x)

@@ -15,6 +15,12 @@ holds them), and a local owner must be used again after the loop.
 negative index, for the loops over lanes that should become SIMD code (the engine's RK4
 stages, mixer and metrics): with the wraparound each index is a select, LLVM cannot see
 that lane ``l + 1`` follows lane ``l`` in memory, and its loop vectoriser gives up.
+
+:func:`lane_view` is a strided view of one lane's slots of a structure-of-arrays buffer
+with a *constant* null ``meminfo``: a law written for flat arrays then runs on a lane of
+the buffer inside a loop over lanes, and every reference count of the view folds away at
+compile time (an :func:`unmanaged` view's null is only known at run time, so its counts
+stay in the loop as branches around atomics, and the loop cannot become SIMD code).
 """
 
 from __future__ import annotations
@@ -24,8 +30,9 @@ from typing import Any
 from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic, overload
+from numba.np.arrayobj import populate_array
 
-__all__ = ["ld", "st", "unmanaged"]
+__all__ = ["ld", "lane_view", "st", "unmanaged"]
 
 
 @intrinsic
@@ -57,6 +64,47 @@ def _unmanaged_overload(arr: Any) -> Any:
     if isinstance(arr, types.Array):
         def impl(arr: Any) -> Any:
             return _unmanaged(arr)  # type: ignore[call-arg]
+        return impl
+    return None
+
+
+@intrinsic
+def _lane_view(typingctx: Any, arr: Any, start: Any, n: Any, step: Any) -> Any:
+    if not (isinstance(arr, types.Array) and arr.ndim == 1
+            and all(isinstance(a, types.Integer) for a in (start, n, step))):
+        return None
+    view = types.Array(arr.dtype, 1, "A")
+
+    def codegen(context: Any, builder: Any, sig: Any, args: Any) -> Any:
+        src = context.make_array(sig.args[0])(context, builder, args[0])
+        dst = context.make_array(view)(context, builder)
+        itemsize = context.get_constant(types.intp, context.get_abi_sizeof(
+            context.get_data_type(arr.dtype)))
+        start, n, step = (context.cast(builder, a, t, types.intp)
+                          for a, t in zip(args[1:], sig.args[1:], strict=True))
+        populate_array(dst, data=builder.gep(src.data, [start], inbounds=True),
+                       shape=[n], strides=[builder.mul(step, itemsize)], itemsize=itemsize,
+                       meminfo=None)
+        return dst._getvalue()
+
+    return view(arr, start, n, step), codegen
+
+
+def lane_view(arr: Any, start: int, n: int, step: int) -> Any:
+    """Return ``arr[start : start + n·step : step]``, a view with no reference counting.
+
+    Compiled, the view's ``meminfo`` is a constant null (see the module's notes); the
+    caller keeps ``arr`` alive while the view is used. ``start + (n − 1)·step`` must lie
+    inside ``arr`` (not checked).
+    """
+    return arr[start:start + n * step:step]
+
+
+@overload(lane_view, inline="always")
+def _lane_view_overload(arr: Any, start: Any, n: Any, step: Any) -> Any:
+    if isinstance(arr, types.Array):
+        def impl(arr: Any, start: Any, n: Any, step: Any) -> Any:
+            return _lane_view(arr, start, n, step)  # type: ignore[call-arg]
         return impl
     return None
 

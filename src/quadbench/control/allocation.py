@@ -15,11 +15,11 @@ import math
 
 from numba import njit
 
-from .._kmath import fast_atan, fast_atan2, fast_sincos
+from .._kmath import fast_atan, fast_atan2, fast_atan2_ok, fast_sincos, fast_sincos_ok, sqrt
 from ..params import P_G, P_M, P_SIN_TILT, P_TAN_TILT
 
 __all__ = ["ACC_Z_FLOOR", "allocate", "allocate_paper", "cone_angles", "cone_angles_cs",
-           "cone_horizontal", "wrap_angle"]
+           "cone_horizontal", "wrap_angle", "wrap_angle_ok"]
 
 ACC_Z_FLOOR = 0.5
 """Floor on az + g [m/s²]: thrust can only push up, and the atan2 form needs a sign."""
@@ -31,6 +31,16 @@ def wrap_angle(a):
     if -math.pi <= a < math.pi:  # the usual case, without a float modulo
         return a
     return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+@njit(cache=True, forceinline=True, error_model="numpy")
+def wrap_angle_ok(a):
+    """Return ``(a, ok)``: ``a`` is its own wrap to [−π, π) where ``ok`` (no float modulo).
+
+    For lane passes (see :func:`quadbench._kmath.fast_sincos_ok`); a lane where ``ok`` is
+    false is redone with :func:`wrap_angle`.
+    """
+    return a, (a >= -math.pi) & (a < math.pi)
 
 
 @njit(cache=True, forceinline=True, error_model="numpy")
@@ -64,7 +74,7 @@ def cone_horizontal(ax, ay, bz, tan_tilt):
     lim = bz * tan_tilt
     h2 = ax * ax + ay * ay
     if h2 > lim * lim:
-        k = lim / math.sqrt(h2)
+        k = lim / sqrt(h2)
         return ax * k, ay * k
     return ax, ay
 
@@ -117,7 +127,7 @@ def cone_angles(phi, theta, tilt):
 
 
 @njit(cache=True, forceinline=True, error_model="numpy")
-def allocate(ax, ay, az, psi, pm, out):
+def allocate(ax, ay, az, psi, pm, out, lane=False):
     """Allocate exactly, asin-free, with the tilt cone (docs/model.md §4): ``out = [U1, φd, θd]``.
 
     Parameters
@@ -130,6 +140,14 @@ def allocate(ax, ay, az, psi, pm, out):
         Controller model parameters (mass, g, tilt limit).
     out : ndarray (3,)
         Output: U1 [N], φd [rad], θd [rad].
+    lane : bool
+        A lane pass (a compile-time constant): no library call; returns False where the
+        fast sine or atan2 does not hold (the lane is then redone with ``lane=False``).
+
+    Returns
+    -------
+    bool
+        True (always, unless ``lane``).
 
     Notes
     -----
@@ -145,13 +163,23 @@ def allocate(ax, ay, az, psi, pm, out):
     if bz < ACC_Z_FLOOR:
         bz = ACC_Z_FLOOR
     ax, ay = cone_horizontal(ax, ay, bz, pm[P_TAN_TILT])
-    spsi, cpsi = fast_sincos(psi)
+    if lane:
+        spsi, cpsi, ok = fast_sincos_ok(psi)
+    else:
+        spsi, cpsi = fast_sincos(psi)
+        ok = True
     n = ax * cpsi + ay * spsi
     e = ax * spsi - ay * cpsi
-    d = math.sqrt(n * n + bz * bz)
-    out[0] = pm[P_M] * math.sqrt(d * d + e * e)
+    d = sqrt(n * n + bz * bz)
+    out[0] = pm[P_M] * sqrt(d * d + e * e)
     out[1] = fast_atan(e / d)
-    out[2] = fast_atan2(n, bz)
+    if lane:
+        theta_d, ok2 = fast_atan2_ok(n, bz)
+        ok = ok & ok2
+    else:
+        theta_d = fast_atan2(n, bz)
+    out[2] = theta_d
+    return ok
 
 
 @njit(cache=True, forceinline=True, error_model="numpy")

@@ -42,8 +42,9 @@ from ..layout import (
     X_Z,
 )
 from ..params import P_INV_B1, P_INV_B2, P_INV_B3
-from .allocation import wrap_angle
+from .allocation import wrap_angle, wrap_angle_ok
 from .cascade import (
+    M_FREE,
     MODE_EXACT,
     MODE_PAPER,
     attitude_model,
@@ -54,7 +55,11 @@ from .cascade import (
 from .channels import bs_channel
 from .gains import Gains, gain
 
-__all__ = ["BSCGains", "attitude_bs", "bsc_compute", "bsc_paper_compute"]
+__all__ = ["BSCGains", "BSC_LANE_MEM", "attitude_bs", "bsc_compute", "bsc_lane",
+           "bsc_paper_compute"]
+
+BSC_LANE_MEM = M_FREE
+"""Memory slots :func:`bsc_lane` writes: the cascade's (command filters, residual speed)."""
 
 
 @dataclass(frozen=True)
@@ -78,37 +83,59 @@ class BSCGains(Gains):
 
 
 @njit(cache=True, forceinline=True, error_model="numpy")
-def attitude_bs(xm, att, dpsid, ddpsid, psid, k1a, k2a, k1y, k2y, pm, mem, u):
-    """Backstepping attitude laws with model cancellation; writes U2, U3, U4 into ``u``."""
+def attitude_bs(xm, att, dpsid, ddpsid, psid, k1a, k2a, k1y, k2y, pm, mem, u, lane=False):
+    """Backstepping attitude laws with model cancellation; writes U2, U3, U4 into ``u``.
+
+    Returns False only in a lane pass (``lane``, a constant) where the yaw error needs
+    wrapping (the lane is then redone).
+    """
     f_phi, f_th, f_psi = attitude_model(xm, pm, mem)
     v = bs_channel(att[1] - xm[X_PHI], att[2], att[3], xm[X_DPHI], k1a, k2a)
     u[1] = (v - f_phi) * pm[P_INV_B1]
     v = bs_channel(att[4] - xm[X_THETA], att[5], att[6], xm[X_DTHETA], k1a, k2a)
     u[2] = (v - f_th) * pm[P_INV_B2]
-    v = bs_channel(wrap_angle(psid - xm[X_PSI]), dpsid, ddpsid, xm[X_DPSI], k1y, k2y)
+    if lane:
+        e_psi, ok = wrap_angle_ok(psid - xm[X_PSI])
+    else:
+        e_psi = wrap_angle(psid - xm[X_PSI])
+        ok = True
+    v = bs_channel(e_psi, dpsid, ddpsid, xm[X_DPSI], k1y, k2y)
     u[3] = (v - f_psi) * pm[P_INV_B3]
+    return ok
 
 
 @njit(cache=True, forceinline=True, error_model="numpy")
-def _bsc(xm, r, g, pm, mem, dtc, u, aux, att, ff, mode):
+def _bsc(xm, r, g, pm, mem, dtc, u, aux, att, ff, mode, lane):
     ax = bs_channel(r[R_P] - xm[X_X], ff * r[R_V], ff * r[R_A], xm[X_DX], g[6], g[7])
     ay = bs_channel(r[R_P + 1] - xm[X_Y], ff * r[R_V + 1], ff * r[R_A + 1], xm[X_DY], g[6], g[7])
     az = bs_channel(r[R_P + 2] - xm[X_Z], ff * r[R_V + 2], ff * r[R_A + 2], xm[X_DZ], g[4], g[5])
-    outer_to_attitude(ax, ay, az, xm, r, pm, mem, dtc, g[8], mode, att)
+    ok = outer_to_attitude(ax, ay, az, xm, r, pm, mem, dtc, g[8], mode, att, lane)
     u[0] = att[0]
-    attitude_bs(xm, att, ff * r[R_DPSI], ff * r[R_DDPSI], r[R_PSI], g[0], g[1], g[2], g[3], pm,
-                mem, u)
+    ok = ok & attitude_bs(xm, att, ff * r[R_DPSI], ff * r[R_DDPSI], r[R_PSI], g[0], g[1], g[2],
+                          g[3], pm, mem, u, lane)
     publish_targets(aux, att, r)
     remember_input(u, pm, mem)
+    return ok
 
 
 @njit(cache=True, forceinline=True, error_model="numpy")
 def bsc_compute(t, xm, r, g, pm, mem, dtc, u, aux, att):
     """Backstepping with reference feedforward and exact allocation."""
-    _bsc(xm, r, g, pm, mem, dtc, u, aux, att, 1.0, MODE_EXACT)
+    _bsc(xm, r, g, pm, mem, dtc, u, aux, att, 1.0, MODE_EXACT, False)
+
+
+@njit(cache=True, forceinline=True, error_model="numpy")
+def bsc_lane(t, xm, r, g, pm, mem, dtc, u, aux, att):
+    """:func:`bsc_compute` for a lane pass: no library call; False where it must be redone.
+
+    Where it returns True its outputs and memory equal :func:`bsc_compute`'s bit for bit
+    (the same operations); elsewhere they are to be discarded and the lane redone with
+    :func:`bsc_compute` from the memory as it was before.
+    """
+    return _bsc(xm, r, g, pm, mem, dtc, u, aux, att, 1.0, MODE_EXACT, True)
 
 
 @njit(cache=True, forceinline=True, error_model="numpy")
 def bsc_paper_compute(t, xm, r, g, pm, mem, dtc, u, aux, att):
     """Paper-faithful backstepping: no feedforward, asin allocation, zero reference rates."""
-    _bsc(xm, r, g, pm, mem, dtc, u, aux, att, 0.0, MODE_PAPER)
+    _bsc(xm, r, g, pm, mem, dtc, u, aux, att, 0.0, MODE_PAPER, False)

@@ -10,6 +10,7 @@ import math
 
 from numba import njit
 
+from .._kmath import sqrt
 from ..layout import (
     A_PHID,
     A_PSID,
@@ -45,7 +46,7 @@ MODE_PAPER = 1
 
 
 @njit(cache=True, forceinline=True, error_model="numpy")
-def outer_to_attitude(ax, ay, az, xm, r, pm, mem, dtc, wn, mode, att):
+def outer_to_attitude(ax, ay, az, xm, r, pm, mem, dtc, wn, mode, att, lane=False):
     """Turn a commanded acceleration into thrust and filtered attitude targets.
 
     Parameters
@@ -69,10 +70,27 @@ def outer_to_attitude(ax, ay, az, xm, r, pm, mem, dtc, wn, mode, att):
         paper's asin allocation, attitude-reference derivatives zero).
     att : ndarray (7,)
         Output: U1 [N], φd, φ̇d, φ̈d, θd, θ̇d, θ̈d [rad, rad/s, rad/s²].
+    lane : bool
+        A lane pass (a compile-time constant, ``MODE_EXACT`` only): no library call, and
+        the attitude-mode and paper branches are left out; returns False where the lane
+        must be redone with ``lane=False`` (an attitude-mode row, a fast function that does
+        not hold, a filter not started).
+
+    Returns
+    -------
+    bool
+        True (always, unless ``lane``).
     """
     phi = xm[X_PHI]
     theta = xm[X_THETA]
     psi = xm[X_PSI]
+    if lane:
+        ok = allocate(ax, ay, az, psi, pm, att, True)
+        ok = ok & (r[R_ATT_MODE] == 0.0) & (mode == MODE_EXACT)
+        phi_raw = att[1]
+        theta_raw = att[2]
+        ok = ok & command_filter(phi_raw, wn, dtc, mem, M_FILT_PHI, att, 1, True)
+        return ok & command_filter(theta_raw, wn, dtc, mem, M_FILT_THETA, att, 4, True)
     if r[R_ATT_MODE] != 0.0:
         # Attitude regulation: exact targets with zero derivatives; thrust holds altitude.
         bz = az + pm[P_G]
@@ -83,7 +101,7 @@ def outer_to_attitude(ax, ay, az, xm, r, pm, mem, dtc, wn, mode, att):
         att[4] = r[R_THETA]
         att[5] = 0.0
         att[6] = 0.0
-        return
+        return True
     if mode == MODE_PAPER:
         allocate_paper(ax, ay, az, phi, theta, psi, pm, att)
         att[4] = att[2]
@@ -91,12 +109,13 @@ def outer_to_attitude(ax, ay, az, xm, r, pm, mem, dtc, wn, mode, att):
         att[3] = 0.0
         att[5] = 0.0
         att[6] = 0.0
-        return
+        return True
     allocate(ax, ay, az, psi, pm, att)
     phi_raw = att[1]
     theta_raw = att[2]
     command_filter(phi_raw, wn, dtc, mem, M_FILT_PHI, att, 1)
     command_filter(theta_raw, wn, dtc, mem, M_FILT_THETA, att, 4)
+    return True
 
 
 @njit(cache=True, forceinline=True, error_model="numpy")
@@ -108,8 +127,8 @@ def remember_input(u, pm, mem):
     c = u[2] * (0.5 * ikf)
     d = u[3] * (0.25 * pm[P_INV_KM])
     # Same formula as mixer.mix_sq/omega_residual, on scalars (no allocation per step).
-    mem[M_OMR] = (math.sqrt(max(a + c - d, 0.0)) - math.sqrt(max(a - b + d, 0.0))
-                  + math.sqrt(max(a - c - d, 0.0)) - math.sqrt(max(a + b + d, 0.0)))
+    mem[M_OMR] = (sqrt(max(a + c - d, 0.0)) - sqrt(max(a - b + d, 0.0))
+                  + sqrt(max(a - c - d, 0.0)) - sqrt(max(a + b + d, 0.0)))
 
 
 @njit(cache=True, forceinline=True, error_model="numpy")

@@ -10,7 +10,7 @@ __all__ = ["command_filter"]
 
 
 @njit(cache=True, forceinline=True, error_model="numpy")
-def command_filter(target, wn, dt, mem, i, out, j):
+def command_filter(target, wn, dt, mem, i, out, j, lane=False):
     """Advance a critically damped 2nd-order filter and write value, rate, acceleration.
 
     The filter ``ÿ = wn²(u − y) − 2 wn ẏ`` is stepped exactly for ``u`` held over ``dt``
@@ -33,12 +33,24 @@ def command_filter(target, wn, dt, mem, i, out, j):
         hold over this control period).
     j : int
         First output slot.
+    lane : bool
+        A lane pass (a compile-time constant): no first-call start (it needs the library's
+        exp); returns False if the filter has not started (the lane is then redone).
+
+    Returns
+    -------
+    bool
+        True (always, unless ``lane``).
     """
-    if mem[i + 2] == 0.0:
-        mem[i] = target
-        mem[i + 1] = 0.0
-        mem[i + 2] = 1.0
-        mem[i + 3] = math.exp(-wn * dt)
+    if lane:
+        ok = mem[i + 2] != 0.0
+    else:
+        ok = True
+        if mem[i + 2] == 0.0:
+            mem[i] = target
+            mem[i + 1] = 0.0
+            mem[i + 2] = 1.0
+            mem[i + 3] = math.exp(-wn * dt)
     y = mem[i]
     dy = mem[i + 1]
     out[j] = y
@@ -50,3 +62,4 @@ def command_filter(target, wn, dt, mem, i, out, j):
     d0 = y - target
     mem[i] = target + e * ((1.0 + wn * dt) * d0 + dt * dy)
     mem[i + 1] = e * (-wn * wn * dt * d0 + (1.0 - wn * dt) * dy)
+    return ok
