@@ -21,7 +21,7 @@ from llvmlite import ir
 from numba import types
 from numba.extending import intrinsic, overload
 
-__all__ = ["PY_LAWS", "call_law"]
+__all__ = ["PY_LANES", "PY_LAWS", "call_lanes", "call_law"]
 
 PY_LAWS: dict[int, Any] = {}
 """Laws by key, for the plain-Python engine (``NUMBA_DISABLE_JIT=1``)."""
@@ -72,4 +72,46 @@ def _call_law_overload(law: Any, t: Any, x: Any, r: Any, g: Any, pm: Any, mem: A
     def impl(law: Any, t: Any, x: Any, r: Any, g: Any, pm: Any, mem: Any, dtc: Any, u: Any,
              aux: Any, work: Any) -> Any:
         return _call_addr(law, t, x, r, g, pm, mem, dtc, u, aux, work)  # type: ignore[call-arg]
+    return impl
+
+
+PY_LANES: dict[int, Any] = {}
+"""Lane passes by key, for the plain-Python engine (see :func:`call_lanes`)."""
+
+
+def call_lanes(lanes: int, t: float, b: Any, offset: int, ng: int, dtc: float) -> None:
+    """Run the lane pass ``lanes`` (an address; a :data:`PY_LANES` key, plain Python).
+
+    The pass (:func:`quadbench.lanepass.lane_pass`, compiled for one controller and the
+    batch width) works on the lane block that starts at ``b[offset]``, with ``ng`` gains
+    per lane. It cannot fail: a lane where the lane form did not hold is flagged in the
+    block and left for the law.
+    """
+    PY_LANES[lanes](t, b[offset:], ng, dtc)
+
+
+@intrinsic
+def _call_lanes_addr(typingctx: Any, addr: Any, t: Any, b: Any, offset: Any, ng: Any,
+                     dtc: Any) -> Any:
+    sig = types.void(addr, t, b, offset, ng, dtc)
+
+    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
+        dbl = ir.DoubleType()
+        fnty = ir.FunctionType(ir.VoidType(), [dbl, dbl.as_pointer(), ir.IntType(64), dbl])
+        data = context.make_array(signature.args[2])(context, builder, args[2]).data
+        fn = builder.inttoptr(args[0], fnty.as_pointer())
+        offset = context.cast(builder, args[3], signature.args[3], types.int64)
+        ng = context.cast(builder, args[4], signature.args[4], types.int64)
+        t = context.cast(builder, args[1], signature.args[1], types.float64)
+        dtc = context.cast(builder, args[5], signature.args[5], types.float64)
+        builder.call(fn, [t, builder.gep(data, [offset], inbounds=True), ng, dtc])
+        return context.get_dummy_value()
+
+    return sig, codegen
+
+
+@overload(call_lanes, inline="always")
+def _call_lanes_overload(lanes: Any, t: Any, b: Any, offset: Any, ng: Any, dtc: Any) -> Any:
+    def impl(lanes: Any, t: Any, b: Any, offset: Any, ng: Any, dtc: Any) -> Any:
+        _call_lanes_addr(lanes, t, b, offset, ng, dtc)  # type: ignore[call-arg]
     return impl

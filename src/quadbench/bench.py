@@ -54,10 +54,11 @@ def python_engine_call(setup: RunSetup, n_steps: int) -> tuple[Any, tuple[Any, .
     _lawcall.PY_LAWS[key] = dejit(setup.spec.law)
 
     def run(*a: Any) -> None:
-        (law, n_runs, lanes, g0, g1, physical, p_plant, eff, gains, p_ctrl, x0, dist_scale,
-         noise_std, seeds, traj, tdata, ref_table, dprog, dtable, dt, steps, ctrl_every, opts,
-         acc, status, stop, log_every, log_t, log_x, log_s, log_u, log_aux) = a
-        py_run(setup.plant, 1, key, 0, n_runs, physical, p_plant, eff,
+        (law, lanes_law, n_runs, lanes, g0, g1, physical, p_plant, eff, gains, p_ctrl, x0,
+         dist_scale, noise_std, seeds, traj, tdata, ref_table, dprog, dtable, dt, steps,
+         ctrl_every, opts, acc, status, stop, log_every, log_t, log_x, log_s, log_u,
+         log_aux) = a
+        py_run(setup.plant, 1, key, 0, 0, n_runs, physical, p_plant, eff,
                (gains, p_ctrl, x0, dist_scale, noise_std, seeds), (traj, tdata, ref_table),
                (dprog, dtable), dt, steps, ctrl_every, opts, (acc, status, stop), log_every,
                (log_t, log_x, log_s, log_u, log_aux))

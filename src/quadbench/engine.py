@@ -34,7 +34,7 @@ import numpy as np
 from numba import literally, njit, types
 
 from ._kmath import NEAR, sin_cos, sincos_series
-from ._lawcall import call_law
+from ._lawcall import call_lanes, call_law
 from ._nrt import ld, st, unmanaged
 from .control.allocation import wrap_angle
 from .control.contract import NMEM, NWORK
@@ -47,6 +47,7 @@ from .dynamics.rigid_body import (
     paper_to_state_lane,
     state_to_paper_lane,
 )
+from .lanepass import lane_block_size, lane_rows
 from .layout import NAUX, NDIST, NREF, NS, NU, NX, R_P, R_PSI
 from .metrics import (
     M_ANGLE_MAX,
@@ -95,7 +96,8 @@ _F64 = types.float64
 _A1 = types.float64[::1]
 _A2 = types.float64[:, ::1]
 ENTRY_SIGNATURE = types.void(
-    types.int64, types.int64, types.int64, types.int64, types.int64,  # law, runs, lanes, groups
+    types.int64, types.int64,  # law, lane pass (0: none)
+    types.int64, types.int64, types.int64, types.int64,  # runs, lanes, groups
     types.boolean,
     _A1, _A1,  # plant parameters, rotor effectiveness (shared)
     _A2, _A2, _A2, _A2, _A2, types.int64[::1],  # per run: gains, model, x0, scale, noise, seed
@@ -495,12 +497,15 @@ def _metrics_lanes(L, b, C, t, c, opts):
 
 
 @njit(forceinline=True, error_model="numpy")
-def _control_lanes(plant, L, law, base, n_runs, k, t, n_steps, c, tc, physical, b, C, lane,
-                   ints, per_run, p_plant, eff, r, opts, status, stop, logs, li, log_every):
-    # one control instant of every active lane: lane by lane the state, checks,
-    # measurement and the law; then the mixer (paper plant: in one pass over the lanes) and
-    # the metrics (one pass); the log of the first lane. ``C``: offset of the control
-    # block in ``b``. Returns (lanes that ended, log rows written).
+def _control_lanes(plant, L, law, lanes_law, base, n_runs, k, t, n_steps, c, tc, physical, b, C,
+                   LB, ng, lane, ints, per_run, p_plant, eff, r, opts, status, stop, logs, li,
+                   log_every):
+    # one control instant of every active lane: lane by lane the state, checks and
+    # measurement; the law (the lane pass for all lanes at once where the controller has
+    # one, then lane by lane the law where it did not hold, or lane by lane the law); the
+    # mixer (paper plant: in one pass over the lanes) and the metrics (one pass); the log
+    # of the first lane. ``C``: offset of the control block in ``b``; ``LB``: of the lane
+    # block (see quadbench.lanepass). Returns (lanes that ended, log rows written).
     xt, xm, ucmd, uact, w2, aux, work, mem, spare = lane
     rng, act, noisy = ints
     gains, p_ctrl, x0, dist_scale, noise_std, seeds = per_run
@@ -508,7 +513,10 @@ def _control_lanes(plant, L, law, base, n_runs, k, t, n_steps, c, tc, physical, 
     ns = NX if plant == PLANT_PAPER else NS
     E, GO, SAT, NPH, UP, UC, MET, OUT, NC = _control_rows(L)
     E, GO, SAT, NPH, UC = E + C, GO + C, SAT + C, NPH + C, UC + C
+    LXM, LR, LU, LAUX, LWK, LOK, LMEM, LSAVE, LPM, LG = lane_rows(L)
+    LXM, LR, LU, LAUX, LOK, LMEM = LXM + LB, LR + LB, LU + LB, LAUX + LB, LOK + LB, LMEM + LB
     ended = 0
+    go_lanes = 0
     for l in range(L):
         b[GO + l] = 0.0
         if act[l] == 0:
@@ -545,29 +553,62 @@ def _control_lanes(plant, L, law, base, n_runs, k, t, n_steps, c, tc, physical, 
             for i in range(NX):
                 if noise_std[run, i] != 0.0:
                     xml[i] += noise_std[run, i] * rng_normal(rng[l], sp)
-        ul = ucmd[l]
-        if call_law(law, t, xml, r, gains[run], p_ctrl[run], mem[l], tc, ul, aux[l],
-                    work[l]) != 0:
-            status[run] = ST_LAW_ERROR
-            stop[run] = k
-            act[l] = 0
-            ended += 1
-            continue
-        st(b, GO + l, 1.0)
-        for i in range(NU):
-            st(b, UC + i * L + l, ld(ul, i))
+        if lanes_law != 0:
+            for i in range(NX):
+                st(b, LXM + i * L + l, xml[i])
+        st(b, GO + l, 1.0)  # cleared again if the law fails
+        go_lanes += 1
         st(b, E + l, ex)
         st(b, E + L + l, ey)
         st(b, E + 2 * L + l, ez)
         st(b, E + 3 * L + l, wrap_angle(r[R_PSI] - xl[4]))
         st(b, E + 4 * L + l, en)
         st(b, E + 5 * L + l, max(abs(xl[0]), abs(xl[2])))
+    # the lane pass: from the second instant (the first starts the laws' filters)
+    passed = lanes_law != 0 and c > 0 and go_lanes > 0
+    if passed:
+        for i in range(NREF):
+            b[LR + i] = r[i]
+        call_lanes(lanes_law, t, b, LB, ng, tc)
+    for l in range(L):
+        if b[GO + l] == 0.0:
+            continue
+        run = base + l
+        ul = ucmd[l]
+        if lanes_law == 0 or not passed or b[LOK + l] == 0.0:
+            if lanes_law != 0:
+                # the law where the lane form did not hold, from the lane's memory as it
+                # was before the pass (the pass restored it)
+                for i in range(NMEM):
+                    mem[l, i] = b[LMEM + i * L + l]
+            if call_law(law, t, xm[l], r, gains[run], p_ctrl[run], mem[l], tc, ul, aux[l],
+                        work[l]) != 0:
+                status[run] = ST_LAW_ERROR
+                stop[run] = k
+                act[l] = 0
+                ended += 1
+                b[GO + l] = 0.0
+                continue
+            if lanes_law != 0:
+                for i in range(NMEM):
+                    b[LMEM + i * L + l] = mem[l, i]
+                for i in range(NAUX):
+                    b[LAUX + i * L + l] = aux[l, i]
+        else:
+            for i in range(NU):
+                ul[i] = b[LU + i * L + l]
+            if l == 0:
+                for i in range(NAUX):
+                    aux[0, i] = b[LAUX + i * L]
+        for i in range(NU):
+            st(b, UC + i * L + l, ld(ul, i))
         if plant == PLANT_FULL:
             flags = _actuate_lane(plant, L, l, b, ul, p_plant, physical, eff, w2[l], uact[l],
                                   k == 0)
             b[SAT + l] = 1.0 if flags & FLAG_SATURATED else 0.0
             b[NPH + l] = 1.0 if flags & FLAG_NONPHYSICAL else 0.0
         if l == 0 and log_every > 0 and c % log_every == 0 and li < log_t.shape[0]:
+            xl = xt[0]
             log_t[li] = t
             for i in range(NX):
                 log_x[li, i] = xl[i]
@@ -593,8 +634,8 @@ def _carve2(buf, o, rows, cols):
 
 
 @njit(error_model="numpy")
-def run_impl(plant, L, law, grp, n_runs, physical, p_plant, eff, per_run, reference, disturbance,
-             dt, n_steps, ctrl_every, opts, outputs, log_every, logs):
+def run_impl(plant, L, law, lanes_law, grp, n_runs, physical, p_plant, eff, per_run, reference,
+             disturbance, dt, n_steps, ctrl_every, opts, outputs, log_every, logs):
     """Simulate lane group ``grp``: runs ``grp·L .. grp·L + L − 1`` (those below ``n_runs``).
 
     Compiled per plant and lane count (literal arguments: the offsets of the lane
@@ -610,6 +651,9 @@ def run_impl(plant, L, law, grp, n_runs, physical, p_plant, eff, per_run, refere
         Lanes per group.
     law : int
         Address of the controller's compiled law (:mod:`quadbench._lawcall`).
+    lanes_law : int
+        Address of its lane pass for ``L`` lanes (:mod:`quadbench.lanepass`), or 0: the
+        law is then called lane by lane.
     grp, n_runs : int
         Group index and total number of runs in the per-run arrays.
     physical : bool
@@ -669,7 +713,9 @@ def run_impl(plant, L, law, grp, n_runs, physical, p_plant, eff, per_run, refere
     # errors and metric accumulators of every lane, see _control_rows)
     C = NB + NTRIG * L
     E, GO, SAT, NPH, UP, UC, MET, OUT, NC = _control_rows(L)
-    own = np.zeros(C + NC)
+    LB = C + NC  # the lane block, for a lane pass
+    ng = gains.shape[1]
+    own = np.zeros(LB + (lane_block_size(L, ng) if lanes_law != 0 else 0))
     b = unmanaged(own)
     ucmd, o = _carve2(b, C + OUT, L, NU)
     MET = C + MET
@@ -711,6 +757,12 @@ def run_impl(plant, L, law, grp, n_runs, physical, p_plant, eff, per_run, refere
                 noisy[l] = 1
         for i in range(NDIST):
             b[DS + i * L + l] = dist_scale[run, i]
+        if lanes_law != 0:
+            LXM, LR, LU, LAUX, LWK, LOK, LMEM, LSAVE, LPM, LG = lane_rows(L)
+            for i in range(ng):
+                b[LB + LG + i * L + l] = gains[run, i]
+            for i in range(NP):
+                b[LB + LPM + i * L + l] = p_ctrl[run, i]
         if plant == PLANT_PAPER:
             for i in range(NX):
                 b[S + i * L + l] = x0[run, i]
@@ -733,9 +785,10 @@ def run_impl(plant, L, law, grp, n_runs, physical, p_plant, eff, per_run, refere
             ci += 1
             # literal plant and width: the control block's offsets are constants, which
             # the mixer and metrics passes need to become SIMD code
-            ended, li = _control_lanes(plant, L, law, base, n_runs, k, k * dt, n_steps, c, tc,
-                                       physical, b, C, lane, ints, per_run, p_plant, eff, r,
-                                       opts, status, stop, logs, li, log_every)
+            ended, li = _control_lanes(plant, L, law, lanes_law, base, n_runs, k, k * dt,
+                                       n_steps, c, tc, physical, b, C, LB, ng, lane, ints,
+                                       per_run, p_plant, eff, r, opts, status, stop, logs, li,
+                                       log_every)
             c += 1
             n_active -= ended
             if n_active == 0:

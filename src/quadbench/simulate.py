@@ -372,7 +372,7 @@ def engine_call(setup: RunSetup, log_every: int = 1) -> tuple[Any, tuple[Any, ..
 
     n_log = _log_rows(setup.n_steps, setup.ctrl_every, log_every)
     full = setup.plant == PLANT_FULL
-    args = (law_address(setup.spec), 1, 1, 0, 1, setup.physical, setup.p_plant, setup.eff,
+    args = (law_address(setup.spec), 0, 1, 1, 0, 1, setup.physical, setup.p_plant, setup.eff,
             setup.gains[None, :], setup.p_ctrl[None, :], setup.x0[None, :],
             setup.dist_scale[None, :], setup.noise_std[None, :],
             np.array([setup.seed_key], dtype=np.int64), setup.traj, setup.tdata,
@@ -392,8 +392,8 @@ def run_setup(setup: RunSetup, log_every: int = 1) -> SimResult:
         _log_width(setup.plant == PLANT_FULL))}, _SHRINK)
     run, args = engine_call(setup, log_every)
     run(*args)
-    acc, status, stop = args[23:26]
-    log_t, log_x, log_s, log_u, log_aux = args[27:32]
+    acc, status, stop = args[24:27]
+    log_t, log_x, log_s, log_u, log_aux = args[28:33]
     st, sp = int(status[0]), int(stop[0])
     if st == ST_LAW_ERROR:
         raise law_failure(setup, sp)
@@ -444,7 +444,7 @@ def run_batch(setup: RunSetup, gains: np.ndarray, p_ctrl: np.ndarray, x0: np.nda
     import os
     from concurrent.futures import ThreadPoolExecutor
 
-    from .kernels import LANES, engine, law_address
+    from .kernels import LANES, engine, lanes_address, law_address
 
     n = int(np.shape(x0)[0]) if np.ndim(x0) == 2 else -1
     # the compiled loop reads these without bounds checks: refuse wrong shapes here
@@ -469,14 +469,15 @@ def run_batch(setup: RunSetup, gains: np.ndarray, p_ctrl: np.ndarray, x0: np.nda
     keys = np.ascontiguousarray(seed_keys, dtype=np.int64)
     run = engine(setup.plant, LANES)
     law = law_address(setup.spec)
+    lanes_law = lanes_address(setup.spec)
     none = (np.zeros(0), np.zeros((0, NX)), np.zeros((0, NS)), np.zeros((0, NU)),
             np.zeros((0, NAUX)))
     groups = (n + LANES - 1) // LANES
     workers = max(1, min(threads or os.cpu_count() or 1, groups))
 
     def part(g0: int, g1: int) -> None:
-        run(law, n, LANES, g0, g1, setup.physical, setup.p_plant, setup.eff, *arrays, keys,
-            setup.traj, setup.tdata, setup.ref_table, setup.dprog, setup.dtable, setup.dt,
+        run(law, lanes_law, n, LANES, g0, g1, setup.physical, setup.p_plant, setup.eff, *arrays,
+            keys, setup.traj, setup.tdata, setup.ref_table, setup.dprog, setup.dtable, setup.dt,
             setup.n_steps, setup.ctrl_every, setup.opts, acc, status, stop, 0, *none)
 
     if workers == 1:

@@ -20,7 +20,7 @@ import numpy as np
 
 from ..errors import InvalidParameterError, UnknownNameError
 from ..params import QuadParams
-from .bsc import BSCGains, bsc_compute, bsc_paper_compute
+from .bsc import BSC_LANE_MEM, BSCGains, bsc_compute, bsc_lane, bsc_paper_compute
 from .contract import LAW_ARGS, LAW_SIGNATURE
 from .dobsc import DOBSCGains, dobsc_compute
 from .gains import Gains
@@ -74,6 +74,10 @@ class ControllerSpec:
     portable : bool
         Whether another process can load it (a file or an installed package), so its law
         may compile in a worker process.
+    lane_law : numba dispatcher or None
+        Its lane form, for batches (see :mod:`quadbench.lanepass`), or None.
+    lane_mem : int
+        Memory slots ``0 .. lane_mem − 1``: those the lane form may write.
     """
 
     name: str
@@ -86,6 +90,8 @@ class ControllerSpec:
     origin: str = BUILTIN
     source: Path | None = None
     portable: bool = True
+    lane_law: Any = None
+    lane_mem: int = 0
 
     def default_gains(self) -> Gains:
         """Return the default gains."""
@@ -242,7 +248,8 @@ _register(ControllerSpec("pid", pid_compute, PIDGains,
                          "PID cascade with clamping anti-windup and feedforward", True))
 _register(ControllerSpec("bsc", bsc_compute, BSCGains,
                          "backstepping with feedforward and model cancellation "
-                         "(docs/model.md §5)", True))
+                         "(docs/model.md §5)", True, lane_law=bsc_lane,
+                         lane_mem=BSC_LANE_MEM))
 _register(ControllerSpec("bsc-paper", bsc_paper_compute, BSCGains,
                          "the paper's backstepping, signs corrected, no feedforward (Saibi et al.)",
                          False))

@@ -1,0 +1,186 @@
+"""The lane pass (issue 17): a law's lane form for all lanes of a batch group at once.
+
+The lane form must perform exactly the law's operations where it holds, flag the lanes
+where it does not (they are redone by the law from their memory as it was), and batches
+that use it must still equal single runs bit for bit, also when lanes take the rare paths.
+"""
+
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from numba import njit
+
+import quadbench as qb
+from quadbench.control.bsc import BSC_LANE_MEM, bsc_compute, bsc_lane
+from quadbench.control.contract import NMEM, NWORK
+from quadbench.control.registry import controller_spec
+from quadbench.kernels import LANES, lanes_address
+from quadbench.lanepass import lane_block_size, lane_pass, lane_rows
+from quadbench.layout import NAUX, NREF, NU, NX, R_ATT_MODE, R_PSI, X_PSI
+from quadbench.metrics import finalize
+from quadbench.params import NP
+from quadbench.simulate import prepare, run_batch, run_setup
+from quadbench.trajectories import AttitudeHold
+
+L = LANES
+
+
+@njit(error_model="numpy")
+def _pass(b, t, ng, dtc):
+    lane_pass(bsc_lane, t, b, L, ng, dtc, BSC_LANE_MEM)
+
+
+def _block(setup, xm, mem, r):
+    ng = setup.gains.size
+    b = np.zeros(lane_block_size(L, ng))
+    XM, R, U, AUX, WK, OK, MEM, SAVE, PM, G = lane_rows(L)
+    for l in range(L):
+        b[XM + l:XM + l + NX * L:L] = xm[l]
+        b[MEM + l:MEM + l + NMEM * L:L] = mem[l]
+        b[PM + l:PM + l + NP * L:L] = setup.p_ctrl
+        b[G + l:G + l + ng * L:L] = setup.gains
+    b[R:R + NREF] = r
+    return b
+
+
+def _law_state(setup):
+    # eight measured states near the helix start and memories after one law call (the
+    # command filters started), as the engine has them from the second instant on
+    rng = np.random.default_rng(3)
+    xm = setup.x0 + rng.normal(0.0, 0.05, (L, NX))
+    r = np.zeros(NREF)
+    r[0:3] = (0.1, 0.2, 0.3)
+    mem = np.zeros((L, NMEM))
+    for l in range(L):
+        bsc_compute(0.0, xm[l], r, setup.gains, setup.p_ctrl, mem[l], 0.001, np.zeros(NU),
+                    np.zeros(NAUX), np.zeros(NWORK))
+    return xm, mem, r
+
+
+def test_lane_form_equals_the_law_and_flags_the_lanes_it_cannot_do():
+    setup = prepare("bsc", "paper-nominal")
+    xm, mem, r = _law_state(setup)
+    xm[2, X_PSI] = 3.4  # yaw error -3.4 rad: needs the wrap (a float modulo)
+    xm[5, X_PSI] = -3.3
+    mem[6, 2] = 0.0  # roll filter not started: needs the library's exp
+    b = _block(setup, xm, mem, r)
+    _pass(b, 0.001, setup.gains.size, 0.001)
+    XM, R, U, AUX, WK, OK, MEM, SAVE, PM, G = lane_rows(L)
+    assert b[OK:OK + L].tolist() == [1.0, 1.0, 0.0, 1.0, 1.0, 0.0, 0.0, 1.0]
+    for l in range(L):
+        m = mem[l].copy()
+        u, aux = np.zeros(NU), np.zeros(NAUX)
+        bsc_compute(0.001, xm[l], r, setup.gains, setup.p_ctrl, m, 0.001, u, aux,
+                    np.zeros(NWORK))
+        got_mem = b[MEM + l:MEM + l + NMEM * L:L]
+        if b[OK + l] == 1.0:  # the law's numbers, bit for bit
+            assert np.array_equal(b[U + l:U + l + NU * L:L], u), l
+            assert np.array_equal(b[AUX + l:AUX + l + NAUX * L:L], aux), l
+            assert np.array_equal(got_mem, m), l
+            assert not np.array_equal(m, mem[l])  # the filters moved
+        else:  # left for the law: the memory as it was before the pass
+            assert np.array_equal(got_mem, mem[l]), l
+
+
+def test_lane_form_gives_way_in_attitude_mode():
+    setup = prepare("bsc", "paper-nominal")
+    xm, mem, r = _law_state(setup)
+    r[R_ATT_MODE] = 1.0
+    b = _block(setup, xm, mem, r)
+    _pass(b, 0.001, setup.gains.size, 0.001)
+    XM, R, U, AUX, WK, OK, MEM, SAVE, PM, G = lane_rows(L)
+    assert not b[OK:OK + L].any()
+    for l in range(L):
+        assert np.array_equal(b[MEM + l:MEM + l + NMEM * L:L], mem[l])
+
+
+def test_only_controllers_with_a_lane_form_get_a_lane_pass():
+    assert lanes_address(controller_spec("bsc")) != 0
+    for name in ("bsc-paper", "pd", "smc", "se3"):
+        assert lanes_address(controller_spec(name)) == 0, name
+
+
+def _batch_vs_single(scenario, plant, x0_edit, n=11, duration=4.0, **kw):
+    rng = np.random.default_rng(11)
+    actuators = "physical" if plant == "full" else "ideal"
+    setups = [prepare("bsc", scenario, plant=plant, actuators=actuators, duration=duration,
+                      disturbance_scale=float(s), seed=int(seed), **kw)
+              for s, seed in zip(rng.uniform(0.0, 0.3, n), rng.integers(0, 2**40, n),
+                                 strict=True)]
+    x0 = np.stack([s.x0 for s in setups])
+    x0[:, [8, 10, 6]] += rng.uniform(-0.3, 0.3, (n, 3))
+    x0_edit(x0)
+    acc, status, stop = run_batch(
+        setups[0], np.stack([s.gains for s in setups]), np.stack([s.p_ctrl for s in setups]),
+        x0, np.stack([s.dist_scale for s in setups]), np.stack([s.noise_std for s in setups]),
+        np.array([s.seed_key for s in setups]))
+    for i, s in enumerate(setups):
+        single = run_setup(prepare("bsc", scenario, plant=plant, actuators=actuators,
+                                   duration=duration, disturbance_scale=s.config[
+                                       "disturbance_scale"], seed=s.seed, x0=x0[i], **kw),
+                           log_every=0)
+        assert single.metrics == finalize(acc[i], s.onset, status[i] != 0), i
+        assert (single.collapse_time is None) == (status[i] == 0), i
+    return status
+
+
+def _yaw_far_off(x0):
+    # yaw errors past ±π (the lane form cannot wrap them) in lanes of both groups; the
+    # controller turns them through the short way, so the wrap is needed for a while. (On
+    # the full plant the measured yaw comes from the attitude in (−π, π]: no wrap there;
+    # its lanes go to the law in attitude mode, below.)
+    for i, psi in ((1, 3.5), (4, -3.6), (9, 3.3)):
+        x0[i, X_PSI] = psi
+
+
+@pytest.mark.parametrize("plant", ["paper", "full"])
+def test_batch_rows_equal_single_runs_when_lanes_need_the_law(plant):
+    status = _batch_vs_single("paper-ramp", plant, _yaw_far_off, noise_std=(1e-3,) * 12)
+    assert status.size == 11
+
+
+@pytest.mark.parametrize("plant", ["paper", "full"])
+def test_batch_rows_equal_single_runs_in_attitude_mode(plant):
+    # every instant of every lane goes to the law (attitude-mode reference rows)
+    scn = qb.Scenario("tilt-hold", 1, "hold 0.2 rad roll", AttitudeHold(phi=0.2, z=1.0), 4.0)
+    _batch_vs_single(scn, plant, lambda x0: None)
+
+
+def test_attitude_mode_rows_carry_the_flag():
+    # the test above relies on it
+    s = prepare("bsc", qb.Scenario("tilt-hold", 1, "", AttitudeHold(phi=0.2), 1.0))
+    r = np.zeros(NREF)
+    from quadbench.trajectories import ref_eval
+
+    ref_eval(s.traj, s.tdata, s.ref_table, 0, 0.0, r)
+    assert r[R_ATT_MODE] == 1.0 and r[R_PSI] == 0.0
+
+
+_SCRIPT = """
+import json
+import numpy as np
+from quadbench.simulate import prepare, run_batch
+setups = [prepare("bsc", "paper-ramp", duration=0.3, seed=s, disturbance_scale=0.1 * s,
+                  noise_std=(1e-3,) * 12) for s in range(3)]
+x0 = np.stack([s.x0 for s in setups])
+x0[1, 4] = 3.5
+acc, status, stop = run_batch(
+    setups[0], np.stack([s.gains for s in setups]), np.stack([s.p_ctrl for s in setups]), x0,
+    np.stack([s.dist_scale for s in setups]), np.stack([s.noise_std for s in setups]),
+    np.array([s.seed_key for s in setups]))
+print(json.dumps(acc.tolist()))
+"""
+
+
+def test_lane_pass_same_numbers_without_jit():
+    out = {}
+    for jit in ("0", "1"):
+        env = dict(os.environ, NUMBA_DISABLE_JIT=jit)
+        proc = subprocess.run([sys.executable, "-c", _SCRIPT], env=env, capture_output=True,
+                              text=True, check=True, timeout=600)
+        out[jit] = json.loads(proc.stdout)
+    assert out["0"] == out["1"]
