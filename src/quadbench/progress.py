@@ -38,11 +38,18 @@ def compile_kernels(tasks: Iterable[Any], stream: TextIO | None = None) -> None:
 
 
 def tasks_for(controllers: Iterable[str], plants: Iterable[int], lanes: int = 1) -> list[Any]:
-    """Return the kernel tasks of runs of ``controllers`` on ``plants`` (engine codes)."""
+    """Return the kernel tasks of runs of ``controllers`` on ``plants`` (engine codes).
+
+    With ``lanes > 1`` (batches) also the lane passes of the controllers that have one.
+    """
+    from .control.registry import controller_spec
     from .kernels import Task
 
+    names = tuple(dict.fromkeys(controllers))
     return [*(Task(plant=p, lanes=lanes) for p in dict.fromkeys(plants)),
-            *(Task(controller=c) for c in dict.fromkeys(controllers))]
+            *(Task(controller=c) for c in names),
+            *(Task(controller=c, lanes=lanes) for c in names
+              if lanes > 1 and controller_spec(c).lane_law is not None)]
 
 
 QUIET_START = 1.0
