@@ -183,23 +183,11 @@ _REDUCE_MAX = 1.0e6
 
 
 @njit(cache=True, forceinline=True, error_model="numpy")
-def fast_sincos_ok(x):
-    """Return ``(sin x, cos x, ok)`` without a library call; the values hold where ``ok``.
-
-    ``ok``: ``|x| ≤ 1e6`` (false for NaN and ±inf). Branch-free (selects), so a loop over
-    lanes stays SIMD code; the lanes where ``ok`` is false are redone with
-    :func:`fast_sincos`.
-    """
-    a = abs(x)
-    ok = a <= _REDUCE_MAX
-    # |x| ≤ π/4 (attitude angles) is not reduced: j = 0 gives z = x exactly. The select
-    # comes before floor and int, which plain Python refuses for NaN.
-    j = math.floor(x * _TWO_OVER_PI + 0.5) if ok & (a > _PIO4) else 0.0
-    z = ((x - j * _DP1) - j * _DP2) - j * _DP3
-    quadrant = int(j) & 3
+def _sincos_poly(z, quadrant):
+    # sin and cos of z ∈ [−π/4, π/4] (Cephes's polynomials, Estrin's scheme: half the
+    # dependent steps of Horner's), then rotated by ``quadrant`` quarter turns
     zz = z * z
     z4 = zz * zz
-    # Estrin's scheme: half the dependent steps of Horner's
     ps = (_SP[5] + _SP[4] * zz) + z4 * ((_SP[3] + _SP[2] * zz) + z4 * (_SP[1] + _SP[0] * zz))
     pc = (_CP[5] + _CP[4] * zz) + z4 * ((_CP[3] + _CP[2] * zz) + z4 * (_CP[1] + _CP[0] * zz))
     s = z + (z * zz) * ps
@@ -208,7 +196,30 @@ def fast_sincos_ok(x):
     s1 = c if odd else s
     c1 = -s if odd else c
     flip = (quadrant & 2) != 0
-    return (-s1 if flip else s1), (-c1 if flip else c1), ok
+    return (-s1 if flip else s1), (-c1 if flip else c1)
+
+
+@njit(cache=True, forceinline=True, error_model="numpy")
+def _reduce(x, j):
+    # x − j·π/2 in three parts (Cody–Waite); exactly x for j = 0
+    return ((x - j * _DP1) - j * _DP2) - j * _DP3
+
+
+@njit(cache=True, forceinline=True, error_model="numpy")
+def fast_sincos_ok(x):
+    """Return ``(sin x, cos x, ok)`` without a library call; the values hold where ``ok``.
+
+    ``ok``: ``|x| ≤ 1e6`` (false for NaN and ±inf). Branch-free (selects), so a loop over
+    lanes stays SIMD code; the lanes where ``ok`` is false are redone with
+    :func:`fast_sincos`, whose values it equals bit for bit where ``ok``.
+    """
+    a = abs(x)
+    ok = a <= _REDUCE_MAX
+    # |x| ≤ π/4 (attitude angles) is not reduced: j = 0 gives z = x exactly. The select
+    # comes before floor and int, which plain Python refuses for NaN.
+    j = math.floor(x * _TWO_OVER_PI + 0.5) if ok & (a > _PIO4) else 0.0
+    s, c = _sincos_poly(_reduce(x, j), int(j) & 3)
+    return s, c, ok
 
 
 @njit(cache=True, forceinline=True, error_model="numpy")
@@ -217,9 +228,13 @@ def fast_sincos(x):
 
     Within 2 ulp of the exact values, or (near the zeros of sin and cos, where the reduced
     argument is tiny) within 1e-30·(1 + |x|) absolute; the C library's values for
-    ``|x| > 1e6``.
+    ``|x| > 1e6``. For one value at a time: branches, so that an attitude angle
+    (``|x| ≤ π/4``, the usual case) skips the reduction's dependent steps.
     """
-    s, c, ok = fast_sincos_ok(x)
-    if ok:
-        return s, c
-    return sin_cos(x)
+    a = abs(x)
+    if a <= _PIO4:
+        return _sincos_poly(x, 0)
+    if a <= _REDUCE_MAX:
+        j = math.floor(x * _TWO_OVER_PI + 0.5)
+        return _sincos_poly(_reduce(x, j), int(j) & 3)
+    return sin_cos(x)  # also NaN
