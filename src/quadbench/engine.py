@@ -33,10 +33,10 @@ import math
 import numpy as np
 from numba import literally, njit, types
 
-from ._kmath import NEAR, sin_cos, sincos_series
+from ._kmath import NEAR, sin_cos, sincos_series, sqrt
 from ._lawcall import call_lanes, call_law
 from ._nrt import ld, st, unmanaged
-from .control.allocation import wrap_angle
+from .control.allocation import wrap_angle, wrap_angle_ok
 from .control.contract import NMEM, NWORK
 from .disturbances import dist_eval
 from .dynamics.mixer import FLAG_NONPHYSICAL, FLAG_SATURATED, actuate
@@ -374,7 +374,8 @@ def _control_rows(L):
     # the previous command (4 rows), the command (4 rows), the metric accumulators (NMET
     # rows), then the laws' output vectors (L × NU, run-major: each law writes a vector;
     # copied into the command rows, as a pass over lanes that reads with a stride does not
-    # vectorise). Returns the offsets from the start of the block and its length.
+    # vectorise), a flag row (1.0: the measurement pass did the lane's checks, see
+    # _measure_lanes). Returns the offsets from the start of the block and its length.
     E = 0
     GO = E + 6 * L
     SAT = GO + L
@@ -383,7 +384,8 @@ def _control_rows(L):
     UC = UP + NU * L
     MET = UC + NU * L
     OUT = MET + NMET * L
-    return E, GO, SAT, NPH, UP, UC, MET, OUT, OUT + NU * L
+    FL = OUT + NU * L
+    return E, GO, SAT, NPH, UP, UC, MET, OUT, FL, FL + L
 
 
 @njit(forceinline=True, error_model="numpy")
@@ -391,7 +393,7 @@ def _mix_paper_lanes(L, b, U, C, p, physical, eff):
     # the mixer of every lane controlled at this instant (paper plant), one straight-line
     # pass (SIMD): the same arithmetic as dynamics.mixer.actuate and omega_residual, with
     # selects for the clips and the flags; other lanes keep their held inputs
-    E, GO, SAT, NPH, UP, UC, MET, OUT, NC = _control_rows(L)
+    E, GO, SAT, NPH, UP, UC, MET, OUT, FL, NC = _control_rows(L)
     E, GO, SAT, NPH, UP, UC, MET = E + C, GO + C, SAT + C, NPH + C, UP + C, UC + C, MET + C
     kf = p[P_KF]
     km = p[P_KM]
@@ -463,7 +465,7 @@ def _metrics_lanes(L, b, C, t, c, opts):
     # streaming metrics of one control step of every controlled lane, one straight-line
     # pass (SIMD): plain sums here, the factors Tc (integrals) are applied once in
     # metrics.finalize
-    E, GO, SAT, NPH, UP, UC, MET, OUT, NC = _control_rows(L)
+    E, GO, SAT, NPH, UP, UC, MET, OUT, FL, NC = _control_rows(L)
     E, GO, SAT, NPH, UP, UC, MET = E + C, GO + C, SAT + C, NPH + C, UP + C, UC + C, MET + C
     late = t >= opts[O_SSE_START]
     after = t >= opts[O_ONSET]
@@ -497,73 +499,126 @@ def _metrics_lanes(L, b, C, t, c, opts):
 
 
 @njit(forceinline=True, error_model="numpy")
+def _measure_lanes(L, b, C, LXM, r, t, k, n_steps, opts):
+    # the paper plant's checks and measurement of every lane in one straight-line pass
+    # (SIMD): position errors and their norm, the collapse and divergence tests, the
+    # measured state (the state itself) into the XM rows. The flag row says where that
+    # was all: a finite, standing state with a yaw error that needs no wrap, not the last
+    # step. Other lanes (and noisy ones) are done by _measure_lane.
+    E, GO, SAT, NPH, UP, UC, MET, OUT, FL, NC = _control_rows(L)
+    E, FL = E + C, FL + C
+    late = t >= opts[O_COLLAPSE_GRACE]
+    tilt = opts[O_COLLAPSE_TILT]
+    radius = opts[O_COLLAPSE_RADIUS]
+    last = k == n_steps
+    for l in range(L):
+        total = 0.0  # the order of _finite_lane
+        for i in range(NX):
+            v = ld(b, i * L + l)
+            total += v
+            st(b, LXM + i * L + l, v)
+        phi = ld(b, l)
+        theta = ld(b, 2 * L + l)
+        ex = r[R_P] - ld(b, 8 * L + l)
+        ey = r[R_P + 1] - ld(b, 10 * L + l)
+        ez = r[R_P + 2] - ld(b, 6 * L + l)
+        en = sqrt(ex * ex + ey * ey + ez * ez)
+        e_psi, wrapped = wrap_angle_ok(r[R_PSI] - ld(b, 4 * L + l))
+        finite = (total - total) == 0.0  # false for ±inf and NaN
+        stands = (abs(phi) < tilt) & (abs(theta) < tilt) & ((not late) | (en <= radius))
+        st(b, E + l, ex)
+        st(b, E + L + l, ey)
+        st(b, E + 2 * L + l, ez)
+        st(b, E + 3 * L + l, e_psi)
+        st(b, E + 4 * L + l, en)
+        st(b, E + 5 * L + l, max(abs(phi), abs(theta)))
+        st(b, FL + l, 1.0 if finite & stands & wrapped & (not last) else 0.0)
+
+
+@njit(forceinline=True, error_model="numpy")
+def _measure_lane(plant, L, l, b, C, LXM, r, t, k, n_steps, opts, xl, xml, noisy, rng, sp,
+                  noise_row):
+    # the checks and measurement of lane l on their own (the full plant's lanes, and
+    # those _measure_lanes left); ``xl`` receives the paper-order state, ``xml`` and the
+    # XM rows the measurement. Returns the lane's end (ST_OK: it goes on).
+    E, GO, SAT, NPH, UP, UC, MET, OUT, FL, NC = _control_rows(L)
+    E = E + C
+    ns = NX if plant == PLANT_PAPER else NS
+    if plant == PLANT_FULL:
+        state_to_paper_lane(b, 0, L, l, xl)
+    else:
+        for i in range(NX):
+            st(xl, i, ld(b, i * L + l))
+    ex = r[R_P] - xl[8]
+    ey = r[R_P + 1] - xl[10]
+    ez = r[R_P + 2] - xl[6]
+    en = math.sqrt(ex * ex + ey * ey + ez * ez)
+    end = ST_OK
+    if not _finite_lane(b, 0, ns, L, l) or (plant == PLANT_FULL
+                                            and not _finite_lane(xl, 0, NX, 1, 0)):
+        end = ST_DIVERGED
+    elif (abs(xl[0]) >= opts[O_COLLAPSE_TILT] or abs(xl[2]) >= opts[O_COLLAPSE_TILT]
+          or (t >= opts[O_COLLAPSE_GRACE] and en > opts[O_COLLAPSE_RADIUS])):
+        end = ST_COLLAPSED
+    if end != ST_OK or k == n_steps:
+        return end
+    for i in range(NX):
+        xml[i] = xl[i]
+    if noisy != 0:
+        for i in range(NX):
+            if noise_row[i] != 0.0:
+                xml[i] += noise_row[i] * rng_normal(rng, sp)
+    for i in range(NX):
+        st(b, LXM + i * L + l, xml[i])
+    st(b, E + l, ex)
+    st(b, E + L + l, ey)
+    st(b, E + 2 * L + l, ez)
+    st(b, E + 3 * L + l, wrap_angle(r[R_PSI] - xl[4]))
+    st(b, E + 4 * L + l, en)
+    st(b, E + 5 * L + l, max(abs(xl[0]), abs(xl[2])))
+    return ST_OK
+
+
+@njit(forceinline=True, error_model="numpy")
 def _control_lanes(plant, L, law, lanes_law, base, n_runs, k, t, n_steps, c, tc, physical, b, C,
                    LB, ng, lane, ints, per_run, p_plant, eff, r, opts, status, stop, logs, li,
                    log_every):
-    # one control instant of every active lane: lane by lane the state, checks and
-    # measurement; the law (the lane pass for all lanes at once where the controller has
-    # one, then lane by lane the law where it did not hold, or lane by lane the law); the
-    # mixer (paper plant: in one pass over the lanes) and the metrics (one pass); the log
-    # of the first lane. ``C``: offset of the control block in ``b``; ``LB``: of the lane
-    # block (see quadbench.lanepass). Returns (lanes that ended, log rows written).
+    # one control instant of every active lane: the checks and measurement (paper plant:
+    # in one pass over the lanes, then lane by lane those it left; full plant: lane by
+    # lane); the law (the lane pass for all lanes at once where the controller has one,
+    # then lane by lane the law where it did not hold, or lane by lane the law); the mixer
+    # (paper plant: in one pass over the lanes) and the metrics (one pass); the log of the
+    # first lane. ``C``: offset of the control block in ``b``; ``LB``: of the lane block
+    # (see quadbench.lanepass), whose XM rows hold the measurements. Returns (lanes that
+    # ended, log rows written).
     xt, xm, ucmd, uact, w2, aux, work, mem, spare = lane
     rng, act, noisy = ints
     gains, p_ctrl, x0, dist_scale, noise_std, seeds = per_run
     log_t, log_x, log_s, log_u, log_aux = logs
-    ns = NX if plant == PLANT_PAPER else NS
-    E, GO, SAT, NPH, UP, UC, MET, OUT, NC = _control_rows(L)
-    E, GO, SAT, NPH, UC = E + C, GO + C, SAT + C, NPH + C, UC + C
+    E, GO, SAT, NPH, UP, UC, MET, OUT, FL, NC = _control_rows(L)
+    GO, SAT, NPH, UC, FL = GO + C, SAT + C, NPH + C, UC + C, FL + C
     LXM, LR, LU, LAUX, LWK, LOK, LMEM, LSAVE, LPM, LG = lane_rows(L)
     LXM, LR, LU, LAUX, LOK, LMEM = LXM + LB, LR + LB, LU + LB, LAUX + LB, LOK + LB, LMEM + LB
+    if plant == PLANT_PAPER:
+        _measure_lanes(L, b, C, LXM, r, t, k, n_steps, opts)
     ended = 0
     go_lanes = 0
     for l in range(L):
         b[GO + l] = 0.0
         if act[l] == 0:
             continue
-        run = base + l
-        xl = xt[l]
-        if plant == PLANT_FULL:
-            state_to_paper_lane(b, 0, L, l, xl)
-        else:
-            for i in range(NX):
-                st(xl, i, ld(b, i * L + l))
-        ex = r[R_P] - xl[8]
-        ey = r[R_P + 1] - xl[10]
-        ez = r[R_P + 2] - xl[6]
-        en = math.sqrt(ex * ex + ey * ey + ez * ez)
-        end = ST_OK
-        if not _finite_lane(b, 0, ns, L, l) or (plant == PLANT_FULL
-                                                and not _finite_lane(xl, 0, NX, 1, 0)):
-            end = ST_DIVERGED
-        elif (abs(xl[0]) >= opts[O_COLLAPSE_TILT] or abs(xl[2]) >= opts[O_COLLAPSE_TILT]
-              or (t >= opts[O_COLLAPSE_GRACE] and en > opts[O_COLLAPSE_RADIUS])):
-            end = ST_COLLAPSED
-        if end != ST_OK or k == n_steps:
-            status[run] = end
-            stop[run] = k
-            act[l] = 0
-            ended += 1
-            continue
-        xml = xm[l]
-        for i in range(NX):
-            xml[i] = xl[i]
-        if noisy[l] != 0:
-            sp = spare[l]
-            for i in range(NX):
-                if noise_std[run, i] != 0.0:
-                    xml[i] += noise_std[run, i] * rng_normal(rng[l], sp)
-        if lanes_law != 0:
-            for i in range(NX):
-                st(b, LXM + i * L + l, xml[i])
+        if plant == PLANT_FULL or b[FL + l] == 0.0 or noisy[l] != 0:
+            end = _measure_lane(plant, L, l, b, C, LXM, r, t, k, n_steps, opts, xt[l], xm[l],
+                                noisy[l], rng[l], spare[l], noise_std[base + l])
+            if end != ST_OK or k == n_steps:
+                run = base + l
+                status[run] = end
+                stop[run] = k
+                act[l] = 0
+                ended += 1
+                continue
         st(b, GO + l, 1.0)  # cleared again if the law fails
         go_lanes += 1
-        st(b, E + l, ex)
-        st(b, E + L + l, ey)
-        st(b, E + 2 * L + l, ez)
-        st(b, E + 3 * L + l, wrap_angle(r[R_PSI] - xl[4]))
-        st(b, E + 4 * L + l, en)
-        st(b, E + 5 * L + l, max(abs(xl[0]), abs(xl[2])))
     # the lane pass: from the second instant (the first starts the laws' filters)
     passed = lanes_law != 0 and c > 0 and go_lanes > 0
     if passed:
@@ -581,7 +636,10 @@ def _control_lanes(plant, L, law, lanes_law, base, n_runs, k, t, n_steps, c, tc,
                 # was before the pass (the pass restored it)
                 for i in range(NMEM):
                     mem[l, i] = b[LMEM + i * L + l]
-            if call_law(law, t, xm[l], r, gains[run], p_ctrl[run], mem[l], tc, ul, aux[l],
+            xml = xm[l]
+            for i in range(NX):
+                xml[i] = b[LXM + i * L + l]
+            if call_law(law, t, xml, r, gains[run], p_ctrl[run], mem[l], tc, ul, aux[l],
                         work[l]) != 0:
                 status[run] = ST_LAW_ERROR
                 stop[run] = k
@@ -608,13 +666,15 @@ def _control_lanes(plant, L, law, lanes_law, base, n_runs, k, t, n_steps, c, tc,
             b[SAT + l] = 1.0 if flags & FLAG_SATURATED else 0.0
             b[NPH + l] = 1.0 if flags & FLAG_NONPHYSICAL else 0.0
         if l == 0 and log_every > 0 and c % log_every == 0 and li < log_t.shape[0]:
-            xl = xt[0]
             log_t[li] = t
-            for i in range(NX):
-                log_x[li, i] = xl[i]
             if plant == PLANT_FULL:
+                for i in range(NX):
+                    log_x[li, i] = xt[0, i]
                 for i in range(NS):
                     log_s[li, i] = b[i * L]
+            else:
+                for i in range(NX):
+                    log_x[li, i] = b[i * L]
             for i in range(NU):
                 log_u[li, i] = ul[i]
             for i in range(NAUX):
@@ -712,10 +772,10 @@ def run_impl(plant, L, law, lanes_law, grp, n_runs, physical, p_plant, eff, per_
     # the lane buffer, the RK4's sines and cosines, then the control block (commands,
     # errors and metric accumulators of every lane, see _control_rows)
     C = NB + NTRIG * L
-    E, GO, SAT, NPH, UP, UC, MET, OUT, NC = _control_rows(L)
-    LB = C + NC  # the lane block, for a lane pass
+    E, GO, SAT, NPH, UP, UC, MET, OUT, FL, NC = _control_rows(L)
+    LB = C + NC  # the lane block: the measurements, and a lane pass's rows
     ng = gains.shape[1]
-    own = np.zeros(LB + (lane_block_size(L, ng) if lanes_law != 0 else 0))
+    own = np.zeros(LB + lane_block_size(L, ng))
     b = unmanaged(own)
     ucmd, o = _carve2(b, C + OUT, L, NU)
     MET = C + MET
