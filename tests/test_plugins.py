@@ -252,3 +252,54 @@ def test_plugin_package_installed_in_this_environment_is_found():
     assert listing.returncode == 0 and "pd-ff" in listing.stdout, listing.stderr
     out = _cli("run", "-c", "pd-ff", "-s", "hover", "--duration", 1, "--json")
     assert out.returncode == 0, out.stderr
+
+
+def test_a_plugin_with_a_lane_form_runs_its_batches_as_a_lane_pass():
+    # the bsc law and its lane form registered as a plugin: its batch goes through the
+    # plugin's own lane-pass kernel and still equals its single runs bit for bit (a yaw
+    # error past ±π in one lane sends that lane to the law now and then)
+    from quadbench.control.bsc import BSC_LANE_MEM, BSCGains, bsc_compute, bsc_lane
+    from quadbench.kernels import lanes_address
+    from quadbench.simulate import prepare, run_batch, run_setup
+
+    name = "bsc-lanes-plugin"
+    if name not in CONTROLLERS:
+        qb.register_controller(name, bsc_compute, BSCGains, lane_law=bsc_lane,
+                               lane_mem=BSC_LANE_MEM)
+    assert lanes_address(CONTROLLERS[name]) not in (0, lanes_address(CONTROLLERS["bsc"]))
+    setups = [prepare(name, "paper-ramp", duration=6.0, disturbance_scale=s)
+              for s in (0.0, 0.05, 0.09, 0.2, 0.1)]
+    x0 = np.stack([s.x0 for s in setups])
+    x0[2, 4] = 3.5
+    acc, status, stop = run_batch(
+        setups[0], np.stack([s.gains for s in setups]), np.stack([s.p_ctrl for s in setups]),
+        x0, np.stack([s.dist_scale for s in setups]), np.stack([s.noise_std for s in setups]),
+        np.array([s.seed_key for s in setups]))
+    for i, s in enumerate(setups):
+        single = run_setup(prepare(name, "paper-ramp", duration=6.0, x0=x0[i],
+                                   disturbance_scale=s.config["disturbance_scale"]),
+                           log_every=0)
+        assert single.metrics == qb.metrics.finalize(acc[i], s.onset, status[i] != 0), i
+
+
+def test_register_controller_refuses_a_bad_lane_form():
+    import numba
+
+    from quadbench.control.bsc import BSCGains, bsc_compute, bsc_lane
+
+    @numba.njit
+    def returns_nothing(t, x, r, g, pm, mem, dtc, u, aux, work):
+        u[0] = 1.0
+
+    with pytest.raises(PluginError, match="lane form does not compile"):
+        qb.register_controller("lane-bad-1", bsc_compute, BSCGains, lane_law=returns_nothing)
+    with pytest.raises(PluginError, match="lane_mem 65 must be an integer in 0..64"):
+        qb.register_controller("lane-bad-2", bsc_compute, BSCGains, lane_law=bsc_lane,
+                               lane_mem=65)
+    with pytest.raises(PluginError, match="not compiled"):
+        qb.register_controller("lane-bad-3", bsc_compute, BSCGains,
+                               lane_law=bsc_lane.py_func)
+    with pytest.raises(PluginError, match="the law's arguments"):
+        qb.register_controller("lane-bad-4", bsc_compute, BSCGains,
+                               lane_law=numba.njit(lambda t, x: True))
+    assert not any(n.startswith("lane-bad") for n in CONTROLLERS)

@@ -29,6 +29,15 @@ argument   shape        meaning
 The engine calls the law once per control period and holds ``u`` (zero-order hold). A
 law must not allocate arrays, must not keep state outside ``mem``, and must not raise:
 a raised exception stops the run with an error naming the controller.
+
+A controller may also have a *lane form*, for batches (:mod:`quadbench.lanepass`): the
+same arguments, as strided views of one lane of a structure-of-arrays block (compiled
+against :data:`LANE_SIGNATURE`), returning True where it performed exactly the law's
+operations and False where the run must be redone by the law (from its memory as it
+was). It must make no call that LLVM cannot vectorise (library functions, ``math.sqrt``:
+use :func:`quadbench._kmath.sqrt` and the ``*_ok`` functions of :mod:`quadbench._kmath`),
+take no branch it cannot turn into a select, and write no memory slot at or above the
+``lane_mem`` it is registered with.
 """
 
 from __future__ import annotations
@@ -39,7 +48,8 @@ from ..layout import NAUX, NREF, NU, NX
 from ..params import NP
 from .cascade import M_FREE, NMEM
 
-__all__ = ["LAW_ARGS", "LAW_SIGNATURE", "M_FREE", "NMEM", "NWORK", "law_arrays"]
+__all__ = ["LANE_SIGNATURE", "LAW_ARGS", "LAW_SIGNATURE", "M_FREE", "NMEM", "NWORK",
+           "law_arrays"]
 
 NWORK = 64
 """Size of the scratch array handed to a law."""
@@ -51,6 +61,11 @@ _ARR = types.float64[::1]
 LAW_SIGNATURE = types.void(types.float64, _ARR, _ARR, _ARR, _ARR, _ARR, types.float64, _ARR,
                            _ARR, _ARR)
 """The Numba signature every law is compiled against when it is registered."""
+
+_VIEW = types.Array(types.float64, 1, "A")
+LANE_SIGNATURE = types.boolean(types.float64, _VIEW, _VIEW, _VIEW, _VIEW, _VIEW, types.float64,
+                               _VIEW, _VIEW, _VIEW)
+"""The Numba signature a lane form is compiled against when it is registered."""
 
 
 def law_arrays() -> dict[str, int]:

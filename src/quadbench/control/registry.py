@@ -21,7 +21,7 @@ import numpy as np
 from ..errors import InvalidParameterError, UnknownNameError
 from ..params import QuadParams
 from .bsc import BSC_LANE_MEM, BSCGains, bsc_compute, bsc_lane, bsc_paper_compute
-from .contract import LAW_ARGS, LAW_SIGNATURE
+from .contract import LANE_SIGNATURE, LAW_ARGS, LAW_SIGNATURE, NMEM
 from .dobsc import DOBSCGains, dobsc_compute
 from .gains import Gains
 from .ibs import IBSGains, ibs_compute
@@ -131,11 +131,39 @@ def _law_source(law: Any) -> Path | None:
     return path if path.is_file() else None
 
 
+def _check_lane_form(name: str, lane_law: Any, lane_mem: Any, n_args: int, check: bool,
+                     fail: Callable[[str], PluginError]) -> None:
+    import numba
+
+    compiled = hasattr(lane_law, "py_func") and hasattr(lane_law, "compile")
+    if not compiled and not (callable(lane_law)
+                             and numba.config.DISABLE_JIT):  # type: ignore[attr-defined]
+        raise fail(f"controller {name!r}: the lane form {lane_law!r} is not compiled; "
+                   "decorate it with @numba.njit")
+    py = lane_law.py_func if compiled else lane_law
+    if len(inspect.signature(py).parameters) != n_args:
+        raise fail(f"controller {name!r}: the lane form must take the law's arguments "
+                   f"({', '.join(LAW_ARGS)})")
+    if isinstance(lane_mem, bool) or not isinstance(lane_mem, int) \
+            or not 0 <= lane_mem <= NMEM:
+        raise fail(f"controller {name!r}: lane_mem {lane_mem!r} must be an integer in "
+                   f"0..{NMEM}")
+    if check and compiled:
+        try:
+            lane_law.compile(LANE_SIGNATURE)
+        except Exception as exc:
+            from ..kernels import _first_line
+
+            raise fail(f"controller {name!r}: the lane form does not compile: "
+                       f"{_first_line(exc)}") from None
+
+
 def register_controller(name: str, law: Any, gains_type: type[Gains], *, summary: str = "",
                         feedforward: bool = False,
                         prepare: Callable[[Gains, QuadParams], np.ndarray] | None = None,
                         origin: str | None = None, portable: bool | None = None,
-                        check: bool = True) -> ControllerSpec:
+                        check: bool = True, lane_law: Any = None,
+                        lane_mem: int = NMEM) -> ControllerSpec:
     """Register a controller written outside quadbench (a plugin).
 
     Parameters
@@ -163,6 +191,11 @@ def register_controller(name: str, law: Any, gains_type: type[Gains], *, summary
         (laws registered from a running script compile in that process).
     check : bool
         Compile the law against the contract now, so a wrong law fails here in one line.
+    lane_law : numba dispatcher, optional
+        Its lane form, for batches (see :mod:`quadbench.control.contract`): the law's
+        arguments, returning True where it did exactly what the law does.
+    lane_mem : int
+        The lane form writes memory slots ``0 .. lane_mem − 1`` only (default: all).
 
     Returns
     -------
@@ -230,10 +263,13 @@ def register_controller(name: str, law: Any, gains_type: type[Gains], *, summary
 
             raise fail(f"controller {name!r}: the law does not compile: "
                        f"{_first_line(exc)}") from None
+    if lane_law is not None:
+        _check_lane_form(name, lane_law, lane_mem, len(params), check, fail)
     spec = ControllerSpec(name=name, law=law, gains_type=gains_type, summary=summary or
                           f"plugin ({where})", feedforward=feedforward,
                           prepare=prepare or _plain, origin=where, source=source,
-                          portable=bool(portable))
+                          portable=bool(portable), lane_law=lane_law,
+                          lane_mem=lane_mem if lane_law is not None else 0)
     _register(spec)
     return spec
 
