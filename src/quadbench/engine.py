@@ -537,10 +537,11 @@ def _measure_lanes(L, b, C, LXM, r, t, k, n_steps, opts):
 
 @njit(forceinline=True, error_model="numpy")
 def _measure_lane(plant, L, l, b, C, LXM, r, t, k, n_steps, opts, xl, xml, noisy, rng, sp,
-                  noise_row):
+                  noise_row, to_rows):
     # the checks and measurement of lane l on their own (the full plant's lanes, and
-    # those _measure_lanes left); ``xl`` receives the paper-order state, ``xml`` and the
-    # XM rows the measurement. Returns the lane's end (ST_OK: it goes on).
+    # those _measure_lanes left); ``xl`` receives the paper-order state, ``xml`` the
+    # measurement, and the XM rows too if ``to_rows`` (a lane pass reads them). Returns
+    # the lane's end (ST_OK: it goes on).
     E, GO, SAT, NPH, UP, UC, MET, OUT, FL, NC = _control_rows(L)
     E = E + C
     ns = NX if plant == PLANT_PAPER else NS
@@ -568,8 +569,9 @@ def _measure_lane(plant, L, l, b, C, LXM, r, t, k, n_steps, opts, xl, xml, noisy
         for i in range(NX):
             if noise_row[i] != 0.0:
                 xml[i] += noise_row[i] * rng_normal(rng, sp)
-    for i in range(NX):
-        st(b, LXM + i * L + l, xml[i])
+    if to_rows:
+        for i in range(NX):
+            st(b, LXM + i * L + l, xml[i])
     st(b, E + l, ex)
     st(b, E + L + l, ey)
     st(b, E + 2 * L + l, ez)
@@ -599,7 +601,11 @@ def _control_lanes(plant, L, law, lanes_law, base, n_runs, k, t, n_steps, c, tc,
     GO, SAT, NPH, UC, FL = GO + C, SAT + C, NPH + C, UC + C, FL + C
     LXM, LR, LU, LAUX, LWK, LOK, LMEM, LSAVE, LPM, LG = lane_rows(L)
     LXM, LR, LU, LAUX, LOK, LMEM = LXM + LB, LR + LB, LU + LB, LAUX + LB, LOK + LB, LMEM + LB
-    if plant == PLANT_PAPER:
+    # a single run (L = 1) has no lanes to share a pass: it takes the lane-by-lane path
+    # (and the compiled single-run engine leaves the lane pass out)
+    together = plant == PLANT_PAPER and L > 1
+    lanes_on = L > 1 and lanes_law != 0
+    if together:
         _measure_lanes(L, b, C, LXM, r, t, k, n_steps, opts)
     ended = 0
     go_lanes = 0
@@ -607,9 +613,9 @@ def _control_lanes(plant, L, law, lanes_law, base, n_runs, k, t, n_steps, c, tc,
         b[GO + l] = 0.0
         if act[l] == 0:
             continue
-        if plant == PLANT_FULL or b[FL + l] == 0.0 or noisy[l] != 0:
+        if not together or b[FL + l] == 0.0 or noisy[l] != 0:
             end = _measure_lane(plant, L, l, b, C, LXM, r, t, k, n_steps, opts, xt[l], xm[l],
-                                noisy[l], rng[l], spare[l], noise_std[base + l])
+                                noisy[l], rng[l], spare[l], noise_std[base + l], lanes_on)
             if end != ST_OK or k == n_steps:
                 run = base + l
                 status[run] = end
@@ -620,7 +626,7 @@ def _control_lanes(plant, L, law, lanes_law, base, n_runs, k, t, n_steps, c, tc,
         st(b, GO + l, 1.0)  # cleared again if the law fails
         go_lanes += 1
     # the lane pass: from the second instant (the first starts the laws' filters)
-    passed = lanes_law != 0 and c > 0 and go_lanes > 0
+    passed = lanes_on and c > 0 and go_lanes > 0
     if passed:
         for i in range(NREF):
             b[LR + i] = r[i]
@@ -630,15 +636,17 @@ def _control_lanes(plant, L, law, lanes_law, base, n_runs, k, t, n_steps, c, tc,
             continue
         run = base + l
         ul = ucmd[l]
-        if lanes_law == 0 or not passed or b[LOK + l] == 0.0:
-            if lanes_law != 0:
+        if not passed or b[LOK + l] == 0.0:
+            if lanes_on:
                 # the law where the lane form did not hold, from the lane's memory as it
                 # was before the pass (the pass restored it)
                 for i in range(NMEM):
                     mem[l, i] = b[LMEM + i * L + l]
             xml = xm[l]
-            for i in range(NX):
-                xml[i] = b[LXM + i * L + l]
+            if together and b[FL + l] != 0.0 and noisy[l] == 0:
+                # measured by _measure_lanes, into the XM rows only
+                for i in range(NX):
+                    xml[i] = b[LXM + i * L + l]
             if call_law(law, t, xml, r, gains[run], p_ctrl[run], mem[l], tc, ul, aux[l],
                         work[l]) != 0:
                 status[run] = ST_LAW_ERROR
@@ -647,7 +655,7 @@ def _control_lanes(plant, L, law, lanes_law, base, n_runs, k, t, n_steps, c, tc,
                 ended += 1
                 b[GO + l] = 0.0
                 continue
-            if lanes_law != 0:
+            if lanes_on:
                 for i in range(NMEM):
                     b[LMEM + i * L + l] = mem[l, i]
                 for i in range(NAUX):
@@ -713,7 +721,7 @@ def run_impl(plant, L, law, lanes_law, grp, n_runs, physical, p_plant, eff, per_
         Address of the controller's compiled law (:mod:`quadbench._lawcall`).
     lanes_law : int
         Address of its lane pass for ``L`` lanes (:mod:`quadbench.lanepass`), or 0: the
-        law is then called lane by lane.
+        law is then called lane by lane (always with ``L = 1``).
     grp, n_runs : int
         Group index and total number of runs in the per-run arrays.
     physical : bool
@@ -817,7 +825,7 @@ def run_impl(plant, L, law, lanes_law, grp, n_runs, physical, p_plant, eff, per_
                 noisy[l] = 1
         for i in range(NDIST):
             b[DS + i * L + l] = dist_scale[run, i]
-        if lanes_law != 0:
+        if L > 1 and lanes_law != 0:
             LXM, LR, LU, LAUX, LWK, LOK, LMEM, LSAVE, LPM, LG = lane_rows(L)
             for i in range(ng):
                 b[LB + LG + i * L + l] = gains[run, i]
