@@ -536,15 +536,16 @@ def _measure_lanes(L, b, C, LXM, r, t, k, n_steps, opts):
 
 
 @njit(forceinline=True, error_model="numpy")
-def _measure_lane(plant, L, l, b, C, LXM, r, t, k, n_steps, opts, xl, xml, noisy, rng, sp,
-                  noise_row, to_rows):
-    # the checks and measurement of lane l on their own (the full plant's lanes, and
-    # those _measure_lanes left); ``xl`` receives the paper-order state, ``xml`` the
-    # measurement, and the XM rows too if ``to_rows`` (a lane pass reads them). Returns
-    # the lane's end (ST_OK: it goes on).
+def _measure_lane(plant, L, l, b, C, LXM, r, t, k, n_steps, opts, xt, xm, noisy, rng, spare,
+                  noise_std, run, to_rows):
+    # the checks and measurement of lane l (run ``run``) on their own (the full plant's
+    # lanes, and those _measure_lanes left); row l of ``xt`` receives the paper-order
+    # state, row l of ``xm`` the measurement, and the XM rows too if ``to_rows`` (a lane
+    # pass reads them). Returns the lane's end (ST_OK: it goes on).
     E, GO, SAT, NPH, UP, UC, MET, OUT, FL, NC = _control_rows(L)
     E = E + C
     ns = NX if plant == PLANT_PAPER else NS
+    xl = xt[l]
     if plant == PLANT_FULL:
         state_to_paper_lane(b, 0, L, l, xl)
     else:
@@ -563,12 +564,14 @@ def _measure_lane(plant, L, l, b, C, LXM, r, t, k, n_steps, opts, xl, xml, noisy
         end = ST_COLLAPSED
     if end != ST_OK or k == n_steps:
         return end
+    xml = xm[l]
     for i in range(NX):
         xml[i] = xl[i]
-    if noisy != 0:
+    if noisy[l] != 0:
+        sp = spare[l]
         for i in range(NX):
-            if noise_row[i] != 0.0:
-                xml[i] += noise_row[i] * rng_normal(rng, sp)
+            if noise_std[run, i] != 0.0:
+                xml[i] += noise_std[run, i] * rng_normal(rng[l], sp)
     if to_rows:
         for i in range(NX):
             st(b, LXM + i * L + l, xml[i])
@@ -614,8 +617,8 @@ def _control_lanes(plant, L, law, lanes_law, base, n_runs, k, t, n_steps, c, tc,
         if act[l] == 0:
             continue
         if not together or b[FL + l] == 0.0 or noisy[l] != 0:
-            end = _measure_lane(plant, L, l, b, C, LXM, r, t, k, n_steps, opts, xt[l], xm[l],
-                                noisy[l], rng[l], spare[l], noise_std[base + l], lanes_on)
+            end = _measure_lane(plant, L, l, b, C, LXM, r, t, k, n_steps, opts, xt, xm, noisy,
+                                rng, spare, noise_std, base + l, lanes_on)
             if end != ST_OK or k == n_steps:
                 run = base + l
                 status[run] = end

@@ -368,7 +368,7 @@ def lanes_address(spec: Any) -> int:
     if not _JIT:
         from .lanepass import lane_pass
 
-        key = id(spec.lane_law)
+        key = id(spec)  # a spec: two controllers may share a lane form, not lane_mem
 
         def run(t: float, blk: Any, ng: int, dtc: float) -> None:
             lane_pass(spec.lane_law, t, blk, LANES, ng, dtc, spec.lane_mem)
