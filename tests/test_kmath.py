@@ -105,3 +105,30 @@ def test_same_results_compiled_and_as_plain_python():
     # every quadrant and the special values, x = 0 included (y / x must not be reached)
     for y, x in [*zip(ATAN2_Y[::7], ATAN2_X[::7], strict=True), *ATAN2_SPECIAL]:
         assert same([fast_atan2(y, x)], [fast_atan2.py_func(y, x)]), (y, x)
+
+
+def _same_bits(a, b):
+    return np.array_equal(np.array(a, dtype=float).view(np.int64),
+                          np.array(b, dtype=float).view(np.int64))
+
+
+def test_lane_forms_give_the_same_bits_where_they_hold_and_say_where_they_do_not():
+    # the branch-free forms of lane passes against the forms for one value: equal bit for
+    # bit where ok (every quadrant of the reduction, ±0), not ok exactly where the
+    # one-value form goes to the library; compiled and as plain Python
+    from quadbench._kmath import fast_atan2_ok, fast_sincos_ok
+
+    xs = [*SINCOS_X, *FAR_X, 0.0, -0.0, 1e6, -1e6, math.inf, -math.inf, math.nan]
+    for f in (fast_sincos_ok, fast_sincos_ok.py_func):
+        for x in xs:
+            s, c, ok = f(x)
+            assert ok == (abs(x) <= 1e6), x
+            if ok:
+                assert _same_bits((s, c), fast_sincos(x)), x
+    pairs = [*zip(ATAN2_Y, ATAN2_X, strict=True), *ATAN2_SPECIAL]
+    for f in (fast_atan2_ok, fast_atan2_ok.py_func):
+        for y, x in pairs:
+            v, ok = f(y, x)
+            assert ok == (x > 0.0 and not math.isnan(y / x)), (y, x)
+            if ok:
+                assert _same_bits([v], [fast_atan2(y, x)]), (y, x)
