@@ -20,6 +20,13 @@ a half of the library's cost.
 The results are the same compiled, vectorised, or as plain Python
 (``NUMBA_DISABLE_JIT=1``): the engine relies on that for batch runs that equal single
 runs bit for bit.
+
+For lane passes (:mod:`quadbench.lanepass`), where a loop over runs must stay SIMD code,
+:func:`fast_sincos_ok` and :func:`fast_atan2_ok` are branch-free forms without the library
+fallback: they return an ``ok`` flag, and where it is true the very values of
+:func:`fast_sincos` and :func:`fast_atan2`. :func:`sqrt` is the square root as the LLVM
+intrinsic (Numba's ``math.sqrt`` is an opaque call to the C library, which keeps a loop
+from being vectorised).
 """
 
 from __future__ import annotations
