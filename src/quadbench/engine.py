@@ -541,9 +541,8 @@ def _measure_lane(plant, L, l, b, C, LXM, r, t, k, n_steps, opts, xt, xm, noisy,
     # the checks and measurement of lane l (run ``run``) on their own (the full plant's
     # lanes, and those _measure_lanes left); row l of ``xt`` receives the paper-order
     # state, row l of ``xm`` the measurement, and the XM rows too if ``to_rows`` (a lane
-    # pass reads them). Returns the lane's end (ST_OK: it goes on).
-    E, GO, SAT, NPH, UP, UC, MET, OUT, FL, NC = _control_rows(L)
-    E = E + C
+    # pass reads them) and, in a batch, the error rows (a single run stores them after the
+    # law, see _store_errors). Returns the lane's end (ST_OK: it goes on).
     ns = NX if plant == PLANT_PAPER else NS
     xl = xt[l]
     if plant == PLANT_FULL:
@@ -575,13 +574,26 @@ def _measure_lane(plant, L, l, b, C, LXM, r, t, k, n_steps, opts, xt, xm, noisy,
     if to_rows:
         for i in range(NX):
             st(b, LXM + i * L + l, xml[i])
+    if L > 1:
+        _store_errors(L, l, b, C, r, xl)
+    return ST_OK
+
+
+@njit(forceinline=True, error_model="numpy")
+def _store_errors(L, l, b, C, r, xl):
+    # the error rows of lane l from its paper-order state ``xl``, as _measure_lanes has
+    # them. A single run stores them after the law call: stored before it, they cost
+    # single runs about 10 ns a step (measured; batches do not notice)
+    E = _control_rows(L)[0] + C
+    ex = r[R_P] - xl[8]
+    ey = r[R_P + 1] - xl[10]
+    ez = r[R_P + 2] - xl[6]
     st(b, E + l, ex)
     st(b, E + L + l, ey)
     st(b, E + 2 * L + l, ez)
     st(b, E + 3 * L + l, wrap_angle(r[R_PSI] - xl[4]))
-    st(b, E + 4 * L + l, en)
+    st(b, E + 4 * L + l, math.sqrt(ex * ex + ey * ey + ez * ez))
     st(b, E + 5 * L + l, max(abs(xl[0]), abs(xl[2])))
-    return ST_OK
 
 
 @njit(forceinline=True, error_model="numpy")
@@ -671,6 +683,8 @@ def _control_lanes(plant, L, law, lanes_law, base, n_runs, k, t, n_steps, c, tc,
                     aux[0, i] = b[LAUX + i * L]
         for i in range(NU):
             st(b, UC + i * L + l, ld(ul, i))
+        if L == 1:
+            _store_errors(L, l, b, C, r, xt[l])
         if plant == PLANT_FULL:
             flags = _actuate_lane(plant, L, l, b, ul, p_plant, physical, eff, w2[l], uact[l],
                                   k == 0)
