@@ -315,9 +315,8 @@ def _law_path(spec: Any) -> Path:
 
 
 def _lanes_path(spec: Any) -> Path:
-    safe = re.sub(r"[^A-Za-z0-9]+", "_", spec.name).strip("_") or "law"
-    return cache_dir() / (f"lanes_{safe}_{LANES}_"
-                          f"{_hash(_core_hash().encode(), spec.source_key())}.py")
+    law = _law_path(spec)  # the same name and key, a prefix of its own
+    return law.with_name(f"lanes_{LANES}_{law.name.removeprefix('law_')}")
 
 
 def _mark(path: Path) -> None:
@@ -343,15 +342,20 @@ def law_address(spec: Any) -> int:
         key = id(spec.law)
         _lawcall.PY_LAWS[key] = spec.law
         return key
-    path = _law_path(spec)
-    _write_once(path, _LAW_SRC.format(name=spec.name, origin=spec.origin,
-                                      cache=spec.cacheable))
+    return _kernel_address(spec, _law_path(spec), _LAW_SRC.format(
+        name=spec.name, origin=spec.origin, cache=spec.cacheable), "law_c", "the law")
+
+
+def _kernel_address(spec: Any, path: Path, text: str, entry: str, what: str) -> int:
+    # write the generated module once, import it (compiling or loading the kernel) and
+    # return its entry's address; a failure is one line naming the controller
+    _write_once(path, text)
     try:
-        addr: int = _import(path).law_c.address
+        addr: int = getattr(_import(path), entry).address
     except QuadbenchError:
         raise
     except Exception as exc:
-        raise KernelError(f"{spec.origin}: controller {spec.name!r}: the law does not compile: "
+        raise KernelError(f"{spec.origin}: controller {spec.name!r}: {what} does not compile: "
                           f"{_first_line(exc)}") from None
     _mark(path)
     return addr
@@ -375,18 +379,9 @@ def lanes_address(spec: Any) -> int:
 
         _lawcall.PY_LANES[key] = run
         return key
-    path = _lanes_path(spec)
-    _write_once(path, _LANES_SRC.format(name=spec.name, origin=spec.origin, lanes=LANES,
-                                        nmem=spec.lane_mem, cache=spec.cacheable))
-    try:
-        addr: int = _import(path).lanes_c.address
-    except QuadbenchError:
-        raise
-    except Exception as exc:
-        raise KernelError(f"{spec.origin}: controller {spec.name!r}: the lane form does not "
-                          f"compile: {_first_line(exc)}") from None
-    _mark(path)
-    return addr
+    return _kernel_address(spec, _lanes_path(spec), _LANES_SRC.format(
+        name=spec.name, origin=spec.origin, lanes=LANES, nmem=spec.lane_mem,
+        cache=spec.cacheable), "lanes_c", "the lane form")
 
 
 def _first_line(exc: BaseException) -> str:
