@@ -95,11 +95,12 @@ def test_progress_counts_and_estimates_with_a_total(monkeypatch):
 
 
 def test_sweep_in_a_pipe_prints_progress_on_stderr(tmp_path):
-    # 100 runs of 100 s (1e7 run-steps): longer than the quiet first second
-    scales = ",".join(str(0.004 * i) for i in range(25))
+    # 400 runs of 250 s (1e8 run-steps): several seconds even at 3e7 run-steps/s, well past
+    # the quiet first second (1e7 run-steps once finished inside it and printed nothing)
+    scales = ",".join(str(0.001 * i) for i in range(100))
     proc = subprocess.run([sys.executable, "-m", "quadbench", "sweep", "--controllers", "pd",
                            "--scales", scales, "--mass-errors=-0.1,0,0.1,0.2", "--seeds", "1",
-                           "--duration", "100", "--out", str(tmp_path / "s")],
+                           "--duration", "250", "--out", str(tmp_path / "s")],
                           capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr
     lines = [ln for ln in proc.stderr.splitlines() if ln.startswith("quadbench sweep: ")]
