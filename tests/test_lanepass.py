@@ -17,10 +17,13 @@ from numba import njit
 import quadbench as qb
 from quadbench.control.bsc import BSC_LANE_MEM, bsc_compute, bsc_lane
 from quadbench.control.contract import NMEM, NWORK
+from quadbench.control.pd import PD_LANE_MEM, pd_compute, pd_lane
 from quadbench.control.registry import controller_spec
+from quadbench.control.se3 import SE3_LANE_MEM, se3_compute, se3_lane
+from quadbench.control.smc import SMC_LANE_MEM, smc_compute, smc_lane
 from quadbench.kernels import LANES, lanes_address
 from quadbench.lanepass import lane_block_size, lane_pass, lane_rows
-from quadbench.layout import NAUX, NREF, NU, NX, R_ATT_MODE, R_PSI, X_PSI
+from quadbench.layout import NAUX, NREF, NU, NX, R_ATT_MODE, R_PSI, X_PHI, X_PSI
 from quadbench.metrics import finalize
 from quadbench.params import NP
 from quadbench.simulate import prepare, run_batch, run_setup
@@ -29,9 +32,18 @@ from quadbench.trajectories import AttitudeHold
 L = LANES
 
 
-@njit(error_model="numpy")
-def _pass(b, t, ng, dtc):
-    lane_pass(bsc_lane, t, b, L, ng, dtc, BSC_LANE_MEM)
+# name: (law, lane form, memory slots it writes)
+FORMS = {"bsc": (bsc_compute, bsc_lane, BSC_LANE_MEM), "pd": (pd_compute, pd_lane, PD_LANE_MEM),
+         "smc": (smc_compute, smc_lane, SMC_LANE_MEM), "se3": (se3_compute, se3_lane, SE3_LANE_MEM)}
+
+
+def _passer(name):
+    lane_law, nmem = FORMS[name][1], FORMS[name][2]
+
+    @njit(error_model="numpy")
+    def run(b, t, ng, dtc):
+        lane_pass(lane_law, t, b, L, ng, dtc, nmem)
+    return run
 
 
 def _block(setup, xm, mem, r):
@@ -47,7 +59,7 @@ def _block(setup, xm, mem, r):
     return b
 
 
-def _law_state(setup):
+def _law_state(setup, law):
     # eight measured states near the helix start and memories after one law call (the
     # command filters started), as the engine has them from the second instant on
     rng = np.random.default_rng(3)
@@ -56,58 +68,91 @@ def _law_state(setup):
     r[0:3] = (0.1, 0.2, 0.3)
     mem = np.zeros((L, NMEM))
     for l in range(L):
-        bsc_compute(0.0, xm[l], r, setup.gains, setup.p_ctrl, mem[l], 0.001, np.zeros(NU),
-                    np.zeros(NAUX), np.zeros(NWORK))
+        law(0.0, xm[l], r, setup.gains, setup.p_ctrl, mem[l], 0.001, np.zeros(NU),
+            np.zeros(NAUX), np.zeros(NWORK))
     return xm, mem, r
 
 
-def test_lane_form_equals_the_law_and_flags_the_lanes_it_cannot_do():
-    setup = prepare("bsc", "paper-nominal")
-    xm, mem, r = _law_state(setup)
+def _cascade_rare(xm, mem):
     xm[2, X_PSI] = 3.4  # yaw error -3.4 rad: needs the wrap (a float modulo)
     xm[5, X_PSI] = -3.3
     mem[6, 2] = 0.0  # roll filter not started: needs the library's exp
+    return [1.0, 1.0, 0.0, 1.0, 1.0, 0.0, 0.0, 1.0]
+
+
+def _se3_rare(xm, mem):
+    xm[2, X_PSI] = 2e6  # beyond the fast sine's reduction: the library's
+    xm[5, X_PHI] = np.nan  # a NaN angle: the library's NaN
+    return [1.0, 1.0, 0.0, 1.0, 1.0, 0.0, 1.0, 1.0]
+
+
+RARE = {"bsc": _cascade_rare, "pd": _cascade_rare, "smc": _cascade_rare, "se3": _se3_rare}
+
+
+@pytest.mark.parametrize("name", sorted(FORMS))
+def test_lane_form_equals_the_law_and_flags_the_lanes_it_cannot_do(name):
+    law, lane_law, nmem = FORMS[name]
+    setup = prepare(name, "paper-nominal")
+    xm, mem, r = _law_state(setup, law)
+    r[0:3] += 0.05  # the next reference: the targets move, and the filters with them
+    expected = RARE[name](xm, mem)
     b = _block(setup, xm, mem, r)
-    _pass(b, 0.001, setup.gains.size, 0.001)
+    _passer(name)(b, 0.001, setup.gains.size, 0.001)
     XM, R, U, AUX, WK, OK, MEM, SAVE, PM, G = lane_rows(L)
-    assert b[OK:OK + L].tolist() == [1.0, 1.0, 0.0, 1.0, 1.0, 0.0, 0.0, 1.0]
+    assert b[OK:OK + L].tolist() == expected
     for l in range(L):
         m = mem[l].copy()
         u, aux = np.zeros(NU), np.zeros(NAUX)
-        bsc_compute(0.001, xm[l], r, setup.gains, setup.p_ctrl, m, 0.001, u, aux,
-                    np.zeros(NWORK))
+        law(0.001, xm[l], r, setup.gains, setup.p_ctrl, m, 0.001, u, aux, np.zeros(NWORK))
         got_mem = b[MEM + l:MEM + l + NMEM * L:L]
         if b[OK + l] == 1.0:  # the law's numbers, bit for bit
             assert np.array_equal(b[U + l:U + l + NU * L:L], u), l
             assert np.array_equal(b[AUX + l:AUX + l + NAUX * L:L], aux), l
             assert np.array_equal(got_mem, m), l
-            assert not np.array_equal(m, mem[l])  # the filters moved
+            assert np.array_equal(m[nmem:], mem[l, nmem:])  # it keeps to its slots
+            if nmem:
+                assert not np.array_equal(m, mem[l])  # the filters moved
         else:  # left for the law: the memory as it was before the pass
             assert np.array_equal(got_mem, mem[l]), l
 
 
-def test_lane_form_gives_way_in_attitude_mode():
-    setup = prepare("bsc", "paper-nominal")
-    xm, mem, r = _law_state(setup)
+@pytest.mark.parametrize("name", ["bsc", "pd", "smc"])
+def test_lane_form_gives_way_in_attitude_mode(name):
+    law = FORMS[name][0]
+    setup = prepare(name, "paper-nominal")
+    xm, mem, r = _law_state(setup, law)
     r[R_ATT_MODE] = 1.0
     b = _block(setup, xm, mem, r)
-    _pass(b, 0.001, setup.gains.size, 0.001)
+    _passer(name)(b, 0.001, setup.gains.size, 0.001)
     XM, R, U, AUX, WK, OK, MEM, SAVE, PM, G = lane_rows(L)
     assert not b[OK:OK + L].any()
     for l in range(L):
         assert np.array_equal(b[MEM + l:MEM + l + NMEM * L:L], mem[l])
 
 
+@pytest.mark.parametrize("switching, holds", [(0.0, True), (1.0, True), (2.0, False)])
+def test_smc_lane_form_holds_for_sign_and_sat_switching_only(switching, holds):
+    # tanh is a library call: no lane pass for it, every lane goes to the law
+    setup = prepare("smc", "paper-nominal", gains={"switching": switching, "phi_att": 0.5,
+                                                   "phi_pos": 0.5})
+    xm, mem, r = _law_state(setup, smc_compute)
+    b = _block(setup, xm, mem, r)
+    _passer("smc")(b, 0.001, setup.gains.size, 0.001)
+    XM, R, U, AUX, WK, OK, MEM, SAVE, PM, G = lane_rows(L)
+    assert b[OK:OK + L].tolist() == [1.0 if holds else 0.0] * L
+
+
 def test_only_controllers_with_a_lane_form_get_a_lane_pass():
-    assert lanes_address(controller_spec("bsc")) != 0
-    for name in ("bsc-paper", "pd", "smc", "se3"):
+    for name in FORMS:
+        assert lanes_address(controller_spec(name)) != 0, name
+    for name in ("bsc-paper", "pd-hover", "pid", "ibs", "dobsc", "lqr"):
         assert lanes_address(controller_spec(name)) == 0, name
 
 
-def _batch_vs_single(scenario, plant, x0_edit, n=11, duration=4.0, **kw):
+def _batch_vs_single(controller, scenario, plant, x0_edit, n=11, duration=4.0, **kw):
     rng = np.random.default_rng(11)
     actuators = "physical" if plant == "full" else "ideal"
-    setups = [prepare("bsc", scenario, plant=plant, actuators=actuators, duration=duration,
+    setups = [prepare(controller, scenario, plant=plant, actuators=actuators, duration=duration,
                       disturbance_scale=float(s), seed=int(seed), **kw)
               for s, seed in zip(rng.uniform(0.0, 0.3, n), rng.integers(0, 2**40, n),
                                  strict=True)]
@@ -119,7 +164,7 @@ def _batch_vs_single(scenario, plant, x0_edit, n=11, duration=4.0, **kw):
         x0, np.stack([s.dist_scale for s in setups]), np.stack([s.noise_std for s in setups]),
         np.array([s.seed_key for s in setups]))
     for i, s in enumerate(setups):
-        single = run_setup(prepare("bsc", scenario, plant=plant, actuators=actuators,
+        single = run_setup(prepare(controller, scenario, plant=plant, actuators=actuators,
                                    duration=duration, disturbance_scale=s.config[
                                        "disturbance_scale"], seed=s.seed, x0=x0[i], **kw),
                            log_every=0)
@@ -137,17 +182,26 @@ def _yaw_far_off(x0):
         x0[i, X_PSI] = psi
 
 
-@pytest.mark.parametrize("plant", ["paper", "full"])
-def test_batch_rows_equal_single_runs_when_lanes_need_the_law(plant):
-    status = _batch_vs_single("paper-ramp", plant, _yaw_far_off, noise_std=(1e-3,) * 12)
+SAT = {"switching": 1.0, "phi_att": 0.5, "phi_pos": 0.5}
+TANH = {"switching": 2.0, "phi_att": 0.5, "phi_pos": 0.5}
+CASES = [("bsc", "paper", {}), ("bsc", "full", {}), ("pd", "paper", {}), ("pd", "full", {}),
+         ("smc", "paper", {}), ("smc", "paper", SAT), ("smc", "full", TANH),
+         ("se3", "paper", {}), ("se3", "full", {})]
+
+
+@pytest.mark.parametrize("controller, plant, gains", CASES)
+def test_batch_rows_equal_single_runs_when_lanes_need_the_law(controller, plant, gains):
+    status = _batch_vs_single(controller, "paper-ramp", plant, _yaw_far_off,
+                              noise_std=(1e-3,) * 12, gains=gains)
     assert status.size == 11
 
 
+@pytest.mark.parametrize("controller", ["bsc", "pd", "smc"])
 @pytest.mark.parametrize("plant", ["paper", "full"])
-def test_batch_rows_equal_single_runs_in_attitude_mode(plant):
+def test_batch_rows_equal_single_runs_in_attitude_mode(controller, plant):
     # every instant of every lane goes to the law (attitude-mode reference rows)
     scn = qb.Scenario("tilt-hold", 1, "hold 0.2 rad roll", AttitudeHold(phi=0.2, z=1.0), 4.0)
-    _batch_vs_single(scn, plant, lambda x0: None)
+    _batch_vs_single(controller, scn, plant, lambda x0: None)
 
 
 def test_attitude_mode_rows_carry_the_flag():
@@ -164,15 +218,18 @@ _SCRIPT = """
 import json
 import numpy as np
 from quadbench.simulate import prepare, run_batch
-setups = [prepare("bsc", "paper-ramp", duration=0.3, seed=s, disturbance_scale=0.1 * s,
-                  noise_std=(1e-3,) * 12) for s in range(3)]
-x0 = np.stack([s.x0 for s in setups])
-x0[1, 4] = 3.5
-acc, status, stop = run_batch(
-    setups[0], np.stack([s.gains for s in setups]), np.stack([s.p_ctrl for s in setups]), x0,
-    np.stack([s.dist_scale for s in setups]), np.stack([s.noise_std for s in setups]),
-    np.array([s.seed_key for s in setups]))
-print(json.dumps(acc.tolist()))
+out = []
+for controller, plant in (("bsc", "paper"), ("se3", "full")):
+    setups = [prepare(controller, "paper-ramp", plant=plant, duration=0.3, seed=s,
+                      disturbance_scale=0.1 * s, noise_std=(1e-3,) * 12) for s in range(3)]
+    x0 = np.stack([s.x0 for s in setups])
+    x0[1, 4] = 3.5
+    acc, status, stop = run_batch(
+        setups[0], np.stack([s.gains for s in setups]), np.stack([s.p_ctrl for s in setups]),
+        x0, np.stack([s.dist_scale for s in setups]), np.stack([s.noise_std for s in setups]),
+        np.array([s.seed_key for s in setups]))
+    out.append(acc.tolist())
+print(json.dumps(out))
 """
 
 

@@ -31,8 +31,12 @@ def bs_channel(e1, dx1d, ddx1d, x2, k1, k2):
 
 
 @njit(cache=True, forceinline=True, error_model="numpy")
-def switch(s, phi, mode):
-    """Switching function: sign, sat(s/Φ) or tanh(s/Φ)."""
+def switch(s, phi, mode, lane=False):
+    """Switching function: sign, sat(s/Φ) or tanh(s/Φ).
+
+    In a lane pass (``lane``, a constant) tanh, a library call, is left out: 0 instead (the
+    caller's lane form does not hold for ``SW_TANH``).
+    """
     if mode == SW_SAT:
         r = s / phi
         if r > 1.0:
@@ -41,6 +45,8 @@ def switch(s, phi, mode):
             return -1.0
         return r
     if mode == SW_TANH:
+        if lane:
+            return 0.0
         return math.tanh(s / phi)
     if s > 0.0:
         return 1.0
@@ -50,13 +56,13 @@ def switch(s, phi, mode):
 
 
 @njit(cache=True, forceinline=True, error_model="numpy")
-def smc_channel(e1, dx1d, ddx1d, x2, lam, k, eta, phi, mode):
+def smc_channel(e1, dx1d, ddx1d, x2, lam, k, eta, phi, mode, lane=False):
     """Sliding mode: ``s = ė1 + λ e1``, ``v = ẍ1d + λ(ẋ1d − x2) + K sw(s) + η s``.
 
     Returns ``(v, s)``; with ``U = (v − f)/b``, ``ṡ = −K sw(s) − η s``.
     """
     s = dx1d - x2 + lam * e1
-    return ddx1d + lam * (dx1d - x2) + k * switch(s, phi, mode) + eta * s, s
+    return ddx1d + lam * (dx1d - x2) + k * switch(s, phi, mode, lane) + eta * s, s
 
 
 @njit(cache=True, forceinline=True, error_model="numpy")

@@ -35,11 +35,14 @@ from ..layout import (
     X_Z,
 )
 from ..params import P_COS_TILT, P_G, P_INV_B1, P_INV_B2, P_INV_B3, P_M, P_SIN_TILT
-from .allocation import cone_angles_cs, wrap_angle
-from .cascade import MODE_EXACT, outer_to_attitude, publish_targets
+from .allocation import cone_angles_cs, wrap_angle, wrap_angle_ok
+from .cascade import M_FREE, MODE_EXACT, outer_to_attitude, publish_targets
 from .gains import Gains, gain
 
-__all__ = ["PDGains", "PDHoverGains", "pd_compute", "pd_hover_compute"]
+__all__ = ["PDGains", "PDHoverGains", "PD_LANE_MEM", "pd_compute", "pd_hover_compute", "pd_lane"]
+
+PD_LANE_MEM = M_FREE
+"""Memory slots :func:`pd_lane` writes: the cascade's (command filters)."""
 
 
 @dataclass(frozen=True)
@@ -68,18 +71,38 @@ class PDGains(PDHoverGains):
 
 
 @njit(cache=True, forceinline=True, error_model="numpy")
-def pd_compute(t, xm, r, g, pm, mem, dtc, u, aux, att):
-    """PD law; see the module docstring. Writes ``u`` (4,) and ``aux``."""
+def _pd(xm, r, g, pm, mem, dtc, u, aux, att, lane):
     ax = g[6] * (r[R_P] - xm[X_X]) + g[7] * (r[R_V] - xm[X_DX])
     ay = g[6] * (r[R_P + 1] - xm[X_Y]) + g[7] * (r[R_V + 1] - xm[X_DY])
     az = g[4] * (r[R_P + 2] - xm[X_Z]) + g[5] * (r[R_V + 2] - xm[X_DZ])
-    outer_to_attitude(ax, ay, az, xm, r, pm, mem, dtc, g[8], MODE_EXACT, att)
+    ok = outer_to_attitude(ax, ay, az, xm, r, pm, mem, dtc, g[8], MODE_EXACT, att, lane)
     u[0] = att[0]
     u[1] = (g[0] * (att[1] - xm[X_PHI]) + g[1] * (att[2] - xm[X_DPHI])) * pm[P_INV_B1]
     u[2] = (g[0] * (att[4] - xm[X_THETA]) + g[1] * (att[5] - xm[X_DTHETA])) * pm[P_INV_B2]
-    e_psi = wrap_angle(r[R_PSI] - xm[X_PSI])
+    if lane:
+        e_psi, ok_psi = wrap_angle_ok(r[R_PSI] - xm[X_PSI])
+        ok = ok & ok_psi
+    else:
+        e_psi = wrap_angle(r[R_PSI] - xm[X_PSI])
     u[3] = (g[2] * e_psi + g[3] * (r[R_DPSI] - xm[X_DPSI])) * pm[P_INV_B3]
     publish_targets(aux, att, r)
+    return ok
+
+
+@njit(cache=True, forceinline=True, error_model="numpy")
+def pd_compute(t, xm, r, g, pm, mem, dtc, u, aux, att):
+    """PD law; see the module docstring. Writes ``u`` (4,) and ``aux``."""
+    _pd(xm, r, g, pm, mem, dtc, u, aux, att, False)
+
+
+@njit(cache=True, forceinline=True, error_model="numpy")
+def pd_lane(t, xm, r, g, pm, mem, dtc, u, aux, att):
+    """:func:`pd_compute` for a lane pass: no library call; False where it must be redone.
+
+    Where it returns True its outputs and memory equal :func:`pd_compute`'s bit for bit
+    (the same operations); it writes the cascade's memory slots only (:data:`PD_LANE_MEM`).
+    """
+    return _pd(xm, r, g, pm, mem, dtc, u, aux, att, True)
 
 
 @njit(cache=True, forceinline=True, error_model="numpy")

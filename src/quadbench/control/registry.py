@@ -27,10 +27,10 @@ from .gains import Gains
 from .ibs import IBSGains, ibs_compute
 from .lqr import LQRGains, lqr_compute, lqr_prepare
 from .openloop import OpenLoopInput, openloop_compute
-from .pd import PDGains, PDHoverGains, pd_compute, pd_hover_compute
+from .pd import PD_LANE_MEM, PDGains, PDHoverGains, pd_compute, pd_hover_compute, pd_lane
 from .pid import PIDGains, pid_compute
-from .se3 import SE3Gains, se3_compute
-from .smc import SMCGains, smc_compute
+from .se3 import SE3_LANE_MEM, SE3Gains, se3_compute, se3_lane
+from .smc import SMC_LANE_MEM, SMCGains, smc_compute, smc_lane
 
 __all__ = ["BUILTIN", "CONTROLLERS", "ControllerSpec", "PluginError", "controller_spec",
            "controllers", "register_controller"]
@@ -277,7 +277,8 @@ def register_controller(name: str, law: Any, gains_type: type[Gains], *, summary
 _register(ControllerSpec("open-loop", openloop_compute, OpenLoopInput,
                          "constant U, for model tests", False, public=False))
 _register(ControllerSpec("pd", pd_compute, PDGains,
-                         "PD cascade, no cancellation or feedforward (the paper's PDC)", False))
+                         "PD cascade, no cancellation or feedforward (the paper's PDC)", False,
+                         lane_law=pd_lane, lane_mem=PD_LANE_MEM))
 _register(ControllerSpec("pd-hover", pd_hover_compute, PDHoverGains,
                          "near-hover linear PD, small-angle allocation (minimal baseline)", False))
 _register(ControllerSpec("pid", pid_compute, PIDGains,
@@ -290,13 +291,15 @@ _register(ControllerSpec("bsc-paper", bsc_paper_compute, BSCGains,
                          "the paper's backstepping, signs corrected, no feedforward (Saibi et al.)",
                          False))
 _register(ControllerSpec("smc", smc_compute, SMCGains,
-                         "sliding mode, sign/sat/tanh switching (the paper's SMC)", True))
+                         "sliding mode, sign/sat/tanh switching (the paper's SMC)", True,
+                         lane_law=smc_lane, lane_mem=SMC_LANE_MEM))
 _register(ControllerSpec("ibs", ibs_compute, IBSGains,
                          "integral backstepping (Bouabdallah & Siegwart 2007)", True))
 _register(ControllerSpec("dobsc", dobsc_compute, DOBSCGains,
                          "backstepping + linear extended state observer per channel", True))
 _register(ControllerSpec("se3", se3_compute, SE3Gains,
-                         "geometric tracking on SE(3) (Lee, Leok & McClamroch 2010)", True))
+                         "geometric tracking on SE(3) (Lee, Leok & McClamroch 2010)", True,
+                         lane_law=se3_lane, lane_mem=SE3_LANE_MEM))
 _register(ControllerSpec("lqr", lqr_compute, LQRGains,
                          "hover-linearised LQR with flatness feedforward", True,
                          prepare=lqr_prepare))

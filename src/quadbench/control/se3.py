@@ -16,6 +16,8 @@ horizontal part of F is scaled down to ``F_z tan α`` keeping its heading. The d
 body axis ``b3d = F/‖F‖`` then makes at most the angle α with world z, i.e. the real tilt
 ``acos(cφd cθd)`` of the target is at most ``max_tilt``: the same cone, applied the same
 way (vertical force kept), as in the shared allocation of the cascade controllers.
+
+:func:`se3_lane` is the law's lane form, for batches (:mod:`quadbench.lanepass`).
 """
 
 from __future__ import annotations
@@ -25,7 +27,7 @@ from dataclasses import dataclass
 
 from numba import njit
 
-from .._kmath import fast_atan2, fast_sincos
+from .._kmath import fast_atan2, fast_atan2_ok, fast_sincos, fast_sincos_ok, sqrt
 from ..layout import (
     A_PHID,
     A_PSID,
@@ -53,7 +55,10 @@ from ..params import P_G, P_IXX, P_IYY, P_IZZ, P_L, P_M, P_TAN_TILT
 from .allocation import ACC_Z_FLOOR
 from .gains import Gains, gain
 
-__all__ = ["SE3Gains", "se3_compute"]
+__all__ = ["SE3Gains", "SE3_LANE_MEM", "se3_compute", "se3_lane"]
+
+SE3_LANE_MEM = 0
+"""Memory slots :func:`se3_lane` writes: none (the law keeps no state)."""
 
 
 @dataclass(frozen=True)
@@ -89,19 +94,32 @@ def _rot_zyx(sf, cf, st, ct, sp, cp, w, o):
 
 
 @njit(cache=True, forceinline=True, error_model="numpy")
-def se3_compute(t, xm, r, g, pm, mem, dtc, u, aux, w):
-    """Geometric SE(3) law; scratch ``w[16:43]`` holds R, Rd and RᵀRd (row-major)."""
+def _sincos(x, lane):
+    # (sin x, cos x, ok): the lane pass's branch-free form where ``lane`` (a constant)
+    if lane:
+        return fast_sincos_ok(x)
+    sx, cx = fast_sincos(x)
+    return sx, cx, True
+
+
+@njit(cache=True, forceinline=True, error_model="numpy")
+def _atan2(y, x, lane):
+    # (atan2(y, x), ok), as _sincos
+    if lane:
+        return fast_atan2_ok(y, x)
+    return fast_atan2(y, x), True
+
+
+@njit(cache=True, forceinline=True, error_model="numpy")
+def _se3(xm, r, g, pm, u, aux, w, lane):
     m = pm[P_M]
     grav = pm[P_G]
-    phi = xm[X_PHI]
-    theta = xm[X_THETA]
-    psi = xm[X_PSI]
     R = 16
     RD = 25
     E = 34
-    sphi, cphi = fast_sincos(phi)
-    sth, cth = fast_sincos(theta)
-    spsi, cpsi = fast_sincos(psi)
+    sphi, cphi, ok0 = _sincos(xm[X_PHI], lane)
+    sth, cth, ok1 = _sincos(xm[X_THETA], lane)
+    spsi, cpsi, ok2 = _sincos(xm[X_PSI], lane)
     _rot_zyx(sphi, cphi, sth, cth, spsi, cpsi, w, R)
     # body rates from Euler rates (docs/model.md §2)
     dphi, dth, dpsi = xm[X_DPHI], xm[X_DTHETA], xm[X_DPSI]
@@ -115,20 +133,20 @@ def se3_compute(t, xm, r, g, pm, mem, dtc, u, aux, w):
               + grav)
     if fz < m * ACC_Z_FLOOR:
         fz = m * ACC_Z_FLOOR
-    fh = math.sqrt(fx * fx + fy * fy)
+    fh = sqrt(fx * fx + fy * fy)
     lim = fz * pm[P_TAN_TILT]
     if fh > lim:
         fx *= lim / fh
         fy *= lim / fh
     u[0] = fx * w[R + 2] + fy * w[R + 5] + fz * w[R + 8]
-    fn = math.sqrt(fx * fx + fy * fy + fz * fz)
+    fn = sqrt(fx * fx + fy * fy + fz * fz)
     b3x, b3y, b3z = fx / fn, fy / fn, fz / fn
-    c1y, c1x = fast_sincos(r[R_PSI])
+    c1y, c1x, ok3 = _sincos(r[R_PSI], lane)
     # b2d = b3d × b1c, b1c = (c1x, c1y, 0)
     b2x = -b3z * c1y
     b2y = b3z * c1x
     b2z = b3x * c1y - b3y * c1x
-    n2 = math.sqrt(b2x * b2x + b2y * b2y + b2z * b2z)
+    n2 = sqrt(b2x * b2x + b2y * b2y + b2z * b2z)
     b2x, b2y, b2z = b2x / n2, b2y / n2, b2z / n2
     b1x = b2y * b3z - b2z * b3y
     b1y = b2z * b3x - b2x * b3z
@@ -171,6 +189,27 @@ def se3_compute(t, xm, r, g, pm, mem, dtc, u, aux, w):
     u[1] = mx / pm[P_L]
     u[2] = my / pm[P_L]
     u[3] = mz
-    aux[A_PHID] = fast_atan2(w[RD + 7], w[RD + 8])
-    aux[A_THETAD] = -math.asin(max(-1.0, min(1.0, w[RD + 6])))
+    # the targets' Euler angles (logged): Rd = Rz(ψd)Ry(θd)Rx(φd) with cos θd > 0 inside
+    # the tilt cone, so θd = atan2(−Rd₂₀, ‖(Rd₀₀, Rd₁₀)‖) (no asin: none in a lane pass)
+    phi_d, ok4 = _atan2(w[RD + 7], w[RD + 8], lane)
+    theta_d, ok5 = _atan2(-b1z, sqrt(b1x * b1x + b1y * b1y), lane)
+    aux[A_PHID] = phi_d
+    aux[A_THETAD] = theta_d
     aux[A_PSID] = r[R_PSI]
+    return ok0 & ok1 & ok2 & ok3 & ok4 & ok5
+
+
+@njit(cache=True, forceinline=True, error_model="numpy")
+def se3_compute(t, xm, r, g, pm, mem, dtc, u, aux, w):
+    """Geometric SE(3) law; scratch ``w[16:43]`` holds R, Rd and RᵀRd (row-major)."""
+    _se3(xm, r, g, pm, u, aux, w, False)
+
+
+@njit(cache=True, forceinline=True, error_model="numpy")
+def se3_lane(t, xm, r, g, pm, mem, dtc, u, aux, w):
+    """:func:`se3_compute` for a lane pass: no library call; False where it must be redone.
+
+    Where it returns True its outputs equal :func:`se3_compute`'s bit for bit (the same
+    operations); it writes no memory (:data:`SE3_LANE_MEM`).
+    """
+    return _se3(xm, r, g, pm, u, aux, w, True)

@@ -37,12 +37,22 @@ from ..layout import (
     X_Z,
 )
 from ..params import P_INV_B1, P_INV_B2, P_INV_B3
-from .allocation import wrap_angle
-from .cascade import MODE_EXACT, attitude_model, outer_to_attitude, publish_targets, remember_input
-from .channels import smc_channel
+from .allocation import wrap_angle, wrap_angle_ok
+from .cascade import (
+    M_FREE,
+    MODE_EXACT,
+    attitude_model,
+    outer_to_attitude,
+    publish_targets,
+    remember_input,
+)
+from .channels import SW_TANH, smc_channel
 from .gains import Gains, gain
 
-__all__ = ["SMCGains", "SWITCHING", "smc_compute"]
+__all__ = ["SMCGains", "SMC_LANE_MEM", "SWITCHING", "smc_compute", "smc_lane"]
+
+SMC_LANE_MEM = M_FREE
+"""Memory slots :func:`smc_lane` writes: the cascade's (command filters, residual speed)."""
 
 SWITCHING = {"sign": 0.0, "sat": 1.0, "tanh": 2.0}
 
@@ -84,30 +94,53 @@ class SMCGains(Gains):
 
 
 @njit(cache=True, forceinline=True, error_model="numpy")
-def smc_compute(t, xm, r, g, pm, mem, dtc, u, aux, att):
-    """Sliding-mode law on all six channels; ``aux[A_S]`` is the roll surface s [rad/s]."""
+def _smc(xm, r, g, pm, mem, dtc, u, aux, att, lane):
     mode = int(g[14])
     php = g[13]
     ax, _ = smc_channel(r[R_P] - xm[X_X], r[R_V], r[R_A], xm[X_DX], g[9], g[10], g[11], php,
-                        mode)
+                        mode, lane)
     ay, _ = smc_channel(r[R_P + 1] - xm[X_Y], r[R_V + 1], r[R_A + 1], xm[X_DY], g[9], g[10],
-                        g[11], php, mode)
+                        g[11], php, mode, lane)
     az, _ = smc_channel(r[R_P + 2] - xm[X_Z], r[R_V + 2], r[R_A + 2], xm[X_DZ], g[6], g[7],
-                        g[8], php, mode)
-    outer_to_attitude(ax, ay, az, xm, r, pm, mem, dtc, g[15], MODE_EXACT, att)
+                        g[8], php, mode, lane)
+    ok = outer_to_attitude(ax, ay, az, xm, r, pm, mem, dtc, g[15], MODE_EXACT, att, lane)
     u[0] = att[0]
     dphi = xm[X_DPHI]
     dth = xm[X_DTHETA]
     dpsi = xm[X_DPSI]
     f_phi, f_th, f_psi = attitude_model(xm, pm, mem)
     pha = g[12]
-    v, s_phi = smc_channel(att[1] - xm[X_PHI], att[2], att[3], dphi, g[0], g[1], g[2], pha, mode)
+    v, s_phi = smc_channel(att[1] - xm[X_PHI], att[2], att[3], dphi, g[0], g[1], g[2], pha, mode,
+                           lane)
     u[1] = (v - f_phi) * pm[P_INV_B1]
-    v, _ = smc_channel(att[4] - xm[X_THETA], att[5], att[6], dth, g[0], g[1], g[2], pha, mode)
+    v, _ = smc_channel(att[4] - xm[X_THETA], att[5], att[6], dth, g[0], g[1], g[2], pha, mode,
+                       lane)
     u[2] = (v - f_th) * pm[P_INV_B2]
-    v, _ = smc_channel(wrap_angle(r[R_PSI] - xm[X_PSI]), r[R_DPSI], r[R_DDPSI], dpsi, g[3], g[4],
-                       g[5], pha, mode)
+    if lane:
+        e_psi, ok_psi = wrap_angle_ok(r[R_PSI] - xm[X_PSI])
+        ok = ok & ok_psi & (mode != SW_TANH)
+    else:
+        e_psi = wrap_angle(r[R_PSI] - xm[X_PSI])
+    v, _ = smc_channel(e_psi, r[R_DPSI], r[R_DDPSI], dpsi, g[3], g[4], g[5], pha, mode, lane)
     u[3] = (v - f_psi) * pm[P_INV_B3]
     publish_targets(aux, att, r)
     aux[A_S] = s_phi
     remember_input(u, pm, mem)
+    return ok
+
+
+@njit(cache=True, forceinline=True, error_model="numpy")
+def smc_compute(t, xm, r, g, pm, mem, dtc, u, aux, att):
+    """Sliding-mode law on all six channels; ``aux[A_S]`` is the roll surface s [rad/s]."""
+    _smc(xm, r, g, pm, mem, dtc, u, aux, att, False)
+
+
+@njit(cache=True, forceinline=True, error_model="numpy")
+def smc_lane(t, xm, r, g, pm, mem, dtc, u, aux, att):
+    """:func:`smc_compute` for a lane pass: no library call; False where it must be redone.
+
+    It does not hold for tanh switching (a library call). Where it returns True its outputs
+    and memory equal :func:`smc_compute`'s bit for bit (the same operations); it writes the
+    cascade's memory slots only (:data:`SMC_LANE_MEM`).
+    """
+    return _smc(xm, r, g, pm, mem, dtc, u, aux, att, True)
