@@ -53,7 +53,10 @@ def test_plugin_pd_equals_builtin_pd_bit_for_bit(my_pd, scn, kw):
 
 
 def test_plugin_in_a_batch_equals_its_single_runs(my_pd):
+    from quadbench.kernels import lanes_address
     from quadbench.simulate import prepare, run_batch, run_setup
+
+    assert lanes_address(my_pd) != 0  # it brings a lane form: its batches take a lane pass
 
     setups = [prepare("my-pd", "paper-ramp", duration=12.0, disturbance_scale=s)
               for s in (0.0, 0.05, 0.09, 0.3)]

@@ -5,7 +5,11 @@ file in ``QUADBENCH_PLUGINS``). It registers ``my-pd``, which computes exactly w
 built-in ``pd`` computes: the suite checks that both give the same metrics bit for bit.
 
 The law follows the contract of :mod:`quadbench.control.contract`: a ``numba.njit`` function
-``(t, x, r, g, pm, mem, dtc, u, aux, work)`` that writes U into ``u``.
+``(t, x, r, g, pm, mem, dtc, u, aux, work)`` that writes U into ``u``. It also brings a lane
+form, ``my_pd_lane``, which batches evaluate for 8 runs at once as SIMD code (see
+docs/plugins.md): the same body with a ``lane`` flag that leaves out the yaw wrap's float
+modulo (and, inside the shared allocation, the library calls), returning False for a run
+that must be redone by the law.
 """
 
 from dataclasses import dataclass
@@ -13,8 +17,8 @@ from dataclasses import dataclass
 from numba import njit
 
 import quadbench as qb
-from quadbench.control.allocation import wrap_angle
-from quadbench.control.cascade import MODE_EXACT, outer_to_attitude, publish_targets
+from quadbench.control.allocation import wrap_angle, wrap_angle_ok
+from quadbench.control.cascade import M_FREE, MODE_EXACT, outer_to_attitude, publish_targets
 from quadbench.control.gains import Gains, gain, slots
 from quadbench.layout import (
     R_DPSI,
@@ -59,23 +63,44 @@ class MyPDGains(Gains):
 G = slots(MyPDGains)  # G.kp_xy is the slot of kp_xy in the gains array
 
 
-@njit(cache=True, error_model="numpy")
-def my_pd(t, x, r, g, pm, mem, dtc, u, aux, work):
+@njit(cache=True, forceinline=True, error_model="numpy")
+def _pd(x, r, g, pm, mem, dtc, u, aux, work, lane):
     """PD cascade: a = Kp e + Kd ė (world frame), shared allocation, PD attitude loops."""
     ax = g[G.kp_xy] * (r[R_P] - x[X_X]) + g[G.kd_xy] * (r[R_V] - x[X_DX])
     ay = g[G.kp_xy] * (r[R_P + 1] - x[X_Y]) + g[G.kd_xy] * (r[R_V + 1] - x[X_DY])
     az = g[G.kp_z] * (r[R_P + 2] - x[X_Z]) + g[G.kd_z] * (r[R_V + 2] - x[X_DZ])
-    # thrust U1 and the command-filtered roll and pitch targets with their rates
-    outer_to_attitude(ax, ay, az, x, r, pm, mem, dtc, g[G.filter_wn], MODE_EXACT, work)
+    # thrust U1 and the command-filtered roll and pitch targets with their rates (in a lane
+    # pass, False where a library call was needed)
+    ok = outer_to_attitude(ax, ay, az, x, r, pm, mem, dtc, g[G.filter_wn], MODE_EXACT, work,
+                           lane)
     u[0] = work[0]
     u[1] = (g[G.kp_att] * (work[1] - x[X_PHI]) + g[G.kd_att] * (work[2] - x[X_DPHI])) \
         * pm[P_INV_B1]
     u[2] = (g[G.kp_att] * (work[4] - x[X_THETA]) + g[G.kd_att] * (work[5] - x[X_DTHETA])) \
         * pm[P_INV_B2]
-    e_psi = wrap_angle(r[R_PSI] - x[X_PSI])
+    if lane:  # a compile-time constant: each function below has one branch only
+        e_psi, ok_psi = wrap_angle_ok(r[R_PSI] - x[X_PSI])
+        ok = ok & ok_psi
+    else:
+        e_psi = wrap_angle(r[R_PSI] - x[X_PSI])
     u[3] = (g[G.kp_yaw] * e_psi + g[G.kd_yaw] * (r[R_DPSI] - x[X_DPSI])) * pm[P_INV_B3]
     publish_targets(aux, work, r)
+    return ok
 
 
+@njit(cache=True, error_model="numpy")
+def my_pd(t, x, r, g, pm, mem, dtc, u, aux, work):
+    """Compute the PD law (see _pd)."""
+    _pd(x, r, g, pm, mem, dtc, u, aux, work, False)
+
+
+@njit(cache=True, error_model="numpy")
+def my_pd_lane(t, x, r, g, pm, mem, dtc, u, aux, work):
+    """Compute the lane form of my_pd: True where it did exactly what my_pd does."""
+    return _pd(x, r, g, pm, mem, dtc, u, aux, work, True)
+
+
+# the lane form writes the cascade's memory slots only (its command filters): 0 .. M_FREE - 1
 qb.register_controller("my-pd", my_pd, MyPDGains,
-                       summary="PD cascade written as a single-file plugin (equals pd)")
+                       summary="PD cascade written as a single-file plugin (equals pd)",
+                       lane_law=my_pd_lane, lane_mem=M_FREE)
