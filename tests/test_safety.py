@@ -194,7 +194,8 @@ def test_rejected_values_leave_nothing_behind(tmp_path):
 
 # -- item 5: tuning resumes exactly after kill -9 in the middle of a trial -----------------
 
-TUNE12 = ["tune", "-c", "pd", "--trials", "12", "--duration", "10"]
+# 60 s runs: a trial lasts long enough (tens of ms) for the test below to catch it running
+TUNE12 = ["tune", "-c", "pd", "--trials", "12", "--duration", "60"]
 
 
 def _trials(db: Path) -> list[tuple]:
