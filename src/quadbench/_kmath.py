@@ -37,8 +37,8 @@ from typing import Any
 from numba import njit, types
 from numba.extending import intrinsic, overload
 
-__all__ = ["NEAR", "fast_atan", "fast_atan2", "fast_atan2_ok", "fast_sincos", "fast_sincos_ok",
-           "sin_cos", "sincos_series", "sqrt"]
+__all__ = ["NEAR", "fast_atan", "fast_atan2", "fast_atan2_flag", "fast_atan2_ok", "fast_sincos",
+           "fast_sincos_flag", "fast_sincos_ok", "sin_cos", "sincos_series", "sqrt"]
 
 
 @intrinsic
@@ -245,3 +245,28 @@ def fast_sincos(x):
         j = math.floor(x * _TWO_OVER_PI + 0.5)
         return _sincos_poly(_reduce(x, j), int(j) & 3)
     return sin_cos(x)  # also NaN
+
+
+@njit(cache=True, forceinline=True, error_model="numpy")
+def fast_sincos_flag(x, lane):
+    """Return ``(sin x, cos x, ok)``, as a lane form or as the law needs them.
+
+    :func:`fast_sincos_ok` where ``lane`` (a compile-time constant), else
+    :func:`fast_sincos` with ``ok`` True.
+    """
+    if lane:
+        return fast_sincos_ok(x)
+    s, c = fast_sincos(x)
+    return s, c, True
+
+
+@njit(cache=True, forceinline=True, error_model="numpy")
+def fast_atan2_flag(y, x, lane):
+    """Return ``(atan2(y, x), ok)``, as a lane form or as the law needs it.
+
+    :func:`fast_atan2_ok` where ``lane`` (a compile-time constant), else
+    :func:`fast_atan2` with ``ok`` True.
+    """
+    if lane:
+        return fast_atan2_ok(y, x)
+    return fast_atan2(y, x), True

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from numba import njit
 
 import quadbench as qb
-from quadbench.control.allocation import wrap_angle, wrap_angle_ok
+from quadbench.control.allocation import wrap_angle_flag
 from quadbench.control.cascade import M_FREE, MODE_EXACT, outer_to_attitude, publish_targets
 from quadbench.control.gains import Gains, gain, slots
 from quadbench.layout import (
@@ -78,14 +78,11 @@ def _pd(x, r, g, pm, mem, dtc, u, aux, work, lane):
         * pm[P_INV_B1]
     u[2] = (g[G.kp_att] * (work[4] - x[X_THETA]) + g[G.kd_att] * (work[5] - x[X_DTHETA])) \
         * pm[P_INV_B2]
-    if lane:  # a compile-time constant: each function below has one branch only
-        e_psi, ok_psi = wrap_angle_ok(r[R_PSI] - x[X_PSI])
-        ok = ok & ok_psi
-    else:
-        e_psi = wrap_angle(r[R_PSI] - x[X_PSI])
+    # the yaw error: in a lane pass without the float modulo of the wrap (False past ±π)
+    e_psi, ok_psi = wrap_angle_flag(r[R_PSI] - x[X_PSI], lane)
     u[3] = (g[G.kp_yaw] * e_psi + g[G.kd_yaw] * (r[R_DPSI] - x[X_DPSI])) * pm[P_INV_B3]
     publish_targets(aux, work, r)
-    return ok
+    return ok & ok_psi
 
 
 @njit(cache=True, error_model="numpy")

@@ -15,11 +15,11 @@ import math
 
 from numba import njit
 
-from .._kmath import fast_atan, fast_atan2, fast_atan2_ok, fast_sincos, fast_sincos_ok, sqrt
+from .._kmath import fast_atan, fast_atan2, fast_atan2_flag, fast_sincos, fast_sincos_flag, sqrt
 from ..params import P_G, P_M, P_SIN_TILT, P_TAN_TILT
 
 __all__ = ["ACC_Z_FLOOR", "allocate", "allocate_paper", "cone_angles", "cone_angles_cs",
-           "cone_horizontal", "wrap_angle", "wrap_angle_ok"]
+           "cone_horizontal", "wrap_angle", "wrap_angle_flag", "wrap_angle_ok"]
 
 ACC_Z_FLOOR = 0.5
 """Floor on az + g [m/s²]: thrust can only push up, and the atan2 form needs a sign."""
@@ -41,6 +41,18 @@ def wrap_angle_ok(a):
     false is redone with :func:`wrap_angle`.
     """
     return a, (a >= -math.pi) & (a < math.pi)
+
+
+@njit(cache=True, forceinline=True, error_model="numpy")
+def wrap_angle_flag(a, lane):
+    """Return ``(wrap, ok)``, as a lane form or as the law needs it.
+
+    :func:`wrap_angle_ok` where ``lane`` (a compile-time constant), else
+    :func:`wrap_angle` with ``ok`` True.
+    """
+    if lane:
+        return wrap_angle_ok(a)
+    return wrap_angle(a), True
 
 
 @njit(cache=True, forceinline=True, error_model="numpy")
@@ -163,23 +175,14 @@ def allocate(ax, ay, az, psi, pm, out, lane=False):
     if bz < ACC_Z_FLOOR:
         bz = ACC_Z_FLOOR
     ax, ay = cone_horizontal(ax, ay, bz, pm[P_TAN_TILT])
-    if lane:
-        spsi, cpsi, ok = fast_sincos_ok(psi)
-    else:
-        spsi, cpsi = fast_sincos(psi)
-        ok = True
+    spsi, cpsi, ok = fast_sincos_flag(psi, lane)
     n = ax * cpsi + ay * spsi
     e = ax * spsi - ay * cpsi
     d = sqrt(n * n + bz * bz)
     out[0] = pm[P_M] * sqrt(d * d + e * e)
     out[1] = fast_atan(e / d)
-    if lane:
-        theta_d, ok2 = fast_atan2_ok(n, bz)
-        ok = ok & ok2
-    else:
-        theta_d = fast_atan2(n, bz)
-    out[2] = theta_d
-    return ok
+    out[2], ok2 = fast_atan2_flag(n, bz, lane)
+    return ok & ok2
 
 
 @njit(cache=True, forceinline=True, error_model="numpy")

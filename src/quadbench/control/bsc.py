@@ -42,7 +42,7 @@ from ..layout import (
     X_Z,
 )
 from ..params import P_INV_B1, P_INV_B2, P_INV_B3
-from .allocation import wrap_angle, wrap_angle_ok
+from .allocation import wrap_angle_flag
 from .cascade import (
     M_FREE,
     MODE_EXACT,
@@ -94,11 +94,7 @@ def attitude_bs(xm, att, dpsid, ddpsid, psid, k1a, k2a, k1y, k2y, pm, mem, u, la
     u[1] = (v - f_phi) * pm[P_INV_B1]
     v = bs_channel(att[4] - xm[X_THETA], att[5], att[6], xm[X_DTHETA], k1a, k2a)
     u[2] = (v - f_th) * pm[P_INV_B2]
-    if lane:
-        e_psi, ok = wrap_angle_ok(psid - xm[X_PSI])
-    else:
-        e_psi = wrap_angle(psid - xm[X_PSI])
-        ok = True
+    e_psi, ok = wrap_angle_flag(psid - xm[X_PSI], lane)
     v = bs_channel(e_psi, dpsid, ddpsid, xm[X_DPSI], k1y, k2y)
     u[3] = (v - f_psi) * pm[P_INV_B3]
     return ok

@@ -35,7 +35,7 @@ from ..layout import (
     X_Z,
 )
 from ..params import P_COS_TILT, P_G, P_INV_B1, P_INV_B2, P_INV_B3, P_M, P_SIN_TILT
-from .allocation import cone_angles_cs, wrap_angle, wrap_angle_ok
+from .allocation import cone_angles_cs, wrap_angle, wrap_angle_flag
 from .cascade import M_FREE, MODE_EXACT, outer_to_attitude, publish_targets
 from .gains import Gains, gain
 
@@ -79,14 +79,10 @@ def _pd(xm, r, g, pm, mem, dtc, u, aux, att, lane):
     u[0] = att[0]
     u[1] = (g[0] * (att[1] - xm[X_PHI]) + g[1] * (att[2] - xm[X_DPHI])) * pm[P_INV_B1]
     u[2] = (g[0] * (att[4] - xm[X_THETA]) + g[1] * (att[5] - xm[X_DTHETA])) * pm[P_INV_B2]
-    if lane:
-        e_psi, ok_psi = wrap_angle_ok(r[R_PSI] - xm[X_PSI])
-        ok = ok & ok_psi
-    else:
-        e_psi = wrap_angle(r[R_PSI] - xm[X_PSI])
+    e_psi, ok_psi = wrap_angle_flag(r[R_PSI] - xm[X_PSI], lane)
     u[3] = (g[2] * e_psi + g[3] * (r[R_DPSI] - xm[X_DPSI])) * pm[P_INV_B3]
     publish_targets(aux, att, r)
-    return ok
+    return ok & ok_psi
 
 
 @njit(cache=True, forceinline=True, error_model="numpy")

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 from numba import njit
 
-from .._kmath import fast_atan2, fast_atan2_ok, fast_sincos, fast_sincos_ok, sqrt
+from .._kmath import fast_atan2_flag, fast_sincos_flag, sqrt
 from ..layout import (
     A_PHID,
     A_PSID,
@@ -94,32 +94,15 @@ def _rot_zyx(sf, cf, st, ct, sp, cp, w, o):
 
 
 @njit(cache=True, forceinline=True, error_model="numpy")
-def _sincos(x, lane):
-    # (sin x, cos x, ok): the lane pass's branch-free form where ``lane`` (a constant)
-    if lane:
-        return fast_sincos_ok(x)
-    sx, cx = fast_sincos(x)
-    return sx, cx, True
-
-
-@njit(cache=True, forceinline=True, error_model="numpy")
-def _atan2(y, x, lane):
-    # (atan2(y, x), ok), as _sincos
-    if lane:
-        return fast_atan2_ok(y, x)
-    return fast_atan2(y, x), True
-
-
-@njit(cache=True, forceinline=True, error_model="numpy")
 def _se3(xm, r, g, pm, u, aux, w, lane):
     m = pm[P_M]
     grav = pm[P_G]
     R = 16
     RD = 25
     E = 34
-    sphi, cphi, ok0 = _sincos(xm[X_PHI], lane)
-    sth, cth, ok1 = _sincos(xm[X_THETA], lane)
-    spsi, cpsi, ok2 = _sincos(xm[X_PSI], lane)
+    sphi, cphi, ok0 = fast_sincos_flag(xm[X_PHI], lane)
+    sth, cth, ok1 = fast_sincos_flag(xm[X_THETA], lane)
+    spsi, cpsi, ok2 = fast_sincos_flag(xm[X_PSI], lane)
     _rot_zyx(sphi, cphi, sth, cth, spsi, cpsi, w, R)
     # body rates from Euler rates (docs/model.md §2)
     dphi, dth, dpsi = xm[X_DPHI], xm[X_DTHETA], xm[X_DPSI]
@@ -141,7 +124,7 @@ def _se3(xm, r, g, pm, u, aux, w, lane):
     u[0] = fx * w[R + 2] + fy * w[R + 5] + fz * w[R + 8]
     fn = sqrt(fx * fx + fy * fy + fz * fz)
     b3x, b3y, b3z = fx / fn, fy / fn, fz / fn
-    c1y, c1x, ok3 = _sincos(r[R_PSI], lane)
+    c1y, c1x, ok3 = fast_sincos_flag(r[R_PSI], lane)
     # b2d = b3d × b1c, b1c = (c1x, c1y, 0)
     b2x = -b3z * c1y
     b2y = b3z * c1x
@@ -191,8 +174,8 @@ def _se3(xm, r, g, pm, u, aux, w, lane):
     u[3] = mz
     # the targets' Euler angles (logged): Rd = Rz(ψd)Ry(θd)Rx(φd) with cos θd > 0 inside
     # the tilt cone, so θd = atan2(−Rd₂₀, ‖(Rd₀₀, Rd₁₀)‖) (no asin: none in a lane pass)
-    phi_d, ok4 = _atan2(w[RD + 7], w[RD + 8], lane)
-    theta_d, ok5 = _atan2(-b1z, sqrt(b1x * b1x + b1y * b1y), lane)
+    phi_d, ok4 = fast_atan2_flag(w[RD + 7], w[RD + 8], lane)
+    theta_d, ok5 = fast_atan2_flag(-b1z, sqrt(b1x * b1x + b1y * b1y), lane)
     aux[A_PHID] = phi_d
     aux[A_THETAD] = theta_d
     aux[A_PSID] = r[R_PSI]

@@ -37,7 +37,7 @@ from ..layout import (
     X_Z,
 )
 from ..params import P_INV_B1, P_INV_B2, P_INV_B3
-from .allocation import wrap_angle, wrap_angle_ok
+from .allocation import wrap_angle_flag
 from .cascade import (
     M_FREE,
     MODE_EXACT,
@@ -116,17 +116,13 @@ def _smc(xm, r, g, pm, mem, dtc, u, aux, att, lane):
     v, _ = smc_channel(att[4] - xm[X_THETA], att[5], att[6], dth, g[0], g[1], g[2], pha, mode,
                        lane)
     u[2] = (v - f_th) * pm[P_INV_B2]
-    if lane:
-        e_psi, ok_psi = wrap_angle_ok(r[R_PSI] - xm[X_PSI])
-        ok = ok & ok_psi & (mode != SW_TANH)
-    else:
-        e_psi = wrap_angle(r[R_PSI] - xm[X_PSI])
+    e_psi, ok_psi = wrap_angle_flag(r[R_PSI] - xm[X_PSI], lane)
     v, _ = smc_channel(e_psi, r[R_DPSI], r[R_DDPSI], dpsi, g[3], g[4], g[5], pha, mode, lane)
     u[3] = (v - f_psi) * pm[P_INV_B3]
     publish_targets(aux, att, r)
     aux[A_S] = s_phi
     remember_input(u, pm, mem)
-    return ok
+    return ok & ok_psi & (mode != SW_TANH)  # tanh: a library call (see channels.switch)
 
 
 @njit(cache=True, forceinline=True, error_model="numpy")
