@@ -219,3 +219,27 @@ kf_error = [0.0, -0.1]
         res = qb.simulate("bsc", "paper-ramp", duration=2.0, ctrl_params=model)
         assert res.metrics["rmse_pos"] == r["rmse_pos"], r
     assert len({r["rmse_pos"] for r in rows}) == 8  # every error reaches the law
+
+
+def test_sweep_warns_when_its_disturbance_scales_cannot_act(tmp_path):
+    # paper-ramp's ramp starts at t = 10 s: runs of 10 s never see it, so every scale gives
+    # the same run (checked), and the sweep says so; runs of 12 s do see it: no warning
+    import pandas as pd
+
+    def sweep(duration, out):
+        return subprocess.run(
+            [sys.executable, "-m", "quadbench", "sweep", "--controllers", "pd",
+             "--scales", "0,0.5", "--seeds", "1", "--duration", str(duration), "--out",
+             str(tmp_path / out)], capture_output=True, text=True, timeout=600)
+
+    short = sweep(10, "short")
+    assert short.returncode == 0, short.stderr
+    warned = [ln for ln in short.stderr.splitlines() if "warning" in ln]
+    assert len(warned) == 1 and "'paper-ramp'" in warned[0] and "t = 10 s" in warned[0]
+    rows = pd.read_parquet(tmp_path / "short").sort_values("disturbance_scale")
+    assert rows.rmse_pos.nunique() == 1 and rows.ise_x.nunique() == 1
+    longer = sweep(12, "long")
+    assert longer.returncode == 0, longer.stderr
+    assert "warning" not in longer.stderr
+    rows = pd.read_parquet(tmp_path / "long")
+    assert rows.rmse_pos.nunique() == 2

@@ -429,6 +429,7 @@ def _cmd_sweep(ns: argparse.Namespace) -> int:
     from .experiments.sweep import (
         check_scheduler,
         check_sweep,
+        idle_scales,
         parse_sweep,
         read_sweep_file,
         run_sweep,
@@ -457,6 +458,8 @@ def _cmd_sweep(ns: argparse.Namespace) -> int:
             raise QuadbenchError("give --scheduler or --dask-local, not both")
     real = preflight(ns.out)
     check_sweep(spec, real, dask_local=ns.dask_local)  # every run, memory and disk: no writes
+    for msg in idle_scales(spec):
+        print(f"quadbench sweep: warning: {msg}", file=sys.stderr, flush=True)
     if ns.scheduler is None:  # a cluster's workers compile (and cache) on their own machines
         from .kernels import LANES
         from .simulate import PLANTS

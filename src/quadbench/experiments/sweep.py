@@ -43,8 +43,8 @@ from ..scenarios import scenario as get_scenario
 from ..simulate import check_run, prepare, run_batch, run_memory, tables_needed
 from . import dataset
 
-__all__ = ["SweepSpec", "check_sweep", "chunk_runs", "parse_sweep", "read_sweep_file",
-           "run_sweep", "sweep_runs"]
+__all__ = ["SweepSpec", "check_sweep", "chunk_runs", "idle_scales", "parse_sweep",
+           "read_sweep_file", "run_sweep", "sweep_runs"]
 
 ROW_BYTES = 6500
 """Memory of one row read back as a Python dict for the summary [bytes] (measured 5.8 kB,
@@ -373,6 +373,32 @@ def check_sweep(spec: SweepSpec, out: str | Path | None = None, *, dask_local: i
                                spec.n_runs * DISK_ROW_BYTES + spec.n_chunks * DISK_CHUNK_BYTES,
                                out, shrink)
     return items
+
+
+def idle_scales(spec: SweepSpec) -> list[str]:
+    """Say where the grid's disturbance scales cannot change a run: one sentence each.
+
+    A scenario with no disturbance, or whose disturbances all start when its runs have
+    ended (a ``paper-ramp`` of 10 s: the ramp starts at 10 s), gives the same run at every
+    ``disturbance_scale``: its rows differ in the scale only.
+    """
+    scales = set(spec.grid_values("disturbance_scale"))
+    if len(scales) < 2:
+        return []
+    out = []
+    for scn in spec.scenarios:
+        s = get_scenario(scn)
+        duration = spec.duration if spec.duration is not None else s.duration
+        onsets = [d.onset for d in s.disturbances]
+        if not onsets:
+            out.append(f"scenario {s.name!r} has no disturbance: its {len(scales)} "
+                       "disturbance scales give the same runs")
+        elif all(t is not None and t >= duration for t in onsets):
+            first = min(t for t in onsets if t is not None)
+            out.append(f"scenario {s.name!r}: its disturbances start at t = {first:g} s, "
+                       f"when its runs of {duration:g} s end: its {len(scales)} disturbance "
+                       "scales give the same runs (a longer --duration lets them act)")
+    return out
 
 
 def check_scheduler(address: str) -> str:
