@@ -31,6 +31,9 @@ def test_paper_in_a_pipe_prints_one_line_per_phase(report):
     for phase in ("ideal setting, paper scenarios", "ideal setting, breaking points",
                   "physical setting, paper scenarios", "report"):
         assert phase in phases
+    # a phase's line says how far it is, not only the controller it names
+    bp = next(ln for ln in lines if "ideal setting, breaking points:" in ln)
+    assert re.search(r"breaking points: \S+ done \(\d+/\d+\)$", bp), bp
     assert lines[-1].startswith("quadbench paper: done in")
 
 

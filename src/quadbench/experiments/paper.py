@@ -662,8 +662,9 @@ def run_paper(quick: bool = False, progress: Callable[[str], None] | None = None
         # the order of the serial loop
         jobs = [(scn, c) for scn in SCENARIOS for c in names]
         with ThreadPoolExecutor(threads) as pool:
-            for (scn, c), (trace, run) in zip(jobs, pool.map(scenario_run, jobs), strict=True):
-                tick(f"{setting} setting, paper scenarios: {scn} {c}")
+            runs = zip(jobs, pool.map(scenario_run, jobs), strict=True)
+            for i, ((scn, c), (trace, run)) in enumerate(runs):
+                tick(f"{setting} setting, paper scenarios: {scn} {c} done ({i + 1}/{len(jobs)})")
                 if trace is not None:
                     res.inputs[(scn, c)] = trace
                 res.runs[(setting, scn, c)] = run
@@ -689,13 +690,14 @@ def run_paper(quick: bool = False, progress: Callable[[str], None] | None = None
                     for r in sorted((COLLAPSE_RADIUS, *ALT_RADII))}
 
         with ThreadPoolExecutor(threads) as pool:
-            for c, found in zip(names, pool.map(search, names), strict=True):
-                tick(f"{setting} setting, breaking points: {c}")
+            found_all = zip(names, pool.map(search, names), strict=True)
+            for i, (c, found) in enumerate(found_all):
+                tick(f"{setting} setting, breaking points: {c} done ({i + 1}/{len(names)})")
                 res.breaking[(setting, c)] = found[COLLAPSE_RADIUS]
                 for r in ALT_RADII:
                     res.breaking_alt[(setting, c, r)] = found[r]
-        for c in names:
-            tick(f"{setting} setting, literal 9 N ramp: {c}")
+        for i, c in enumerate(names):
+            tick(f"{setting} setting, literal 9 N ramp: {c} ({i + 1}/{len(names)})")
             res.literal[(setting, c)] = simulate(c, "paper-ramp", disturbance_scale=LITERAL_SCALE,
                                                  log_every=LITERAL_LOG_EVERY, **kw, **gkw(c))
     for c in PAPER_TRIO + ("bsc",):
