@@ -189,7 +189,8 @@ def _build_parser() -> _Parser:
 
     sh = sub.add_parser("screenshots", help="PNG pictures of a report's paper and comparison "
                         "sections, taken in headless Chromium (the README's)")
-    sh.add_argument("report", metavar="REPORT", help="folder written by quadbench paper, or its report.html")
+    sh.add_argument("report", metavar="REPORT",
+                    help="folder written by quadbench paper, or its report.html")
     sh.add_argument("--out", default="docs/img", help="folder for the PNG files")
 
     b = sub.add_parser("bench", parents=[plug],
