@@ -397,7 +397,7 @@ def idle_scales(spec: SweepSpec) -> list[str]:
             first = min(t for t in onsets if t is not None)
             out.append(f"scenario {s.name!r}: its disturbances start at t = {first:g} s, "
                        f"when its runs of {duration:g} s end: its {len(scales)} disturbance "
-                       "scales give the same runs (a longer --duration lets them act)")
+                       "scales give the same runs (a longer duration lets them act)")
     return out
 
 
