@@ -459,8 +459,7 @@ def _cmd_sweep(ns: argparse.Namespace) -> int:
             raise QuadbenchError("give --scheduler or --dask-local, not both")
     real = preflight(ns.out)
     check_sweep(spec, real, dask_local=ns.dask_local)  # every run, memory and disk: no writes
-    for msg in idle_scales(spec):
-        print(f"quadbench sweep: warning: {msg}", file=sys.stderr, flush=True)
+    idle = idle_scales(spec)  # said once the sweep is done: an error stays the only line
     if ns.scheduler is None:  # a cluster's workers compile (and cache) on their own machines
         from .kernels import LANES
         from .simulate import PLANTS
@@ -484,6 +483,8 @@ def _cmd_sweep(ns: argparse.Namespace) -> int:
 
         summary = write_dataset_summary(od)
     print(f"{spec.n_runs} runs in {real} ({time.perf_counter() - t0:.1f} s); summary {summary}")
+    for msg in idle:
+        print(f"quadbench sweep: warning: {msg}", file=sys.stderr, flush=True)
     return 0
 
 
