@@ -22,3 +22,14 @@ def open_loop(u, *, plant="paper", x0=None, duration=1.0, dt=1e-3, params=None, 
         opts["x0"] = np.asarray(x0, dtype=float)
     opts.update(kw)
     return qb.simulate("open-loop", "hover", **opts)
+
+
+def batch_of(setups, x0=None, **kw):
+    """``run_batch`` of prepared runs (one per row; ``x0``: their initial states, if edited)."""
+    from quadbench.simulate import run_batch
+
+    return run_batch(
+        setups[0], np.stack([s.gains for s in setups]), np.stack([s.p_ctrl for s in setups]),
+        np.stack([s.x0 for s in setups]) if x0 is None else x0,
+        np.stack([s.dist_scale for s in setups]), np.stack([s.noise_std for s in setups]),
+        np.array([s.seed_key for s in setups]), **kw)

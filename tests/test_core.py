@@ -12,12 +12,12 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import quadbench as qb
-from conftest import open_loop
+from conftest import batch_of, open_loop
 from newton_euler import SPIN, geometry_matrix, paper_rhs_ref, rotation_of
 from quadbench.dynamics.mixer import actuate, mix, unmix
 from quadbench.dynamics.rigid_body import full_state_from_paper, paper_state_from_full
 from quadbench.metrics import finalize
-from quadbench.simulate import prepare, run_batch, run_setup
+from quadbench.simulate import prepare, run_setup
 
 
 def test_hover_is_exactly_constant(paper):
@@ -172,10 +172,7 @@ def test_deterministic_and_batch_matches_single():
 
     setups = [prepare("pd", "paper-ramp", seed=s, disturbance_scale=0.01 * s, **kw)
               for s in range(4)]
-    acc, status, stop = run_batch(
-        setups[0], np.stack([s.gains for s in setups]), np.stack([s.p_ctrl for s in setups]),
-        np.stack([s.x0 for s in setups]), np.stack([s.dist_scale for s in setups]),
-        np.stack([s.noise_std for s in setups]), np.array([s.seed_key for s in setups]))
+    acc, status, stop = batch_of(setups)
     for i, s in enumerate(setups):
         single = run_setup(s, log_every=0)
         assert single.metrics == finalize(acc[i], s.onset)

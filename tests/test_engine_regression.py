@@ -14,13 +14,15 @@ import pytest
 
 import quadbench as qb
 from quadbench.metrics import finalize
-from quadbench.simulate import prepare, run_batch, run_setup
+from quadbench.simulate import prepare, run_setup
 
 DATA = Path(__file__).parent / "data"
 sys.path.insert(0, str(DATA))
 from make_mixer_reference import CASES as MIXER_CASES  # noqa: E402
 from make_mixer_reference import X0 as MIXER_X0  # noqa: E402  (the cases' default x0)
 from make_reference_metrics import CASES  # noqa: E402
+
+from conftest import batch_of  # noqa: E402
 
 REF = json.loads((DATA / "reference_metrics_pre_issue17.json").read_text())
 MIXER_REF = json.loads((DATA / "reference_metrics_mixer.json").read_text())
@@ -75,10 +77,7 @@ def test_batch_rows_equal_single_runs_bit_for_bit(controller, plant):
     # scales and initial offsets, so some lanes collapse while the others go on
     setups, x0 = _variations(controller, "paper-ramp", plant, 11, duration=15.0,
                              noise_std=(1e-3,) * 12)
-    acc, status, stop = run_batch(
-        setups[0], np.stack([s.gains for s in setups]), np.stack([s.p_ctrl for s in setups]),
-        x0, np.stack([s.dist_scale for s in setups]), np.stack([s.noise_std for s in setups]),
-        np.array([s.seed_key for s in setups]))
+    acc, status, stop = batch_of(setups, x0)
     assert len(set(status.tolist())) > 1  # collapsed and finished lanes side by side
     for i, s in enumerate(setups):
         single = run_setup(prepare(controller, "paper-ramp", plant=plant,
@@ -100,10 +99,7 @@ def test_batch_rows_equal_single_runs_when_some_lanes_spin_fast(fast):
     setups, x0 = _variations("bsc", "paper-ramp", "paper", 11, duration=3.0)
     for i in fast:
         x0[i, (1, 3, 5)[i % 3]] = 70.0 - 3.0 * i
-    acc, status, stop = run_batch(
-        setups[0], np.stack([s.gains for s in setups]), np.stack([s.p_ctrl for s in setups]),
-        x0, np.stack([s.dist_scale for s in setups]), np.stack([s.noise_std for s in setups]),
-        np.array([s.seed_key for s in setups]))
+    acc, status, stop = batch_of(setups, x0)
     for i, s in enumerate(setups):
         single = run_setup(prepare("bsc", "paper-ramp", disturbance_scale=s.config[
             "disturbance_scale"], seed=s.seed, duration=3.0, x0=x0[i]), log_every=0)
@@ -145,11 +141,8 @@ def test_rk4_carried_sines_and_cosines_stay_within_a_few_ulp_of_the_library(rate
 
 def test_a_batch_is_the_same_with_one_thread_or_two():
     setups, x0 = _variations("pid", "paper-ramp", "paper", 20, duration=8.0)
-    args = (np.stack([s.gains for s in setups]), np.stack([s.p_ctrl for s in setups]), x0,
-            np.stack([s.dist_scale for s in setups]), np.stack([s.noise_std for s in setups]),
-            np.array([s.seed_key for s in setups]))
-    one = run_batch(setups[0], *args, threads=1)
-    two = run_batch(setups[0], *args, threads=2)
+    one = batch_of(setups, x0, threads=1)
+    two = batch_of(setups, x0, threads=2)
     for a, b in zip(one, two, strict=True):
         np.testing.assert_array_equal(a, b)
 

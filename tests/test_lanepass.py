@@ -15,6 +15,7 @@ import pytest
 from numba import njit
 
 import quadbench as qb
+from conftest import batch_of
 from quadbench.control.bsc import BSC_LANE_MEM, bsc_compute, bsc_lane
 from quadbench.control.contract import NMEM, NWORK
 from quadbench.control.pd import PD_LANE_MEM, pd_compute, pd_lane
@@ -26,7 +27,7 @@ from quadbench.lanepass import lane_block_size, lane_pass, lane_rows
 from quadbench.layout import NAUX, NREF, NU, NX, R_ATT_MODE, R_PSI, X_PHI, X_PSI
 from quadbench.metrics import finalize
 from quadbench.params import NP
-from quadbench.simulate import prepare, run_batch, run_setup
+from quadbench.simulate import prepare, run_setup
 from quadbench.trajectories import AttitudeHold
 
 L = LANES
@@ -159,10 +160,7 @@ def _batch_vs_single(controller, scenario, plant, x0_edit, n=11, duration=4.0, *
     x0 = np.stack([s.x0 for s in setups])
     x0[:, [8, 10, 6]] += rng.uniform(-0.3, 0.3, (n, 3))
     x0_edit(x0)
-    acc, status, stop = run_batch(
-        setups[0], np.stack([s.gains for s in setups]), np.stack([s.p_ctrl for s in setups]),
-        x0, np.stack([s.dist_scale for s in setups]), np.stack([s.noise_std for s in setups]),
-        np.array([s.seed_key for s in setups]))
+    acc, status, stop = batch_of(setups, x0)
     for i, s in enumerate(setups):
         single = run_setup(prepare(controller, scenario, plant=plant, actuators=actuators,
                                    duration=duration, disturbance_scale=s.config[

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 import quadbench as qb
+from conftest import batch_of
 from quadbench.control.registry import CONTROLLERS, PluginError
 from quadbench.plugins import load_plugin_file
 
@@ -54,16 +55,13 @@ def test_plugin_pd_equals_builtin_pd_bit_for_bit(my_pd, scn, kw):
 
 def test_plugin_in_a_batch_equals_its_single_runs(my_pd):
     from quadbench.kernels import lanes_address
-    from quadbench.simulate import prepare, run_batch, run_setup
+    from quadbench.simulate import prepare, run_setup
 
     assert lanes_address(my_pd) != 0  # it brings a lane form: its batches take a lane pass
 
     setups = [prepare("my-pd", "paper-ramp", duration=12.0, disturbance_scale=s)
               for s in (0.0, 0.05, 0.09, 0.3)]
-    acc, status, stop = run_batch(
-        setups[0], np.stack([s.gains for s in setups]), np.stack([s.p_ctrl for s in setups]),
-        np.stack([s.x0 for s in setups]), np.stack([s.dist_scale for s in setups]),
-        np.stack([s.noise_std for s in setups]), np.array([s.seed_key for s in setups]))
+    acc, status, stop = batch_of(setups)
     assert status[-1] != 0  # the largest scale collapses: batches stop lanes one by one
     for i, s in enumerate(setups):
         single = run_setup(s, log_every=0)
@@ -263,7 +261,7 @@ def test_a_plugin_with_a_lane_form_runs_its_batches_as_a_lane_pass():
     # error past ±π in one lane sends that lane to the law now and then)
     from quadbench.control.bsc import BSC_LANE_MEM, BSCGains, bsc_compute, bsc_lane
     from quadbench.kernels import lanes_address
-    from quadbench.simulate import prepare, run_batch, run_setup
+    from quadbench.simulate import prepare, run_setup
 
     name = "bsc-lanes-plugin"
     if name not in CONTROLLERS:
@@ -274,10 +272,7 @@ def test_a_plugin_with_a_lane_form_runs_its_batches_as_a_lane_pass():
               for s in (0.0, 0.05, 0.09, 0.2, 0.1)]
     x0 = np.stack([s.x0 for s in setups])
     x0[2, 4] = 3.5
-    acc, status, stop = run_batch(
-        setups[0], np.stack([s.gains for s in setups]), np.stack([s.p_ctrl for s in setups]),
-        x0, np.stack([s.dist_scale for s in setups]), np.stack([s.noise_std for s in setups]),
-        np.array([s.seed_key for s in setups]))
+    acc, status, stop = batch_of(setups, x0)
     for i, s in enumerate(setups):
         single = run_setup(prepare(name, "paper-ramp", duration=6.0, x0=x0[i],
                                    disturbance_scale=s.config["disturbance_scale"]),
