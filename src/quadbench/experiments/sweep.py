@@ -380,8 +380,8 @@ def idle_scales(spec: SweepSpec) -> list[str]:
 
     A scenario with no disturbance, or whose disturbances all start when its runs have
     ended (a ``paper-ramp`` of 10 s: the ramp starts at 10 s), gives the same run at every
-    ``disturbance_scale``: its rows differ in the scale only. A disturbance that starts at
-    the very end still acts if it is not zero there (the last integration stage sees it).
+    ``disturbance_scale``: its rows differ in the scale only (a force switched on at the
+    very end changes no metric: measured).
     """
     scales = set(spec.grid_values("disturbance_scale"))
     if len(scales) < 2:
@@ -394,8 +394,7 @@ def idle_scales(spec: SweepSpec) -> list[str]:
         if not onsets:
             out.append(f"scenario {s.name!r} has no disturbance: its {len(scales)} "
                        "disturbance scales give the same runs")
-        elif all(t is not None and t >= duration for t in onsets) and not any(
-                d.sample(np.array([duration])).any() for d in s.disturbances):
+        elif all(t is not None and t >= duration for t in onsets):
             first = min(t for t in onsets if t is not None)
             out.append(f"scenario {s.name!r}: its disturbances start at t = {first:g} s, "
                        f"no earlier than its runs of {duration:g} s end: its {len(scales)} "
