@@ -243,3 +243,17 @@ def test_sweep_warns_when_its_disturbance_scales_cannot_act(tmp_path):
     assert "warning" not in longer.stderr
     rows = pd.read_parquet(tmp_path / "long")
     assert rows.rmse_pos.nunique() == 2
+
+
+def test_a_force_switched_on_at_the_last_instant_changes_no_metric():
+    # the idle-scales warning counts a disturbance starting at the runs' end as idle
+    import quadbench as qb
+    from quadbench.disturbances import ConstantForce
+
+    def run(fx):
+        return qb.simulate("pd", "paper-nominal", duration=5.0, log_every=0,
+                           disturbances=[ConstantForce(force=(fx, 0.0, 0.0), t0=5.0)]).metrics
+
+    assert run(5.0) == run(0.0)
+    assert qb.simulate("pd", "paper-nominal", duration=5.0, log_every=0, disturbances=[
+        ConstantForce(force=(5.0, 0.0, 0.0), t0=4.9)]).metrics != run(0.0)  # earlier: it acts
