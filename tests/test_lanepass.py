@@ -239,3 +239,43 @@ def test_lane_pass_same_numbers_without_jit():
                               text=True, check=True, timeout=600)
         out[jit] = json.loads(proc.stdout)
     assert out["0"] == out["1"]
+
+
+@pytest.mark.parametrize("x", [0.3, 2.5, 4.0e6, np.inf, np.nan])
+def test_flag_forms_treat_false_as_the_law_and_true_as_the_lane_form(x):
+    # None prunes the lane branch at compile time; False must give the law's numbers too
+    # (a plugin may pass it), True the *_ok forms
+    from quadbench._kmath import (fast_atan2, fast_atan2_flag, fast_atan2_ok, fast_sincos,
+                                  fast_sincos_flag, fast_sincos_ok)
+    from quadbench.control.allocation import wrap_angle, wrap_angle_flag, wrap_angle_ok
+
+    law = np.array([*fast_sincos(x), 1.0, fast_atan2(-x, -1.0), 1.0, wrap_angle(x), 1.0])
+    lane = np.array([*fast_sincos_ok(x), *fast_atan2_ok(-x, -1.0), *wrap_angle_ok(x)])
+    for flag, want in ((None, law), (False, law), (True, lane)):
+        got = np.array([*fast_sincos_flag(x, flag), *fast_atan2_flag(-x, -1.0, flag),
+                        *wrap_angle_flag(x, flag)])
+        np.testing.assert_array_equal(got, want)
+    assert lane[4] == 0.0  # atan2 at x < 0: its lane form does not hold, so True differs
+
+
+_PRUNED = """
+import json
+from quadbench.control.registry import controller_spec
+from quadbench.kernels import law_address
+for name in ("pd", "pid", "bsc", "smc", "se3"):
+    law_address(controller_spec(name))
+from quadbench import _kmath
+from quadbench.control import allocation, cascade
+print(json.dumps({f.py_func.__name__: [str(s[-1]) for s in f.signatures] for f in (
+    _kmath.fast_sincos_ok, allocation.wrap_angle_ok, cascade.outer_to_attitude)}))
+"""
+
+
+def test_law_kernels_compile_without_the_lane_branches(tmp_path):
+    # the laws pass lane=None: Numba prunes the lane branches, so a law kernel neither
+    # compiles the lane-only functions nor a second copy of the shared cascade
+    env = dict(os.environ, QUADBENCH_CACHE_DIR=str(tmp_path), NUMBA_DISABLE_JIT="0")
+    proc = subprocess.run([sys.executable, "-c", _PRUNED], env=env, capture_output=True,
+                          text=True, check=True, timeout=600)
+    sigs = json.loads(proc.stdout)
+    assert sigs == {"fast_sincos_ok": [], "wrap_angle_ok": [], "outer_to_attitude": ["none"]}

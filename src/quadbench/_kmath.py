@@ -248,25 +248,27 @@ def fast_sincos(x):
 
 
 @njit(cache=True, forceinline=True, error_model="numpy")
-def fast_sincos_flag(x, lane):
+def fast_sincos_flag(x, lane=None):
     """Return ``(sin x, cos x, ok)``, as a lane form or as the law needs them.
 
-    :func:`fast_sincos_ok` where ``lane`` (a compile-time constant), else
-    :func:`fast_sincos` with ``ok`` True.
+    :func:`fast_sincos_ok` where ``lane`` is True (a lane form), else :func:`fast_sincos`
+    with ``ok`` True. A law passes ``None`` (or nothing), not False: Numba then leaves the
+    lane branch out of the law's compile (it prunes a branch on ``is None`` only, not one
+    on a constant bool). False gives the same numbers, compiling both branches.
     """
-    if lane:
+    if lane is not None and lane:
         return fast_sincos_ok(x)
     s, c = fast_sincos(x)
     return s, c, True
 
 
 @njit(cache=True, forceinline=True, error_model="numpy")
-def fast_atan2_flag(y, x, lane):
+def fast_atan2_flag(y, x, lane=None):
     """Return ``(atan2(y, x), ok)``, as a lane form or as the law needs it.
 
-    :func:`fast_atan2_ok` where ``lane`` (a compile-time constant), else
-    :func:`fast_atan2` with ``ok`` True.
+    :func:`fast_atan2_ok` where ``lane`` is True, else :func:`fast_atan2` with ``ok``
+    True; ``lane`` as for :func:`fast_sincos_flag`.
     """
-    if lane:
+    if lane is not None and lane:
         return fast_atan2_ok(y, x)
     return fast_atan2(y, x), True

@@ -65,7 +65,11 @@ G = slots(MyPDGains)  # G.kp_xy is the slot of kp_xy in the gains array
 
 @njit(cache=True, forceinline=True, error_model="numpy")
 def _pd(x, r, g, pm, mem, dtc, u, aux, work, lane):
-    """PD cascade: a = Kp e + Kd ė (world frame), shared allocation, PD attitude loops."""
+    """PD cascade: a = Kp e + Kd ė (world frame), shared allocation, PD attitude loops.
+
+    ``lane``: True in the lane form; None in the law, so that Numba leaves the lane
+    branches of the shared functions out of the law's compile.
+    """
     ax = g[G.kp_xy] * (r[R_P] - x[X_X]) + g[G.kd_xy] * (r[R_V] - x[X_DX])
     ay = g[G.kp_xy] * (r[R_P + 1] - x[X_Y]) + g[G.kd_xy] * (r[R_V + 1] - x[X_DY])
     az = g[G.kp_z] * (r[R_P + 2] - x[X_Z]) + g[G.kd_z] * (r[R_V + 2] - x[X_DZ])
@@ -88,7 +92,7 @@ def _pd(x, r, g, pm, mem, dtc, u, aux, work, lane):
 @njit(cache=True, error_model="numpy")
 def my_pd(t, x, r, g, pm, mem, dtc, u, aux, work):
     """Compute the PD law (see _pd)."""
-    _pd(x, r, g, pm, mem, dtc, u, aux, work, False)
+    _pd(x, r, g, pm, mem, dtc, u, aux, work, None)
 
 
 @njit(cache=True, error_model="numpy")

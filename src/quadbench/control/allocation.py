@@ -44,13 +44,13 @@ def wrap_angle_ok(a):
 
 
 @njit(cache=True, forceinline=True, error_model="numpy")
-def wrap_angle_flag(a, lane):
+def wrap_angle_flag(a, lane=None):
     """Return ``(wrap, ok)``, as a lane form or as the law needs it.
 
-    :func:`wrap_angle_ok` where ``lane`` (a compile-time constant), else
-    :func:`wrap_angle` with ``ok`` True.
+    :func:`wrap_angle_ok` where ``lane`` is True, else :func:`wrap_angle` with ``ok``
+    True; ``lane`` as for :func:`quadbench._kmath.fast_sincos_flag` (None in a law).
     """
-    if lane:
+    if lane is not None and lane:
         return wrap_angle_ok(a)
     return wrap_angle(a), True
 
@@ -139,7 +139,7 @@ def cone_angles(phi, theta, tilt):
 
 
 @njit(cache=True, forceinline=True, error_model="numpy")
-def allocate(ax, ay, az, psi, pm, out, lane=False):
+def allocate(ax, ay, az, psi, pm, out, lane=None):
     """Allocate exactly, asin-free, with the tilt cone (docs/model.md §4): ``out = [U1, φd, θd]``.
 
     Parameters
@@ -152,9 +152,10 @@ def allocate(ax, ay, az, psi, pm, out, lane=False):
         Controller model parameters (mass, g, tilt limit).
     out : ndarray (3,)
         Output: U1 [N], φd [rad], θd [rad].
-    lane : bool
-        A lane pass (a compile-time constant): no library call; returns False where the
-        fast sine or atan2 does not hold (the lane is then redone with ``lane=False``).
+    lane : None or bool
+        True in a lane pass: no library call; returns False where the fast sine or atan2
+        does not hold (the lane is then redone by the law). None (the default) in a law
+        (see :func:`quadbench._kmath.fast_sincos_flag`).
 
     Returns
     -------

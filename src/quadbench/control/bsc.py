@@ -83,10 +83,10 @@ class BSCGains(Gains):
 
 
 @njit(cache=True, forceinline=True, error_model="numpy")
-def attitude_bs(xm, att, dpsid, ddpsid, psid, k1a, k2a, k1y, k2y, pm, mem, u, lane=False):
+def attitude_bs(xm, att, dpsid, ddpsid, psid, k1a, k2a, k1y, k2y, pm, mem, u, lane=None):
     """Backstepping attitude laws with model cancellation; writes U2, U3, U4 into ``u``.
 
-    Returns False only in a lane pass (``lane``, a constant) where the yaw error needs
+    Returns False only in a lane pass (``lane`` True) where the yaw error needs
     wrapping (the lane is then redone).
     """
     f_phi, f_th, f_psi = attitude_model(xm, pm, mem)
@@ -100,8 +100,10 @@ def attitude_bs(xm, att, dpsid, ddpsid, psid, k1a, k2a, k1y, k2y, pm, mem, u, la
     return ok
 
 
-@njit(cache=True, forceinline=True, error_model="numpy")
-def _bsc(xm, r, g, pm, mem, dtc, u, aux, att, ff, mode, lane):
+# inlined by Numba (not LLVM): compiled once, inside the law or its lane form; ``lane`` None
+# in the law leaves the lane branches out of the compile (quadbench._kmath.fast_sincos_flag)
+@njit(cache=True, inline="always", error_model="numpy")
+def _bsc(xm, r, g, pm, mem, dtc, u, aux, att, ff, mode, lane=None):
     ax = bs_channel(r[R_P] - xm[X_X], ff * r[R_V], ff * r[R_A], xm[X_DX], g[6], g[7])
     ay = bs_channel(r[R_P + 1] - xm[X_Y], ff * r[R_V + 1], ff * r[R_A + 1], xm[X_DY], g[6], g[7])
     az = bs_channel(r[R_P + 2] - xm[X_Z], ff * r[R_V + 2], ff * r[R_A + 2], xm[X_DZ], g[4], g[5])
@@ -117,7 +119,7 @@ def _bsc(xm, r, g, pm, mem, dtc, u, aux, att, ff, mode, lane):
 @njit(cache=True, forceinline=True, error_model="numpy")
 def bsc_compute(t, xm, r, g, pm, mem, dtc, u, aux, att):
     """Backstepping with reference feedforward and exact allocation."""
-    _bsc(xm, r, g, pm, mem, dtc, u, aux, att, 1.0, MODE_EXACT, False)
+    _bsc(xm, r, g, pm, mem, dtc, u, aux, att, 1.0, MODE_EXACT, None)
 
 
 @njit(cache=True, forceinline=True, error_model="numpy")
@@ -134,4 +136,4 @@ def bsc_lane(t, xm, r, g, pm, mem, dtc, u, aux, att):
 @njit(cache=True, forceinline=True, error_model="numpy")
 def bsc_paper_compute(t, xm, r, g, pm, mem, dtc, u, aux, att):
     """Paper-faithful backstepping: no feedforward, asin allocation, zero reference rates."""
-    _bsc(xm, r, g, pm, mem, dtc, u, aux, att, 0.0, MODE_PAPER, False)
+    _bsc(xm, r, g, pm, mem, dtc, u, aux, att, 0.0, MODE_PAPER, None)

@@ -46,7 +46,7 @@ MODE_PAPER = 1
 
 
 @njit(cache=True, forceinline=True, error_model="numpy")
-def outer_to_attitude(ax, ay, az, xm, r, pm, mem, dtc, wn, mode, att, lane=False):
+def outer_to_attitude(ax, ay, az, xm, r, pm, mem, dtc, wn, mode, att, lane=None):
     """Turn a commanded acceleration into thrust and filtered attitude targets.
 
     Parameters
@@ -70,10 +70,10 @@ def outer_to_attitude(ax, ay, az, xm, r, pm, mem, dtc, wn, mode, att, lane=False
         paper's asin allocation, attitude-reference derivatives zero).
     att : ndarray (7,)
         Output: U1 [N], φd, φ̇d, φ̈d, θd, θ̇d, θ̈d [rad, rad/s, rad/s²].
-    lane : bool
-        A lane pass (a compile-time constant, ``MODE_EXACT`` only): no library call, and
-        the attitude-mode and paper branches are left out; returns False where the lane
-        must be redone with ``lane=False`` (an attitude-mode row, a fast function that does
+    lane : None or bool
+        True in a lane pass (``MODE_EXACT`` only): no library call, and the attitude-mode
+        and paper branches are left out; returns False where the lane must be redone by
+        the law (an attitude-mode row, a fast function that does
         not hold, a filter not started).
 
     Returns
@@ -84,13 +84,13 @@ def outer_to_attitude(ax, ay, az, xm, r, pm, mem, dtc, wn, mode, att, lane=False
     phi = xm[X_PHI]
     theta = xm[X_THETA]
     psi = xm[X_PSI]
-    if lane:
-        ok = allocate(ax, ay, az, psi, pm, att, True)
+    if lane is not None and lane:
+        ok = allocate(ax, ay, az, psi, pm, att, lane)
         ok = ok & (r[R_ATT_MODE] == 0.0) & (mode == MODE_EXACT)
         phi_raw = att[1]
         theta_raw = att[2]
-        ok = ok & command_filter(phi_raw, wn, dtc, mem, M_FILT_PHI, att, 1, True)
-        return ok & command_filter(theta_raw, wn, dtc, mem, M_FILT_THETA, att, 4, True)
+        ok = ok & command_filter(phi_raw, wn, dtc, mem, M_FILT_PHI, att, 1, lane)
+        return ok & command_filter(theta_raw, wn, dtc, mem, M_FILT_THETA, att, 4, lane)
     if r[R_ATT_MODE] != 0.0:
         # Attitude regulation: exact targets with zero derivatives; thrust holds altitude.
         bz = az + pm[P_G]

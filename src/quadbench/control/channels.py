@@ -31,10 +31,10 @@ def bs_channel(e1, dx1d, ddx1d, x2, k1, k2):
 
 
 @njit(cache=True, forceinline=True, error_model="numpy")
-def switch(s, phi, mode, lane=False):
+def switch(s, phi, mode, lane=None):
     """Switching function: sign, sat(s/Φ) or tanh(s/Φ).
 
-    In a lane pass (``lane``, a constant) tanh, a library call, is left out: 0 instead (the
+    In a lane pass (``lane`` True) tanh, a library call, is left out: 0 instead (the
     caller's lane form does not hold for ``SW_TANH``).
     """
     if mode == SW_SAT:
@@ -45,7 +45,7 @@ def switch(s, phi, mode, lane=False):
             return -1.0
         return r
     if mode == SW_TANH:
-        if lane:
+        if lane is not None and lane:
             return 0.0
         return math.tanh(s / phi)
     if s > 0.0:
@@ -56,7 +56,7 @@ def switch(s, phi, mode, lane=False):
 
 
 @njit(cache=True, forceinline=True, error_model="numpy")
-def smc_channel(e1, dx1d, ddx1d, x2, lam, k, eta, phi, mode, lane=False):
+def smc_channel(e1, dx1d, ddx1d, x2, lam, k, eta, phi, mode, lane=None):
     """Sliding mode: ``s = ė1 + λ e1``, ``v = ẍ1d + λ(ẋ1d − x2) + K sw(s) + η s``.
 
     Returns ``(v, s)``; with ``U = (v − f)/b``, ``ṡ = −K sw(s) − η s``.

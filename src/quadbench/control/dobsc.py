@@ -96,7 +96,7 @@ def dobsc_compute(t, xm, r, g, pm, mem, dtc, u, aux, att):
         m0 + 5]
     az = bs_channel(r[R_P + 2] - xm[X_Z], r[R_V + 2], r[R_A + 2], xm[X_DZ], g[4], g[5]) - mem[
         m0 + 8]
-    outer_to_attitude(ax, ay, az, xm, r, pm, mem, dtc, g[8], MODE_EXACT, att)
+    outer_to_attitude(ax, ay, az, xm, r, pm, mem, dtc, g[8], MODE_EXACT, att, None)
     u[0] = att[0]
     dphi = xm[X_DPHI]
     dth = xm[X_DTHETA]

@@ -10,7 +10,7 @@ __all__ = ["command_filter"]
 
 
 @njit(cache=True, forceinline=True, error_model="numpy")
-def command_filter(target, wn, dt, mem, i, out, j, lane=False):
+def command_filter(target, wn, dt, mem, i, out, j, lane=None):
     """Advance a critically damped 2nd-order filter and write value, rate, acceleration.
 
     The filter ``ÿ = wn²(u − y) − 2 wn ẏ`` is stepped exactly for ``u`` held over ``dt``
@@ -33,16 +33,16 @@ def command_filter(target, wn, dt, mem, i, out, j, lane=False):
         hold over this control period).
     j : int
         First output slot.
-    lane : bool
-        A lane pass (a compile-time constant): no first-call start (it needs the library's
-        exp); returns False if the filter has not started (the lane is then redone).
+    lane : None or bool
+        True in a lane pass: no first-call start (it needs the library's exp); returns
+        False if the filter has not started (the lane is then redone). None in a law.
 
     Returns
     -------
     bool
         True (always, unless ``lane``).
     """
-    if lane:
+    if lane is not None and lane:
         ok = mem[i + 2] != 0.0
     else:
         ok = True

@@ -91,7 +91,7 @@ def ibs_compute(t, xm, r, g, pm, mem, dtc, u, aux, att):
                   g[10], g[11], dtc)
     az = _channel(mem, m0 + 2, r[R_P + 2] - xm[X_Z], r[R_V + 2], r[R_A + 2], xm[X_DZ], g[6],
                   g[7], g[8], dtc)
-    outer_to_attitude(ax, ay, az, xm, r, pm, mem, dtc, g[12], MODE_EXACT, att)
+    outer_to_attitude(ax, ay, az, xm, r, pm, mem, dtc, g[12], MODE_EXACT, att, None)
     u[0] = att[0]
     dphi = xm[X_DPHI]
     dth = xm[X_DTHETA]

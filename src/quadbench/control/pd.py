@@ -70,8 +70,10 @@ class PDGains(PDHoverGains):
     filter_wn: float = gain(50.0, "rad/s")
 
 
-@njit(cache=True, forceinline=True, error_model="numpy")
-def _pd(xm, r, g, pm, mem, dtc, u, aux, att, lane):
+# inlined by Numba (not LLVM): compiled once, inside the law or its lane form; ``lane`` None
+# in the law leaves the lane branches out of the compile (quadbench._kmath.fast_sincos_flag)
+@njit(cache=True, inline="always", error_model="numpy")
+def _pd(xm, r, g, pm, mem, dtc, u, aux, att, lane=None):
     ax = g[6] * (r[R_P] - xm[X_X]) + g[7] * (r[R_V] - xm[X_DX])
     ay = g[6] * (r[R_P + 1] - xm[X_Y]) + g[7] * (r[R_V + 1] - xm[X_DY])
     az = g[4] * (r[R_P + 2] - xm[X_Z]) + g[5] * (r[R_V + 2] - xm[X_DZ])
@@ -88,7 +90,7 @@ def _pd(xm, r, g, pm, mem, dtc, u, aux, att, lane):
 @njit(cache=True, forceinline=True, error_model="numpy")
 def pd_compute(t, xm, r, g, pm, mem, dtc, u, aux, att):
     """PD law; see the module docstring. Writes ``u`` (4,) and ``aux``."""
-    _pd(xm, r, g, pm, mem, dtc, u, aux, att, False)
+    _pd(xm, r, g, pm, mem, dtc, u, aux, att, None)
 
 
 @njit(cache=True, forceinline=True, error_model="numpy")

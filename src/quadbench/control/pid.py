@@ -90,7 +90,7 @@ def pid_compute(t, xm, r, g, pm, mem, dtc, u, aux, att):
         mem, M_FREE + 1, ey, g[10], dtc, lim)
     az = r[R_A + 2] + g[5] * ez + g[6] * (r[R_V + 2] - xm[X_DZ]) + _integrate(
         mem, M_FREE + 2, ez, g[7], dtc, lim)
-    outer_to_attitude(ax, ay, az, xm, r, pm, mem, dtc, g[12], MODE_EXACT, att)
+    outer_to_attitude(ax, ay, az, xm, r, pm, mem, dtc, g[12], MODE_EXACT, att, None)
     u[0] = att[0]
     u[1] = (att[3] + g[0] * (att[1] - xm[X_PHI]) + g[1] * (att[2] - xm[X_DPHI])) * pm[P_INV_B1]
     u[2] = (att[6] + g[0] * (att[4] - xm[X_THETA]) + g[1] * (att[5] - xm[X_DTHETA])) * pm[

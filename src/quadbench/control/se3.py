@@ -93,8 +93,10 @@ def _rot_zyx(sf, cf, st, ct, sp, cp, w, o):
     w[o + 8] = ct * cf
 
 
-@njit(cache=True, forceinline=True, error_model="numpy")
-def _se3(xm, r, g, pm, u, aux, w, lane):
+# inlined by Numba (not LLVM): compiled once, inside the law or its lane form; ``lane`` None
+# in the law leaves the lane branches out of the compile (quadbench._kmath.fast_sincos_flag)
+@njit(cache=True, inline="always", error_model="numpy")
+def _se3(xm, r, g, pm, u, aux, w, lane=None):
     m = pm[P_M]
     grav = pm[P_G]
     R = 16
@@ -185,7 +187,7 @@ def _se3(xm, r, g, pm, u, aux, w, lane):
 @njit(cache=True, forceinline=True, error_model="numpy")
 def se3_compute(t, xm, r, g, pm, mem, dtc, u, aux, w):
     """Geometric SE(3) law; scratch ``w[16:43]`` holds R, Rd and RᵀRd (row-major)."""
-    _se3(xm, r, g, pm, u, aux, w, False)
+    _se3(xm, r, g, pm, u, aux, w, None)
 
 
 @njit(cache=True, forceinline=True, error_model="numpy")

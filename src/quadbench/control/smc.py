@@ -93,8 +93,10 @@ class SMCGains(Gains):
             )
 
 
-@njit(cache=True, forceinline=True, error_model="numpy")
-def _smc(xm, r, g, pm, mem, dtc, u, aux, att, lane):
+# inlined by Numba (not LLVM): compiled once, inside the law or its lane form; ``lane`` None
+# in the law leaves the lane branches out of the compile (quadbench._kmath.fast_sincos_flag)
+@njit(cache=True, inline="always", error_model="numpy")
+def _smc(xm, r, g, pm, mem, dtc, u, aux, att, lane=None):
     mode = int(g[14])
     php = g[13]
     ax, _ = smc_channel(r[R_P] - xm[X_X], r[R_V], r[R_A], xm[X_DX], g[9], g[10], g[11], php,
@@ -128,7 +130,7 @@ def _smc(xm, r, g, pm, mem, dtc, u, aux, att, lane):
 @njit(cache=True, forceinline=True, error_model="numpy")
 def smc_compute(t, xm, r, g, pm, mem, dtc, u, aux, att):
     """Sliding-mode law on all six channels; ``aux[A_S]`` is the roll surface s [rad/s]."""
-    _smc(xm, r, g, pm, mem, dtc, u, aux, att, False)
+    _smc(xm, r, g, pm, mem, dtc, u, aux, att, None)
 
 
 @njit(cache=True, forceinline=True, error_model="numpy")
