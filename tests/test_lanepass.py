@@ -245,8 +245,14 @@ def test_lane_pass_same_numbers_without_jit():
 def test_flag_forms_treat_false_as_the_law_and_true_as_the_lane_form(x):
     # None prunes the lane branch at compile time; False must give the law's numbers too
     # (a plugin may pass it), True the *_ok forms
-    from quadbench._kmath import (fast_atan2, fast_atan2_flag, fast_atan2_ok, fast_sincos,
-                                  fast_sincos_flag, fast_sincos_ok)
+    from quadbench._kmath import (
+        fast_atan2,
+        fast_atan2_flag,
+        fast_atan2_ok,
+        fast_sincos,
+        fast_sincos_flag,
+        fast_sincos_ok,
+    )
     from quadbench.control.allocation import wrap_angle, wrap_angle_flag, wrap_angle_ok
 
     law = np.array([*fast_sincos(x), 1.0, fast_atan2(-x, -1.0), 1.0, wrap_angle(x), 1.0])

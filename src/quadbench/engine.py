@@ -616,12 +616,16 @@ def _control_lanes(plant, L, law, lanes_law, base, n_runs, k, t, n_steps, c, tc,
     GO, SAT, NPH, UC, FL = GO + C, SAT + C, NPH + C, UC + C, FL + C
     LXM, LR, LU, LAUX, LWK, LOK, LMEM, LSAVE, LPM, LG = lane_rows(L)
     LXM, LR, LU, LAUX, LOK, LMEM = LXM + LB, LR + LB, LU + LB, LAUX + LB, LOK + LB, LMEM + LB
-    # a single run (L = 1) has no lanes to share a pass: it takes the lane-by-lane path
-    # (and the compiled single-run engine leaves the lane pass out)
-    together = plant == PLANT_PAPER and L > 1
-    lanes_on = L > 1 and lanes_law != 0
-    if together:
-        _measure_lanes(L, b, C, LXM, r, t, k, n_steps, opts)
+    # a single run has no lanes to share a pass: it takes the lane-by-lane path. Its
+    # engine passes lanes_law None, so Numba leaves the batch-only code out of its compile
+    # (it prunes a branch on ``is None``, not one on the literal L)
+    together = False
+    lanes_on = False
+    if lanes_law is not None:
+        together = plant == PLANT_PAPER and L > 1
+        lanes_on = L > 1 and lanes_law != 0
+        if together:
+            _measure_lanes(L, b, C, LXM, r, t, k, n_steps, opts)
     ended = 0
     go_lanes = 0
     for l in range(L):
@@ -641,8 +645,9 @@ def _control_lanes(plant, L, law, lanes_law, base, n_runs, k, t, n_steps, c, tc,
         st(b, GO + l, 1.0)  # cleared again if the law fails
         go_lanes += 1
     # the lane pass: from the second instant (the first starts the laws' filters)
-    passed = lanes_on and c > 0 and go_lanes > 0
-    if passed:
+    passed = False
+    if lanes_law is not None and lanes_on and c > 0 and go_lanes > 0:
+        passed = True
         for i in range(NREF):
             b[LR + i] = r[i]
         call_lanes(lanes_law, t, b, LB, ng, tc)
@@ -736,9 +741,10 @@ def run_impl(plant, L, law, lanes_law, grp, n_runs, physical, p_plant, eff, per_
         Lanes per group.
     law : int
         Address of the controller's compiled law (:mod:`quadbench._lawcall`).
-    lanes_law : int
+    lanes_law : int or None
         Address of its lane pass for ``L`` lanes (:mod:`quadbench.lanepass`), or 0: the
-        law is then called lane by lane (always with ``L = 1``).
+        law is then called lane by lane. None in the single-run engines (``L = 1``): the
+        batch-only code is then left out of their compile.
     grp, n_runs : int
         Group index and total number of runs in the per-run arrays.
     physical : bool
@@ -800,7 +806,7 @@ def run_impl(plant, L, law, lanes_law, grp, n_runs, physical, p_plant, eff, per_
     E, GO, SAT, NPH, UP, UC, MET, OUT, FL, NC = _control_rows(L)
     LB = C + NC  # the lane block: the measurements, and a lane pass's rows
     ng = gains.shape[1]
-    own = np.zeros(LB + lane_block_size(L, ng))
+    own = np.zeros(LB + (lane_block_size(L, ng) if lanes_law is not None else 0))
     b = unmanaged(own)
     ucmd, o = _carve2(b, C + OUT, L, NU)
     MET = C + MET
@@ -842,7 +848,7 @@ def run_impl(plant, L, law, lanes_law, grp, n_runs, physical, p_plant, eff, per_
                 noisy[l] = 1
         for i in range(NDIST):
             b[DS + i * L + l] = dist_scale[run, i]
-        if L > 1 and lanes_law != 0:
+        if lanes_law is not None and L > 1 and lanes_law != 0:
             LXM, LR, LU, LAUX, LWK, LOK, LMEM, LSAVE, LPM, LG = lane_rows(L)
             for i in range(ng):
                 b[LB + LG + i * L + l] = gains[run, i]

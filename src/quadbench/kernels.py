@@ -83,7 +83,7 @@ def run(law, lanes_law, n_runs, lanes, g0, g1, physical, p_plant, eff, gains, p_
         dist_scale, noise_std, seeds, traj, tdata, ref_table, dprog, dtable, dt, n_steps,
         ctrl_every, opts, acc, status, stop, log_every, log_t, log_x, log_s, log_u, log_aux):
     for grp in range(g0, g1):
-        run_impl({plant}, {lanes}, law, lanes_law, grp, n_runs, physical, p_plant, eff,
+        run_impl({plant}, {lanes}, law, {lanes_law}, grp, n_runs, physical, p_plant, eff,
                  (gains, p_ctrl, x0, dist_scale, noise_std, seeds), (traj, tdata, ref_table),
                  (dprog, dtable), dt, n_steps, ctrl_every, opts, (acc, status, stop), log_every,
                  (log_t, log_x, log_s, log_u, log_aux))
@@ -214,7 +214,8 @@ def _engine_py(plant: int, lanes: int) -> Callable[..., None]:
             log_every: int, log_t: Any, log_x: Any, log_s: Any, log_u: Any,
             log_aux: Any) -> None:
         for grp in range(g0, g1):
-            run_impl(plant, lanes, law, lanes_law, grp, n_runs, physical, p_plant, eff,
+            run_impl(plant, lanes, law, lanes_law if lanes > 1 else None, grp, n_runs,
+                     physical, p_plant, eff,
                      (gains, p_ctrl, x0, dist_scale, noise_std, seeds), (traj, tdata, ref_table),
                      (dprog, dtable), dt, n_steps, ctrl_every, opts, (acc, status, stop),
                      log_every, (log_t, log_x, log_s, log_u, log_aux))
@@ -235,7 +236,7 @@ def engine(plant: int, lanes: int = 1) -> Callable[..., None]:
         return _engine_py(plant, lanes)
     path = _engine_path(plant, lanes)
     _write_once(path, _ENGINE_SRC.format(plant=plant, lanes=lanes, plant_name=(
-        "paper" if plant == 0 else "full")))
+        "paper" if plant == 0 else "full"), lanes_law="lanes_law" if lanes > 1 else "None"))
     fn: Callable[..., None] = _import(path).run
     _mark(path)
     return fn
