@@ -251,3 +251,21 @@ def test_unmanaged_view_reads_and_writes_the_same_memory():
     assert poke(a) == pytest.approx(15.0 - 2.0 - 1.0)
     assert a[2] == -1.0
     assert poke.py_func(np.arange(6.0)) == pytest.approx(12.0)
+
+
+def test_bench_plain_python_twin_gives_the_compiled_engines_numbers():
+    # `quadbench bench` times this twin against the compiled single-run engine: it must do
+    # the same work (the same call, the same lane-less path), so the same numbers
+    from dataclasses import replace
+
+    from quadbench.bench import python_engine_call
+    from quadbench.metrics import M_N
+    from quadbench.simulate import engine_call
+
+    s = prepare("pd", "paper-ramp")
+    run, args = engine_call(replace(s, n_steps=300), 0)
+    run(*args)
+    py_run, py_args = python_engine_call(s, 300)
+    py_run(*py_args)
+    acc, py_acc = args[24], py_args[24]  # the metric accumulators
+    assert acc[0, M_N] == 300 and np.array_equal(acc, py_acc)  # it ran, 1 kHz control

@@ -58,7 +58,7 @@ def python_engine_call(setup: RunSetup, n_steps: int) -> tuple[Any, tuple[Any, .
          dist_scale, noise_std, seeds, traj, tdata, ref_table, dprog, dtable, dt, steps,
          ctrl_every, opts, acc, status, stop, log_every, log_t, log_x, log_s, log_u,
          log_aux) = a
-        py_run(setup.plant, 1, key, 0, 0, n_runs, physical, p_plant, eff,
+        py_run(setup.plant, 1, key, None, 0, n_runs, physical, p_plant, eff,
                (gains, p_ctrl, x0, dist_scale, noise_std, seeds), (traj, tdata, ref_table),
                (dprog, dtable), dt, steps, ctrl_every, opts, (acc, status, stop), log_every,
                (log_t, log_x, log_s, log_u, log_aux))
