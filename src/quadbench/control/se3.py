@@ -79,33 +79,26 @@ class SE3Gains(Gains):
         return math.sqrt(self.kr_att), math.sqrt(max(self.kx_z, self.kx_xy))
 
 
-@njit(cache=True, forceinline=True, error_model="numpy")
-def _rot_zyx(sf, cf, st, ct, sp, cp, w, o):
-    """Write R = Rz(ψ)Ry(θ)Rx(φ) row-major into ``w[o:o+9]`` from the angles' sin and cos."""
-    w[o + 0] = cp * ct
-    w[o + 1] = cp * st * sf - sp * cf
-    w[o + 2] = cp * st * cf + sp * sf
-    w[o + 3] = sp * ct
-    w[o + 4] = sp * st * sf + cp * cf
-    w[o + 5] = sp * st * cf - cp * sf
-    w[o + 6] = -st
-    w[o + 7] = ct * sf
-    w[o + 8] = ct * cf
-
-
 # inlined by Numba (not LLVM): compiled once, inside the law or its lane form; ``lane`` None
 # in the law leaves the lane branches out of the compile (quadbench._kmath.fast_sincos_flag)
 @njit(cache=True, inline="always", error_model="numpy")
 def _se3(xm, r, g, pm, u, aux, w, lane=None):
     m = pm[P_M]
     grav = pm[P_G]
-    R = 16
-    RD = 25
-    E = 34
     sphi, cphi, ok0 = fast_sincos_flag(xm[X_PHI], lane)
     sth, cth, ok1 = fast_sincos_flag(xm[X_THETA], lane)
     spsi, cpsi, ok2 = fast_sincos_flag(xm[X_PSI], lane)
-    _rot_zyx(sphi, cphi, sth, cth, spsi, cpsi, w, R)
+    # R = Rz(ψ)Ry(θ)Rx(φ), entries rIJ; held in locals, not in ``w``: the compiler cannot
+    # tell ``w`` from ``u`` and ``aux``, so scratch stores and reloads would stay in the code
+    r00 = cpsi * cth
+    r01 = cpsi * sth * sphi - spsi * cphi
+    r02 = cpsi * sth * cphi + spsi * sphi
+    r10 = spsi * cth
+    r11 = spsi * sth * sphi + cpsi * cphi
+    r12 = spsi * sth * cphi - cpsi * sphi
+    r20 = -sth
+    r21 = cth * sphi
+    r22 = cth * cphi
     # body rates from Euler rates (docs/model.md §2)
     dphi, dth, dpsi = xm[X_DPHI], xm[X_DTHETA], xm[X_DPSI]
     om0 = dphi - sth * dpsi
@@ -123,7 +116,7 @@ def _se3(xm, r, g, pm, u, aux, w, lane=None):
     if fh > lim:
         fx *= lim / fh
         fy *= lim / fh
-    u[0] = fx * w[R + 2] + fy * w[R + 5] + fz * w[R + 8]
+    u[0] = fx * r02 + fy * r12 + fz * r22
     fn = sqrt(fx * fx + fy * fy + fz * fz)
     b3x, b3y, b3z = fx / fn, fy / fn, fz / fn
     c1y, c1x, ok3 = fast_sincos_flag(r[R_PSI], lane)
@@ -136,19 +129,20 @@ def _se3(xm, r, g, pm, u, aux, w, lane=None):
     b1x = b2y * b3z - b2z * b3y
     b1y = b2z * b3x - b2x * b3z
     b1z = b2x * b3y - b2y * b3x
-    # Rd columns b1d, b2d, b3d (row-major storage)
-    w[RD + 0], w[RD + 1], w[RD + 2] = b1x, b2x, b3x
-    w[RD + 3], w[RD + 4], w[RD + 5] = b1y, b2y, b3y
-    w[RD + 6], w[RD + 7], w[RD + 8] = b1z, b2z, b3z
-    # E = Rᵀ Rd
-    for i in range(3):
-        for j in range(3):
-            w[E + 3 * i + j] = (w[R + i] * w[RD + j] + w[R + 3 + i] * w[RD + 3 + j]
-                                + w[R + 6 + i] * w[RD + 6 + j])
+    # Rd has columns b1d, b2d, b3d; E = Rᵀ Rd, E_ij = Σ_k R_ki Rd_kj
+    e00 = r00 * b1x + r10 * b1y + r20 * b1z
+    e01 = r00 * b2x + r10 * b2y + r20 * b2z
+    e02 = r00 * b3x + r10 * b3y + r20 * b3z
+    e10 = r01 * b1x + r11 * b1y + r21 * b1z
+    e11 = r01 * b2x + r11 * b2y + r21 * b2z
+    e12 = r01 * b3x + r11 * b3y + r21 * b3z
+    e20 = r02 * b1x + r12 * b1y + r22 * b1z
+    e21 = r02 * b2x + r12 * b2y + r22 * b2z
+    e22 = r02 * b3x + r12 * b3y + r22 * b3z
     # e_R = ½ (Rdᵀ R − Rᵀ Rd)^∨ = ½ (Eᵀ − E)^∨
-    er0 = 0.5 * (w[E + 5] - w[E + 7])
-    er1 = 0.5 * (w[E + 6] - w[E + 2])
-    er2 = 0.5 * (w[E + 1] - w[E + 3])
+    er0 = 0.5 * (e12 - e21)
+    er1 = 0.5 * (e20 - e02)
+    er2 = 0.5 * (e01 - e10)
     # feedforward body rate from jerk (Mellinger & Kumar 2011)
     jx, jy, jz = r[R_J], r[R_J + 1], r[R_J + 2]
     jb = jx * b3x + jy * b3y + jz * b3z
@@ -159,9 +153,9 @@ def _se3(xm, r, g, pm, u, aux, w, lane=None):
     wd1 = hx * b1x + hy * b1y + hz * b1z
     wd2 = r[R_DPSI] * b3z
     # Rᵀ Rd Ωd
-    q0 = w[E + 0] * wd0 + w[E + 1] * wd1 + w[E + 2] * wd2
-    q1 = w[E + 3] * wd0 + w[E + 4] * wd1 + w[E + 5] * wd2
-    q2 = w[E + 6] * wd0 + w[E + 7] * wd1 + w[E + 8] * wd2
+    q0 = e00 * wd0 + e01 * wd1 + e02 * wd2
+    q1 = e10 * wd0 + e11 * wd1 + e12 * wd2
+    q2 = e20 * wd0 + e21 * wd1 + e22 * wd2
     ew0, ew1, ew2 = om0 - q0, om1 - q1, om2 - q2
     ixx, iyy, izz = pm[P_IXX], pm[P_IYY], pm[P_IZZ]
     # M = J(−kR eR − kΩ eΩ) + Ω × JΩ − J (Ω × RᵀRdΩd)
@@ -176,7 +170,7 @@ def _se3(xm, r, g, pm, u, aux, w, lane=None):
     u[3] = mz
     # the targets' Euler angles (logged): Rd = Rz(ψd)Ry(θd)Rx(φd) with cos θd > 0 inside
     # the tilt cone, so θd = atan2(−Rd₂₀, ‖(Rd₀₀, Rd₁₀)‖) (no asin: none in a lane pass)
-    phi_d, ok4 = fast_atan2_flag(w[RD + 7], w[RD + 8], lane)
+    phi_d, ok4 = fast_atan2_flag(b2z, b3z, lane)
     theta_d, ok5 = fast_atan2_flag(-b1z, sqrt(b1x * b1x + b1y * b1y), lane)
     aux[A_PHID] = phi_d
     aux[A_THETAD] = theta_d
@@ -186,7 +180,7 @@ def _se3(xm, r, g, pm, u, aux, w, lane=None):
 
 @njit(cache=True, forceinline=True, error_model="numpy")
 def se3_compute(t, xm, r, g, pm, mem, dtc, u, aux, w):
-    """Geometric SE(3) law; scratch ``w[16:43]`` holds R, Rd and RᵀRd (row-major)."""
+    """Geometric SE(3) law; it uses no scratch (``w`` is left as it is)."""
     _se3(xm, r, g, pm, u, aux, w, None)
 
 
