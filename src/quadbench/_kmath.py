@@ -37,6 +37,8 @@ from typing import Any
 from numba import njit, types
 from numba.extending import intrinsic, overload
 
+from ._plain import plain
+
 __all__ = ["NEAR", "fast_atan", "fast_atan2", "fast_atan2_flag", "fast_atan2_ok", "fast_sincos",
            "fast_sincos_flag", "fast_sincos_ok", "sin_cos", "sincos_series", "sqrt"]
 
@@ -240,7 +242,7 @@ def fast_sincos(x):
     """
     a = abs(x)
     if a <= _PIO4:
-        return _sincos_poly(x, 0)
+        return _sincos_poly(x, plain(0))
     if a <= _REDUCE_MAX:
         j = math.floor(x * _TWO_OVER_PI + 0.5)
         return _sincos_poly(_reduce(x, j), int(j) & 3)

@@ -45,7 +45,7 @@ def python_engine_call(setup: RunSetup, n_steps: int) -> tuple[Any, tuple[Any, .
     from dataclasses import replace
 
     from . import _lawcall
-    from .engine import run_impl
+    from .engine import plant_marker, run_impl
 
     short = replace(setup, n_steps=n_steps)
     _, args = engine_call(short, 0)
@@ -58,7 +58,7 @@ def python_engine_call(setup: RunSetup, n_steps: int) -> tuple[Any, tuple[Any, .
          dist_scale, noise_std, seeds, traj, tdata, ref_table, dprog, dtable, dt, steps,
          ctrl_every, opts, acc, status, stop, log_every, log_t, log_x, log_s, log_u,
          log_aux) = a
-        py_run(setup.plant, 1, key, None, 0, n_runs, physical, p_plant, eff,
+        py_run(plant_marker(setup.plant), 1, key, None, 0, n_runs, physical, p_plant, eff,
                (gains, p_ctrl, x0, dist_scale, noise_std, seeds), (traj, tdata, ref_table),
                (dprog, dtable), dt, steps, ctrl_every, opts, (acc, status, stop), log_every,
                (log_t, log_x, log_s, log_u, log_aux))

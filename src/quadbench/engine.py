@@ -36,6 +36,7 @@ from numba import literally, njit, types
 from ._kmath import NEAR, sin_cos, sincos_series, sqrt
 from ._lawcall import call_lanes, call_law
 from ._nrt import ld, st, unmanaged
+from ._plain import plain
 from .control.allocation import wrap_angle, wrap_angle_ok
 from .control.contract import NMEM, NWORK
 from .disturbances import dist_eval
@@ -81,11 +82,25 @@ from .params import NP, P_INV_KF, P_INV_KM, P_KF, P_KM, P_KT, P_TAUM, P_WMAX, P_
 from .rng import rng_init, rng_normal
 from .trajectories import ref_eval
 
-__all__ = ["ANCHOR", "ENTRY_SIGNATURE", "NTRIG", "PLANT_FULL", "PLANT_PAPER", "ST_COLLAPSED",
-           "ST_DIVERGED", "ST_LAW_ERROR", "ST_OK", "run_impl", "step_lanes"]
+__all__ = ["ANCHOR", "ENTRY_SIGNATURE", "NTRIG", "PAPER", "PLANT_FULL", "PLANT_PAPER",
+           "ST_COLLAPSED", "ST_DIVERGED", "ST_LAW_ERROR", "ST_OK", "plant_marker", "run_impl",
+           "step_lanes"]
 
 PLANT_PAPER = 0
 PLANT_FULL = 1
+
+PAPER = None
+"""The paper plant as compiled code receives it (``plant``); the full plant is ``PLANT_FULL``.
+
+Compiled code branches on ``plant is PAPER``, and Numba prunes such a branch at compile
+time (it prunes a branch on ``is None``, not one on a constant int): an engine then
+compiles its own plant's code only, about 2 s less per engine (measured 2026-12-20).
+"""
+
+
+def plant_marker(plant: int) -> int | None:
+    """Return the ``plant`` argument of compiled code for ``PLANT_PAPER`` or ``PLANT_FULL``."""
+    return PAPER if plant == PLANT_PAPER else PLANT_FULL
 
 ST_OK = 0
 ST_COLLAPSED = 1
@@ -108,14 +123,16 @@ ENTRY_SIGNATURE = types.void(
 """Signature of every generated engine entry (see :func:`run_impl` for the arguments)."""
 
 
-@njit(forceinline=True, error_model="numpy")
+@njit(inline="always", error_model="numpy")
 def _offsets(ns, L):
     # the structure-of-arrays buffer of a lane group: state, RK4 stage state and slopes,
     # inputs U1..U4 and the residual rotor speed (paper plant), rotor speed commands (full
     # plant), forces of the three half steps, the lanes' disturbance scales, the shared
     # disturbance rows of the half steps, plant parameters and rotor effectiveness. One
     # base pointer with constant offsets lets the compiler prove the blocks disjoint.
-    S = 0
+    # Inlined by Numba (it is called with several constant ``ns``); S plain, as a literal 0
+    # would compile every helper it reaches once more (quadbench._plain)
+    S = plain(0)
     T = S + ns * L
     K1 = T + ns * L
     K2 = K1 + ns * L
@@ -219,7 +236,7 @@ def _paper_stage(b, L, src, dst, U, fo, P, TR, first):
             sphi, cphi = sin_cos(b[src])
             sth, cth = sin_cos(b[src + 2])
             spsi, cpsi = sin_cos(b[src + 4])
-        paper_rhs_lane(b, src, dst, U, fo, prm, 0, 1, sphi, cphi, sth, cth, spsi, cpsi)
+        paper_rhs_lane(b, src, dst, U, fo, prm, plain(0), L, sphi, cphi, sth, cth, spsi, cpsi)
         return
     for l in range(L):
         d0 = ld(b, src + l) - ld(b, l)
@@ -284,16 +301,16 @@ def _rk4_paper(L, b, dt, anchor):
     if anchor:
         for l in range(L):
             _library_trig(b, L, TR, l)
-    _paper_stage(b, L, S, K1, U, F0, P, TR, True)
+    _paper_stage(b, L, S, K1, U, F0, P, TR, plain(True))
     for j in range(n):
         st(b, T + j, ld(b, S + j) + h * ld(b, K1 + j))
-    _paper_stage(b, L, T, K2, U, F1, P, TR, False)
+    _paper_stage(b, L, T, K2, U, F1, P, TR, plain(False))
     for j in range(n):
         st(b, T + j, ld(b, S + j) + h * ld(b, K2 + j))
-    _paper_stage(b, L, T, K3, U, F1, P, TR, False)
+    _paper_stage(b, L, T, K3, U, F1, P, TR, plain(False))
     for j in range(n):
         st(b, T + j, ld(b, S + j) + dt * ld(b, K3 + j))
-    _paper_stage(b, L, T, K4, U, F2, P, TR, False)
+    _paper_stage(b, L, T, K4, U, F2, P, TR, plain(False))
     dt6 = dt / 6.0
     for j in range(n):
         old = ld(b, S + j)
@@ -349,9 +366,9 @@ def _rk4_full(L, b, rotor_reaction, dt):
 def _actuate_lane(plant, L, l, b, ul, p_plant, physical, eff, wl, ua, first):
     # the mixer, then the held inputs of lane l: U and Ωr (paper) or rotor commands (full)
     S, T, K1, K2, K3, K4, U, W, F0, F1, F2, DS, DB, P, EF, NB = _offsets(
-        NX if plant == PLANT_PAPER else NS, L)
+        NX if plant is PAPER else NS, L)
     flags = actuate(ul, p_plant, physical, eff, wl, ua)
-    if plant == PLANT_PAPER:
+    if plant is PAPER:
         for i in range(4):
             b[U + i * L + l] = ua[i]
         b[U + 4 * L + l] = (math.sqrt(max(wl[0], 0.0)) - math.sqrt(max(wl[1], 0.0))
@@ -543,9 +560,9 @@ def _measure_lane(plant, L, l, b, C, LXM, r, t, k, n_steps, opts, xt, xm, noisy,
     # state, row l of ``xm`` the measurement, and the XM rows too if ``to_rows`` (a lane
     # pass reads them) and, in a batch, the error rows (a single run stores them after the
     # law, see _store_errors). Returns the lane's end (ST_OK: it goes on).
-    ns = NX if plant == PLANT_PAPER else NS
+    ns = NX if plant is PAPER else NS
     xl = xt[l]
-    if plant == PLANT_FULL:
+    if plant is not PAPER:
         state_to_paper_lane(b, 0, L, l, xl)
     else:
         for i in range(NX):
@@ -555,8 +572,9 @@ def _measure_lane(plant, L, l, b, C, LXM, r, t, k, n_steps, opts, xt, xm, noisy,
     ez = r[R_P + 2] - xl[6]
     en = math.sqrt(ex * ex + ey * ey + ez * ez)
     end = ST_OK
-    if not _finite_lane(b, 0, ns, L, l) or (plant == PLANT_FULL
-                                            and not _finite_lane(xl, 0, NX, 1, 0)):
+    z = plain(0)  # plain arguments: _finite_lane compiles once for both calls
+    if not _finite_lane(b, z, plain(ns), plain(L), l) or (plant is not PAPER and not _finite_lane(
+            xl, z, plain(NX), plain(1), z)):
         end = ST_DIVERGED
     elif (abs(xl[0]) >= opts[O_COLLAPSE_TILT] or abs(xl[2]) >= opts[O_COLLAPSE_TILT]
           or (t >= opts[O_COLLAPSE_GRACE] and en > opts[O_COLLAPSE_RADIUS])):
@@ -622,7 +640,7 @@ def _control_lanes(plant, L, law, lanes_law, base, n_runs, k, t, n_steps, c, tc,
     together = False
     lanes_on = False
     if lanes_law is not None:
-        together = plant == PLANT_PAPER and L > 1
+        together = plant is PAPER and L > 1
         lanes_on = L > 1 and lanes_law != 0
         if together:
             _measure_lanes(L, b, C, LXM, r, t, k, n_steps, opts)
@@ -690,14 +708,14 @@ def _control_lanes(plant, L, law, lanes_law, base, n_runs, k, t, n_steps, c, tc,
             st(b, UC + i * L + l, ld(ul, i))
         if L == 1:
             _store_errors(L, l, b, C, r, xt[l])
-        if plant == PLANT_FULL:
+        if plant is not PAPER:
             flags = _actuate_lane(plant, L, l, b, ul, p_plant, physical, eff, w2[l], uact[l],
                                   k == 0)
             b[SAT + l] = 1.0 if flags & FLAG_SATURATED else 0.0
             b[NPH + l] = 1.0 if flags & FLAG_NONPHYSICAL else 0.0
         if l == 0 and log_every > 0 and c % log_every == 0 and li < log_t.shape[0]:
             log_t[li] = t
-            if plant == PLANT_FULL:
+            if plant is not PAPER:
                 for i in range(NX):
                     log_x[li, i] = xt[0, i]
                 for i in range(NS):
@@ -710,16 +728,17 @@ def _control_lanes(plant, L, law, lanes_law, base, n_runs, k, t, n_steps, c, tc,
             for i in range(NAUX):
                 log_aux[li, i] = aux[0, i]
             li += 1
-    if plant == PLANT_PAPER:
+    if plant is PAPER:
         S, T, K1, K2, K3, K4, U, W, F0, F1, F2, DS, DB, P, EF, NB = _offsets(NX, L)
         _mix_paper_lanes(L, b, U, C, p_plant, physical, eff)
     _metrics_lanes(L, b, C, t, c, opts)
     return ended, li
 
 
-@njit(forceinline=True, error_model="numpy")
+@njit(inline="always", error_model="numpy")
 def _carve2(buf, o, rows, cols):
     # a (rows, cols) view of the next slots of a flat scratch buffer, and the next offset
+    # (inlined by Numba: called with a different constant ``cols`` at every site)
     return buf[o:o + rows * cols].reshape((rows, cols)), o + rows * cols
 
 
@@ -735,8 +754,9 @@ def run_impl(plant, L, law, lanes_law, grp, n_runs, physical, p_plant, eff, per_
 
     Parameters
     ----------
-    plant : int
-        ``PLANT_PAPER`` (12-state model, docs/model.md §1) or ``PLANT_FULL`` (docs/model.md §2).
+    plant : None or int
+        :data:`PAPER` (12-state model, docs/model.md §1) or ``PLANT_FULL`` (docs/model.md §2),
+        see :func:`plant_marker`.
     L : int
         Lanes per group.
     law : int
@@ -777,7 +797,6 @@ def run_impl(plant, L, law, lanes_law, grp, n_runs, physical, p_plant, eff, per_
         (``log_t, log_x, log_s, log_u, log_aux``; ``log_s`` only for the full plant) while
         rows remain; 0 for no log.
     """
-    literally(plant)
     literally(L)
     # unmanaged views of every array (see ``_nrt``): no atomic reference counts in the
     # loop; the caller holds the arrays, so views of them are safe
@@ -797,7 +816,7 @@ def run_impl(plant, L, law, lanes_law, grp, n_runs, physical, p_plant, eff, per_
     p_plant = unmanaged(p_plant)
     eff = unmanaged(eff)
     opts = unmanaged(opts)
-    ns = NX if plant == PLANT_PAPER else NS
+    ns = NX if plant is PAPER else NS
     base = grp * L
     S, T, K1, K2, K3, K4, U, W, F0, F1, F2, DS, DB, P, EF, NB = _offsets(ns, L)
     # the lane buffer, the RK4's sines and cosines, then the control block (commands,
@@ -854,7 +873,7 @@ def run_impl(plant, L, law, lanes_law, grp, n_runs, physical, p_plant, eff, per_
                 b[LB + LG + i * L + l] = gains[run, i]
             for i in range(NP):
                 b[LB + LPM + i * L + l] = p_ctrl[run, i]
-        if plant == PLANT_PAPER:
+        if plant is PAPER:
             for i in range(NX):
                 b[S + i * L + l] = x0[run, i]
         else:
@@ -862,13 +881,15 @@ def run_impl(plant, L, law, lanes_law, grp, n_runs, physical, p_plant, eff, per_
     rotor_reaction = opts[O_ROTOR_REACTION] != 0.0
     tc = dt * ctrl_every
     countdown = 0  # steps until the next control instant (avoids an integer modulo)
-    li = 0
-    c = 0  # control steps evaluated
-    ci = 0  # control instants (table rows of a sampled reference)
+    # plain, not literal, zeros: a helper that receives one is then compiled once, and not
+    # also for the literal 0 that type inference sees first (quadbench._plain)
+    li = plain(0)
+    c = plain(0)  # control steps evaluated
+    ci = plain(0)  # control instants (table rows of a sampled reference)
     lane = (xt, xm, ucmd, uact, w2, aux, work, mem, spare)
     ints = (rng, act, noisy)
     # a plain (not literal) copy for the helpers compiled once for every width
-    lanes = L + 0
+    lanes = plain(L)
     for k in range(n_steps + 1):
         if countdown == 0 or k == n_steps:
             countdown = ctrl_every
@@ -885,8 +906,8 @@ def run_impl(plant, L, law, lanes_law, grp, n_runs, physical, p_plant, eff, per_
             if n_active == 0:
                 break
         countdown -= 1
-        _disturbances(b, ns + 0, lanes, k, dprog, dtable, dt, kt, False)
-        if plant == PLANT_PAPER:
+        _disturbances(b, plain(ns), lanes, k, dprog, dtable, dt, kt, False)
+        if plant is PAPER:
             _rk4_paper(L, b, dt, k % ANCHOR == 0)
         else:
             _rk4_full(L, b, rotor_reaction, dt)
@@ -934,8 +955,8 @@ def _step_lanes(plant, L, physical, p_plant, eff, s, trig, u_cmd, dprog, dtable,
     flags : ndarray (N,) int64
         Output: actuator flags (``FLAG_*`` of :mod:`quadbench.dynamics.mixer`).
     """
-    literally(plant)
-    ns = NX if plant == PLANT_PAPER else NS
+    literally(L)
+    ns = NX if plant is PAPER else NS
     S, T, K1, K2, K3, K4, U, W, F0, F1, F2, DS, DB, P, EF, NB = _offsets(ns, L)
     own = np.zeros(NB + NTRIG * L + 8)
     b = unmanaged(own)
@@ -954,17 +975,17 @@ def _step_lanes(plant, L, physical, p_plant, eff, s, trig, u_cmd, dprog, dtable,
                 b[S + i * L + l] = s[w, i]
             for i in range(NDIST):
                 b[DS + i * L + l] = dist_scale[w, i]
-            if plant == PLANT_PAPER:
+            if plant is PAPER:
                 for i in range(6):
                     b[NB + i * L + l] = trig[w, i]
-            f = _actuate_lane(plant + 0, L + 0, l, b, u_cmd[w], p_plant, physical, eff, w2, ua,
-                              first)
+            f = _actuate_lane(plain(plant), plain(L), l, b, u_cmd[w], p_plant, physical, eff, w2,
+                              ua, first)
             if g0 + l < n:
                 flags[w] = f
         for j in range(n_sub):
             # the table rows of step j start at half step row0 + 2 j
-            _disturbances(b, ns + 0, L + 0, (row0 // 2) + j, dprog, dtable, dt, kt, True)
-            if plant == PLANT_PAPER:
+            _disturbances(b, plain(ns), plain(L), (row0 // 2) + j, dprog, dtable, dt, kt, True)
+            if plant is PAPER:
                 _rk4_paper(L, b, dt, (row0 // 2 + j) % ANCHOR == 0)
             else:
                 _rk4_full(L, b, rotor_reaction, dt)
@@ -972,7 +993,7 @@ def _step_lanes(plant, L, physical, p_plant, eff, s, trig, u_cmd, dprog, dtable,
             if g0 + l < n:
                 for i in range(ns):
                     s[g0 + l, i] = b[S + i * L + l]
-                if plant == PLANT_PAPER:
+                if plant is PAPER:
                     for i in range(6):
                         trig[g0 + l, i] = b[NB + i * L + l]
     own[0] = own[0]

@@ -62,9 +62,9 @@ LANES_C_SIGNATURE = types.void(types.float64, _P, types.int64, types.float64)
 
 _PKG = Path(__file__).resolve().parent
 # the modules whose compiled code ends up in an engine or a law kernel
-_CORE = ("_kmath.py", "_lawcall.py", "_nrt.py", "engine.py", "kernels.py", "lanepass.py",
-         "layout.py", "metrics.py", "params.py", "rng.py", "trajectories.py", "disturbances.py",
-         "dynamics/mixer.py", "dynamics/paper.py", "dynamics/rigid_body.py",
+_CORE = ("_kmath.py", "_lawcall.py", "_nrt.py", "_plain.py", "engine.py", "kernels.py",
+         "lanepass.py", "layout.py", "metrics.py", "params.py", "rng.py", "trajectories.py",
+         "disturbances.py", "dynamics/mixer.py", "dynamics/paper.py", "dynamics/rigid_body.py",
          "envs/kernel.py")
 _JIT = not numba.config.DISABLE_JIT  # type: ignore[attr-defined]
 
@@ -204,7 +204,9 @@ def _engine_path(plant: int, lanes: int) -> Path:
 
 @cache
 def _engine_py(plant: int, lanes: int) -> Callable[..., None]:
-    from .engine import run_impl
+    from .engine import plant_marker, run_impl
+
+    marker = plant_marker(plant)
 
     def run(law: int, lanes_law: int, n_runs: int, lanes: int, g0: int, g1: int,
             physical: bool, p_plant: Any, eff: Any,
@@ -214,7 +216,7 @@ def _engine_py(plant: int, lanes: int) -> Callable[..., None]:
             log_every: int, log_t: Any, log_x: Any, log_s: Any, log_u: Any,
             log_aux: Any) -> None:
         for grp in range(g0, g1):
-            run_impl(plant, lanes, law, lanes_law if lanes > 1 else None, grp, n_runs,
+            run_impl(marker, lanes, law, lanes_law if lanes > 1 else None, grp, n_runs,
                      physical, p_plant, eff,
                      (gains, p_ctrl, x0, dist_scale, noise_std, seeds), (traj, tdata, ref_table),
                      (dprog, dtable), dt, n_steps, ctrl_every, opts, (acc, status, stop),
@@ -234,16 +236,19 @@ def engine(plant: int, lanes: int = 1) -> Callable[..., None]:
         raise ValueError(f"lanes must be 1 or {LANES}, got {lanes!r}")
     if not _JIT:
         return _engine_py(plant, lanes)
+    from .engine import plant_marker
+
     path = _engine_path(plant, lanes)
-    _write_once(path, _ENGINE_SRC.format(plant=plant, lanes=lanes, plant_name=(
+    _write_once(path, _ENGINE_SRC.format(plant=repr(plant_marker(plant)), lanes=lanes, plant_name=(
         "paper" if plant == 0 else "full"), lanes_law="lanes_law" if lanes > 1 else "None"))
     fn: Callable[..., None] = _import(path).run
     _mark(path)
     return fn
 
 
-# compiled entries of functions that take the plant (and a lane count) as literals: the
-# function, its module, and the parameters after the literal ones
+# compiled entries of functions that take the plant (its marker, see
+# quadbench.engine.PAPER) and a lane count as constants: the function, its module, and the
+# parameters after the constant ones
 _WRAPPED = {
     "step": ("quadbench.engine", "_step_lanes", True,
              "physical, p_plant, eff, s, trig, u_cmd, dprog, dtable, row0, dist_scale, dt, "
@@ -276,14 +281,17 @@ def wrapped(kind: str, plant: int, lanes: int = 1) -> Callable[..., Any]:
 
     It is compiled on first use and cached on disk like the engines.
     """
+    from .engine import plant_marker
+
     module, func, with_lanes, params = _WRAPPED[kind]
     if not _JIT:
         import importlib
 
         target = getattr(importlib.import_module(module), func)
-        pre = (plant, lanes) if with_lanes else (plant,)
+        pre = (plant_marker(plant), lanes) if with_lanes else (plant_marker(plant),)
         return lambda *a: target(*pre, *a)
-    literals = f"{plant}, {lanes}, " if with_lanes else f"{plant}, "
+    marker = repr(plant_marker(plant))
+    literals = f"{marker}, {lanes}, " if with_lanes else f"{marker}, "
     path = cache_dir() / f"{kind}_{'paper' if plant == 0 else 'full'}_{lanes}_{_core_hash()}.py"
     _write_once(path, _WRAPPED_SRC.format(func=func, module=module, params=params,
                                           literals=literals,

@@ -11,6 +11,7 @@ import math
 from numba import njit
 
 from .._kmath import sqrt
+from .._plain import plain
 from ..layout import (
     A_PHID,
     A_PSID,
@@ -89,8 +90,9 @@ def outer_to_attitude(ax, ay, az, xm, r, pm, mem, dtc, wn, mode, att, lane=None)
         ok = ok & (r[R_ATT_MODE] == 0.0) & (mode == MODE_EXACT)
         phi_raw = att[1]
         theta_raw = att[2]
-        ok = ok & command_filter(phi_raw, wn, dtc, mem, M_FILT_PHI, att, 1, lane)
-        return ok & command_filter(theta_raw, wn, dtc, mem, M_FILT_THETA, att, 4, lane)
+        ok = ok & command_filter(phi_raw, wn, dtc, mem, plain(M_FILT_PHI), att, plain(1), lane)
+        return ok & command_filter(theta_raw, wn, dtc, mem, plain(M_FILT_THETA), att,
+                                   plain(4), lane)
     if r[R_ATT_MODE] != 0.0:
         # Attitude regulation: exact targets with zero derivatives; thrust holds altitude.
         bz = az + pm[P_G]
@@ -113,8 +115,9 @@ def outer_to_attitude(ax, ay, az, xm, r, pm, mem, dtc, wn, mode, att, lane=None)
     allocate(ax, ay, az, psi, pm, att)
     phi_raw = att[1]
     theta_raw = att[2]
-    command_filter(phi_raw, wn, dtc, mem, M_FILT_PHI, att, 1)
-    command_filter(theta_raw, wn, dtc, mem, M_FILT_THETA, att, 4)
+    # plain slots: one compile of the filter for both calls (quadbench._plain)
+    command_filter(phi_raw, wn, dtc, mem, plain(M_FILT_PHI), att, plain(1))
+    command_filter(theta_raw, wn, dtc, mem, plain(M_FILT_THETA), att, plain(4))
     return True
 
 

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 from numba import njit
 
+from .._plain import plain
 from ..layout import (
     R_A,
     R_DDPSI,
@@ -84,8 +85,9 @@ def pid_compute(t, xm, r, g, pm, mem, dtc, u, aux, att):
     ex = r[R_P] - xm[X_X]
     ey = r[R_P + 1] - xm[X_Y]
     ez = r[R_P + 2] - xm[X_Z]
-    ax = r[R_A] + g[8] * ex + g[9] * (r[R_V] - xm[X_DX]) + _integrate(mem, M_FREE, ex, g[10],
-                                                                       dtc, lim)
+    # a plain first slot: _integrate compiles once for all four calls (quadbench._plain)
+    ax = r[R_A] + g[8] * ex + g[9] * (r[R_V] - xm[X_DX]) + _integrate(mem, plain(M_FREE), ex,
+                                                                       g[10], dtc, lim)
     ay = r[R_A + 1] + g[8] * ey + g[9] * (r[R_V + 1] - xm[X_DY]) + _integrate(
         mem, M_FREE + 1, ey, g[10], dtc, lim)
     az = r[R_A + 2] + g[5] * ez + g[6] * (r[R_V + 2] - xm[X_DZ]) + _integrate(

@@ -18,15 +18,16 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import literally, njit
+from numba import njit
 
 from .._nrt import unmanaged
+from .._plain import plain
 from ..dynamics.rigid_body import paper_to_state_lane, state_to_paper_lane
 from ..engine import (
     ANCHOR,
     NTRIG,
+    PAPER,
     PLANT_FULL,
-    PLANT_PAPER,
     _actuate_lane,
     _disturbances,
     _offsets,
@@ -84,7 +85,7 @@ def _command(mode, a, x, p, u):
 
 @njit(forceinline=True, error_model="numpy")
 def _true_state(plant, b, x):
-    if plant == PLANT_PAPER:
+    if plant is PAPER:
         for i in range(NX):
             x[i] = b[i]
     else:
@@ -117,7 +118,6 @@ def _observe(x, r, noise_std, rng, spare, obs, xm):
 @njit(nogil=True, error_model="numpy")
 def env_observe(plant, s, k, dt, traj, tdata, ref_table, n_sub, noise_std, rng, spare, obs):
     """Write the observation of worlds ``s`` (N, NS) at steps ``k`` (N,) into ``obs`` (N, 18)."""
-    literally(plant)
     x = np.empty(NX)
     xm = np.empty(NX)
     r = np.empty(NREF)
@@ -138,8 +138,9 @@ def env_step(plant, physical, mode, p_plant, eff, s, trig, actions, k, first, di
 
     Parameters
     ----------
-    plant : int
-        ``PLANT_PAPER`` or ``PLANT_FULL`` (a literal: compiled per plant).
+    plant : None or int
+        :data:`quadbench.engine.PAPER` or ``PLANT_FULL`` (:func:`quadbench.engine.plant_marker`;
+        compiled per plant).
     physical : bool
         Physical actuators (rotor-speed limits).
     mode : int
@@ -182,8 +183,7 @@ def env_step(plant, physical, mode, p_plant, eff, s, trig, actions, k, first, di
         Outputs: observation (float32), reward, collapse, end of episode without collapse,
         position error [m] and actuator flags of the step.
     """
-    literally(plant)
-    ns = NX if plant == PLANT_PAPER else NS
+    ns = NX if plant is PAPER else NS
     S, T, K1, K2, K3, K4, U, W, F0, F1, F2, DS, DB, P, EF, NB = _offsets(ns, 1)
     own = np.zeros(NB + NTRIG + 16 + 2 * NX + NREF)
     b = unmanaged(own)
@@ -205,7 +205,7 @@ def env_step(plant, physical, mode, p_plant, eff, s, trig, actions, k, first, di
             continue
         for i in range(ns):
             b[S + i] = s[w, i]
-        if plant == PLANT_PAPER:
+        if plant is PAPER:
             for i in range(6):
                 b[NB + i] = trig[w, i]
         for i in range(9):
@@ -218,10 +218,10 @@ def env_step(plant, physical, mode, p_plant, eff, s, trig, actions, k, first, di
             if j == 0 or mode == MODE_ATTITUDE:
                 _true_state(plant, b, x)
                 _command(mode, a, x, p_plant, u)
-                f |= _actuate_lane(plant + 0, 1, 0, b, u, p_plant, physical, eff, w2, ua,
+                f |= _actuate_lane(plain(plant), 1, 0, b, u, p_plant, physical, eff, w2, ua,
                                    first[w] and j == 0)
-            _disturbances(b, ns + 0, 1, k[w] + j, dprog, dtable, dt, kt, True)
-            if plant == PLANT_PAPER:
+            _disturbances(b, plain(ns), 1, k[w] + j, dprog, dtable, dt, kt, True)
+            if plant is PAPER:
                 _rk4_paper(1, b, dt, (k[w] + j) % ANCHOR == 0)
             else:
                 _rk4_full(1, b, rotor_reaction, dt)
@@ -229,7 +229,7 @@ def env_step(plant, physical, mode, p_plant, eff, s, trig, actions, k, first, di
         k[w] += n_sub
         for i in range(ns):
             s[w, i] = b[S + i]
-        if plant == PLANT_PAPER:
+        if plant is PAPER:
             for i in range(6):
                 trig[w, i] = b[NB + i]
         _true_state(plant, b, x)
