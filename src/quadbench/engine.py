@@ -895,7 +895,7 @@ def run_impl(plant, L, law, lanes_law, grp, n_runs, physical, p_plant, eff, per_
             countdown = ctrl_every
             ref_eval(traj, tdata, ref_table, ci, k * dt, r)
             ci += 1
-            # literal plant and width: the control block's offsets are constants, which
+            # a literal width: the control block's offsets are constants, which
             # the mixer and metrics passes need to become SIMD code
             ended, li = _control_lanes(plant, L, law, lanes_law, base, n_runs, k, k * dt,
                                        n_steps, c, tc, physical, b, C, LB, ng, lane, ints,
