@@ -58,7 +58,11 @@ def lane_block_size(L, ng):
     return lane_rows(L)[9] + ng * L
 
 
-@njit(cache=True, forceinline=True, error_model="numpy")
+# not cached on disk by Numba: its specialisations take a compiled function (the lane form)
+# as an argument, and Numba's cache index of such keys breaks when two processes share it
+# (pickling a key loaded from the other process raised "underlying object has vanished").
+# The lanes kernels that inline it are cached whole (quadbench.kernels).
+@njit(forceinline=True, error_model="numpy")
 def lane_pass(law, t, b, L, ng, dtc, nmem):
     """Evaluate the lane form ``law`` for every lane of the block ``b``.
 
