@@ -1,6 +1,6 @@
-"""The kernels' own sin, cos, atan and atan2 against mpmath (200-bit reference values).
+"""The kernels' own sin, cos, atan, atan2 and asin against mpmath (200-bit reference values).
 
-:mod:`quadbench._kmath` claims 1 ulp for atan, 2 ulp for atan2, sin and cos (and, near
+:mod:`quadbench._kmath` claims 1 ulp for atan and asin, 2 ulp for atan2, sin and cos (and, near
 the zeros of sin and cos, an absolute error below 1e-30·(1 + |x|) from the reduction by
 π/2), the C library's values outside the range it reduces, and the same results compiled
 and as plain Python.
@@ -12,7 +12,7 @@ import mpmath
 import numpy as np
 import pytest
 
-from quadbench._kmath import fast_atan, fast_atan2, fast_sincos
+from quadbench._kmath import fast_asin, fast_atan, fast_atan2, fast_sincos
 
 mpmath.mp.prec = 200
 
@@ -32,6 +32,13 @@ SINCOS_X = np.concatenate([
     [float(mpmath.pi / 2 * k) for k in (1, 2, 3, 4, 5, 7, 11, 100, 1001, 12345, 600000)],
     [-float(mpmath.pi / 2 * k) for k in (1, 2, 3, 99999)],
 ])
+ASIN_X = np.concatenate([
+    RNG.uniform(-0.625, 0.625, 4000),
+    SIGN[:1000] * 10.0 ** RNG.uniform(-12.0, -0.21, 1000),
+    # both sides of 0.625, where the library takes over, and the ends of the domain
+    [s * 0.625 * (1.0 + k * 2.0 ** -52) for s in (1.0, -1.0) for k in range(-20, 21)],
+    RNG.uniform(-1.0, 1.0, 500), [1.0, -1.0, 0.0, -0.0, 5e-324, -1e-300],
+])
 _WIDE = RNG.choice([-1.0, 1.0], (2, 1000)) * 10.0 ** RNG.uniform(-9, 9, (2, 1000))
 ATAN2_Y = np.concatenate([RNG.uniform(-5.0, 5.0, 3000), _WIDE[0]])
 ATAN2_X = np.concatenate([RNG.uniform(-5.0, 5.0, 3000), _WIDE[1]])
@@ -50,6 +57,19 @@ def ulp_error(got, exact):
 def test_atan_within_one_ulp():
     worst = max(ulp_error(fast_atan(x), mpmath.atan(mpmath.mpf(x))) for x in ATAN_X)
     assert worst <= 1.0, worst
+
+
+def test_asin_within_one_ulp_and_the_library_beyond_its_range():
+    worst = 0.0
+    for x in ASIN_X:
+        got = fast_asin(x)
+        if abs(x) > 0.625:
+            assert got == math.asin(x), x
+        else:
+            worst = max(worst, ulp_error(got, mpmath.asin(mpmath.mpf(x))))
+    assert worst <= 1.0, worst
+    assert math.copysign(1.0, fast_asin(-0.0)) == -1.0
+    assert math.isnan(fast_asin(math.nan)) and math.isnan(fast_asin(1.5))
 
 
 def test_atan2_within_two_ulp_in_every_quadrant():
@@ -102,6 +122,8 @@ def test_same_results_compiled_and_as_plain_python():
     for x in np.concatenate([ATAN_X[::7], SINCOS_X[::7], FAR_X, [math.inf, -math.inf, math.nan]]):
         assert same([fast_atan(x)], [fast_atan.py_func(x)]), x
         assert same(fast_sincos(x), fast_sincos.py_func(x)), x
+    for x in ASIN_X:
+        assert same([fast_asin(x)], [fast_asin.py_func(x)]), x
     # every quadrant and the special values, x = 0 included (y / x must not be reached)
     for y, x in [*zip(ATAN2_Y[::7], ATAN2_X[::7], strict=True), *ATAN2_SPECIAL]:
         assert same([fast_atan2(y, x)], [fast_atan2.py_func(y, x)]), (y, x)
@@ -116,7 +138,7 @@ def test_lane_forms_give_the_same_bits_where_they_hold_and_say_where_they_do_not
     # the branch-free forms of lane passes against the forms for one value: equal bit for
     # bit where ok (every quadrant of the reduction, ±0), not ok exactly where the
     # one-value form goes to the library; compiled and as plain Python
-    from quadbench._kmath import fast_atan2_ok, fast_sincos_ok
+    from quadbench._kmath import fast_asin_ok, fast_atan2_ok, fast_sincos_ok
 
     xs = [*SINCOS_X, *FAR_X, 0.0, -0.0, 1e6, -1e6, math.inf, -math.inf, math.nan]
     for f in (fast_sincos_ok, fast_sincos_ok.py_func):
@@ -132,3 +154,9 @@ def test_lane_forms_give_the_same_bits_where_they_hold_and_say_where_they_do_not
             assert ok == (x > 0.0 and not math.isnan(y / x)), (y, x)
             if ok:
                 assert _same_bits([v], [fast_atan2(y, x)]), (y, x)
+    for f in (fast_asin_ok, fast_asin_ok.py_func):
+        for x in [*ASIN_X, math.inf, -math.inf, math.nan]:
+            v, ok = f(x)
+            assert ok == (abs(x) <= 0.625), x
+            if ok:
+                assert _same_bits([v], [fast_asin(x)]), x

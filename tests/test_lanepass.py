@@ -6,6 +6,7 @@ that use it must still equal single runs bit for bit, also when lanes take the r
 """
 
 import json
+import math
 import os
 import subprocess
 import sys
@@ -24,7 +25,7 @@ from quadbench.control.se3 import SE3_LANE_MEM, se3_compute, se3_lane
 from quadbench.control.smc import SMC_LANE_MEM, smc_compute, smc_lane
 from quadbench.kernels import LANES, lanes_address
 from quadbench.lanepass import lane_block_size, lane_pass, lane_rows
-from quadbench.layout import NAUX, NREF, NU, NX, R_ATT_MODE, R_PSI, X_PHI, X_PSI
+from quadbench.layout import NAUX, NREF, NU, NX, R_ATT_MODE, R_PSI, X_PHI, X_PSI, X_X, X_Y
 from quadbench.metrics import finalize
 from quadbench.params import NP
 from quadbench.simulate import prepare, run_setup
@@ -84,7 +85,10 @@ def _cascade_rare(xm, mem):
 def _se3_rare(xm, mem):
     xm[2, X_PSI] = 2e6  # beyond the fast sine's reduction: the library's
     xm[5, X_PHI] = np.nan  # a NaN angle: the library's NaN
-    return [1.0, 1.0, 0.0, 1.0, 1.0, 0.0, 1.0, 1.0]
+    # the target 5 m ahead in x only: thrust tilted to the cone's edge in pitch, so θd lies
+    # past the 38.7° of the lane form's asin
+    xm[7, X_X], xm[7, X_Y] = -5.0, 0.2
+    return [1.0, 1.0, 0.0, 1.0, 1.0, 0.0, 1.0, 0.0]
 
 
 RARE = {"bsc": _cascade_rare, "pd": _cascade_rare, "smc": _cascade_rare, "se3": _se3_rare}
@@ -214,6 +218,7 @@ def test_attitude_mode_rows_carry_the_flag():
 
 _SCRIPT = """
 import json
+import math
 import numpy as np
 from quadbench.simulate import prepare, run_batch
 out = []
@@ -246,6 +251,9 @@ def test_flag_forms_treat_false_as_the_law_and_true_as_the_lane_form(x):
     # None prunes the lane branch at compile time; False must give the law's numbers too
     # (a plugin may pass it), True the *_ok forms
     from quadbench._kmath import (
+        fast_asin,
+        fast_asin_flag,
+        fast_asin_ok,
         fast_atan2,
         fast_atan2_flag,
         fast_atan2_ok,
@@ -255,17 +263,21 @@ def test_flag_forms_treat_false_as_the_law_and_true_as_the_lane_form(x):
     )
     from quadbench.control.allocation import wrap_angle, wrap_angle_flag, wrap_angle_ok
 
-    law = np.array([*fast_sincos(x), 1.0, fast_atan2(-x, -1.0), 1.0, wrap_angle(x), 1.0])
-    lane = np.array([*fast_sincos_ok(x), *fast_atan2_ok(-x, -1.0), *wrap_angle_ok(x)])
+    a = math.sin(x) if math.isfinite(x) else x  # asin's argument: in [-1, 1] or NaN
+    law = np.array([*fast_sincos(x), 1.0, fast_atan2(-x, -1.0), 1.0, wrap_angle(x), 1.0,
+                    fast_asin(a), 1.0])
+    lane = np.array([*fast_sincos_ok(x), *fast_atan2_ok(-x, -1.0), *wrap_angle_ok(x),
+                     *fast_asin_ok(a)])
     for flag, want in ((None, law), (False, law), (True, lane)):
         got = np.array([*fast_sincos_flag(x, flag), *fast_atan2_flag(-x, -1.0, flag),
-                        *wrap_angle_flag(x, flag)])
+                        *wrap_angle_flag(x, flag), *fast_asin_flag(a, flag)])
         np.testing.assert_array_equal(got, want)
     assert lane[4] == 0.0  # atan2 at x < 0: its lane form does not hold, so True differs
 
 
 _PRUNED = """
 import json
+import math
 from quadbench.control.registry import controller_spec
 from quadbench.kernels import law_address
 for name in ("pd", "pid", "bsc", "smc", "se3"):

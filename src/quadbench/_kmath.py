@@ -1,4 +1,4 @@
-"""Kernel trigonometry: library sin and cos, angle addition, and fast sin, cos, atan.
+"""Kernel trigonometry: library sin and cos, angle addition, and fast sin, cos, atan, asin.
 
 The plant's right-hand sides need sin and cos of three angles at every RK4 stage. The
 engine takes them from the C library (:func:`sin_cos`) only now and then, and otherwise
@@ -11,7 +11,8 @@ evaluate sin, cos, atan and atan2 at every control step; the C library's version
 11–16 ns each there (about a quarter of a ``bsc`` batch run-step). :func:`fast_sincos`,
 :func:`fast_atan` and :func:`fast_atan2` are Cephes-style polynomial and rational
 approximations, within 2 ulp of the exact values (tested against mpmath; sin and cos near
-their zeros within 1e-30·(1 + |x|) absolute, the error of the reduction by π/2). Their
+their zeros within 1e-30·(1 + |x|) absolute, the error of the reduction by π/2), and
+:func:`fast_asin` within 1 ulp for ``|x| ≤ 0.625`` (the library's beyond). Their
 polynomials use Estrin's scheme, since a law waits for each result: in a dependent chain
 sin and cos together cost 12 ns against the library's 22, atan 16 against 19, atan2 20
 against 18; over independent arguments (which LLVM can overlap or vectorise) a quarter to
@@ -22,9 +23,9 @@ The results are the same compiled, vectorised, or as plain Python
 runs bit for bit.
 
 For lane passes (:mod:`quadbench.lanepass`), where a loop over runs must stay SIMD code,
-:func:`fast_sincos_ok` and :func:`fast_atan2_ok` are branch-free forms without the library
-fallback: they return an ``ok`` flag, and where it is true the very values of
-:func:`fast_sincos` and :func:`fast_atan2`. :func:`sqrt` is the square root as the LLVM
+:func:`fast_sincos_ok`, :func:`fast_atan2_ok` and :func:`fast_asin_ok` are branch-free
+forms without the library fallback: they return an ``ok`` flag, and where it is true the
+very values of :func:`fast_sincos`, :func:`fast_atan2` and :func:`fast_asin`. :func:`sqrt` is the square root as the LLVM
 intrinsic (Numba's ``math.sqrt`` is an opaque call to the C library, which keeps a loop
 from being vectorised).
 """
@@ -39,8 +40,9 @@ from numba.extending import intrinsic, overload
 
 from ._plain import plain
 
-__all__ = ["NEAR", "fast_atan", "fast_atan2", "fast_atan2_flag", "fast_atan2_ok", "fast_sincos",
-           "fast_sincos_flag", "fast_sincos_ok", "sin_cos", "sincos_series", "sqrt"]
+__all__ = ["NEAR", "fast_asin", "fast_asin_flag", "fast_asin_ok", "fast_atan", "fast_atan2",
+           "fast_atan2_flag", "fast_atan2_ok", "fast_sincos", "fast_sincos_flag", "fast_sincos_ok",
+           "sin_cos", "sincos_series", "sqrt"]
 
 
 @intrinsic
@@ -149,6 +151,55 @@ def fast_atan(x):
     if x > 0.0:
         return r
     return x  # ±0 keeps its sign, NaN stays NaN
+
+
+# asin: x + x·z·P(z)/Q(z), z = x², for |x| ≤ 0.625 (Cephes, relative error 1.2e-18 there)
+_ASP = (4.253011369004428248960e-3, -6.019598008014123785661e-1, 5.444622390564711410273e0,
+        -1.626247967210700244449e1, 1.956261983317594739197e1, -8.198089802484824371615e0)
+_ASQ = (-1.474091372988853791896e1, 7.049610280856842141659e1, -1.471791292232726029859e2,
+        1.395105614657485689735e2, -4.918853881490881290097e1)  # monic: z⁵ + …
+_ASIN_MAX = 0.625
+"""Largest ``|x|`` whose asin :func:`fast_asin` evaluates itself (beyond: the C library)."""
+
+
+@njit(cache=True, forceinline=True, error_model="numpy")
+def fast_asin_ok(x):
+    """Return ``(asin x, ok)`` without a library call; the value holds only where ``ok``.
+
+    ``ok``: ``|x| ≤ 0.625`` (false for NaN), where the rational form is within 1 ulp.
+    Branch-free, for lane passes; the lanes where ``ok`` is false are redone with
+    :func:`fast_asin`. Odd in ``x`` exactly (``z`` is the same for ``±x``).
+    """
+    z = x * x
+    z2 = z * z
+    z4 = z2 * z2
+    # Estrin's scheme, as for atan
+    p = (_ASP[5] + _ASP[4] * z) + z2 * (_ASP[3] + _ASP[2] * z) + z4 * (_ASP[1] + _ASP[0] * z)
+    q = (_ASQ[4] + _ASQ[3] * z) + z2 * (_ASQ[2] + _ASQ[1] * z) + z4 * (_ASQ[0] + z)
+    return x + x * (z * p / q), abs(x) <= _ASIN_MAX
+
+
+@njit(cache=True, forceinline=True, error_model="numpy")
+def fast_asin(x):
+    """Return ``asin x`` [rad] within 1 ulp for ``|x| ≤ 0.625``, else the C library's value.
+
+    NaN for NaN and for ``|x| > 1``, as the library (compiled; plain Python raises there).
+    """
+    v, ok = fast_asin_ok(x)
+    if ok:
+        return v
+    return math.asin(x)
+
+
+@njit(cache=True, forceinline=True, error_model="numpy")
+def fast_asin_flag(x, lane=None):
+    """Return ``(asin x, ok)``: :func:`fast_asin_ok` where ``lane`` is True, else :func:`fast_asin`.
+
+    ``lane`` as for :func:`fast_sincos_flag`.
+    """
+    if lane is not None and lane:
+        return fast_asin_ok(x)
+    return fast_asin(x), True
 
 
 @njit(cache=True, forceinline=True, error_model="numpy")

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 from numba import njit
 
-from .._kmath import fast_atan2_flag, fast_sincos_flag, sqrt
+from .._kmath import fast_asin_flag, fast_atan2_flag, fast_sincos_flag, sqrt
 from ..layout import (
     A_PHID,
     A_PSID,
@@ -168,10 +168,11 @@ def _se3(xm, r, g, pm, u, aux, w, lane=None):
     u[1] = mx / pm[P_L]
     u[2] = my / pm[P_L]
     u[3] = mz
-    # the targets' Euler angles (logged): Rd = Rz(ψd)Ry(θd)Rx(φd) with cos θd > 0 inside
-    # the tilt cone, so θd = atan2(−Rd₂₀, ‖(Rd₀₀, Rd₁₀)‖) (no asin: none in a lane pass)
+    # the targets' Euler angles (logged): Rd = Rz(ψd)Ry(θd)Rx(φd), so Rd₂₀ = −sin θd
+    # (the lane form's asin holds for |θd| ≤ 38.7°, sin 38.7° = 0.625; the law redoes a
+    # steeper target)
     phi_d, ok4 = fast_atan2_flag(b2z, b3z, lane)
-    theta_d, ok5 = fast_atan2_flag(-b1z, sqrt(b1x * b1x + b1y * b1y), lane)
+    theta_d, ok5 = fast_asin_flag(-max(-1.0, min(1.0, b1z)), lane)
     aux[A_PHID] = phi_d
     aux[A_THETAD] = theta_d
     aux[A_PSID] = r[R_PSI]
