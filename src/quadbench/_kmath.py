@@ -25,9 +25,9 @@ runs bit for bit.
 For lane passes (:mod:`quadbench.lanepass`), where a loop over runs must stay SIMD code,
 :func:`fast_sincos_ok`, :func:`fast_atan2_ok` and :func:`fast_asin_ok` are branch-free
 forms without the library fallback: they return an ``ok`` flag, and where it is true the
-very values of :func:`fast_sincos`, :func:`fast_atan2` and :func:`fast_asin`. :func:`sqrt` is the square root as the LLVM
-intrinsic (Numba's ``math.sqrt`` is an opaque call to the C library, which keeps a loop
-from being vectorised).
+very values of :func:`fast_sincos`, :func:`fast_atan2` and :func:`fast_asin`.
+:func:`sqrt` is the square root as the LLVM intrinsic (Numba's ``math.sqrt`` is an opaque
+call to the C library, which keeps a loop from being vectorised).
 """
 
 from __future__ import annotations
@@ -37,8 +37,6 @@ from typing import Any
 
 from numba import njit, types
 from numba.extending import intrinsic, overload
-
-from ._plain import plain
 
 __all__ = ["NEAR", "fast_asin", "fast_asin_flag", "fast_asin_ok", "fast_atan", "fast_atan2",
            "fast_atan2_flag", "fast_atan2_ok", "fast_sincos", "fast_sincos_flag", "fast_sincos_ok",
@@ -243,15 +241,20 @@ _REDUCE_MAX = 1.0e6
 
 
 @njit(cache=True, forceinline=True, error_model="numpy")
-def _sincos_poly(z, quadrant):
+def _sincos_core(z):
     # sin and cos of z ∈ [−π/4, π/4] (Cephes's polynomials, Estrin's scheme: half the
-    # dependent steps of Horner's), then rotated by ``quadrant`` quarter turns
+    # dependent steps of Horner's)
     zz = z * z
     z4 = zz * zz
     ps = (_SP[5] + _SP[4] * zz) + z4 * ((_SP[3] + _SP[2] * zz) + z4 * (_SP[1] + _SP[0] * zz))
     pc = (_CP[5] + _CP[4] * zz) + z4 * ((_CP[3] + _CP[2] * zz) + z4 * (_CP[1] + _CP[0] * zz))
-    s = z + (z * zz) * ps
-    c = (1.0 - 0.5 * zz) + z4 * pc
+    return z + (z * zz) * ps, (1.0 - 0.5 * zz) + z4 * pc
+
+
+@njit(cache=True, forceinline=True, error_model="numpy")
+def _sincos_poly(z, quadrant):
+    # _sincos_core rotated by ``quadrant`` quarter turns, with selects (for lane passes)
+    s, c = _sincos_core(z)
     odd = (quadrant & 1) != 0
     s1 = c if odd else s
     c1 = -s if odd else c
@@ -293,11 +296,25 @@ def fast_sincos(x):
     """
     a = abs(x)
     if a <= _PIO4:
-        return _sincos_poly(x, plain(0))
-    if a <= _REDUCE_MAX:
+        z = x
+        quadrant = 0
+    elif a <= _REDUCE_MAX:
         j = math.floor(x * _TWO_OVER_PI + 0.5)
-        return _sincos_poly(_reduce(x, j), int(j) & 3)
-    return sin_cos(x)  # also NaN
+        z = _reduce(x, j)
+        quadrant = int(j) & 3
+    else:
+        return sin_cos(x)  # also NaN
+    s, c = _sincos_core(z)
+    # the quarter turns by branches, not _sincos_poly's selects: for one value at a time
+    # (a yaw angle past π/4 keeps its quadrant from step to step) they cost less (measured
+    # 3 % of pd-hover's law); the same values
+    if quadrant == 0:
+        return s, c
+    if quadrant == 1:
+        return c, -s
+    if quadrant == 2:
+        return -s, -c
+    return -c, s
 
 
 @njit(cache=True, forceinline=True, error_model="numpy")
