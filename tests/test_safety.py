@@ -194,8 +194,9 @@ def test_rejected_values_leave_nothing_behind(tmp_path):
 
 # -- item 5: tuning resumes exactly after kill -9 in the middle of a trial -----------------
 
-# 60 s runs: a trial lasts long enough (tens of ms) for the test below to catch it running
-TUNE12 = ["tune", "-c", "pd", "--trials", "12", "--duration", "60"]
+# 300 s runs: a trial lasts long enough (about a tenth of a second) for the test below to
+# catch it running; with 60 s runs a faster engine let the tune end before the kill
+TUNE12 = ["tune", "-c", "pd", "--trials", "12", "--duration", "300"]
 
 
 def _trials(db: Path) -> list[tuple]:
@@ -229,6 +230,7 @@ def test_kill_9_mid_trial_resumes_to_the_uninterrupted_study(tmp_path, uninterru
         if count_trials(db, "COMPLETE") == complete_before and count_trials(db, "RUNNING") == 1:
             break
         time.sleep(0.003)
+    assert proc.poll() is None, "the tune ended before the kill could land mid-trial"
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait()
     assert count_trials(db, "RUNNING") == 1, "the kill must land while a trial runs"
