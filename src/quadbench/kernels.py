@@ -439,8 +439,10 @@ class Task:
             engine(self.plant, self.lanes)
 
 
-# rough compile times on a 2-core machine [s], for the announcement only
-_COST = {"engine": 20.0, "law": 4.0}
+# rough compile times on a 2-core machine [s], for the announcement only (measured
+# 2026-12-20: an engine 8–11 s, a law or lane pass 1.5–3.7 s; the first `paper`, 12
+# kernels in 2 processes, 17–21 s)
+_COST = {"engine": 10.0, "law": 3.0}
 
 
 def _worker(task: Task, plugin_files: tuple[str, ...]) -> str | None:
@@ -480,8 +482,9 @@ def ensure(tasks: Iterable[Task], progress: Callable[[str], None] | None = None,
     if not todo and not local:
         return
     workers = max(1, min(len(todo), jobs or os.cpu_count() or 1))
-    est = sum(_COST["law" if t.controller else "engine"] for t in todo) / workers + sum(
-        _COST["law"] for t in local)
+    costs = [_COST["law" if t.controller else "engine"] for t in todo] or [0.0]
+    # the processes share the work, but none finishes before its longest kernel
+    est = max(sum(costs) / workers, max(costs)) + _COST["law"] * len(local)
     say = progress or (lambda _m: None)
     say(f"compiling simulation kernels, one time, about {est:.0f} s "
         f"({len(todo) + len(local)} kernels, {workers} processes)")
