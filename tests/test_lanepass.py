@@ -218,7 +218,6 @@ def test_attitude_mode_rows_carry_the_flag():
 
 _SCRIPT = """
 import json
-import math
 import numpy as np
 from quadbench.simulate import prepare, run_batch
 out = []
