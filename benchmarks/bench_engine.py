@@ -10,7 +10,7 @@ The same measurement is `quadbench bench [--json]`.
 import json
 import sys
 
-from quadbench.bench import run_benchmark
+from quadbench.sim.bench import run_benchmark
 
 
 def main() -> None:

@@ -14,8 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
-from quadbench.plugins import load_plugin_file
-from quadbench.simulate import engine_call, prepare, run_batch
+from quadbench.control.plugins import load_plugin_file
+from quadbench.sim import engine_call, prepare, run_batch
 
 PLUGIN = Path(__file__).resolve().parents[1] / "examples" / "plugin_controller" / "single_file"
 

@@ -13,7 +13,7 @@ import sys
 import time
 
 import quadbench as qb
-from quadbench.simulate import engine_call, prepare
+from quadbench.sim import engine_call, prepare
 
 REPEATS = 15
 CASES = (("bsc", "paper"), ("se3", "full"))

@@ -1,7 +1,7 @@
 """A controller written by a user, in plain Python, plugged into the compiled plant.
 
 The policy gets the time, the measured paper-order state and the reference row, and
-returns U = [U1, U2, U3, U4]. :func:`quadbench.stepper.simulate_policy` scores it with the
+returns U = [U1, U2, U3, U4]. :func:`quadbench.sim.stepper.simulate_policy` scores it with the
 same metrics and collapse rules as the built-in controllers.
 
 Run: ``python examples/custom_controller.py``
@@ -15,7 +15,7 @@ import numpy as np
 
 import quadbench as qb
 from quadbench.layout import R_A, R_P, R_V
-from quadbench.stepper import simulate_policy
+from quadbench.sim.stepper import simulate_policy
 
 
 def make_policy(params: qb.QuadParams, kp: float = 4.0, kd: float = 3.0,

@@ -9,8 +9,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from quadbench.experiments.tune import TuneSpec, tune
-from quadbench.gainsfile import GainsFile, save_gains
-from quadbench.provenance import provenance
+from quadbench.files.gainsfile import GainsFile, save_gains
+from quadbench.files.provenance import provenance
 
 
 def main(out: str | Path = "examples-output/tuning", trials: int = 40,

@@ -26,7 +26,7 @@ def open_loop(u, *, plant="paper", x0=None, duration=1.0, dt=1e-3, params=None, 
 
 def batch_of(setups, x0=None, **kw):
     """``run_batch`` of prepared runs (one per row; ``x0``: their initial states, if edited)."""
-    from quadbench.simulate import run_batch
+    from quadbench.sim import run_batch
 
     return run_batch(
         setups[0], np.stack([s.gains for s in setups]), np.stack([s.p_ctrl for s in setups]),

@@ -6,7 +6,7 @@ import sys
 
 import pytest
 
-from quadbench.cli import main
+from quadbench.cli.main import main
 
 
 def test_run_json_has_contract_keys(capsys):

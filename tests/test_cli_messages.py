@@ -9,10 +9,10 @@ import sys
 import numpy as np
 import pytest
 
-from quadbench.cli import main
+from quadbench.cli.main import main
+from quadbench.cli.progress import Progress
 from quadbench.disturbances import DISTURBANCES
 from quadbench.errors import UnknownNameError, suggest
-from quadbench.progress import Progress
 
 
 @pytest.mark.parametrize(("argv", "hint"), [
@@ -58,9 +58,9 @@ def test_run_log_every_sets_the_rows_of_the_saved_log(tmp_path, capsys):
 
 
 def test_progress_prints_a_line_per_phase_without_a_terminal(monkeypatch):
-    import quadbench.progress
+    import quadbench.cli.progress
 
-    monkeypatch.setattr(quadbench.progress, "QUIET_START", 0.0)
+    monkeypatch.setattr(quadbench.cli.progress, "QUIET_START", 0.0)
     buf = io.StringIO()
     with Progress("paper", tty=False, stream=buf, every=60.0) as bar:
         bar("ideal setting: pd")
@@ -84,9 +84,9 @@ def test_progress_stays_quiet_when_the_work_fails_at_once():
 
 
 def test_progress_counts_and_estimates_with_a_total(monkeypatch):
-    import quadbench.progress
+    import quadbench.cli.progress
 
-    monkeypatch.setattr(quadbench.progress, "QUIET_START", 0.0)
+    monkeypatch.setattr(quadbench.cli.progress, "QUIET_START", 0.0)
     buf = io.StringIO()
     with Progress("sweep", total=100, tty=False, stream=buf, every=0.0) as bar:
         bar.update(description="runs", completed=25)

@@ -17,10 +17,10 @@ import pytest
 _SCRIPT = """
 import importlib, json, sys
 import numba
-from quadbench.kernels import engine
+from quadbench._core.kernels import engine
 engine(int(sys.argv[1]), 1)
-mods = ["quadbench.engine", "quadbench._kmath", "quadbench.trajectories",
-        "quadbench.disturbances", "quadbench.metrics", "quadbench.rng",
+mods = ["quadbench._core.engine", "quadbench._jit.kmath", "quadbench.trajectories",
+        "quadbench.disturbances", "quadbench.metrics", "quadbench._jit.rng",
         "quadbench.dynamics.paper", "quadbench.dynamics.rigid_body", "quadbench.dynamics.mixer",
         "quadbench.control.allocation"]
 out = {}

@@ -15,7 +15,7 @@ from hypothesis import event, given, settings
 from hypothesis import strategies as st
 
 import quadbench as qb
-from quadbench.config import ConfigError, RunConfig, SweepFile, TuneFile, parse_config
+from quadbench.files.config import ConfigError, RunConfig, SweepFile, TuneFile, parse_config
 from quadbench.scenarios import scenarios
 
 _RUN_KEYS = ["controller", "scenario", "duration", "dt", "control_period", "disturbance_scale",
@@ -317,8 +317,8 @@ def test_every_controller_and_scenario_is_bit_identical_across_runs_and_processe
 
 def test_atomic_outputs_get_the_usual_permissions(tmp_path):
     """Temporary files are created private (0600); what is published follows the umask."""
-    from quadbench.atomic import atomic_write_text
-    from quadbench.outdir import OutputDir
+    from quadbench.files.atomic import atomic_write_text
+    from quadbench.files.outdir import OutputDir
 
     mask = os.umask(0)
     os.umask(mask)

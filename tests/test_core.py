@@ -17,7 +17,7 @@ from newton_euler import SPIN, geometry_matrix, paper_rhs_ref, rotation_of
 from quadbench.dynamics.mixer import actuate, mix, unmix
 from quadbench.dynamics.rigid_body import full_state_from_paper, paper_state_from_full
 from quadbench.metrics import finalize
-from quadbench.simulate import prepare, run_setup
+from quadbench.sim import prepare, run_setup
 
 
 def test_hover_is_exactly_constant(paper):
@@ -234,7 +234,7 @@ def test_unmanaged_view_reads_and_writes_the_same_memory():
     """The engine's unmanaged views (no reference counting) alias the owner's data."""
     from numba import njit
 
-    from quadbench._nrt import unmanaged
+    from quadbench._jit.nrt import unmanaged
 
     @njit
     def poke(a):
@@ -258,9 +258,9 @@ def test_bench_plain_python_twin_gives_the_compiled_engines_numbers():
     # the same work (the same call, the same lane-less path), so the same numbers
     from dataclasses import replace
 
-    from quadbench.bench import python_engine_call
     from quadbench.metrics import M_N
-    from quadbench.simulate import engine_call
+    from quadbench.sim import engine_call
+    from quadbench.sim.bench import python_engine_call
 
     s = prepare("pd", "paper-ramp")
     run, args = engine_call(replace(s, n_steps=300), 0)

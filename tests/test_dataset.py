@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 
 import quadbench as qb
-from quadbench.config import GRID_KEYS
 from quadbench.experiments import dataset
 from quadbench.experiments.summary import load_rows
 from quadbench.experiments.sweep import chunk_runs, parse_sweep, run_sweep, sweep_runs
+from quadbench.files.config import GRID_KEYS
 from quadbench.report.sweep_html import write_dataset_summary
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -153,7 +153,7 @@ def test_old_folders_stay_readable_and_resume(finished, tmp_path):
     last = dataset.chunk_files(old)[-1]
     last.unlink()
     n_last = len(want) - 5 * (len(dataset.chunk_files(src)) - 1)
-    from quadbench.cli import main
+    from quadbench.cli.main import main
 
     toml = tmp_path / "ds.toml"
     toml.write_text(_TOML)

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import quadbench as qb
-from quadbench.export import REF_NAMES, UNITS, X_NAMES, load_npz
+from quadbench.files.export import REF_NAMES, UNITS, X_NAMES, load_npz
 
 
 @pytest.fixture(scope="module")
@@ -154,8 +154,8 @@ def test_python_policy_on_the_compiled_plant_matches_the_engine(ctrl, scn, kw):
     """A Python policy that calls a built-in law reproduces the compiled run."""
     from quadbench.control.contract import NMEM, NWORK
     from quadbench.layout import NAUX
-    from quadbench.simulate import prepare
-    from quadbench.stepper import simulate_policy
+    from quadbench.sim import prepare
+    from quadbench.sim.stepper import simulate_policy
 
     s = prepare(ctrl, scn, **kw)
     mem, aux, work, u = np.zeros(NMEM), np.zeros(NAUX), np.zeros(NWORK), np.zeros(4)

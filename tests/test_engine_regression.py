@@ -14,7 +14,7 @@ import pytest
 
 import quadbench as qb
 from quadbench.metrics import finalize
-from quadbench.simulate import prepare, run_setup
+from quadbench.sim import prepare, run_setup
 
 DATA = Path(__file__).parent / "data"
 sys.path.insert(0, str(DATA))
@@ -116,7 +116,7 @@ def test_rk4_carried_sines_and_cosines_stay_within_a_few_ulp_of_the_library(rate
     # unanchored chain drifts to 1e-14, a chain over the computed increments instead of
     # the steps the state took to 4e-14). Spinning at 300 rad/s (0.3 rad per step) the
     # series would be off by 5e-11: steps larger than NEAR take the library's values.
-    from quadbench.engine import PLANT_PAPER, step_lanes
+    from quadbench._core.engine import PLANT_PAPER, step_lanes
     from quadbench.layout import NS
     from quadbench.params import P_G, P_M
 

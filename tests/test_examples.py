@@ -59,7 +59,7 @@ def test_sweep_example(tmp_path):
 
 def test_tuning_example(tmp_path):
     from quadbench.experiments.tune import TuneSpec, evaluate
-    from quadbench.gainsfile import load_gains
+    from quadbench.files.gainsfile import load_gains
 
     out = _load("tuning").main(out=tmp_path / "t", trials=12, duration=10.0)
     saved = load_gains(tmp_path / "t" / "gains.toml")

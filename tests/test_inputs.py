@@ -15,7 +15,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import quadbench as qb
-from quadbench.cli import main
+from quadbench.cli.main import main
 from quadbench.disturbances import ConstantForce, DrydenWind, PaperRamp, Sinusoid
 from quadbench.trajectories import Circle, Helix, Step, Waypoints, trajectory
 
@@ -249,7 +249,7 @@ def test_paper_tuned_with_a_hand_written_gains_file(tmp_path, capsys):
     assert not (tmp_path / "r").exists()
     # a hand-written file (no [tuning] records) is accepted as it is; the full report with
     # it is built in test_safety.test_paper_one_writer_out_dot_and_force
-    from quadbench.cli import _tuned_gains
+    from quadbench.cli.main import _tuned_gains
 
     (tmp_path / "gains.toml").write_text("[gains.bsc]\nk1_att = 25.0\n")
     tuned, tuning = _tuned_gains(str(tmp_path))
@@ -276,7 +276,7 @@ def test_run_config_dt_keeps_the_control_period(tmp_path, capsys):
 # -- seeds (item 10) ------------------------------------------------------------------------
 
 def test_seed_keys_are_distinct_and_fit_int64():
-    from quadbench.rng import check_seed, seed_key
+    from quadbench._jit.rng import check_seed, seed_key
 
     m = 2**31 - 1  # the old reduction mapped s and s + m onto one stream
     seeds = [0, 1, 2, m, m + 1, 2 * m, 2**32, 2**62, 2**63 - 1, 2**63, 2**63 + 1,
@@ -291,7 +291,7 @@ def test_seed_keys_are_distinct_and_fit_int64():
 
 
 def test_distinct_seeds_give_distinct_noise_streams():
-    from quadbench.rng import rng_init, rng_uniform, seed_key
+    from quadbench._jit.rng import rng_init, rng_uniform, seed_key
 
     m = 2**31 - 1
     streams = {}
@@ -365,7 +365,7 @@ _BAD_SIMULATE = [
 def test_simulate_names_the_bad_argument(kw, name):
     with pytest.raises(qb.QuadbenchError, match=name):
         qb.simulate("bsc", "hover", **{"duration": 0.1, **kw})
-    from quadbench.simulate import check_run, prepare
+    from quadbench.sim import check_run, prepare
 
     if name != "log_every":
         with pytest.raises(qb.QuadbenchError, match=name):
@@ -437,7 +437,7 @@ def test_public_modules_export_no_unchecked_kernels():
     from numba.core.registry import CPUDispatcher
 
     for name in ("quadbench.dynamics", "quadbench.dynamics.mixer", "quadbench.dynamics.paper",
-                 "quadbench.dynamics.rigid_body", "quadbench.rng", "quadbench.trajectories",
+                 "quadbench.dynamics.rigid_body", "quadbench._jit.rng", "quadbench.trajectories",
                  "quadbench.disturbances", "quadbench.params", "quadbench.simulate"):
         mod = importlib.import_module(name)
         for attr in mod.__all__:
@@ -448,7 +448,7 @@ def test_public_modules_export_no_unchecked_kernels():
 # -- memory estimates (item 4) -------------------------------------------------------------
 
 def test_work_that_cannot_fit_is_refused_in_under_a_second(tmp_path, capsys):
-    from quadbench.resources import physical_memory
+    from quadbench.sim.resources import physical_memory
 
     qb.simulate("bsc", "hover", duration=0.01)  # warm imports: time only the refusal
     grid = "\n".join(f"{k} = {[i / 100 for i in range(100)]}" for k in (
@@ -488,7 +488,7 @@ class _OwnHelix(Helix):
 
 
 def test_the_estimate_covers_what_a_run_allocates():
-    from quadbench.simulate import prepare, run_memory
+    from quadbench.sim import prepare, run_memory
 
     # built-in trajectories and deterministic disturbances are kernel programs: no tables
     s = prepare("bsc", "paper-ramp", duration=10.0)

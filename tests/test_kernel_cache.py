@@ -3,7 +3,7 @@
 from pathlib import Path
 
 import quadbench  # noqa: F401  (installs the cache locator)
-from quadbench import _numbacache
+from quadbench._jit import numbacache as _numbacache
 from quadbench.control.allocation import allocate
 from quadbench.control.pd import pd_compute
 

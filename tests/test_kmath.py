@@ -1,6 +1,6 @@
 """The kernels' own sin, cos, atan, atan2 and asin against mpmath (200-bit reference values).
 
-:mod:`quadbench._kmath` claims 1 ulp for atan and asin, 2 ulp for atan2, sin and cos (and, near
+:mod:`quadbench._jit.kmath` claims 1 ulp for atan and asin, 2 ulp for atan2, sin and cos (and, near
 the zeros of sin and cos, an absolute error below 1e-30·(1 + |x|) from the reduction by
 π/2), the C library's values outside the range it reduces, and the same results compiled
 and as plain Python.
@@ -12,7 +12,7 @@ import mpmath
 import numpy as np
 import pytest
 
-from quadbench._kmath import fast_asin, fast_atan, fast_atan2, fast_sincos
+from quadbench._jit.kmath import fast_asin, fast_atan, fast_atan2, fast_sincos
 
 mpmath.mp.prec = 200
 
@@ -138,7 +138,7 @@ def test_lane_forms_give_the_same_bits_where_they_hold_and_say_where_they_do_not
     # the branch-free forms of lane passes against the forms for one value: equal bit for
     # bit where ok (every quadrant of the reduction, ±0), not ok exactly where the
     # one-value form goes to the library; compiled and as plain Python
-    from quadbench._kmath import fast_asin_ok, fast_atan2_ok, fast_sincos_ok
+    from quadbench._jit.kmath import fast_asin_ok, fast_atan2_ok, fast_sincos_ok
 
     xs = [*SINCOS_X, *FAR_X, 0.0, -0.0, 1e6, -1e6, math.inf, -math.inf, math.nan]
     for f in (fast_sincos_ok, fast_sincos_ok.py_func):

@@ -17,18 +17,18 @@ from numba import njit
 
 import quadbench as qb
 from conftest import batch_of
+from quadbench._core.kernels import LANES, lanes_address
+from quadbench._core.lanepass import lane_block_size, lane_pass, lane_rows
 from quadbench.control.bsc import BSC_LANE_MEM, bsc_compute, bsc_lane
 from quadbench.control.contract import NMEM, NWORK
 from quadbench.control.pd import PD_LANE_MEM, pd_compute, pd_lane
 from quadbench.control.registry import controller_spec
 from quadbench.control.se3 import SE3_LANE_MEM, se3_compute, se3_lane
 from quadbench.control.smc import SMC_LANE_MEM, smc_compute, smc_lane
-from quadbench.kernels import LANES, lanes_address
-from quadbench.lanepass import lane_block_size, lane_pass, lane_rows
 from quadbench.layout import NAUX, NREF, NU, NX, R_ATT_MODE, R_PSI, X_PHI, X_PSI, X_X, X_Y
 from quadbench.metrics import finalize
 from quadbench.params import NP
-from quadbench.simulate import prepare, run_setup
+from quadbench.sim import prepare, run_setup
 from quadbench.trajectories import AttitudeHold
 
 L = LANES
@@ -219,7 +219,7 @@ def test_attitude_mode_rows_carry_the_flag():
 _SCRIPT = """
 import json
 import numpy as np
-from quadbench.simulate import prepare, run_batch
+from quadbench.sim import prepare, run_batch
 out = []
 for controller, plant in (("bsc", "paper"), ("se3", "full")):
     setups = [prepare(controller, "paper-ramp", plant=plant, duration=0.3, seed=s,
@@ -249,7 +249,7 @@ def test_lane_pass_same_numbers_without_jit():
 def test_flag_forms_treat_false_as_the_law_and_true_as_the_lane_form(x):
     # None prunes the lane branch at compile time; False must give the law's numbers too
     # (a plugin may pass it), True the *_ok forms
-    from quadbench._kmath import (
+    from quadbench._jit.kmath import (
         fast_asin,
         fast_asin_flag,
         fast_asin_ok,
@@ -278,10 +278,10 @@ _PRUNED = """
 import json
 import math
 from quadbench.control.registry import controller_spec
-from quadbench.kernels import law_address
+from quadbench._core.kernels import law_address
 for name in ("pd", "pid", "bsc", "smc", "se3"):
     law_address(controller_spec(name))
-from quadbench import _kmath
+from quadbench._jit import kmath as _kmath
 from quadbench.control import allocation, cascade
 print(json.dumps({f.py_func.__name__: [str(s[-1]) for s in f.signatures] for f in (
     _kmath.fast_sincos_ok, allocation.wrap_angle_ok, cascade.outer_to_attitude)}))

@@ -172,8 +172,8 @@ def test_diverged_position_is_seen_at_the_first_check_with_a_finite_attitude(pla
 def test_a_diverging_lane_of_a_batch_is_told_apart_from_its_neighbours(plant):
     # lanes side by side in one buffer: the divergence check must read its own lane. Runs
     # 3 and 9 (second lane group) diverge, the others hover; each ends with its own status
-    from quadbench.engine import ST_DIVERGED, ST_OK
-    from quadbench.simulate import prepare, run_batch
+    from quadbench._core.engine import ST_DIVERGED, ST_OK
+    from quadbench.sim import prepare, run_batch
 
     # ideal actuators: nothing limits the rotor speeds, so the state blows up to infinity
     s = prepare("bsc", "hover", duration=0.3, plant=plant, actuators="ideal")
@@ -702,7 +702,7 @@ def test_sweep_rewrites_an_empty_description_file_of_its_own_folder(tmp_path):
 
 def test_sweep_resumes_an_old_format_folder_and_migrates_its_names(tmp_path):
     from quadbench.experiments import dataset
-    from quadbench.outdir import MANIFEST_NAME
+    from quadbench.files.outdir import MANIFEST_NAME
 
     spec = _tiny_sweep(chunk_size=1)
     out = tmp_path / "s"

@@ -11,7 +11,7 @@ import pytest
 
 import quadbench as qb
 from quadbench.experiments.breaking import feasibility_bound, tracking_bound
-from quadbench.simulate import IDEAL_TILT, prepare
+from quadbench.sim import IDEAL_TILT, prepare
 
 ROOT = Path(__file__).resolve().parent.parent
 MODEL = ROOT / "docs" / "model.md"

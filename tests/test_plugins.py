@@ -12,8 +12,8 @@ import pytest
 
 import quadbench as qb
 from conftest import batch_of
+from quadbench.control.plugins import load_plugin_file
 from quadbench.control.registry import CONTROLLERS, PluginError
-from quadbench.plugins import load_plugin_file
 
 ROOT = Path(__file__).resolve().parents[1]
 MY_PD = ROOT / "examples" / "plugin_controller" / "single_file" / "my_pd.py"
@@ -54,8 +54,8 @@ def test_plugin_pd_equals_builtin_pd_bit_for_bit(my_pd, scn, kw):
 
 
 def test_plugin_in_a_batch_equals_its_single_runs(my_pd):
-    from quadbench.kernels import lanes_address
-    from quadbench.simulate import prepare, run_setup
+    from quadbench._core.kernels import lanes_address
+    from quadbench.sim import prepare, run_setup
 
     assert lanes_address(my_pd) != 0  # it brings a lane form: its batches take a lane pass
 
@@ -259,9 +259,9 @@ def test_a_plugin_with_a_lane_form_runs_its_batches_as_a_lane_pass():
     # the bsc law and its lane form registered as a plugin: its batch goes through the
     # plugin's own lane-pass kernel and still equals its single runs bit for bit (a yaw
     # error past ±π in one lane sends that lane to the law now and then)
+    from quadbench._core.kernels import lanes_address
     from quadbench.control.bsc import BSC_LANE_MEM, BSCGains, bsc_compute, bsc_lane
-    from quadbench.kernels import lanes_address
-    from quadbench.simulate import prepare, run_setup
+    from quadbench.sim import prepare, run_setup
 
     name = "bsc-lanes-plugin"
     if name not in CONTROLLERS:

@@ -13,8 +13,8 @@ import numpy
 import pytest
 
 import quadbench as qb
-from quadbench.gainsfile import GainsFile, dumps_gains, load_gains, parse_gains
-from quadbench.provenance import git_commit, provenance
+from quadbench.files.gainsfile import GainsFile, dumps_gains, load_gains, parse_gains
+from quadbench.files.provenance import git_commit, provenance
 
 KEYS = {"quadbench", "git_commit", "date", "python", "numpy", "numba", "platform", "command"}
 PACKAGE = Path(qb.__file__).resolve().parent

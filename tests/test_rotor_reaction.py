@@ -15,7 +15,7 @@ import pytest
 
 import quadbench as qb
 from quadbench.metrics import O_ROTOR_REACTION
-from quadbench.simulate import prepare
+from quadbench.sim import prepare
 
 
 def _rotation(q):

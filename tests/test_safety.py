@@ -11,8 +11,8 @@ from pathlib import Path
 
 import pytest
 
-from quadbench.cli import INTERRUPTED
-from quadbench.outdir import LOCK_NAME, MANIFEST_NAME, OutputDir
+from quadbench.cli.main import INTERRUPTED
+from quadbench.files.outdir import LOCK_NAME, MANIFEST_NAME, OutputDir
 from studydb import count_trials
 
 SWEEP = ["sweep", "--controllers", "bsc,pd", "--scenarios", "paper-ramp", "--scales", "0,0.1",
@@ -157,7 +157,7 @@ def test_paper_one_writer_out_dot_and_force(tmp_path):
 def test_lock_names_the_holder_and_is_released_when_it_dies(tmp_path):
     folder = tmp_path / "busy"
     holder = subprocess.Popen(
-        [sys.executable, "-c", "import sys, time\nfrom quadbench.outdir import OutputDir\n"
+        [sys.executable, "-c", "import sys, time\nfrom quadbench.files.outdir import OutputDir\n"
          f"OutputDir({str(folder)!r}, 'sweep').open()\nprint('held', flush=True)\n"
          "time.sleep(120)"], stdout=subprocess.PIPE, text=True)
     assert holder.stdout.readline().strip() == "held"
@@ -212,7 +212,7 @@ def uninterrupted(tmp_path_factory):
     out = tmp_path_factory.mktemp("ref") / "t"
     proc = _cli(*TUNE12, "--out", str(out))
     assert proc.returncode == 0, proc.stderr
-    from quadbench.gainsfile import load_gains
+    from quadbench.files.gainsfile import load_gains
 
     return _trials(out / "study.db"), load_gains(out / "gains.toml").gains
 
@@ -220,7 +220,7 @@ def uninterrupted(tmp_path_factory):
 @pytest.mark.parametrize("complete_before", [0, 1, 4, 9])
 def test_kill_9_mid_trial_resumes_to_the_uninterrupted_study(tmp_path, uninterrupted,
                                                               complete_before):
-    from quadbench.gainsfile import load_gains
+    from quadbench.files.gainsfile import load_gains
 
     out = tmp_path / "t"
     db = out / "study.db"
@@ -289,7 +289,7 @@ def test_resuming_with_another_seed_is_refused_or_recorded(tmp_path):
                 str(tmp_path / "b"))
     assert proc.returncode == 0, proc.stderr
     assert "seeds 0, 7" in proc.stdout
-    from quadbench.gainsfile import load_gains
+    from quadbench.files.gainsfile import load_gains
 
     rec = load_gains(tmp_path / "b" / "gains.toml").tuning["pd"]
     assert rec["seeds"] == ["0", "7"] and rec["trials"] == 5

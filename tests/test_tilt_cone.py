@@ -19,7 +19,7 @@ from quadbench.experiments.breaking import breaking_point, feasibility_bound, tr
 from quadbench.experiments.paper import SETTINGS, real_tilt_deg, setting_tilt
 from quadbench.layout import NREF, R_P, X_X, X_Y, X_Z
 from quadbench.params import P_TILT
-from quadbench.simulate import IDEAL_TILT, prepare
+from quadbench.sim import IDEAL_TILT, prepare
 
 CONTROLLERS = qb.controllers()
 PAPER = qb.QuadParams.paper()
@@ -91,7 +91,7 @@ def test_paper_allocation_keeps_the_target_inside_the_cone():
 def test_lqr_is_the_linear_law_inside_the_cone_and_leans_at_most_the_cone_outside():
     """Inside the cone u must be v = v_ff − K δx computed here with NumPy; far from the
     reference the attitude target the law drives to must lie on the cone."""
-    from quadbench.simulate import run_setup
+    from quadbench.sim import run_setup
 
     k = lqr_design(LQRGains(), PAPER)["K"]
     hover = qb.Scenario("h", 1, "hover", qb.scenario("hover").trajectory, 0.002)

@@ -21,7 +21,7 @@ from quadbench.experiments.tune import (
     parse_scenarios,
     tune,
 )
-from quadbench.gainsfile import GainsFile, dumps_gains, load_gains, parse_gains, save_gains
+from quadbench.files.gainsfile import GainsFile, dumps_gains, load_gains, parse_gains, save_gains
 from studydb import count_trials
 
 

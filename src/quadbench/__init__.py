@@ -13,6 +13,8 @@ command line starts, and handles Ctrl-C, before NumPy and Numba are imported.
 from __future__ import annotations
 
 import importlib
+import importlib.abc
+import importlib.util
 import sys
 import types
 from typing import TYPE_CHECKING, Any
@@ -24,24 +26,50 @@ class _NumbaCacheFirst:
     """Install quadbench's Numba cache locator before the first compiled module is loaded.
 
     Numba picks a function's cache locator when ``njit(cache=True)`` decorates it, so
-    :mod:`quadbench._numbacache` must be imported before any module with kernels; it
+    :mod:`quadbench._jit.numbacache` must be imported before any module with kernels; it
     imports Numba, which the light package import above avoids. This import-system hook
     imports it on the first import of any quadbench module that is not known to be light.
     """
 
     _LIGHT = frozenset(f"{__name__}.{m}" for m in (
-        "__main__", "_numbacache", "cli", "errors"))
+        "__main__", "_jit", "_jit.numbacache", "cli", "cli.main", "errors"))
 
     def __init__(self) -> None:
         self.done = False
 
-    def find_spec(self, fullname: str, path: Any = None, target: Any = None) -> None:
+    def find_spec(self, fullname: str, path: Any = None, target: Any = None) -> Any:
         if not self.done and fullname.startswith(__name__ + ".") \
                 and fullname not in self._LIGHT:
             # another thread's import of it in progress: this waits on its module lock
-            importlib.import_module("._numbacache", __name__)
+            importlib.import_module("._jit.numbacache", __name__)
             self.done = True
+        moved = _MOVED.get(fullname.removeprefix(__name__ + "."))
+        if moved is not None and fullname.startswith(__name__ + "."):
+            return importlib.util.spec_from_loader(fullname, _Alias(f"{__name__}.{moved}"))
         return None  # the usual finders load the module itself
+
+
+_MOVED = {
+    # documented import paths of modules that now live in a layer's folder: the old name
+    # is the same module object (docs/architecture.md)
+    "simulate": "sim", "stepper": "sim.stepper", "resources": "sim.resources",
+    "config": "files.config", "gainsfile": "files.gainsfile", "export": "files.export",
+    "outdir": "files.outdir", "provenance": "files.provenance", "plugins": "control.plugins",
+    "_kmath": "_jit.kmath",
+}
+
+
+class _Alias(importlib.abc.Loader):
+    """Load an old module path as the module that now lives at ``target``."""
+
+    def __init__(self, target: str) -> None:
+        self.target = target
+
+    def create_module(self, spec: Any) -> types.ModuleType:
+        return importlib.import_module(self.target)
+
+    def exec_module(self, module: types.ModuleType) -> None:
+        return None  # already executed under its own name
 
 
 if not any(isinstance(f, _NumbaCacheFirst) for f in sys.meta_path):
@@ -57,7 +85,7 @@ if TYPE_CHECKING:
     from .params import QuadParams
     from .results import ExitStatus, SimResult
     from .scenarios import Scenario, scenario, scenarios
-    from .simulate import simulate
+    from .sim import simulate
 
 _LAZY = {
     "ExitStatus": ".results", "SimResult": ".results", "QuadParams": ".params",
@@ -65,7 +93,7 @@ _LAZY = {
     "controller_spec": ".control", "controllers": ".control",
     "register_controller": ".control.registry", "full_dynamics": ".dynamics",
     "mix": ".dynamics", "paper_dynamics": ".dynamics", "unmix": ".dynamics",
-    "simulate": ".simulate", "load_sweep": ".experiments.dataset",
+    "simulate": ".sim", "load_sweep": ".experiments.dataset",
 }
 
 __all__ = [
@@ -117,7 +145,7 @@ def __dir__() -> list[str]:
     return sorted(set(globals()) | set(_LAZY) | {"__version__"})
 
 
-_SHADOWED = {name for name, module in _LAZY.items() if module == f".{name}"}
+_SHADOWED = frozenset({"simulate", "scenarios"})
 
 
 class _Package(types.ModuleType):

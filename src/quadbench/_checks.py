@@ -102,10 +102,10 @@ def check_fields(obj: Any, nonneg: tuple[str, ...] = (), positive: tuple[str, ..
 
     ``float`` fields must be finite real numbers (stored as float), ``tuple[float, float,
     float]`` fields three of them (stored as a tuple of floats), ``int`` fields seeds
-    (:func:`quadbench.rng.check_seed`); names in ``nonneg`` must be >= 0 (every element),
+    (:func:`quadbench._jit.rng.check_seed`); names in ``nonneg`` must be >= 0 (every element),
     in ``positive`` > 0. Raises :class:`InvalidParameterError` naming ``Class.field``.
     """
-    from .rng import check_seed  # numba-backed: imported only when a dataclass is built
+    from ._jit.rng import check_seed  # numba-backed: imported only when a dataclass is built
 
     for f in fields(obj):
         if not f.init:

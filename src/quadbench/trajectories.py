@@ -23,7 +23,7 @@ import numpy as np
 from numba import njit
 
 from ._checks import check_fields
-from ._kmath import fast_sincos
+from ._jit.kmath import fast_sincos
 from .errors import InvalidParameterError, UnknownNameError, quote
 from .layout import NREF, R_A, R_ATT_MODE, R_J, R_P, R_PHI, R_PSI, R_S, R_THETA, R_V
 

@@ -15,7 +15,7 @@ import math
 
 from numba import njit
 
-from .._kmath import fast_atan, fast_atan2, fast_atan2_flag, fast_sincos, fast_sincos_flag, sqrt
+from .._jit.kmath import fast_atan, fast_atan2, fast_atan2_flag, fast_sincos, fast_sincos_flag, sqrt
 from ..params import P_G, P_M, P_SIN_TILT, P_TAN_TILT
 
 __all__ = ["ACC_Z_FLOOR", "allocate", "allocate_paper", "cone_angles", "cone_angles_cs",
@@ -37,7 +37,7 @@ def wrap_angle(a):
 def wrap_angle_ok(a):
     """Return ``(a, ok)``: ``a`` is its own wrap to [−π, π) where ``ok`` (no float modulo).
 
-    For lane passes (see :func:`quadbench._kmath.fast_sincos_ok`); a lane where ``ok`` is
+    For lane passes (see :func:`quadbench._jit.kmath.fast_sincos_ok`); a lane where ``ok`` is
     false is redone with :func:`wrap_angle`.
     """
     return a, (a >= -math.pi) & (a < math.pi)
@@ -48,7 +48,7 @@ def wrap_angle_flag(a, lane=None):
     """Return ``(wrap, ok)``, as a lane form or as the law needs it.
 
     :func:`wrap_angle_ok` where ``lane`` is True, else :func:`wrap_angle` with ``ok``
-    True; ``lane`` as for :func:`quadbench._kmath.fast_sincos_flag` (None in a law).
+    True; ``lane`` as for :func:`quadbench._jit.kmath.fast_sincos_flag` (None in a law).
     """
     if lane is not None and lane:
         return wrap_angle_ok(a)
@@ -155,7 +155,7 @@ def allocate(ax, ay, az, psi, pm, out, lane=None):
     lane : None or bool
         True in a lane pass: no library call; returns False where the fast sine or atan2
         does not hold (the lane is then redone by the law). None (the default) in a law
-        (see :func:`quadbench._kmath.fast_sincos_flag`).
+        (see :func:`quadbench._jit.kmath.fast_sincos_flag`).
 
     Returns
     -------

@@ -101,7 +101,7 @@ def attitude_bs(xm, att, dpsid, ddpsid, psid, k1a, k2a, k1y, k2y, pm, mem, u, la
 
 
 # inlined by Numba (not LLVM): compiled once, inside the law or its lane form; ``lane`` None
-# in the law leaves the lane branches out of the compile (quadbench._kmath.fast_sincos_flag)
+# in the law leaves the lane branches out of the compile (quadbench._jit.kmath.fast_sincos_flag)
 @njit(cache=True, inline="always", error_model="numpy")
 def _bsc(xm, r, g, pm, mem, dtc, u, aux, att, ff, mode, lane=None):
     ax = bs_channel(r[R_P] - xm[X_X], ff * r[R_V], ff * r[R_A], xm[X_DX], g[6], g[7])

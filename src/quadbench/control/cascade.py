@@ -10,8 +10,8 @@ import math
 
 from numba import njit
 
-from .._kmath import sqrt
-from .._plain import plain
+from .._jit.kmath import sqrt
+from .._jit.plain import plain
 from ..layout import (
     A_PHID,
     A_PSID,
@@ -115,7 +115,7 @@ def outer_to_attitude(ax, ay, az, xm, r, pm, mem, dtc, wn, mode, att, lane=None)
     allocate(ax, ay, az, psi, pm, att)
     phi_raw = att[1]
     theta_raw = att[2]
-    # plain slots: one compile of the filter for both calls (quadbench._plain)
+    # plain slots: one compile of the filter for both calls (quadbench._jit.plain)
     command_filter(phi_raw, wn, dtc, mem, plain(M_FILT_PHI), att, plain(1))
     command_filter(theta_raw, wn, dtc, mem, plain(M_FILT_THETA), att, plain(4))
     return True

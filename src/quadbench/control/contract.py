@@ -30,12 +30,12 @@ The engine calls the law once per control period and holds ``u`` (zero-order hol
 law must not allocate arrays, must not keep state outside ``mem``, and must not raise:
 a raised exception stops the run with an error naming the controller.
 
-A controller may also have a *lane form*, for batches (:mod:`quadbench.lanepass`): the
+A controller may also have a *lane form*, for batches (:mod:`quadbench._core.lanepass`): the
 same arguments, as strided views of one lane of a structure-of-arrays block (compiled
 against :data:`LANE_SIGNATURE`), returning True where it performed exactly the law's
 operations and False where the run must be redone by the law (from its memory as it
 was). It must make no call that LLVM cannot vectorise (library functions, ``math.sqrt``:
-use :func:`quadbench._kmath.sqrt` and the ``*_ok`` functions of :mod:`quadbench._kmath`),
+use :func:`quadbench._jit.kmath.sqrt` and the ``*_ok`` functions of :mod:`quadbench._jit.kmath`),
 take no branch it cannot turn into a select, and write no memory slot at or above the
 ``lane_mem`` it is registered with.
 """

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 from numba import njit
 
-from .._plain import plain
+from .._jit.plain import plain
 from ..layout import (
     A_S,
     R_A,
@@ -82,7 +82,7 @@ def dobsc_compute(t, xm, r, g, pm, mem, dtc, u, aux, att):
 
     Channel order x, y, z, φ, θ, ψ. ``aux[A_S]`` is the x-channel d̂ [m/s²].
     """
-    m0 = plain(M_FREE)  # plain: each helper below compiles once (quadbench._plain)
+    m0 = plain(M_FREE)  # plain: each helper below compiles once (quadbench._jit.plain)
     if mem[_M_INIT] == 0.0:
         mem[_M_INIT] = 1.0
         # start each observer on the measured state, with no disturbance estimate

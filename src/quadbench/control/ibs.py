@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 from numba import njit
 
-from .._plain import plain
+from .._jit.plain import plain
 from ..layout import (
     R_A,
     R_DDPSI,
@@ -86,7 +86,7 @@ def _channel(mem, i, e1, dx1d, ddx1d, x2, c1, c2, lam, dtc):
 @njit(cache=True, forceinline=True, error_model="numpy")
 def ibs_compute(t, xm, r, g, pm, mem, dtc, u, aux, att):
     """Integral backstepping on all six channels (integrals in ``mem[M_FREE:M_FREE+6]``)."""
-    m0 = plain(M_FREE)  # plain: each helper below compiles once (quadbench._plain)
+    m0 = plain(M_FREE)  # plain: each helper below compiles once (quadbench._jit.plain)
     ax = _channel(mem, m0, r[R_P] - xm[X_X], r[R_V], r[R_A], xm[X_DX], g[9], g[10], g[11], dtc)
     ay = _channel(mem, m0 + 1, r[R_P + 1] - xm[X_Y], r[R_V + 1], r[R_A + 1], xm[X_DY], g[9],
                   g[10], g[11], dtc)

@@ -35,7 +35,7 @@ import numpy as np
 import scipy.linalg
 from numba import njit
 
-from .._kmath import fast_sincos
+from .._jit.kmath import fast_sincos
 from ..layout import (
     A_PHID,
     A_PSID,

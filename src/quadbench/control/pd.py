@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 from numba import njit
 
-from .._kmath import fast_sincos
+from .._jit.kmath import fast_sincos
 from ..layout import (
     A_PHID,
     A_PSID,
@@ -71,7 +71,7 @@ class PDGains(PDHoverGains):
 
 
 # inlined by Numba (not LLVM): compiled once, inside the law or its lane form; ``lane`` None
-# in the law leaves the lane branches out of the compile (quadbench._kmath.fast_sincos_flag)
+# in the law leaves the lane branches out of the compile (quadbench._jit.kmath.fast_sincos_flag)
 @njit(cache=True, inline="always", error_model="numpy")
 def _pd(xm, r, g, pm, mem, dtc, u, aux, att, lane=None):
     ax = g[6] * (r[R_P] - xm[X_X]) + g[7] * (r[R_V] - xm[X_DX])

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 from numba import njit
 
-from .._plain import plain
+from .._jit.plain import plain
 from ..layout import (
     R_A,
     R_DDPSI,
@@ -85,7 +85,7 @@ def pid_compute(t, xm, r, g, pm, mem, dtc, u, aux, att):
     ex = r[R_P] - xm[X_X]
     ey = r[R_P + 1] - xm[X_Y]
     ez = r[R_P + 2] - xm[X_Z]
-    # a plain first slot: _integrate compiles once for all four calls (quadbench._plain)
+    # a plain first slot: _integrate compiles once for all four calls (quadbench._jit.plain)
     ax = r[R_A] + g[8] * ex + g[9] * (r[R_V] - xm[X_DX]) + _integrate(mem, plain(M_FREE), ex,
                                                                        g[10], dtc, lim)
     ay = r[R_A + 1] + g[8] * ey + g[9] * (r[R_V + 1] - xm[X_DY]) + _integrate(

@@ -4,7 +4,7 @@ Built-in controllers are registered here; plugins (a file given with ``--plugin`
 ``QUADBENCH_PLUGINS``, an installed package's ``quadbench.controllers`` entry point, or a
 call from Python) register with :func:`register_controller`. A registered plugin is a
 controller like any other: :func:`controller_spec` finds it, and the engine compiles its
-law on its own (:mod:`quadbench.kernels`).
+law on its own (:mod:`quadbench._core.kernels`).
 """
 
 from __future__ import annotations
@@ -75,7 +75,7 @@ class ControllerSpec:
         Whether another process can load it (a file or an installed package), so its law
         may compile in a worker process.
     lane_law : numba dispatcher or None
-        Its lane form, for batches (see :mod:`quadbench.lanepass`), or None.
+        Its lane form, for batches (see :mod:`quadbench._core.lanepass`), or None.
     lane_mem : int
         Memory slots ``0 .. lane_mem − 1``: those the lane form may write.
     """
@@ -110,7 +110,7 @@ class ControllerSpec:
     def source_key(self) -> bytes:
         """Bytes that identify the law's source (the kernel cache is keyed by them)."""
         if self.builtin:
-            return f"built-in {self.name}".encode()  # control/*.py is in the core hash
+            return f"built-in {self.name}".encode()  # its module is in the kernel key
         text = self.source.read_bytes() if self.source is not None else repr(
             id(self.law)).encode()
         return f"plugin {self.name} {self.origin}\n".encode() + text
@@ -152,7 +152,7 @@ def _check_lane_form(name: str, lane_law: Any, lane_mem: Any, n_args: int, check
         try:
             lane_law.compile(LANE_SIGNATURE)
         except Exception as exc:
-            from ..kernels import _first_line
+            from .._core.kernels import _first_line
 
             raise fail(f"controller {name!r}: the lane form does not compile: "
                        f"{_first_line(exc)}") from None
@@ -208,7 +208,7 @@ def register_controller(name: str, law: Any, gains_type: type[Gains], *, summary
         For a name clash, a law that is not compiled with ``numba.njit``, wrong arguments,
         a law that does not compile, or gains that are not a ``Gains`` dataclass.
     """
-    from ..plugins import current_origin
+    from .plugins import current_origin
 
     loading = current_origin()  # set while a plugin file or entry point is imported
     source = _law_source(law)
@@ -259,7 +259,7 @@ def register_controller(name: str, law: Any, gains_type: type[Gains], *, summary
         try:
             law.compile(LAW_SIGNATURE)
         except Exception as exc:
-            from ..kernels import _first_line
+            from .._core.kernels import _first_line
 
             raise fail(f"controller {name!r}: the law does not compile: "
                        f"{_first_line(exc)}") from None
@@ -306,7 +306,7 @@ _register(ControllerSpec("lqr", lqr_compute, LQRGains,
 
 
 def _discover() -> None:
-    from ..plugins import discover
+    from .plugins import discover
 
     discover()
 

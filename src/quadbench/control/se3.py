@@ -17,7 +17,7 @@ body axis ``b3d = F/‖F‖`` then makes at most the angle α with world z, i.e.
 ``acos(cφd cθd)`` of the target is at most ``max_tilt``: the same cone, applied the same
 way (vertical force kept), as in the shared allocation of the cascade controllers.
 
-:func:`se3_lane` is the law's lane form, for batches (:mod:`quadbench.lanepass`).
+:func:`se3_lane` is the law's lane form, for batches (:mod:`quadbench._core.lanepass`).
 """
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 from numba import njit
 
-from .._kmath import fast_asin_flag, fast_atan2_flag, fast_sincos_flag, sqrt
+from .._jit.kmath import fast_asin_flag, fast_atan2_flag, fast_sincos_flag, sqrt
 from ..layout import (
     A_PHID,
     A_PSID,
@@ -80,7 +80,7 @@ class SE3Gains(Gains):
 
 
 # inlined by Numba (not LLVM): compiled once, inside the law or its lane form; ``lane`` None
-# in the law leaves the lane branches out of the compile (quadbench._kmath.fast_sincos_flag)
+# in the law leaves the lane branches out of the compile (quadbench._jit.kmath.fast_sincos_flag)
 @njit(cache=True, inline="always", error_model="numpy")
 def _se3(xm, r, g, pm, u, aux, w, lane=None):
     m = pm[P_M]

@@ -94,7 +94,7 @@ class SMCGains(Gains):
 
 
 # inlined by Numba (not LLVM): compiled once, inside the law or its lane form; ``lane`` None
-# in the law leaves the lane branches out of the compile (quadbench._kmath.fast_sincos_flag)
+# in the law leaves the lane branches out of the compile (quadbench._jit.kmath.fast_sincos_flag)
 @njit(cache=True, inline="always", error_model="numpy")
 def _smc(xm, r, g, pm, mem, dtc, u, aux, att, lane=None):
     mode = int(g[14])

@@ -13,7 +13,7 @@ import numpy as np
 from numba import njit
 
 from .._checks import real, vector
-from .._nrt import ld, st
+from .._jit.nrt import ld, st
 from ..errors import InvalidParameterError, quote
 from ..layout import NX
 from ..params import (
@@ -46,7 +46,7 @@ def paper_rhs_lane(b, xo, ko, uo, fo, prm, l, L, sphi, cphi, sth, cth, spsi, cps
     Every quantity of lane ``l`` lives at ``b[offset + i·L + l]`` (row ``i`` of a block of
     ``L`` lanes); with ``L = 1`` a block is a plain vector. The sines and cosines of the
     lane's angles are arguments, so the RK4 stages can share them (see
-    :func:`quadbench._kmath.sincos_series`).
+    :func:`quadbench._jit.kmath.sincos_series`).
 
     Parameters
     ----------

@@ -19,8 +19,8 @@ import numpy as np
 from numba import njit
 
 from .._checks import boolean, vector
-from .._kmath import fast_atan2, fast_sincos
-from .._nrt import ld, st
+from .._jit.kmath import fast_atan2, fast_sincos
+from .._jit.nrt import ld, st
 from ..errors import InvalidParameterError, quote
 from ..layout import NS, NX
 from ..params import (

@@ -10,7 +10,7 @@ worlds, so both compute the same numbers.
 Observation (18): position error ``p_ref − p`` [m] and velocity error ``v_ref − v``
 [m/s] (world frame), roll, pitch and the yaw error ``wrap(ψ_ref − ψ)`` [rad], the Euler
 rates [rad/s], position [m] and velocity [m/s]; from the measured state (sensor noise of
-the scenario, drawn by the per-world generator of :mod:`quadbench.rng`).
+the scenario, drawn by the per-world generator of :mod:`quadbench._jit.rng`).
 """
 
 from __future__ import annotations
@@ -20,10 +20,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .._nrt import unmanaged
-from .._plain import plain
-from ..dynamics.rigid_body import paper_to_state_lane, state_to_paper_lane
-from ..engine import (
+from .._core.engine import (
     ANCHOR,
     NTRIG,
     PAPER,
@@ -34,10 +31,13 @@ from ..engine import (
     _rk4_full,
     _rk4_paper,
 )
+from .._jit.nrt import unmanaged
+from .._jit.plain import plain
+from .._jit.rng import rng_init, rng_normal
+from ..dynamics.rigid_body import paper_to_state_lane, state_to_paper_lane
 from ..layout import NREF, NS, NX, R_P, R_PSI, R_V
 from ..metrics import O_COLLAPSE_GRACE, O_COLLAPSE_RADIUS, O_COLLAPSE_TILT
 from ..params import NP, P_G, P_IXX, P_IYY, P_IZZ, P_KT, P_L, P_M, P_TILT
-from ..rng import rng_init, rng_normal
 from ..trajectories import ref_eval
 
 __all__ = ["MODE_ATTITUDE", "MODE_U", "NOBS", "OBS_BOUND", "env_observe", "env_seed",
@@ -139,7 +139,8 @@ def env_step(plant, physical, mode, p_plant, eff, s, trig, actions, k, first, di
     Parameters
     ----------
     plant : None or int
-        :data:`quadbench.engine.PAPER` or ``PLANT_FULL`` (:func:`quadbench.engine.plant_marker`;
+        :data:`quadbench._core.engine.PAPER` or ``PLANT_FULL``
+        (:func:`quadbench._core.engine.plant_marker`;
         compiled per plant).
     physical : bool
         Physical actuators (rotor-speed limits).
@@ -151,7 +152,7 @@ def env_step(plant, physical, mode, p_plant, eff, s, trig, actions, k, first, di
         World states (paper plant: first 12 slots), advanced in place.
     trig : ndarray (N, 6)
         Paper plant: the RK4's sines and cosines of each world's angles, carried from step
-        to step (:data:`quadbench.engine.ANCHOR`), advanced in place.
+        to step (:data:`quadbench._core.engine.ANCHOR`), advanced in place.
     actions : ndarray (N, 4)
         Actions in [−1, 1] (clipped here).
     k : ndarray (N,) int64

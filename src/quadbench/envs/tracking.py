@@ -39,7 +39,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from ..errors import InvalidParameterError
 from ..layout import NS
 from ..metrics import O_ROTOR_REACTION
-from ..simulate import prepare
+from ..sim import prepare
 from .kernel import MODE_ATTITUDE, MODE_U, NOBS, OBS_BOUND, env_seed, reset_state
 
 __all__ = ["ACTION_MODES", "TrackingEnv", "TrackingVectorEnv"]
@@ -54,7 +54,7 @@ class _Worlds:
 
     def __init__(self, n: int, scenario: str, action_mode: str, control_period: float,
                  kw: dict[str, Any], initial_offset: float) -> None:
-        from ..kernels import wrapped
+        from .._core.kernels import wrapped
         from ..scenarios import scenario as get_scenario
 
         if action_mode not in ACTION_MODES:

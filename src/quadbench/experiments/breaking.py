@@ -17,7 +17,7 @@ from ..errors import InvalidParameterError
 from ..layout import R_A, R_V
 from ..params import QuadParams
 from ..scenarios import Scenario
-from ..simulate import simulate
+from ..sim import simulate
 
 __all__ = ["BreakingPoint", "breaking_point", "feasibility_bound", "tracking_bound"]
 

@@ -74,10 +74,10 @@ def closed_loop_damping(controller: str, gains: Gains | None = None) -> Damping:
         linearised (not differentiable at hover, or a law whose loop rebuilt here does not
         reproduce its engine run).
     """
+    from .._core.engine import step_lanes
     from ..control.contract import NMEM, NWORK
-    from ..engine import step_lanes
     from ..layout import NAUX, NS, NX
-    from ..simulate import prepare
+    from ..sim import prepare
     from ..trajectories import Hover
 
     kw = {"gains": gains} if gains is not None else {}
@@ -112,7 +112,7 @@ def closed_loop_damping(controller: str, gains: Gains | None = None) -> Damping:
 
     z = np.concatenate([setup.x0, np.zeros(NMEM)])
     # the loop built here must be the engine's: compare the first input with a real run
-    from ..simulate import run_setup
+    from ..sim import run_setup
 
     first_u = run_setup(replace(setup, n_steps=2), log_every=1).u[0]
     step(z[:nx], z[nx:], True)

@@ -5,7 +5,7 @@ Layout of ``DIR`` (names starting with ``_`` are metadata, skipped by dataset re
     chunk-000000.parquet ...   the rows, one file per chunk, all with one schema
     _sweep.json                the sweep description and its configuration hash
     _summary.html              the summary page (``quadbench sweep``)
-    _quadbench-manifest.json   what quadbench wrote here (see quadbench.outdir)
+    _quadbench-manifest.json   what quadbench wrote here (see quadbench.files.outdir)
 
 so ``pandas.read_parquet(DIR)``, ``pyarrow.dataset.dataset(DIR)`` and DuckDB's
 ``read_parquet('DIR/*.parquet')`` read every row and nothing else. Folders written by
@@ -22,8 +22,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from ..config import GRID_KEYS
 from ..errors import InvalidParameterError, quote
+from ..files.config import GRID_KEYS
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -182,7 +182,7 @@ def read_meta(folder: str | Path) -> dict[str, Any] | None:
     None when there is none, or when it is empty or damaged (then it is not trusted: the
     chunks' own configuration hashes decide).
     """
-    from ..userfiles import parse_json, read_text
+    from ..files.userfiles import parse_json, read_text
 
     p = Path(folder)
     for name in (META, LEGACY_META):

@@ -24,7 +24,7 @@ from ..metrics import NUMERICAL_FLOOR
 from ..params import QuadParams
 from ..results import SimResult
 from ..scenarios import scenario
-from ..simulate import IDEAL_TILT, prepare, simulate
+from ..sim import IDEAL_TILT, prepare, simulate
 from .breaking import BreakingPoint, breaking_point, feasibility_bound, tracking_bound
 from .damping import Damping, closed_loop_damping
 
@@ -237,7 +237,7 @@ class PaperResults:
     seconds : float
         Wall time of the reproduction [s], after the kernels are compiled or loaded.
     provenance : dict
-        :func:`quadbench.provenance.provenance` of the run.
+        :func:`quadbench.files.provenance.provenance` of the run.
     """
 
     controllers: tuple[str, ...]
@@ -627,8 +627,8 @@ def run_paper(quick: bool = False, progress: Callable[[str], None] | None = None
         (``runs`` and ``inputs``, what the paper's figures show) are done: the caller may
         start drawing them while the rest is simulated.
     """
-    from ..kernels import Task, ensure
-    from ..provenance import provenance
+    from .._core.kernels import Task, ensure
+    from ..files.provenance import provenance
 
     names = controller_names or (PAPER_TRIO + ("bsc",) if quick else tuple(controllers()))
     names = tuple(dict.fromkeys((*names, *PAPER_TRIO)))

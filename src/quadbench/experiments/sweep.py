@@ -30,17 +30,16 @@ from typing import Any
 
 import numpy as np
 
-from .. import resources
-from ..config import GRID_KEYS as _GRID_KEYS
-from ..config import SweepFile, load_config, parse_config
+from .._jit.rng import seed_key
 from ..errors import InvalidParameterError, quote
+from ..files.config import GRID_KEYS as _GRID_KEYS
+from ..files.config import SweepFile, load_config, parse_config
+from ..files.outdir import OutputDir, preflight
 from ..metrics import finalize
-from ..outdir import OutputDir, preflight
 from ..params import QuadParams
 from ..results import ExitStatus
-from ..rng import seed_key
 from ..scenarios import scenario as get_scenario
-from ..simulate import check_run, prepare, run_batch, run_memory, tables_needed
+from ..sim import check_run, prepare, resources, run_batch, run_memory, tables_needed
 from . import dataset
 
 __all__ = ["SweepSpec", "check_sweep", "chunk_runs", "idle_scales", "parse_sweep",
@@ -508,7 +507,7 @@ def _stored_hash(od: OutputDir, spec: SweepSpec, force: bool) -> None:
             f"{stored or 'of ' + str(other)}); use another --out folder, or --force to "
             "replace it")
     if stored is None or not (folder / dataset.META).exists():
-        from ..provenance import provenance
+        from ..files.provenance import provenance
 
         od.write_bytes(dataset.META, json.dumps({"config_hash": want, "format": 2,
                                                  "spec": asdict(spec),
@@ -529,7 +528,7 @@ def run_sweep(spec: SweepSpec, out: str | Path | OutputDir, *, scheduler: str | 
     out : path or OutputDir
         Dataset folder; holds ``_sweep.json`` (the spec) and ``chunk-*.parquet`` (see
         :mod:`quadbench.experiments.dataset`). A path is locked for the call (one writer
-        per folder); pass an open :class:`~quadbench.outdir.OutputDir` to hold the lock
+        per folder); pass an open :class:`~quadbench.files.outdir.OutputDir` to hold the lock
         longer.
     scheduler : str or None
         ``tcp://HOST:PORT`` of a Dask scheduler; chunks go to its workers.

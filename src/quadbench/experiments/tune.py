@@ -33,13 +33,13 @@ from dataclasses import asdict, dataclass, field
 from typing import Any
 
 from .._checks import integer
+from .._jit.rng import check_seed
 from ..control.gains import Gains
 from ..control.registry import controller_spec
 from ..errors import InvalidParameterError, OutputError, quote
 from ..results import ExitStatus, SimResult
-from ..rng import check_seed
 from ..scenarios import scenario as get_scenario
-from ..simulate import check_run, simulate
+from ..sim import check_run, simulate
 from .paper import RAMP_SCALE, SETTINGS
 
 __all__ = ["DEFAULT_SCENARIOS", "SAMPLERS", "TuneObjective", "TuneResult", "TuneSpec",

@@ -21,7 +21,6 @@ from dataclasses import fields
 from pathlib import Path
 from typing import Any
 
-from ..atomic import atomic_write_bytes
 from ..control.registry import controller_spec
 from ..experiments.paper import (
     ALT_RADII,
@@ -35,6 +34,7 @@ from ..experiments.paper import (
     real_tilt_deg,
     setting_tilt,
 )
+from ..files.atomic import atomic_write_bytes
 from ..metrics import NUMERICAL_FLOOR
 from ..params import QuadParams
 from ..scenarios import scenario

@@ -36,7 +36,7 @@ def _lean_copy(path: str, face: int) -> str:
     if key not in _COPIES:
         from fontTools.ttLib import TTFont
 
-        from .._numbacache import cache_root
+        from .._jit.numbacache import cache_root
 
         data = Path(path).read_bytes()
         digest = hashlib.sha256(data + face.to_bytes(4, "little")).hexdigest()[:16]

@@ -12,8 +12,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..atomic import atomic_write_bytes
 from ..errors import QuadbenchError
+from ..files.atomic import atomic_write_bytes
 from .browser import Browser
 
 __all__ = ["SECTIONS", "Section", "take_screenshots"]

@@ -17,14 +17,14 @@ from typing import Any
 
 import numpy as np
 
-from ..atomic import atomic_write_bytes
 from ..experiments.summary import (
     CELL_KEYS,
     breaking_distribution,
     outcome,
     summarize,
 )
-from ..outdir import OutputDir  # noqa: E402
+from ..files.atomic import atomic_write_bytes
+from ..files.outdir import OutputDir  # noqa: E402
 from .interactive import FigureSet
 from .plots import FONT
 from .style import hex_color
@@ -169,7 +169,7 @@ def write_sweep_summary(rows: list[dict[str, Any]], path: Path,
     next to ``path`` when present.
     """
     from ..experiments.dataset import read_meta
-    from ..provenance import provenance as current
+    from ..files.provenance import provenance as current
 
     e = html.escape
     prov = provenance if provenance is not None else current()
@@ -246,7 +246,7 @@ def write_dataset_summary(out: str | Path | OutputDir) -> Path:
     ``summary.html`` that quadbench wrote is replaced by it.
     """
     from ..experiments import dataset
-    from ..outdir import preflight
+    from ..files.outdir import preflight
 
     if not isinstance(out, OutputDir):
         with OutputDir(preflight(out), "sweep", patterns=[dataset.CHUNK_PATTERN]) as od:

@@ -29,7 +29,7 @@ import numba
 
 __all__ = ["cache_root", "install", "source_hash"]
 
-_PKG = Path(__file__).resolve().parent
+_PKG = Path(__file__).resolve().parent.parent  # the package, one folder up
 
 
 def cache_root() -> Path:
@@ -54,7 +54,7 @@ def cache_root() -> Path:
             return folder
         except OSError:
             continue
-    from .errors import QuadbenchError
+    from ..errors import QuadbenchError
 
     raise QuadbenchError(f"no writable folder for compiled kernels (tried {root}); set "
                          "QUADBENCH_CACHE_DIR")

@@ -5,7 +5,7 @@ exits with status 2; it never shows a traceback. Ctrl-C prints one line
 (:data:`INTERRUPTED`) and exits with status 130, whatever was running (simulations,
 Optuna trials, Dask); what was finished is kept and the same command resumes.
 
-Output folders follow :mod:`quadbench.outdir`: one writer per folder, and ``--force``
+Output folders follow :mod:`quadbench.files.outdir`: one writer per folder, and ``--force``
 removes only the files quadbench wrote there.
 """
 
@@ -21,7 +21,7 @@ import threading
 from collections.abc import Sequence
 from typing import Any, NoReturn
 
-from .errors import QuadbenchError, quote
+from ..errors import QuadbenchError, quote
 
 __all__ = ["INTERRUPTED", "main"]
 
@@ -88,7 +88,7 @@ def _seed(text: str) -> int:
 
 
 def _build_parser() -> _Parser:
-    from . import __version__
+    from .. import __version__
 
     p = _Parser(prog="quadbench", description="Quadrotor controller benchmark; the model, its "
                 "corrections of the paper and every definition: docs/model.md.")
@@ -201,13 +201,13 @@ def _build_parser() -> _Parser:
 
 
 def _cmd_run(ns: argparse.Namespace) -> int:
+    from ..sim import prepare, run_setup
     from .progress import compile_kernels, tasks_for
-    from .simulate import prepare, run_setup
 
     overrides: dict[str, Any] = {}
     controller, scenario = ns.controller, ns.scenario
     if ns.config is not None:
-        from .config import RunConfig, load_config
+        from ..files.config import RunConfig, load_config
 
         cfg = load_config(ns.config, RunConfig)
         controller = controller or cfg.controller
@@ -223,8 +223,8 @@ def _cmd_run(ns: argparse.Namespace) -> int:
     overrides["log_every"] = 0
     save = None
     if ns.save is not None:
-        from .export import FORMATS
-        from .outdir import preflight_file
+        from ..files.export import FORMATS
+        from ..files.outdir import preflight_file
 
         save = preflight_file(ns.save, "--save", ns.force, FORMATS)  # before simulating
         overrides["log_every"] = 1 if ns.log_every is None else ns.log_every
@@ -238,8 +238,8 @@ def _cmd_run(ns: argparse.Namespace) -> int:
     if ns.disturbance_scale is not None:
         overrides["disturbance_scale"] = ns.disturbance_scale
     if ns.gains is not None:
-        from .control.registry import controller_spec
-        from .gainsfile import load_gains
+        from ..control.registry import controller_spec
+        from ..files.gainsfile import load_gains
 
         controller_spec(controller)  # an unknown name is reported as such first
         g = load_gains(ns.gains).gains.get(controller)
@@ -249,7 +249,7 @@ def _cmd_run(ns: argparse.Namespace) -> int:
     log_every = overrides["log_every"]
     setup = prepare(controller, scenario, **overrides)  # log_every: in the memory estimate
     if save is not None:
-        from . import resources
+        from ..sim import resources
 
         rows = setup.n_steps // (setup.ctrl_every * log_every) + 1
         # a lower bound (>= 10 characters per CSV value; binary formats compress at most
@@ -287,7 +287,7 @@ _PAPER_FILES = ("report.html", "metrics.csv", "metrics.json")
 
 def _adopt_old_report(od: Any) -> None:
     """Adopt a report folder written by an earlier quadbench (no manifest yet)."""
-    from .userfiles import parse_json, read_text
+    from ..files.userfiles import parse_json, read_text
 
     if od.files or not od.exists("report.html") or od.owns("report.html"):
         return
@@ -313,7 +313,7 @@ def _tuned_gains(folder: str) -> tuple[dict[str, Any], dict[str, dict[str, Any]]
     """Read ``--tuned DIR``: ``DIR/gains.toml`` from tune, or written by hand."""
     from pathlib import Path
 
-    from .gainsfile import load_gains
+    from ..files.gainsfile import load_gains
 
     d = Path(folder)
     if not d.is_dir():
@@ -333,10 +333,10 @@ def _tuned_gains(folder: str) -> tuple[dict[str, Any], dict[str, dict[str, Any]]
 def _cmd_paper(ns: argparse.Namespace) -> int:
     import shutil
 
-    from .control.registry import controller_spec
-    from .experiments.paper import run_paper
-    from .gainsfile import load_gains
-    from .outdir import OutputDir, preflight
+    from ..control.registry import controller_spec
+    from ..experiments.paper import run_paper
+    from ..files.gainsfile import load_gains
+    from ..files.outdir import OutputDir, preflight
     from .progress import Progress
 
     if ns.gains is not None and ns.tuned is not None:
@@ -369,9 +369,9 @@ def _cmd_paper(ns: argparse.Namespace) -> int:
         early: list[Any] = []
         try:
             with Progress("paper") as bar:
-                from .report.drawing import FigureJobs, can_fork
-                from .report.figures import figure_specs, paper_figure_specs
-                from .report.html import write_report
+                from ..report.drawing import FigureJobs, can_fork
+                from ..report.figures import figure_specs, paper_figure_specs
+                from ..report.html import write_report
 
                 def draw_paper_figures(partial: Any) -> None:
                     # one worker draws the paper's figures while the rest is simulated
@@ -426,8 +426,8 @@ def _cmd_sweep(ns: argparse.Namespace) -> int:
 
     from rich.progress import BarColumn, TextColumn, TimeRemainingColumn
 
-    from .experiments import dataset
-    from .experiments.sweep import (
+    from ..experiments import dataset
+    from ..experiments.sweep import (
         check_scheduler,
         check_sweep,
         idle_scales,
@@ -435,7 +435,7 @@ def _cmd_sweep(ns: argparse.Namespace) -> int:
         read_sweep_file,
         run_sweep,
     )
-    from .outdir import OutputDir, preflight
+    from ..files.outdir import OutputDir, preflight
     from .progress import Progress, compile_kernels, tasks_for
 
     if (ns.file is None) == (ns.controllers is None):
@@ -447,7 +447,7 @@ def _cmd_sweep(ns: argparse.Namespace) -> int:
     if ns.gains is not None:
         from dataclasses import replace
 
-        from .gainsfile import load_gains
+        from ..files.gainsfile import load_gains
 
         gf = load_gains(ns.gains)
         spec = replace(spec, gains=tuple(
@@ -461,8 +461,8 @@ def _cmd_sweep(ns: argparse.Namespace) -> int:
     check_sweep(spec, real, dask_local=ns.dask_local)  # every run, memory and disk: no writes
     idle = idle_scales(spec)  # said once the sweep is done: an error stays the only line
     if ns.scheduler is None:  # a cluster's workers compile (and cache) on their own machines
-        from .kernels import LANES
-        from .simulate import PLANTS
+        from .._core.kernels import LANES
+        from ..sim import PLANTS
 
         compile_kernels(tasks_for(spec.controllers, [PLANTS.index(spec.plant)], LANES))
     t0 = time.perf_counter()
@@ -479,7 +479,7 @@ def _cmd_sweep(ns: argparse.Namespace) -> int:
 
             run_sweep(spec, od, scheduler=ns.scheduler, dask_local=ns.dask_local,
                       progress=tick, force=ns.force)
-        from .report.sweep_html import write_dataset_summary
+        from ..report.sweep_html import write_dataset_summary
 
         summary = write_dataset_summary(od)
     print(f"{spec.n_runs} runs in {real} ({time.perf_counter() - t0:.1f} s); summary {summary}")
@@ -495,7 +495,7 @@ def _adopt_old_tuning(od: Any) -> None:
     """Adopt ``study.db`` and ``gains.toml`` written by an earlier ``quadbench tune``."""
     import sqlite3
 
-    from .gainsfile import load_gains
+    from ..files.gainsfile import load_gains
 
     if od.files:
         return
@@ -534,8 +534,7 @@ def _cmd_tune(ns: argparse.Namespace) -> int:
 
     from rich.progress import BarColumn, TextColumn, TimeRemainingColumn
 
-    from .config import TuneFile, load_config, parse_config
-    from .experiments.tune import (
+    from ..experiments.tune import (
         DEFAULT_SCENARIOS,
         TuneObjective,
         TuneSpec,
@@ -543,9 +542,10 @@ def _cmd_tune(ns: argparse.Namespace) -> int:
         parse_scenarios,
         tune,
     )
-    from .gainsfile import GainsFile, dumps_gains, load_gains
-    from .outdir import OutputDir, preflight
-    from .provenance import provenance
+    from ..files.config import TuneFile, load_config, parse_config
+    from ..files.gainsfile import GainsFile, dumps_gains, load_gains
+    from ..files.outdir import OutputDir, preflight
+    from ..files.provenance import provenance
 
     if ns.controller is not None:  # -c wins over the file's controllers
         chosen = ns.controller if ns.controller == "all" else ns.controller.split(",")
@@ -569,9 +569,9 @@ def _cmd_tune(ns: argparse.Namespace) -> int:
                       objective=objective) for c in names]
     for spec in specs:
         check_tune(spec)  # every objective run is valid and fits: before any study exists
-    from .experiments.paper import SETTINGS
+    from ..experiments.paper import SETTINGS
+    from ..sim import PLANTS
     from .progress import Progress, compile_kernels, tasks_for
-    from .simulate import PLANTS
 
     explicit = ns.storage or cfg.storage
     real = preflight(ns.out)
@@ -623,10 +623,10 @@ def _cmd_animate(ns: argparse.Namespace) -> int:
     import shutil
     from pathlib import Path
 
-    from .outdir import preflight_file
-    from .params import P_G, P_M
+    from ..files.outdir import preflight_file
+    from ..params import P_G, P_M
+    from ..report.animate import animate
     from .progress import Progress, compile_kernels, tasks_for
-    from .report.animate import animate
 
     out = preflight_file(ns.out, "--out", ns.force, (".gif", ".mp4"))  # before any work
     if out.suffix.lower() == ".mp4" and shutil.which("ffmpeg") is None:
@@ -635,14 +635,14 @@ def _cmd_animate(ns: argparse.Namespace) -> int:
         raise QuadbenchError(f"--frames must be >= 2, got {ns.frames}")
     src = Path(ns.run)
     if src.suffix == ".npz":
-        from .export import load_run_npz
+        from ..files.export import load_run_npz
 
         run = load_run_npz(src)
         mass, g = run["mass"], run["g"]
         t, x, u, ref = run["t"], run["x"], run["u"], run["ref"]
         title = f"{run['info']['controller']} on {run['info']['scenario']}"
     else:
-        from .simulate import prepare, run_setup
+        from ..sim import prepare, run_setup
 
         if ns.controller is None:
             raise QuadbenchError(f"{quote(ns.run)} is not a .npz run file; to simulate a "
@@ -672,10 +672,10 @@ def _cmd_list(ns: argparse.Namespace) -> int:
     from rich.console import Console
     from rich.table import Table
 
-    from .control.registry import CONTROLLERS, controllers
-    from .params import PRESETS
-    from .scenarios import SCENARIOS
-    from .trajectories import TRAJECTORIES
+    from ..control.registry import CONTROLLERS, controllers
+    from ..params import PRESETS
+    from ..scenarios import SCENARIOS
+    from ..trajectories import TRAJECTORIES
 
     con = Console()
     t = Table(title="controllers")
@@ -696,7 +696,7 @@ def _cmd_list(ns: argparse.Namespace) -> int:
     con.print("trajectories: " + ", ".join(TRAJECTORIES))
     from rich.markup import escape
 
-    from .disturbances import DISTURBANCES
+    from ..disturbances import DISTURBANCES
 
     t = Table(title="disturbance types")
     t.add_column("name")
@@ -709,8 +709,8 @@ def _cmd_list(ns: argparse.Namespace) -> int:
 
 
 def _cmd_bench(ns: argparse.Namespace) -> int:
-    from . import resources
-    from .bench import run_benchmark
+    from ..sim import resources
+    from ..sim.bench import run_benchmark
 
     if ns.runs > MAX_BENCH_RUNS:
         raise QuadbenchError(f"--runs {ns.runs} is more than {MAX_BENCH_RUNS:,} (the batch "
@@ -768,7 +768,7 @@ def _on_sigint(signum: int, frame: Any) -> None:
 def _cmd_screenshots(ns: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from .report.screenshots import take_screenshots
+    from ..report.screenshots import take_screenshots
 
     for path in take_screenshots(Path(ns.report), Path(ns.out)):
         print(f"wrote {path} ({path.stat().st_size // 1024} KiB)")
@@ -791,7 +791,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                    "paper": _cmd_paper, "sweep": _cmd_sweep, "tune": _cmd_tune,
                    "animate": _cmd_animate, "screenshots": _cmd_screenshots}[ns.command]
         if getattr(ns, "plugin", None):
-            from .plugins import load_plugins
+            from ..control.plugins import load_plugins
 
             load_plugins(ns.plugin)
         status = handler(ns)

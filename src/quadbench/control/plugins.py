@@ -20,7 +20,7 @@ import os
 import sys
 from pathlib import Path
 
-from .control.registry import CONTROLLERS, PluginError
+from .registry import CONTROLLERS, PluginError
 
 __all__ = ["ENTRY_POINT_GROUP", "discover", "load_plugin_file", "load_plugins",
            "loaded_plugin_files"]

@@ -22,7 +22,7 @@ The results are the same compiled, vectorised, or as plain Python
 (``NUMBA_DISABLE_JIT=1``): the engine relies on that for batch runs that equal single
 runs bit for bit.
 
-For lane passes (:mod:`quadbench.lanepass`), where a loop over runs must stay SIMD code,
+For lane passes (:mod:`quadbench._core.lanepass`), where a loop over runs must stay SIMD code,
 :func:`fast_sincos_ok`, :func:`fast_atan2_ok` and :func:`fast_asin_ok` are branch-free
 forms without the library fallback: they return an ``ok`` flag, and where it is true the
 very values of :func:`fast_sincos`, :func:`fast_atan2` and :func:`fast_asin`.

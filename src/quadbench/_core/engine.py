@@ -7,7 +7,7 @@ plant state of the group is stored structure-of-arrays (slot ``i`` of lane ``l``
 ``b[offset + i·L + l]``), and so are the commands, errors and metric accumulators of the
 control section. The RK4 stages, the paper plant's mixer and the streaming metrics are
 each one straight-line loop over the lanes, which LLVM's loop vectoriser turns into SIMD
-code: they read and write through :func:`quadbench._nrt.ld` / ``st`` (no index
+code: they read and write through :func:`quadbench._jit.nrt.ld` / ``st`` (no index
 wraparound), read shared parameters once before the loop, and use selects, not branches
 (a rare per-lane case, such as a stage angle that moved too far for the series, is
 redone after the loop). The checks, the measurement and the control law run lane by
@@ -15,10 +15,10 @@ lane. With ``L = 1`` the same body is the single-run engine, and because every l
 performs exactly the operations a single run performs, a batch row equals the single run
 bit for bit.
 
-:mod:`quadbench.kernels` compiles ``run_impl`` once per plant and lane count into a small
+:mod:`quadbench._core.kernels` compiles ``run_impl`` once per plant and lane count into a small
 generated entry module (cached on disk, keyed by the source of the kernels). The
 controller law is not compiled into it: it is called through its address (see
-:mod:`quadbench._lawcall`), so each controller compiles on its own.
+:mod:`quadbench._core.lawcall`), so each controller compiles on its own.
 
 Everything here is scalar code over flat float64 arrays; with ``NUMBA_DISABLE_JIT=1`` the
 same code runs as plain Python and gives the same numbers. Inputs that depend on time only
@@ -33,24 +33,23 @@ import math
 import numpy as np
 from numba import literally, njit, types
 
-from ._kmath import NEAR, sin_cos, sincos_series, sqrt
-from ._lawcall import call_lanes, call_law
-from ._nrt import ld, st, unmanaged
-from ._plain import plain
-from .control.allocation import wrap_angle, wrap_angle_ok
-from .control.contract import NMEM, NWORK
-from .disturbances import dist_eval
-from .dynamics.mixer import FLAG_NONPHYSICAL, FLAG_SATURATED, actuate
-from .dynamics.paper import paper_rhs_lane, paper_rhs_params
-from .dynamics.rigid_body import (
+from .._jit.kmath import NEAR, sin_cos, sincos_series, sqrt
+from .._jit.nrt import ld, st, unmanaged
+from .._jit.plain import plain
+from .._jit.rng import rng_init, rng_normal
+from ..control.allocation import wrap_angle, wrap_angle_ok
+from ..control.contract import NMEM, NWORK
+from ..disturbances import dist_eval
+from ..dynamics.mixer import FLAG_NONPHYSICAL, FLAG_SATURATED, actuate
+from ..dynamics.paper import paper_rhs_lane, paper_rhs_params
+from ..dynamics.rigid_body import (
     full_rhs_lane,
     full_rhs_params,
     paper_to_state_lane,
     state_to_paper_lane,
 )
-from .lanepass import lane_block_size, lane_rows
-from .layout import NAUX, NDIST, NREF, NS, NU, NX, R_P, R_PSI
-from .metrics import (
+from ..layout import NAUX, NDIST, NREF, NS, NU, NX, R_P, R_PSI
+from ..metrics import (
     M_ANGLE_MAX,
     M_EFFORT,
     M_IAE,
@@ -78,9 +77,10 @@ from .metrics import (
     O_ROTOR_REACTION,
     O_SSE_START,
 )
-from .params import NP, P_INV_KF, P_INV_KM, P_KF, P_KM, P_KT, P_TAUM, P_WMAX, P_WMIN
-from .rng import rng_init, rng_normal
-from .trajectories import ref_eval
+from ..params import NP, P_INV_KF, P_INV_KM, P_KF, P_KM, P_KT, P_TAUM, P_WMAX, P_WMIN
+from ..trajectories import ref_eval
+from .lanepass import lane_block_size, lane_rows
+from .lawcall import call_lanes, call_law
 
 __all__ = ["ANCHOR", "ENTRY_SIGNATURE", "NTRIG", "PAPER", "PLANT_FULL", "PLANT_PAPER",
            "ST_COLLAPSED", "ST_DIVERGED", "ST_LAW_ERROR", "ST_OK", "plant_marker", "run_impl",
@@ -131,7 +131,7 @@ def _offsets(ns, L):
     # disturbance rows of the half steps, plant parameters and rotor effectiveness. One
     # base pointer with constant offsets lets the compiler prove the blocks disjoint.
     # Inlined by Numba (it is called with several constant ``ns``); S plain, as a literal 0
-    # would compile every helper it reaches once more (quadbench._plain)
+    # would compile every helper it reaches once more (quadbench._jit.plain)
     S = plain(0)
     T = S + ns * L
     K1 = T + ns * L
@@ -624,7 +624,7 @@ def _control_lanes(plant, L, law, lanes_law, base, n_runs, k, t, n_steps, c, tc,
     # then lane by lane the law where it did not hold, or lane by lane the law); the mixer
     # (paper plant: in one pass over the lanes) and the metrics (one pass); the log of the
     # first lane. ``C``: offset of the control block in ``b``; ``LB``: of the lane block
-    # (see quadbench.lanepass), whose XM rows hold the measurements. Returns (lanes that
+    # (see quadbench._core.lanepass), whose XM rows hold the measurements. Returns (lanes that
     # ended, log rows written).
     xt, xm, ucmd, uact, w2, aux, work, mem, spare = lane
     rng, act, noisy = ints
@@ -760,9 +760,9 @@ def run_impl(plant, L, law, lanes_law, grp, n_runs, physical, p_plant, eff, per_
     L : int
         Lanes per group.
     law : int
-        Address of the controller's compiled law (:mod:`quadbench._lawcall`).
+        Address of the controller's compiled law (:mod:`quadbench._core.lawcall`).
     lanes_law : int or None
-        Address of its lane pass for ``L`` lanes (:mod:`quadbench.lanepass`), or 0: the
+        Address of its lane pass for ``L`` lanes (:mod:`quadbench._core.lanepass`), or 0: the
         law is then called lane by lane. None in the single-run engines (``L = 1``): the
         batch-only code is then left out of their compile.
     grp, n_runs : int
@@ -775,7 +775,7 @@ def run_impl(plant, L, law, lanes_law, grp, n_runs, physical, p_plant, eff, per_
         ``gains, p_ctrl, x0, dist_scale, noise_std`` (n_runs, ·): gains array, the
         controller's model (NP), initial paper-order state (12), disturbance column
         multipliers (NDIST), measurement-noise standard deviations (12); and ``seeds``
-        (n_runs,) int64, the noise generator keys (:func:`quadbench.rng.rng_init`).
+        (n_runs,) int64, the noise generator keys (:func:`quadbench._jit.rng.rng_init`).
     reference : tuple
         ``traj, tdata, ref_table``: reference program, its data and (for a table program)
         rows at the control instants (:func:`quadbench.trajectories.ref_eval`).
@@ -882,7 +882,7 @@ def run_impl(plant, L, law, lanes_law, grp, n_runs, physical, p_plant, eff, per_
     tc = dt * ctrl_every
     countdown = 0  # steps until the next control instant (avoids an integer modulo)
     # plain, not literal, zeros: a helper that receives one is then compiled once, and not
-    # also for the literal 0 that type inference sees first (quadbench._plain)
+    # also for the literal 0 that type inference sees first (quadbench._jit.plain)
     li = plain(0)
     c = plain(0)  # control steps evaluated
     ci = plain(0)  # control instants (table rows of a sampled reference)
@@ -933,7 +933,7 @@ def _step_lanes(plant, L, physical, p_plant, eff, s, trig, u_cmd, dprog, dtable,
     The counterpart of :func:`run_impl` for Python-side controllers (the Gymnasium
     environments, user policies): the same mixer, right-hand sides, RK4 and disturbance
     program, for plants that share parameters and the disturbance, in groups of ``L``
-    lanes (a literal: 1, or :data:`quadbench.kernels.LANES`).
+    lanes (a literal: 1, or :data:`quadbench._core.kernels.LANES`).
 
     Parameters
     ----------
@@ -1004,7 +1004,7 @@ def step_lanes(plant, physical, p_plant, eff, s, trig, u_cmd, dprog, dtable, row
     """Advance ``N`` plants ``n_sub`` RK4 steps with their commands held (no controller).
 
     The counterpart of :func:`run_impl` for Python-side controllers (user policies, see
-    :mod:`quadbench.stepper`): the same mixer, right-hand sides, RK4 and disturbance
+    :mod:`quadbench.sim.stepper`): the same mixer, right-hand sides, RK4 and disturbance
     program, one plant after the other.
 
     Parameters

@@ -14,10 +14,10 @@ from typing import Annotated, Any, Literal, TypeVar
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
-from .control.registry import controller_spec, controllers
-from .errors import InvalidParameterError, QuadbenchError, quote, shorten
-from .params import PRESETS, QuadParams
-from .scenarios import scenario as get_scenario
+from ..control.registry import controller_spec, controllers
+from ..errors import InvalidParameterError, QuadbenchError, quote, shorten
+from ..params import PRESETS, QuadParams
+from ..scenarios import scenario as get_scenario
 
 __all__ = ["GRID_KEYS", "ConfigError", "RunConfig", "SweepFile", "TuneFile", "load_config",
            "parse_config"]
@@ -77,7 +77,7 @@ class ParamsTable(_Model):
 
 def _control_steps(period: float, dt: float, dt_name: str) -> int:
     """Return the steps per control period; the period must be a whole multiple of ``dt``."""
-    from .simulate import MAX_STEPS
+    from ..sim import MAX_STEPS
 
     ratio = period / dt
     if not math.isfinite(ratio) or ratio > MAX_STEPS:
@@ -283,7 +283,7 @@ class TuneFile(_Model):
     @classmethod
     def _scenarios(cls, v: list[str] | None) -> list[str] | None:
         if v is not None:
-            from .experiments.tune import parse_scenarios
+            from ..experiments.tune import parse_scenarios
 
             parse_scenarios(",".join(v))
         return v

@@ -34,8 +34,8 @@ from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
+from ..errors import InvalidParameterError, OutputError, ResourceError, quote
 from .atomic import atomic_write_text
-from .errors import InvalidParameterError, OutputError, ResourceError, quote
 
 __all__ = ["LOCK_NAME", "MANIFEST_NAME", "OutputDir", "preflight", "preflight_file"]
 

@@ -17,7 +17,7 @@ import shutil
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 
-from .errors import ResourceError
+from ..errors import ResourceError
 
 __all__ = ["BUILD_FACTOR", "FLOAT", "available_memory", "disk_free", "fmt_bytes",
            "physical_memory", "require_disk", "require_memory", "run_memory", "table_bytes"]

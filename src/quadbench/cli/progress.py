@@ -20,13 +20,13 @@ __all__ = ["QUIET_START", "Progress", "compile_kernels", "tasks_for"]
 
 
 def compile_kernels(tasks: Iterable[Any], stream: TextIO | None = None) -> None:
-    """Compile the kernels ``tasks`` (:class:`quadbench.kernels.Task`) not cached yet.
+    """Compile the kernels ``tasks`` (:class:`quadbench._core.kernels.Task`) not cached yet.
 
     They compile in parallel processes; one line on stderr says so first, with an estimate
     ("compiling simulation kernels, one time, about N s"), and one when done. Nothing is
     printed when every kernel is cached.
     """
-    from .kernels import ensure
+    from .._core.kernels import ensure
 
     out = stream or sys.stderr
 
@@ -42,8 +42,8 @@ def tasks_for(controllers: Iterable[str], plants: Iterable[int], lanes: int = 1)
 
     With ``lanes > 1`` (batches) also the lane passes of the controllers that have one.
     """
-    from .control.registry import controller_spec
-    from .kernels import Task
+    from .._core.kernels import Task
+    from ..control.registry import controller_spec
 
     names = tuple(dict.fromkeys(controllers))
     return [*(Task(plant=p, lanes=lanes) for p in dict.fromkeys(plants)),

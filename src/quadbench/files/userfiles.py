@@ -17,7 +17,7 @@ import tomllib
 from pathlib import Path
 from typing import Any
 
-from .errors import InvalidParameterError, quote
+from ..errors import InvalidParameterError, quote
 
 __all__ = ["MAX_DEPTH", "MAX_TEXT_BYTES", "check_regular", "parse_json", "parse_toml",
            "read_bytes", "read_text"]

@@ -11,7 +11,7 @@
     default_objective = 2.9e-4
     trials = 40
 
-    [provenance.bsc]       # optional: what wrote them (quadbench.provenance, by tune)
+    [provenance.bsc]       # optional: what wrote them (quadbench.files.provenance, by tune)
     quadbench = "0.1.0"
     git_commit = "..."
     date = "2025-01-01T12:00:00+00:00"
@@ -28,10 +28,10 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
+from ..control.gains import Gains
+from ..control.registry import CONTROLLERS, controller_spec, controllers
+from ..errors import InvalidParameterError, quote
 from .atomic import atomic_write_text
-from .control.gains import Gains
-from .control.registry import CONTROLLERS, controller_spec, controllers
-from .errors import InvalidParameterError, quote
 
 __all__ = ["GainsFile", "dumps_gains", "gains_for", "load_gains", "parse_gains", "save_gains"]
 
@@ -50,7 +50,7 @@ class GainsFile:
         ``{controller name: {key: value}}``; scalars and lists of strings only.
     provenance : dict
         ``{controller name: {key: text}}``: what wrote those gains
-        (:func:`quadbench.provenance.provenance`: version, commit, date, Python, NumPy,
+        (:func:`quadbench.files.provenance.provenance`: version, commit, date, Python, NumPy,
         Numba, platform, command line).
     """
 

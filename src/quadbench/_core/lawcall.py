@@ -1,6 +1,6 @@
 """Calling a controller law through its address from the compiled engine.
 
-Each law is compiled on its own into a C-callable kernel (see :mod:`quadbench.kernels`)
+Each law is compiled on its own into a C-callable kernel (see :mod:`quadbench._core.kernels`)
 with the signature::
 
     int32 law_c(float64 t, float64* x, float64* r, float64* g, int64 ng, float64* pm,
@@ -82,7 +82,7 @@ PY_LANES: dict[int, Any] = {}
 def call_lanes(lanes: int, t: float, b: Any, offset: int, ng: int, dtc: float) -> None:
     """Run the lane pass ``lanes`` (an address; a :data:`PY_LANES` key, plain Python).
 
-    The pass (:func:`quadbench.lanepass.lane_pass`, compiled for one controller and the
+    The pass (:func:`quadbench._core.lanepass.lane_pass`, compiled for one controller and the
     batch width) works on the lane block that starts at ``b[offset]``, with ``ng`` gains
     per lane. It cannot fail: a lane where the lane form did not hold is flagged in the
     block and left for the law.

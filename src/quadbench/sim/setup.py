@@ -1,4 +1,4 @@
-"""Build runs from registry names and execute them: :func:`simulate` and :func:`prepare`."""
+"""Build runs from registry names: :func:`prepare`, :func:`check_run` and :class:`RunSetup`."""
 
 from __future__ import annotations
 
@@ -9,16 +9,15 @@ from typing import Any, cast
 
 import numpy as np
 
-from . import resources
-from ._checks import boolean, integer, nonneg, positive, vector
-from .control.gains import Gains
-from .control.registry import ControllerSpec, controller_spec
-from .disturbances import Disturbance, programs, sample_all
-from .engine import PLANT_FULL, PLANT_PAPER, ST_COLLAPSED, ST_DIVERGED, ST_LAW_ERROR
-from .errors import InvalidParameterError, quote
-from .layout import NAUX, NDIST, NREF, NS, NU, NX, R_P, R_PSI, X_PSI, X_X, X_Y, X_Z
-from .metrics import (
-    NMET,
+from .._checks import boolean, integer, nonneg, positive, vector
+from .._core.engine import PLANT_FULL, PLANT_PAPER
+from .._jit.rng import check_seed, seed_key
+from ..control.gains import Gains
+from ..control.registry import ControllerSpec, controller_spec
+from ..disturbances import Disturbance, programs, sample_all
+from ..errors import InvalidParameterError, quote
+from ..layout import NAUX, NDIST, NREF, NS, NU, NX, R_P, R_PSI, X_PSI, X_X, X_Y, X_Z
+from ..metrics import (
     NOPT,
     O_BAND,
     O_COLLAPSE_GRACE,
@@ -27,17 +26,15 @@ from .metrics import (
     O_ONSET,
     O_ROTOR_REACTION,
     O_SSE_START,
-    finalize,
 )
-from .params import QuadParams
-from .results import ExitStatus, SimResult
-from .rng import check_seed, seed_key
-from .scenarios import Scenario
-from .scenarios import scenario as get_scenario
-from .trajectories import NTRAJ, Trajectory
+from ..params import QuadParams
+from ..scenarios import Scenario
+from ..scenarios import scenario as get_scenario
+from ..trajectories import NTRAJ, Trajectory
+from . import resources
 
-__all__ = ["ACTUATORS", "IDEAL_TILT", "MAX_STEPS", "PLANTS", "RunSetup", "check_run",
-           "engine_call", "prepare", "run_batch", "run_memory", "run_setup", "simulate"]
+__all__ = ["ACTUATORS", "IDEAL_TILT", "MAX_STEPS", "PLANTS", "SHRINK_HINT", "RunSetup",
+           "check_run", "log_rows", "log_width", "prepare", "run_memory", "tables_needed"]
 
 PLANTS = ("paper", "full")
 ACTUATORS = ("ideal", "physical")
@@ -63,7 +60,7 @@ class RunSetup:
     ``traj``/``tdata``/``ref_table`` are the reference program (a table only for a
     trajectory without one), ``dprog``/``dtable`` the disturbance program and the table of
     the disturbances without one. ``seed`` is the user's seed and ``seed_key`` the noise
-    generator's kernel key derived from it (:func:`quadbench.rng.seed_key`).
+    generator's kernel key derived from it (:func:`quadbench._jit.rng.seed_key`).
     """
 
     controller: str
@@ -150,12 +147,14 @@ def tables_needed(trajectory: Trajectory, disturbances: Sequence[Disturbance]
             any(d.program() is None for d in disturbances))
 
 
-def _log_rows(n_steps: int, ctrl_every: int, log_every: int) -> int:
+def log_rows(n_steps: int, ctrl_every: int, log_every: int) -> int:
+    """Return the rows of a run's log: every ``log_every``-th control step (0: none)."""
     n_ctrl = n_steps // max(ctrl_every, 1) + 1
     return 0 if log_every <= 0 else (n_ctrl + log_every - 1) // log_every
 
 
-def _log_width(full: bool) -> int:
+def log_width(full: bool) -> int:
+    """Return the float64 values a logged row takes (the full plant logs its state too)."""
     # t, x, s (full plant only), u, aux, and the reference rows the result samples
     return 1 + NX + (NS if full else 0) + NU + NAUX + NREF
 
@@ -176,11 +175,11 @@ def run_memory(n_steps: int, ctrl_every: int = 1, log_every: int = 0, *,
     tables = {"reference table": resources.table_bytes(n_ctrl, NREF + 2) if ref_table else 0,
               "disturbance table": (resources.table_bytes(2 * n_steps + 1, NDIST + 1)
                                     if dist_table else 0)}
-    return resources.run_memory(tables, _log_rows(n_steps, ctrl_every, log_every),
-                                _log_width(full))
+    return resources.run_memory(tables, log_rows(n_steps, ctrl_every, log_every),
+                                log_width(full))
 
 
-_SHRINK = ("shrink it: a shorter duration, a larger dt, or log_every=N to log every N-th "
+SHRINK_HINT = ("shrink it: a shorter duration, a larger dt, or log_every=N to log every N-th "
            "control step (0: none)")
 
 
@@ -269,7 +268,7 @@ def _prepare(controller: Any, scenario: Any, overrides: dict[str, Any], sample: 
     ref_tab, dist_tab = tables_needed(traj, dists)
     resources.require_memory("this run", run_memory(
         n_steps, ctrl_every, log_every, ref_table=ref_tab, dist_table=dist_tab,
-        full=plant == "full"), _SHRINK)
+        full=plant == "full"), SHRINK_HINT)
     if not sample:
         return None
 
@@ -348,178 +347,3 @@ def check_run(controller: str, scenario: str | Scenario, **overrides: Any) -> No
     """
     _prepare(controller, scenario, overrides, sample=False)
 
-
-_EXIT = {ST_COLLAPSED: ExitStatus.COLLAPSED, ST_DIVERGED: ExitStatus.DIVERGED}
-
-
-def law_failure(setup: RunSetup, stop: int) -> InvalidParameterError:
-    """Return the error for a law that raised at step ``stop`` (one line)."""
-    from .control.registry import PluginError
-
-    return PluginError(f"plugin {setup.spec.origin}: controller {setup.controller!r} raised an "
-                       f"exception at t = {stop * setup.dt:.6g} s (run it with "
-                       "NUMBA_DISABLE_JIT=1 to see the Python traceback)")
-
-
-def engine_call(setup: RunSetup, log_every: int = 1) -> tuple[Any, tuple[Any, ...]]:
-    """Return the compiled single-run engine and its arguments for ``setup``.
-
-    Calling ``run(*args)`` runs the simulation and fills the output arrays inside
-    ``args`` (see :func:`run_setup`, which reads them back); ``log_every`` control steps
-    between log rows (0: none).
-    """
-    from .kernels import engine, law_address
-
-    n_log = _log_rows(setup.n_steps, setup.ctrl_every, log_every)
-    full = setup.plant == PLANT_FULL
-    args = (law_address(setup.spec), 0, 1, 1, 0, 1, setup.physical, setup.p_plant, setup.eff,
-            setup.gains[None, :], setup.p_ctrl[None, :], setup.x0[None, :],
-            setup.dist_scale[None, :], setup.noise_std[None, :],
-            np.array([setup.seed_key], dtype=np.int64), setup.traj, setup.tdata,
-            setup.ref_table, setup.dprog, setup.dtable, setup.dt, setup.n_steps,
-            setup.ctrl_every, setup.opts, np.zeros((1, NMET)), np.zeros(1, dtype=np.int64),
-            np.zeros(1, dtype=np.int64), max(log_every, 0), np.empty(n_log),
-            np.empty((n_log, NX)), np.empty((n_log if full else 0, NS)), np.empty((n_log, NU)),
-            np.empty((n_log, NAUX)))
-    return engine(setup.plant, 1), args
-
-
-def run_setup(setup: RunSetup, log_every: int = 1) -> SimResult:
-    """Execute a prepared run, logging every ``log_every``-th control step (0: no log)."""
-    log_every = integer("log_every", log_every, low=0)
-    resources.require_memory("the run's log", {"log": resources.table_bytes(
-        _log_rows(setup.n_steps, setup.ctrl_every, log_every),
-        _log_width(setup.plant == PLANT_FULL))}, _SHRINK)
-    run, args = engine_call(setup, log_every)
-    run(*args)
-    acc, status, stop = args[24:27]
-    log_t, log_x, log_s, log_u, log_aux = args[28:33]
-    st, sp = int(status[0]), int(stop[0])
-    if st == ST_LAW_ERROR:
-        raise law_failure(setup, sp)
-    n_ctrl_done = sp // setup.ctrl_every + (1 if sp % setup.ctrl_every else 0)
-    n_done = 0 if log_every <= 0 else min(log_t.size, (n_ctrl_done + log_every - 1) // log_every)
-    exit_status = _EXIT.get(st, ExitStatus.OK)
-    t = log_t[:n_done]
-    x = log_x[:n_done]
-    return SimResult(
-        controller=setup.controller, scenario=setup.scenario, t=t, x=x, u=log_u[:n_done],
-        _ref=lambda: setup.reference(t), aux=log_aux[:n_done],
-        s=log_s[:n_done] if setup.plant == PLANT_FULL else x,
-        metrics=finalize(acc[0], setup.onset, exit_status.failed), status=exit_status,
-        collapse_time=None if exit_status is ExitStatus.OK else float(sp * setup.dt),
-        config=setup.config,
-    )
-
-
-def run_batch(setup: RunSetup, gains: np.ndarray, p_ctrl: np.ndarray, x0: np.ndarray,
-              dist_scale: np.ndarray, noise_std: np.ndarray, seed_keys: np.ndarray,
-              threads: int | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Run ``n`` variations of a prepared run in compiled lane groups; no logs.
-
-    Every run shares the controller, plant, time grid, reference and disturbances of
-    ``setup``; the arrays give each run its own gains, controller model, initial state,
-    disturbance scales, noise and generator key. Each row equals the single run
-    (:func:`run_setup`) with the same values bit for bit.
-
-    Parameters
-    ----------
-    setup : RunSetup
-        The template (its per-run fields are not used).
-    gains, p_ctrl, x0, dist_scale, noise_std : ndarray (n, ·)
-        Gains arrays (padded to one width), controller models (NP), initial paper-order
-        states (12), disturbance column multipliers (NDIST), noise standard deviations (12).
-    seed_keys : ndarray (n,) int64
-        Generator keys (:func:`quadbench.rng.seed_key`).
-    threads : int or None
-        Worker threads (the compiled loop releases the GIL); default: one per core.
-
-    Returns
-    -------
-    acc : ndarray (n, NMET)
-        Metric accumulators (:func:`quadbench.metrics.finalize`).
-    status, stop : ndarray (n,) int64
-        Engine status (``ST_*``) and the step at which each run ended.
-    """
-    import os
-    from concurrent.futures import ThreadPoolExecutor
-
-    from .kernels import LANES, engine, lanes_address, law_address
-
-    n = int(np.shape(x0)[0]) if np.ndim(x0) == 2 else -1
-    # the compiled loop reads these without bounds checks: refuse wrong shapes here
-    for name, arr, width in (("gains", gains, setup.gains.size),
-                             ("p_ctrl", p_ctrl, setup.p_ctrl.size), ("x0", x0, NX),
-                             ("dist_scale", dist_scale, NDIST), ("noise_std", noise_std, NX)):
-        shape = np.shape(arr)
-        if len(shape) != 2 or shape[0] != n or shape[1] < width \
-                or (name != "gains" and shape[1] != width):
-            raise InvalidParameterError(f"run_batch: {name} must have shape (n, {width}), "
-                                        f"got {shape}")
-    if np.shape(seed_keys) != (n,):
-        raise InvalidParameterError(f"run_batch: seed_keys must have shape ({n},), "
-                                    f"got {np.shape(seed_keys)}")
-    acc = np.zeros((n, NMET))
-    status = np.zeros(n, dtype=np.int64)
-    stop = np.zeros(n, dtype=np.int64)
-    if n == 0:
-        return acc, status, stop
-    arrays = [np.ascontiguousarray(a, dtype=float) for a in (gains, p_ctrl, x0, dist_scale,
-                                                              noise_std)]
-    keys = np.ascontiguousarray(seed_keys, dtype=np.int64)
-    run = engine(setup.plant, LANES)
-    law = law_address(setup.spec)
-    lanes_law = lanes_address(setup.spec)
-    none = (np.zeros(0), np.zeros((0, NX)), np.zeros((0, NS)), np.zeros((0, NU)),
-            np.zeros((0, NAUX)))
-    groups = (n + LANES - 1) // LANES
-    workers = max(1, min(threads or os.cpu_count() or 1, groups))
-
-    def part(g0: int, g1: int) -> None:
-        run(law, lanes_law, n, LANES, g0, g1, setup.physical, setup.p_plant, setup.eff, *arrays,
-            keys, setup.traj, setup.tdata, setup.ref_table, setup.dprog, setup.dtable, setup.dt,
-            setup.n_steps, setup.ctrl_every, setup.opts, acc, status, stop, 0, *none)
-
-    if workers == 1:
-        part(0, groups)
-    else:
-        # interleaved group ranges balance runs that end early (collapses) across threads
-        edges = np.linspace(0, groups, workers + 1).round().astype(int)
-        with ThreadPoolExecutor(workers) as pool:
-            list(pool.map(part, edges[:-1], edges[1:]))
-    if np.any(status == ST_LAW_ERROR):
-        raise law_failure(setup, int(stop[np.argmax(status == ST_LAW_ERROR)]))
-    return acc, status, stop
-
-
-def simulate(controller: str, scenario: str | Scenario, **overrides: Any) -> SimResult:
-    """Simulate ``controller`` on ``scenario``.
-
-    Parameters
-    ----------
-    controller : str
-        A name from :func:`quadbench.controllers`.
-    scenario : str or Scenario
-        A name from :func:`quadbench.scenarios` or a :class:`Scenario`.
-    **overrides
-        Any of: ``duration`` [s], ``dt`` [s], ``ctrl_every`` (control period in steps),
-        ``disturbance_scale``, ``actuators`` (``ideal|physical``), ``plant``
-        (``paper|full``), ``seed``, ``gains`` (Gains or mapping of gain names),
-        ``params`` (plant QuadParams; without it the full plant gets the physical drag of
-        docs/model.md §3), ``ctrl_params`` (the controller's model, default the plant's), ``x0``
-        (12,), ``trajectory``, ``disturbances``, ``noise_std`` (12,),
-        ``rotor_effectiveness`` (4,), ``rotor_reaction`` (yaw reaction −Jr dΩr/dt of
-        accelerating rotors; default on for the full plant), ``collapse_radius`` [m],
-        ``collapse_tilt`` (|φ| or |θ| that counts as collapse, default 90) [deg],
-        ``collapse_grace`` [s], ``recovery_band`` [m], ``log_every`` (control steps
-        between log rows, 0 for none).
-
-    Returns
-    -------
-    SimResult
-        Logged signals, metrics, status. A collapse is a status, never an exception; bad
-        names or values raise a :class:`quadbench.QuadbenchError` (a ``ValueError``).
-    """
-    log_every = integer("log_every", overrides.pop("log_every", 1), low=0)
-    setup = prepare(controller, scenario, log_every=log_every, **overrides)
-    return run_setup(setup, log_every)

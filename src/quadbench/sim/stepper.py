@@ -1,7 +1,7 @@
 """Drive the compiled plant from Python: user-written controllers and the Gymnasium env.
 
 :class:`PlantStepper` advances a prepared run's plant one control period at a time with the
-same compiled mixer, RK4 and disturbances as :func:`quadbench.engine.run_impl`;
+same compiled mixer, RK4 and disturbances as :func:`quadbench._core.engine.run_impl`;
 :func:`simulate_policy` runs a Python callable as the controller and returns a
 :class:`SimResult` with the usual metrics, so a controller written by a user is scored
 exactly like the built-in ones.
@@ -15,21 +15,21 @@ from typing import Any
 
 import numpy as np
 
-from .control.allocation import wrap_angle
-from .dynamics.rigid_body import paper_to_state, state_to_paper
-from .engine import PLANT_FULL, PLANT_PAPER, step_lanes
-from .errors import InvalidParameterError
-from .layout import NAUX, NS, NU, NX, R_P, R_PSI, X_PHI, X_PSI, X_THETA, X_X, X_Y, X_Z
-from .metrics import (
+from .._core.engine import PLANT_FULL, PLANT_PAPER, step_lanes
+from ..control.allocation import wrap_angle
+from ..dynamics.rigid_body import paper_to_state, state_to_paper
+from ..errors import InvalidParameterError
+from ..layout import NAUX, NS, NU, NX, R_P, R_PSI, X_PHI, X_PSI, X_THETA, X_X, X_Y, X_Z
+from ..metrics import (
     O_COLLAPSE_GRACE,
     O_COLLAPSE_RADIUS,
     O_COLLAPSE_TILT,
     O_ROTOR_REACTION,
     metrics_from_log,
 )
-from .results import ExitStatus, SimResult
-from .scenarios import Scenario
-from .simulate import RunSetup, prepare
+from ..results import ExitStatus, SimResult
+from ..scenarios import Scenario
+from .run import RunSetup, prepare
 
 __all__ = ["Policy", "PlantStepper", "simulate_policy"]
 
@@ -43,7 +43,7 @@ class PlantStepper:
     Parameters
     ----------
     setup : RunSetup
-        From :func:`quadbench.simulate.prepare` (the controller in it is not used).
+        From :func:`quadbench.sim.prepare` (the controller in it is not used).
     """
 
     def __init__(self, setup: RunSetup) -> None:

@@ -17,13 +17,13 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ..errors import InvalidParameterError, quote
 from .atomic import atomic_write_bytes
-from .errors import InvalidParameterError, quote
 
 if TYPE_CHECKING:
     import pandas as pd
 
-    from .results import SimResult
+    from ..results import SimResult
 
 __all__ = ["AUX_NAMES", "FORMATS", "REF_NAMES", "UNITS", "U_NAMES", "X_NAMES", "load_npz",
            "load_run_npz", "save", "to_pandas"]
@@ -152,8 +152,8 @@ def load_npz(path: str | Path) -> dict[str, Any]:
     """
     import zipfile
 
-    from . import resources
-    from .layout import NAUX, NREF, NS, NU, NX
+    from ..layout import NAUX, NREF, NS, NU, NX
+    from ..sim import resources
     from .userfiles import check_regular, parse_json
 
     text = str(path)

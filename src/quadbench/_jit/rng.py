@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from .errors import InvalidParameterError, quote
+from ..errors import InvalidParameterError, quote
 
 # the kernels (rng_init, rng_uniform, rng_normal) are internal: they read their state
 # arrays without bounds checks and only the engine calls them

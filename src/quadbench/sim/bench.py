@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 from numba.core.registry import CPUDispatcher
 
-from .simulate import RunSetup, engine_call, prepare, run_batch
+from .run import RunSetup, engine_call, prepare, run_batch
 
 __all__ = ["BenchResult", "dejit", "python_engine_call", "run_benchmark"]
 
@@ -44,14 +44,14 @@ def python_engine_call(setup: RunSetup, n_steps: int) -> tuple[Any, tuple[Any, .
     """Run the single-run engine call of :func:`engine_call` as plain Python, ``n_steps``."""
     from dataclasses import replace
 
-    from . import _lawcall
-    from .engine import plant_marker, run_impl
+    from .._core import lawcall
+    from .._core.engine import plant_marker, run_impl
 
     short = replace(setup, n_steps=n_steps)
     _, args = engine_call(short, 0)
     py_run = dejit(run_impl)
     key = -1  # the plain-Python twin of the law, called through the same mechanism
-    _lawcall.PY_LAWS[key] = dejit(setup.spec.law)
+    lawcall.PY_LAWS[key] = dejit(setup.spec.law)
 
     def run(*a: Any) -> None:
         (law, lanes_law, n_runs, lanes, g0, g1, physical, p_plant, eff, gains, p_ctrl, x0,

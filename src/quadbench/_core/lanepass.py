@@ -1,11 +1,11 @@
 """The lane pass: one control law evaluated for all lanes of a group as one SIMD loop.
 
 A batch simulates lane groups of ``L`` runs of the same controller (see
-:mod:`quadbench.engine`). Called lane by lane through its address, a law costs the same
+:mod:`quadbench._core.engine`). Called lane by lane through its address, a law costs the same
 per lane as in a single run. A law with a *lane form* (``ControllerSpec.lane_law``, e.g.
 :func:`quadbench.control.bsc.bsc_lane`) is instead evaluated once per group by
 :func:`lane_pass`: a loop over the lanes whose body is the law, reading and writing the
-lanes' slots of one structure-of-arrays block through :func:`quadbench._nrt.lane_view`,
+lanes' slots of one structure-of-arrays block through :func:`quadbench._jit.nrt.lane_view`,
 which LLVM turns into SIMD code (8 lanes per instruction with AVX-512).
 
 A lane form is the law itself with its rare paths left out (library calls, the first
@@ -28,10 +28,10 @@ from __future__ import annotations
 
 from numba import njit
 
-from ._nrt import lane_view, ld, st
-from .control.contract import NMEM, NWORK
-from .layout import NAUX, NREF, NU, NX
-from .params import NP
+from .._jit.nrt import lane_view, ld, st
+from ..control.contract import NMEM, NWORK
+from ..layout import NAUX, NREF, NU, NX
+from ..params import NP
 
 __all__ = ["lane_block_size", "lane_pass", "lane_rows"]
 
@@ -61,7 +61,7 @@ def lane_block_size(L, ng):
 # not cached on disk by Numba: its specialisations take a compiled function (the lane form)
 # as an argument, and Numba's cache index of such keys breaks when two processes share it
 # (pickling a key loaded from the other process raised "underlying object has vanished").
-# The lanes kernels that inline it are cached whole (quadbench.kernels).
+# The lanes kernels that inline it are cached whole (quadbench._core.kernels).
 @njit(forceinline=True, error_model="numpy")
 def lane_pass(law, t, b, L, ng, dtc, nmem):
     """Evaluate the lane form ``law`` for every lane of the block ``b``.

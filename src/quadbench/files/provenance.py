@@ -67,7 +67,7 @@ def provenance(argv: Sequence[str] | None = None) -> dict[str, str | None]:
     import numba
     import numpy
 
-    from . import __version__
+    from .. import __version__
 
     args = list(sys.argv if argv is None else argv)
     if args:
