@@ -53,7 +53,7 @@ from .cascade import (
     remember_input,
 )
 from .channels import bs_channel
-from .gains import Gains, gain
+from .gains import Gains, gain, slots
 
 __all__ = ["BSCGains", "BSC_LANE_MEM", "attitude_bs", "bsc_compute", "bsc_lane",
            "bsc_paper_compute"]
@@ -82,6 +82,10 @@ class BSCGains(Gains):
                 max(self.k1_z, self.k2_z, self.k1_xy, self.k2_xy))
 
 
+G = slots(BSCGains)
+"""Slots of :class:`BSCGains` in the kernel's gains array: ``g[G.k1_xy]``."""
+
+
 @njit(cache=True, forceinline=True, error_model="numpy")
 def attitude_bs(xm, att, dpsid, ddpsid, psid, k1a, k2a, k1y, k2y, pm, mem, u, lane=None):
     """Backstepping attitude laws with model cancellation; writes U2, U3, U4 into ``u``.
@@ -104,13 +108,16 @@ def attitude_bs(xm, att, dpsid, ddpsid, psid, k1a, k2a, k1y, k2y, pm, mem, u, la
 # in the law leaves the lane branches out of the compile (quadbench._jit.kmath.fast_sincos_flag)
 @njit(cache=True, inline="always", error_model="numpy")
 def _bsc(xm, r, g, pm, mem, dtc, u, aux, att, ff, mode, lane=None):
-    ax = bs_channel(r[R_P] - xm[X_X], ff * r[R_V], ff * r[R_A], xm[X_DX], g[6], g[7])
-    ay = bs_channel(r[R_P + 1] - xm[X_Y], ff * r[R_V + 1], ff * r[R_A + 1], xm[X_DY], g[6], g[7])
-    az = bs_channel(r[R_P + 2] - xm[X_Z], ff * r[R_V + 2], ff * r[R_A + 2], xm[X_DZ], g[4], g[5])
-    ok = outer_to_attitude(ax, ay, az, xm, r, pm, mem, dtc, g[8], mode, att, lane)
+    ax = bs_channel(r[R_P] - xm[X_X], ff * r[R_V], ff * r[R_A], xm[X_DX], g[G.k1_xy],
+                    g[G.k2_xy])
+    ay = bs_channel(r[R_P + 1] - xm[X_Y], ff * r[R_V + 1], ff * r[R_A + 1], xm[X_DY],
+                    g[G.k1_xy], g[G.k2_xy])
+    az = bs_channel(r[R_P + 2] - xm[X_Z], ff * r[R_V + 2], ff * r[R_A + 2], xm[X_DZ],
+                    g[G.k1_z], g[G.k2_z])
+    ok = outer_to_attitude(ax, ay, az, xm, r, pm, mem, dtc, g[G.filter_wn], mode, att, lane)
     u[0] = att[0]
-    ok = ok & attitude_bs(xm, att, ff * r[R_DPSI], ff * r[R_DDPSI], r[R_PSI], g[0], g[1], g[2],
-                          g[3], pm, mem, u, lane)
+    ok = ok & attitude_bs(xm, att, ff * r[R_DPSI], ff * r[R_DDPSI], r[R_PSI], g[G.k1_att],
+                          g[G.k2_att], g[G.k1_yaw], g[G.k2_yaw], pm, mem, u, lane)
     publish_targets(aux, att, r)
     remember_input(u, pm, mem)
     return ok

@@ -51,7 +51,7 @@ from .cascade import (
     remember_input,
 )
 from .channels import bs_channel
-from .gains import gain
+from .gains import gain, slots
 
 __all__ = ["DOBSCGains", "dobsc_compute"]
 
@@ -64,6 +64,10 @@ class DOBSCGains(BSCGains):
 
     wo_pos: float = gain(15.0, "rad/s", tune=(2.0, 60.0))
     wo_att: float = gain(40.0, "rad/s", tune=(5.0, 150.0))
+
+
+G = slots(DOBSCGains)
+"""Slots of :class:`DOBSCGains` in the kernel's gains array: ``g[G.wo_pos]``."""
 
 
 @njit(cache=True, forceinline=True, error_model="numpy")
@@ -90,23 +94,26 @@ def dobsc_compute(t, xm, r, g, pm, mem, dtc, u, aux, att):
             mem[m0 + 3 * j] = xm[i]
             mem[m0 + 3 * j + 1] = xm[i + 1]
             mem[m0 + 3 * j + 2] = 0.0
-    wp = g[9]
-    wa = g[10]
-    ax = bs_channel(r[R_P] - xm[X_X], r[R_V], r[R_A], xm[X_DX], g[6], g[7]) - mem[m0 + 2]
-    ay = bs_channel(r[R_P + 1] - xm[X_Y], r[R_V + 1], r[R_A + 1], xm[X_DY], g[6], g[7]) - mem[
-        m0 + 5]
-    az = bs_channel(r[R_P + 2] - xm[X_Z], r[R_V + 2], r[R_A + 2], xm[X_DZ], g[4], g[5]) - mem[
-        m0 + 8]
-    outer_to_attitude(ax, ay, az, xm, r, pm, mem, dtc, g[8], MODE_EXACT, att, None)
+    wp = g[G.wo_pos]
+    wa = g[G.wo_att]
+    ax = bs_channel(r[R_P] - xm[X_X], r[R_V], r[R_A], xm[X_DX], g[G.k1_xy],
+                    g[G.k2_xy]) - mem[m0 + 2]
+    ay = bs_channel(r[R_P + 1] - xm[X_Y], r[R_V + 1], r[R_A + 1], xm[X_DY], g[G.k1_xy],
+                    g[G.k2_xy]) - mem[m0 + 5]
+    az = bs_channel(r[R_P + 2] - xm[X_Z], r[R_V + 2], r[R_A + 2], xm[X_DZ], g[G.k1_z],
+                    g[G.k2_z]) - mem[m0 + 8]
+    outer_to_attitude(ax, ay, az, xm, r, pm, mem, dtc, g[G.filter_wn], MODE_EXACT, att, None)
     u[0] = att[0]
     dphi = xm[X_DPHI]
     dth = xm[X_DTHETA]
     dpsi = xm[X_DPSI]
     f_phi, f_th, f_psi = attitude_model(xm, pm, mem)
-    w_phi = bs_channel(att[1] - xm[X_PHI], att[2], att[3], dphi, g[0], g[1]) - mem[m0 + 11]
-    w_th = bs_channel(att[4] - xm[X_THETA], att[5], att[6], dth, g[0], g[1]) - mem[m0 + 14]
-    w_psi = bs_channel(wrap_angle(r[R_PSI] - xm[X_PSI]), r[R_DPSI], r[R_DDPSI], dpsi, g[2],
-                       g[3]) - mem[m0 + 17]
+    w_phi = bs_channel(att[1] - xm[X_PHI], att[2], att[3], dphi, g[G.k1_att],
+                       g[G.k2_att]) - mem[m0 + 11]
+    w_th = bs_channel(att[4] - xm[X_THETA], att[5], att[6], dth, g[G.k1_att],
+                      g[G.k2_att]) - mem[m0 + 14]
+    w_psi = bs_channel(wrap_angle(r[R_PSI] - xm[X_PSI]), r[R_DPSI], r[R_DDPSI], dpsi,
+                       g[G.k1_yaw], g[G.k2_yaw]) - mem[m0 + 17]
     u[1] = (w_phi - f_phi) * pm[P_INV_B1]
     u[2] = (w_th - f_th) * pm[P_INV_B2]
     u[3] = (w_psi - f_psi) * pm[P_INV_B3]

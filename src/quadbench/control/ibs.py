@@ -47,7 +47,7 @@ from .cascade import (
     remember_input,
 )
 from .channels import ibs_channel
-from .gains import Gains, gain
+from .gains import Gains, gain, slots
 
 __all__ = ["IBSGains", "ibs_compute"]
 
@@ -76,6 +76,10 @@ class IBSGains(Gains):
                 max(self.c1_z, self.c2_z, self.c1_xy, self.c2_xy))
 
 
+G = slots(IBSGains)
+"""Slots of :class:`IBSGains` in the kernel's gains array: ``g[G.c1_xy]``."""
+
+
 @njit(cache=True, forceinline=True, error_model="numpy")
 def _channel(mem, i, e1, dx1d, ddx1d, x2, c1, c2, lam, dtc):
     v = ibs_channel(e1, mem[i], dx1d, ddx1d, x2, c1, c2, lam)
@@ -87,23 +91,26 @@ def _channel(mem, i, e1, dx1d, ddx1d, x2, c1, c2, lam, dtc):
 def ibs_compute(t, xm, r, g, pm, mem, dtc, u, aux, att):
     """Integral backstepping on all six channels (integrals in ``mem[M_FREE:M_FREE+6]``)."""
     m0 = plain(M_FREE)  # plain: each helper below compiles once (quadbench._jit.plain)
-    ax = _channel(mem, m0, r[R_P] - xm[X_X], r[R_V], r[R_A], xm[X_DX], g[9], g[10], g[11], dtc)
-    ay = _channel(mem, m0 + 1, r[R_P + 1] - xm[X_Y], r[R_V + 1], r[R_A + 1], xm[X_DY], g[9],
-                  g[10], g[11], dtc)
-    az = _channel(mem, m0 + 2, r[R_P + 2] - xm[X_Z], r[R_V + 2], r[R_A + 2], xm[X_DZ], g[6],
-                  g[7], g[8], dtc)
-    outer_to_attitude(ax, ay, az, xm, r, pm, mem, dtc, g[12], MODE_EXACT, att, None)
+    ax = _channel(mem, m0, r[R_P] - xm[X_X], r[R_V], r[R_A], xm[X_DX], g[G.c1_xy],
+                  g[G.c2_xy], g[G.lam_xy], dtc)
+    ay = _channel(mem, m0 + 1, r[R_P + 1] - xm[X_Y], r[R_V + 1], r[R_A + 1], xm[X_DY],
+                  g[G.c1_xy], g[G.c2_xy], g[G.lam_xy], dtc)
+    az = _channel(mem, m0 + 2, r[R_P + 2] - xm[X_Z], r[R_V + 2], r[R_A + 2], xm[X_DZ],
+                  g[G.c1_z], g[G.c2_z], g[G.lam_z], dtc)
+    outer_to_attitude(ax, ay, az, xm, r, pm, mem, dtc, g[G.filter_wn], MODE_EXACT, att, None)
     u[0] = att[0]
     dphi = xm[X_DPHI]
     dth = xm[X_DTHETA]
     dpsi = xm[X_DPSI]
     f_phi, f_th, f_psi = attitude_model(xm, pm, mem)
-    v = _channel(mem, m0 + 3, att[1] - xm[X_PHI], att[2], att[3], dphi, g[0], g[1], g[2], dtc)
+    v = _channel(mem, m0 + 3, att[1] - xm[X_PHI], att[2], att[3], dphi, g[G.c1_att],
+                 g[G.c2_att], g[G.lam_att], dtc)
     u[1] = (v - f_phi) * pm[P_INV_B1]
-    v = _channel(mem, m0 + 4, att[4] - xm[X_THETA], att[5], att[6], dth, g[0], g[1], g[2], dtc)
+    v = _channel(mem, m0 + 4, att[4] - xm[X_THETA], att[5], att[6], dth, g[G.c1_att],
+                 g[G.c2_att], g[G.lam_att], dtc)
     u[2] = (v - f_th) * pm[P_INV_B2]
     v = _channel(mem, m0 + 5, wrap_angle(r[R_PSI] - xm[X_PSI]), r[R_DPSI], r[R_DDPSI], dpsi,
-                 g[3], g[4], g[5], dtc)
+                 g[G.c1_yaw], g[G.c2_yaw], g[G.lam_yaw], dtc)
     u[3] = (v - f_psi) * pm[P_INV_B3]
     publish_targets(aux, att, r)
     remember_input(u, pm, mem)

@@ -40,6 +40,7 @@ from ..layout import (
     A_PHID,
     A_PSID,
     A_THETAD,
+    NX,
     R_A,
     R_DDPSI,
     R_DPSI,
@@ -74,7 +75,15 @@ from ..params import (
 from .allocation import ACC_Z_FLOOR, cone_angles_cs, wrap_angle
 from .gains import Gains, gain
 
-__all__ = ["LQRGains", "lqr_design", "lqr_compute", "lqr_prepare"]
+__all__ = ["K_PHI", "K_PSI", "K_THETA", "K_Z", "LQRGains", "lqr_design", "lqr_compute",
+           "lqr_prepare"]
+
+K_Z, K_PHI, K_THETA, K_PSI = 0, NX, 2 * NX, 3 * NX
+"""Offsets of the rows of K (inputs z̈, φ̈, θ̈, ψ̈) in the kernel's gains array.
+
+The law's ``g`` is K row-major (:func:`lqr_prepare`), not the fields of :class:`LQRGains`;
+the entry of state slot ``X_*`` in row ``K_*`` is ``g[K_* + X_*]``.
+"""
 
 
 @dataclass(frozen=True)
@@ -101,13 +110,13 @@ class LQRGains(Gains):
 
 def lqr_design(gains: LQRGains, params: QuadParams) -> dict[str, np.ndarray]:
     """Return ``A, B, Q, R, P, K`` of the hover linearisation (paper state order)."""
-    a = np.zeros((12, 12))
-    for i in (0, 2, 4, 6, 8, 10):
+    a = np.zeros((NX, NX))
+    for i in (X_PHI, X_THETA, X_PSI, X_Z, X_X, X_Y):
         a[i, i + 1] = 1.0
-    a[9, 2] = params.g   # ẍ' = g θ
-    a[11, 0] = -params.g  # ÿ' = −g φ
-    b = np.zeros((12, 4))
-    b[7, 0] = b[1, 1] = b[3, 2] = b[5, 3] = 1.0
+    a[X_DX, X_THETA] = params.g   # ẍ' = g θ
+    a[X_DY, X_PHI] = -params.g  # ÿ' = −g φ
+    b = np.zeros((NX, 4))
+    b[X_DZ, 0] = b[X_DPHI, 1] = b[X_DTHETA, 2] = b[X_DPSI, 3] = 1.0
     q = np.diag([gains.q_att, gains.q_rate, gains.q_att, gains.q_rate, gains.q_yaw,
                  gains.q_yaw_rate, gains.q_z, gains.q_vz, gains.q_xy, gains.q_vxy, gains.q_xy,
                  gains.q_vxy])
@@ -118,7 +127,7 @@ def lqr_design(gains: LQRGains, params: QuadParams) -> dict[str, np.ndarray]:
 
 
 def lqr_prepare(gains: Gains, params: QuadParams) -> np.ndarray:
-    """Kernel array: the 4×12 gain matrix K, row-major (48,)."""
+    """Kernel array: the 4×12 gain matrix K, row-major (48,); rows at ``K_Z`` .. ``K_PSI``."""
     if not isinstance(gains, LQRGains):
         raise TypeError(f"lqr needs LQRGains, got {type(gains).__name__}")
     return lqr_design(gains, params)["K"].reshape(-1).copy()
@@ -143,37 +152,38 @@ def lqr_compute(t, xm, r, g, pm, mem, dtc, u, aux, w):
     theta_r = ax / grav
     phi_r = -ay / grav
     d = 16
-    w[d + 0] = xm[X_PHI] - phi_r
-    w[d + 1] = xm[X_DPHI] + jy / grav
-    w[d + 2] = xm[X_THETA] - theta_r
-    w[d + 3] = xm[X_DTHETA] - jx / grav
-    w[d + 4] = wrap_angle(psi - r[R_PSI])
-    w[d + 5] = xm[X_DPSI] - r[R_DPSI]
-    w[d + 6] = xm[X_Z] - r[R_P + 2]
-    w[d + 7] = xm[X_DZ] - r[R_V + 2]
-    w[d + 8] = c * dx + s * dy
-    w[d + 9] = c * dvx + s * dvy
-    w[d + 10] = -s * dx + c * dy
-    w[d + 11] = -s * dvx + c * dvy
+    # δx in state order (horizontal slots in the yaw-aligned frame): w[d + X_*]
+    w[d + X_PHI] = xm[X_PHI] - phi_r
+    w[d + X_DPHI] = xm[X_DPHI] + jy / grav
+    w[d + X_THETA] = xm[X_THETA] - theta_r
+    w[d + X_DTHETA] = xm[X_DTHETA] - jx / grav
+    w[d + X_PSI] = wrap_angle(psi - r[R_PSI])
+    w[d + X_DPSI] = xm[X_DPSI] - r[R_DPSI]
+    w[d + X_Z] = xm[X_Z] - r[R_P + 2]
+    w[d + X_DZ] = xm[X_DZ] - r[R_V + 2]
+    w[d + X_X] = c * dx + s * dy
+    w[d + X_DX] = c * dvx + s * dvy
+    w[d + X_Y] = -s * dx + c * dy
+    w[d + X_DY] = -s * dvx + c * dvy
     v0 = r[R_A + 2]
     v3 = r[R_DDPSI]
     o1 = 0.0  # roll row without its angle and rate columns
     o2 = 0.0  # pitch row likewise
-    for j in range(12):
+    for j in range(NX):
         e = w[d + j]
-        v0 -= g[j] * e
-        v3 -= g[36 + j] * e
-        if j > 1:
-            o1 += g[12 + j] * e
-        if j < 2 or j > 3:
-            o2 += g[24 + j] * e
-    k_phi = g[12]
-    k_th = g[26]
+        v0 -= g[K_Z + j] * e
+        v3 -= g[K_PSI + j] * e
+        if j > X_DPHI:
+            o1 += g[K_PHI + j] * e
+        if j < X_THETA or j > X_DTHETA:
+            o2 += g[K_THETA + j] * e
+    k_phi = g[K_PHI + X_PHI]
+    k_th = g[K_THETA + X_THETA]
     phi_c = phi_r - o1 / k_phi if k_phi > 0.0 else phi_r
     theta_c = theta_r - o2 / k_th if k_th > 0.0 else theta_r
     phi_c, theta_c = cone_angles_cs(phi_c, theta_c, pm[P_COS_TILT], pm[P_SIN_TILT])
-    v1 = -sy / grav - k_phi * (xm[X_PHI] - phi_c) - g[13] * w[d + 1]
-    v2 = sx / grav - k_th * (xm[X_THETA] - theta_c) - g[27] * w[d + 3]
+    v1 = -sy / grav - k_phi * (xm[X_PHI] - phi_c) - g[K_PHI + X_DPHI] * w[d + X_DPHI]
+    v2 = sx / grav - k_th * (xm[X_THETA] - theta_c) - g[K_THETA + X_DTHETA] * w[d + X_DTHETA]
     if k_phi <= 0.0:
         v1 -= o1
     if k_th <= 0.0:

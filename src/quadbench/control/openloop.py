@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 from numba import njit
 
-from .gains import Gains, gain
+from .gains import Gains, gain, slots
 
 __all__ = ["OpenLoopInput", "openloop_compute"]
 
@@ -21,8 +21,14 @@ class OpenLoopInput(Gains):
     u4: float = gain(0.0, "N·m", minimum=-1e300)
 
 
+G = slots(OpenLoopInput)
+"""Slots of :class:`OpenLoopInput` in the kernel's gains array: ``g[G.u1]``."""
+
+
 @njit(cache=True, forceinline=True, error_model="numpy")
 def openloop_compute(t, xm, r, g, pm, mem, dtc, u, aux, att):
-    """Write the constant input ``g[0:4]`` into ``u``."""
-    for i in range(4):
-        u[i] = g[i]
+    """Write the constant inputs ``g[G.u1]`` .. ``g[G.u4]`` into ``u``."""
+    u[0] = g[G.u1]
+    u[1] = g[G.u2]
+    u[2] = g[G.u3]
+    u[3] = g[G.u4]

@@ -37,7 +37,7 @@ from ..layout import (
 from ..params import P_COS_TILT, P_G, P_INV_B1, P_INV_B2, P_INV_B3, P_M, P_SIN_TILT
 from .allocation import cone_angles_cs, wrap_angle, wrap_angle_flag
 from .cascade import M_FREE, MODE_EXACT, outer_to_attitude, publish_targets
-from .gains import Gains, gain
+from .gains import Gains, gain, slots
 
 __all__ = ["PDGains", "PDHoverGains", "PD_LANE_MEM", "pd_compute", "pd_hover_compute", "pd_lane"]
 
@@ -70,19 +70,29 @@ class PDGains(PDHoverGains):
     filter_wn: float = gain(50.0, "rad/s")
 
 
+G = slots(PDGains)
+"""Slots of :class:`PDGains` in the kernel's gains array (the PD cascade): ``g[G.kp_xy]``."""
+
+GH = slots(PDHoverGains)
+"""Slots of :class:`PDHoverGains` (the near-hover PD): ``g[GH.kp_xy]``."""
+
+
 # inlined by Numba (not LLVM): compiled once, inside the law or its lane form; ``lane`` None
 # in the law leaves the lane branches out of the compile (quadbench._jit.kmath.fast_sincos_flag)
 @njit(cache=True, inline="always", error_model="numpy")
 def _pd(xm, r, g, pm, mem, dtc, u, aux, att, lane=None):
-    ax = g[6] * (r[R_P] - xm[X_X]) + g[7] * (r[R_V] - xm[X_DX])
-    ay = g[6] * (r[R_P + 1] - xm[X_Y]) + g[7] * (r[R_V + 1] - xm[X_DY])
-    az = g[4] * (r[R_P + 2] - xm[X_Z]) + g[5] * (r[R_V + 2] - xm[X_DZ])
-    ok = outer_to_attitude(ax, ay, az, xm, r, pm, mem, dtc, g[8], MODE_EXACT, att, lane)
+    ax = g[G.kp_xy] * (r[R_P] - xm[X_X]) + g[G.kd_xy] * (r[R_V] - xm[X_DX])
+    ay = g[G.kp_xy] * (r[R_P + 1] - xm[X_Y]) + g[G.kd_xy] * (r[R_V + 1] - xm[X_DY])
+    az = g[G.kp_z] * (r[R_P + 2] - xm[X_Z]) + g[G.kd_z] * (r[R_V + 2] - xm[X_DZ])
+    ok = outer_to_attitude(ax, ay, az, xm, r, pm, mem, dtc, g[G.filter_wn], MODE_EXACT, att,
+                           lane)
     u[0] = att[0]
-    u[1] = (g[0] * (att[1] - xm[X_PHI]) + g[1] * (att[2] - xm[X_DPHI])) * pm[P_INV_B1]
-    u[2] = (g[0] * (att[4] - xm[X_THETA]) + g[1] * (att[5] - xm[X_DTHETA])) * pm[P_INV_B2]
+    u[1] = (g[G.kp_att] * (att[1] - xm[X_PHI])
+            + g[G.kd_att] * (att[2] - xm[X_DPHI])) * pm[P_INV_B1]
+    u[2] = (g[G.kp_att] * (att[4] - xm[X_THETA])
+            + g[G.kd_att] * (att[5] - xm[X_DTHETA])) * pm[P_INV_B2]
     e_psi, ok_psi = wrap_angle_flag(r[R_PSI] - xm[X_PSI], lane)
-    u[3] = (g[2] * e_psi + g[3] * (r[R_DPSI] - xm[X_DPSI])) * pm[P_INV_B3]
+    u[3] = (g[G.kp_yaw] * e_psi + g[G.kd_yaw] * (r[R_DPSI] - xm[X_DPSI])) * pm[P_INV_B3]
     publish_targets(aux, att, r)
     return ok & ok_psi
 
@@ -113,19 +123,19 @@ def pd_hover_compute(t, xm, r, g, pm, mem, dtc, u, aux, att):
     tilted back onto the cone, heading kept), ``U1 = m (g + az)``; attitude
     ``U = (1/b)(Kp e1 − Kd x2)`` with no reference-rate terms.
     """
-    ax = g[6] * (r[R_P] - xm[X_X]) + g[7] * (r[R_V] - xm[X_DX])
-    ay = g[6] * (r[R_P + 1] - xm[X_Y]) + g[7] * (r[R_V + 1] - xm[X_DY])
-    az = g[4] * (r[R_P + 2] - xm[X_Z]) + g[5] * (r[R_V + 2] - xm[X_DZ])
+    ax = g[GH.kp_xy] * (r[R_P] - xm[X_X]) + g[GH.kd_xy] * (r[R_V] - xm[X_DX])
+    ay = g[GH.kp_xy] * (r[R_P + 1] - xm[X_Y]) + g[GH.kd_xy] * (r[R_V + 1] - xm[X_DY])
+    az = g[GH.kp_z] * (r[R_P + 2] - xm[X_Z]) + g[GH.kd_z] * (r[R_V + 2] - xm[X_DZ])
     grav = pm[P_G]
     spsi, cpsi = fast_sincos(xm[X_PSI])
     phi_d, theta_d = cone_angles_cs((ax * spsi - ay * cpsi) / grav,
                                     (ax * cpsi + ay * spsi) / grav, pm[P_COS_TILT],
                                     pm[P_SIN_TILT])
     u[0] = pm[P_M] * (grav + az)
-    u[1] = (g[0] * (phi_d - xm[X_PHI]) - g[1] * xm[X_DPHI]) * pm[P_INV_B1]
-    u[2] = (g[0] * (theta_d - xm[X_THETA]) - g[1] * xm[X_DTHETA]) * pm[P_INV_B2]
+    u[1] = (g[GH.kp_att] * (phi_d - xm[X_PHI]) - g[GH.kd_att] * xm[X_DPHI]) * pm[P_INV_B1]
+    u[2] = (g[GH.kp_att] * (theta_d - xm[X_THETA]) - g[GH.kd_att] * xm[X_DTHETA]) * pm[P_INV_B2]
     e_psi = wrap_angle(r[R_PSI] - xm[X_PSI])
-    u[3] = (g[2] * e_psi + g[3] * (r[R_DPSI] - xm[X_DPSI])) * pm[P_INV_B3]
+    u[3] = (g[GH.kp_yaw] * e_psi + g[GH.kd_yaw] * (r[R_DPSI] - xm[X_DPSI])) * pm[P_INV_B3]
     aux[A_PHID] = phi_d
     aux[A_THETAD] = theta_d
     aux[A_PSID] = r[R_PSI]

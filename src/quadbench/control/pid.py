@@ -36,7 +36,7 @@ from ..layout import (
 from ..params import P_INV_B1, P_INV_B2, P_INV_B3
 from .allocation import wrap_angle
 from .cascade import M_FREE, MODE_EXACT, outer_to_attitude, publish_targets
-from .gains import Gains, gain
+from .gains import Gains, gain, slots
 
 __all__ = ["PIDGains", "pid_compute"]
 
@@ -64,6 +64,10 @@ class PIDGains(Gains):
         return math.sqrt(self.kp_att), math.sqrt(max(self.kp_z, self.kp_xy))
 
 
+G = slots(PIDGains)
+"""Slots of :class:`PIDGains` in the kernel's gains array: ``g[G.kp_xy]``."""
+
+
 @njit(cache=True, forceinline=True, error_model="numpy")
 def _integrate(mem, i, e, ki, dtc, lim):
     # Clamp the integral so its contribution ki·χ stays within ±lim (no windup).
@@ -81,23 +85,24 @@ def _integrate(mem, i, e, ki, dtc, lim):
 @njit(cache=True, forceinline=True, error_model="numpy")
 def pid_compute(t, xm, r, g, pm, mem, dtc, u, aux, att):
     """PID law; integrators live in ``mem[M_FREE:M_FREE+4]`` (x, y, z, ψ)."""
-    lim = g[11]
+    lim = g[G.i_limit]
     ex = r[R_P] - xm[X_X]
     ey = r[R_P + 1] - xm[X_Y]
     ez = r[R_P + 2] - xm[X_Z]
     # a plain first slot: _integrate compiles once for all four calls (quadbench._jit.plain)
-    ax = r[R_A] + g[8] * ex + g[9] * (r[R_V] - xm[X_DX]) + _integrate(mem, plain(M_FREE), ex,
-                                                                       g[10], dtc, lim)
-    ay = r[R_A + 1] + g[8] * ey + g[9] * (r[R_V + 1] - xm[X_DY]) + _integrate(
-        mem, M_FREE + 1, ey, g[10], dtc, lim)
-    az = r[R_A + 2] + g[5] * ez + g[6] * (r[R_V + 2] - xm[X_DZ]) + _integrate(
-        mem, M_FREE + 2, ez, g[7], dtc, lim)
-    outer_to_attitude(ax, ay, az, xm, r, pm, mem, dtc, g[12], MODE_EXACT, att, None)
+    ax = r[R_A] + g[G.kp_xy] * ex + g[G.kd_xy] * (r[R_V] - xm[X_DX]) + _integrate(
+        mem, plain(M_FREE), ex, g[G.ki_xy], dtc, lim)
+    ay = r[R_A + 1] + g[G.kp_xy] * ey + g[G.kd_xy] * (r[R_V + 1] - xm[X_DY]) + _integrate(
+        mem, M_FREE + 1, ey, g[G.ki_xy], dtc, lim)
+    az = r[R_A + 2] + g[G.kp_z] * ez + g[G.kd_z] * (r[R_V + 2] - xm[X_DZ]) + _integrate(
+        mem, M_FREE + 2, ez, g[G.ki_z], dtc, lim)
+    outer_to_attitude(ax, ay, az, xm, r, pm, mem, dtc, g[G.filter_wn], MODE_EXACT, att, None)
     u[0] = att[0]
-    u[1] = (att[3] + g[0] * (att[1] - xm[X_PHI]) + g[1] * (att[2] - xm[X_DPHI])) * pm[P_INV_B1]
-    u[2] = (att[6] + g[0] * (att[4] - xm[X_THETA]) + g[1] * (att[5] - xm[X_DTHETA])) * pm[
-        P_INV_B2]
+    u[1] = (att[3] + g[G.kp_att] * (att[1] - xm[X_PHI])
+            + g[G.kd_att] * (att[2] - xm[X_DPHI])) * pm[P_INV_B1]
+    u[2] = (att[6] + g[G.kp_att] * (att[4] - xm[X_THETA])
+            + g[G.kd_att] * (att[5] - xm[X_DTHETA])) * pm[P_INV_B2]
     epsi = wrap_angle(r[R_PSI] - xm[X_PSI])
-    u[3] = (r[R_DDPSI] + g[2] * epsi + g[3] * (r[R_DPSI] - xm[X_DPSI])
-            + _integrate(mem, M_FREE + 3, epsi, g[4], dtc, lim)) * pm[P_INV_B3]
+    u[3] = (r[R_DDPSI] + g[G.kp_yaw] * epsi + g[G.kd_yaw] * (r[R_DPSI] - xm[X_DPSI])
+            + _integrate(mem, M_FREE + 3, epsi, g[G.ki_yaw], dtc, lim)) * pm[P_INV_B3]
     publish_targets(aux, att, r)

@@ -53,7 +53,7 @@ from ..layout import (
 )
 from ..params import P_G, P_IXX, P_IYY, P_IZZ, P_L, P_M, P_TAN_TILT
 from .allocation import ACC_Z_FLOOR
-from .gains import Gains, gain
+from .gains import Gains, gain, slots
 
 __all__ = ["SE3Gains", "SE3_LANE_MEM", "se3_compute", "se3_lane"]
 
@@ -77,6 +77,10 @@ class SE3Gains(Gains):
     def bandwidths(self) -> tuple[float, float]:
         """Attitude vs position natural frequency √k [rad/s]."""
         return math.sqrt(self.kr_att), math.sqrt(max(self.kx_z, self.kx_xy))
+
+
+G = slots(SE3Gains)
+"""Slots of :class:`SE3Gains` in the kernel's gains array: ``g[G.kx_xy]``."""
 
 
 # inlined by Numba (not LLVM): compiled once, inside the law or its lane form; ``lane`` None
@@ -105,10 +109,11 @@ def _se3(xm, r, g, pm, u, aux, w, lane=None):
     om1 = cphi * dth + sphi * cth * dpsi
     om2 = -sphi * dth + cphi * cth * dpsi
     # translational law
-    fx = m * (-g[0] * (xm[X_X] - r[R_P]) - g[1] * (xm[X_DX] - r[R_V]) + r[R_A])
-    fy = m * (-g[0] * (xm[X_Y] - r[R_P + 1]) - g[1] * (xm[X_DY] - r[R_V + 1]) + r[R_A + 1])
-    fz = m * (-g[2] * (xm[X_Z] - r[R_P + 2]) - g[3] * (xm[X_DZ] - r[R_V + 2]) + r[R_A + 2]
-              + grav)
+    fx = m * (-g[G.kx_xy] * (xm[X_X] - r[R_P]) - g[G.kv_xy] * (xm[X_DX] - r[R_V]) + r[R_A])
+    fy = m * (-g[G.kx_xy] * (xm[X_Y] - r[R_P + 1]) - g[G.kv_xy] * (xm[X_DY] - r[R_V + 1])
+              + r[R_A + 1])
+    fz = m * (-g[G.kx_z] * (xm[X_Z] - r[R_P + 2]) - g[G.kv_z] * (xm[X_DZ] - r[R_V + 2])
+              + r[R_A + 2] + grav)
     if fz < m * ACC_Z_FLOOR:
         fz = m * ACC_Z_FLOOR
     fh = sqrt(fx * fx + fy * fy)
@@ -159,12 +164,12 @@ def _se3(xm, r, g, pm, u, aux, w, lane=None):
     ew0, ew1, ew2 = om0 - q0, om1 - q1, om2 - q2
     ixx, iyy, izz = pm[P_IXX], pm[P_IYY], pm[P_IZZ]
     # M = J(−kR eR − kΩ eΩ) + Ω × JΩ − J (Ω × RᵀRdΩd)
-    mx = ixx * (-g[4] * er0 - g[5] * ew0) + (om1 * izz * om2 - om2 * iyy * om1) - ixx * (
-        om1 * q2 - om2 * q1)
-    my = iyy * (-g[4] * er1 - g[5] * ew1) + (om2 * ixx * om0 - om0 * izz * om2) - iyy * (
-        om2 * q0 - om0 * q2)
-    mz = izz * (-g[6] * er2 - g[7] * ew2) + (om0 * iyy * om1 - om1 * ixx * om0) - izz * (
-        om0 * q1 - om1 * q0)
+    mx = (ixx * (-g[G.kr_att] * er0 - g[G.kw_att] * ew0) + (om1 * izz * om2 - om2 * iyy * om1)
+          - ixx * (om1 * q2 - om2 * q1))
+    my = (iyy * (-g[G.kr_att] * er1 - g[G.kw_att] * ew1) + (om2 * ixx * om0 - om0 * izz * om2)
+          - iyy * (om2 * q0 - om0 * q2))
+    mz = (izz * (-g[G.kr_yaw] * er2 - g[G.kw_yaw] * ew2) + (om0 * iyy * om1 - om1 * ixx * om0)
+          - izz * (om0 * q1 - om1 * q0))
     u[1] = mx / pm[P_L]
     u[2] = my / pm[P_L]
     u[3] = mz

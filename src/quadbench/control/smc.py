@@ -47,7 +47,7 @@ from .cascade import (
     remember_input,
 )
 from .channels import SW_TANH, smc_channel
-from .gains import Gains, gain
+from .gains import Gains, gain, slots
 
 __all__ = ["SMCGains", "SMC_LANE_MEM", "SWITCHING", "smc_compute", "smc_lane"]
 
@@ -93,33 +93,39 @@ class SMCGains(Gains):
             )
 
 
+G = slots(SMCGains)
+"""Slots of :class:`SMCGains` in the kernel's gains array: ``g[G.lam_xy]``."""
+
+
 # inlined by Numba (not LLVM): compiled once, inside the law or its lane form; ``lane`` None
 # in the law leaves the lane branches out of the compile (quadbench._jit.kmath.fast_sincos_flag)
 @njit(cache=True, inline="always", error_model="numpy")
 def _smc(xm, r, g, pm, mem, dtc, u, aux, att, lane=None):
-    mode = int(g[14])
-    php = g[13]
-    ax, _ = smc_channel(r[R_P] - xm[X_X], r[R_V], r[R_A], xm[X_DX], g[9], g[10], g[11], php,
-                        mode, lane)
-    ay, _ = smc_channel(r[R_P + 1] - xm[X_Y], r[R_V + 1], r[R_A + 1], xm[X_DY], g[9], g[10],
-                        g[11], php, mode, lane)
-    az, _ = smc_channel(r[R_P + 2] - xm[X_Z], r[R_V + 2], r[R_A + 2], xm[X_DZ], g[6], g[7],
-                        g[8], php, mode, lane)
-    ok = outer_to_attitude(ax, ay, az, xm, r, pm, mem, dtc, g[15], MODE_EXACT, att, lane)
+    mode = int(g[G.switching])
+    php = g[G.phi_pos]
+    ax, _ = smc_channel(r[R_P] - xm[X_X], r[R_V], r[R_A], xm[X_DX], g[G.lam_xy], g[G.k_xy],
+                        g[G.eta_xy], php, mode, lane)
+    ay, _ = smc_channel(r[R_P + 1] - xm[X_Y], r[R_V + 1], r[R_A + 1], xm[X_DY], g[G.lam_xy],
+                        g[G.k_xy], g[G.eta_xy], php, mode, lane)
+    az, _ = smc_channel(r[R_P + 2] - xm[X_Z], r[R_V + 2], r[R_A + 2], xm[X_DZ], g[G.lam_z],
+                        g[G.k_z], g[G.eta_z], php, mode, lane)
+    ok = outer_to_attitude(ax, ay, az, xm, r, pm, mem, dtc, g[G.filter_wn], MODE_EXACT, att,
+                           lane)
     u[0] = att[0]
     dphi = xm[X_DPHI]
     dth = xm[X_DTHETA]
     dpsi = xm[X_DPSI]
     f_phi, f_th, f_psi = attitude_model(xm, pm, mem)
-    pha = g[12]
-    v, s_phi = smc_channel(att[1] - xm[X_PHI], att[2], att[3], dphi, g[0], g[1], g[2], pha, mode,
-                           lane)
+    pha = g[G.phi_att]
+    v, s_phi = smc_channel(att[1] - xm[X_PHI], att[2], att[3], dphi, g[G.lam_att], g[G.k_att],
+                           g[G.eta_att], pha, mode, lane)
     u[1] = (v - f_phi) * pm[P_INV_B1]
-    v, _ = smc_channel(att[4] - xm[X_THETA], att[5], att[6], dth, g[0], g[1], g[2], pha, mode,
-                       lane)
+    v, _ = smc_channel(att[4] - xm[X_THETA], att[5], att[6], dth, g[G.lam_att], g[G.k_att],
+                       g[G.eta_att], pha, mode, lane)
     u[2] = (v - f_th) * pm[P_INV_B2]
     e_psi, ok_psi = wrap_angle_flag(r[R_PSI] - xm[X_PSI], lane)
-    v, _ = smc_channel(e_psi, r[R_DPSI], r[R_DDPSI], dpsi, g[3], g[4], g[5], pha, mode, lane)
+    v, _ = smc_channel(e_psi, r[R_DPSI], r[R_DDPSI], dpsi, g[G.lam_yaw], g[G.k_yaw],
+                       g[G.eta_yaw], pha, mode, lane)
     u[3] = (v - f_psi) * pm[P_INV_B3]
     publish_targets(aux, att, r)
     aux[A_S] = s_phi
