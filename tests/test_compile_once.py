@@ -19,7 +19,7 @@ import importlib, json, sys
 import numba
 from quadbench._core.kernels import engine
 engine(int(sys.argv[1]), 1)
-mods = ["quadbench._core.engine", "quadbench._jit.kmath", "quadbench.trajectories",
+mods = ["quadbench._core.engine", "quadbench._core.integrate", "quadbench._jit.kmath", "quadbench.trajectories",
         "quadbench.disturbances", "quadbench.metrics", "quadbench._jit.rng",
         "quadbench.dynamics.paper", "quadbench.dynamics.rigid_body", "quadbench.dynamics.mixer",
         "quadbench.control.allocation"]
@@ -33,10 +33,10 @@ print(json.dumps(out))
 """
 
 # functions only one plant needs (the other plant's engine must not compile them)
-_PAPER_ONLY = ("engine._rk4_paper", "engine._paper_stage", "engine._mix_paper_lanes",
-               "engine._advance_trig", "paper.paper_rhs_lane")
-_FULL_ONLY = ("engine._rk4_full", "rigid_body.full_rhs_lane", "rigid_body.state_to_paper_lane",
-              "engine._actuate_lane", "mixer.actuate")
+_PAPER_ONLY = ("integrate.rk4_paper", "integrate._paper_stage", "engine._mix_paper_lanes",
+               "integrate._advance_trig", "paper.paper_rhs_lane")
+_FULL_ONLY = ("integrate.rk4_full", "rigid_body.full_rhs_lane",
+              "rigid_body.state_to_paper_lane", "integrate.actuate_lane", "mixer.actuate")
 
 
 @pytest.mark.parametrize("plant", [0, 1], ids=["paper", "full"])

@@ -267,5 +267,5 @@ def test_bench_plain_python_twin_gives_the_compiled_engines_numbers():
     run(*args)
     py_run, py_args = python_engine_call(s, 300)
     py_run(*py_args)
-    acc, py_acc = args[24], py_args[24]  # the metric accumulators
+    acc, py_acc = args.acc, py_args.acc  # the metric accumulators
     assert acc[0, M_N] == 300 and np.array_equal(acc, py_acc)  # it ran, 1 kHz control

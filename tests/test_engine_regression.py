@@ -116,9 +116,10 @@ def test_rk4_carried_sines_and_cosines_stay_within_a_few_ulp_of_the_library(rate
     # unanchored chain drifts to 1e-14, a chain over the computed increments instead of
     # the steps the state took to 4e-14). Spinning at 300 rad/s (0.3 rad per step) the
     # series would be off by 5e-11: steps larger than NEAR take the library's values.
-    from quadbench._core.engine import PLANT_PAPER, step_lanes
+    from quadbench._core.interface import PLANT_PAPER
     from quadbench.layout import NS
     from quadbench.params import P_G, P_M
+    from quadbench.sim.stepper import step_lanes
 
     s = prepare("open-loop", "hover", duration=30.0)
     st = np.zeros((1, NS))

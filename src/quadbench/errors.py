@@ -11,11 +11,23 @@ import difflib
 from collections.abc import Sequence
 from typing import Any
 
-__all__ = ["InvalidParameterError", "OutputError", "QUOTE_LIMIT", "QuadbenchError",
+__all__ = ["InvalidParameterError", "OutputError", "QUOTE_LIMIT", "QuadbenchError", "first_line",
            "ResourceError", "UnknownNameError", "quote", "shorten", "suggest"]
 
 QUOTE_LIMIT = 200
 """Most characters of a bad value that an error message quotes."""
+
+
+def first_line(exc: BaseException) -> str:
+    """Return the first informative line of an exception's message (at most 200 characters).
+
+    Numba's compile errors start with context lines ("Failed in ...", "During: ..."); the
+    line after them says what went wrong.
+    """
+    lines = [s.strip() for s in str(exc).splitlines() if s.strip()]
+    text = next((s for s in lines if not s.startswith(("Failed in", "During:"))),
+                type(exc).__name__)
+    return text[:200]
 
 
 def quote(value: Any, limit: int = QUOTE_LIMIT) -> str:

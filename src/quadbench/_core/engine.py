@@ -31,24 +31,35 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import literally, njit, types
+from numba import literally, njit
 
-from .._jit.kmath import NEAR, sin_cos, sincos_series, sqrt
+from .._jit.kmath import sqrt
 from .._jit.nrt import ld, st, unmanaged
 from .._jit.plain import plain
 from .._jit.rng import rng_init, rng_normal
 from ..control.allocation import wrap_angle, wrap_angle_ok
 from ..control.contract import NMEM, NWORK
-from ..disturbances import dist_eval
-from ..dynamics.mixer import FLAG_NONPHYSICAL, FLAG_SATURATED, actuate
-from ..dynamics.paper import paper_rhs_lane, paper_rhs_params
+from ..dynamics.mixer import FLAG_NONPHYSICAL, FLAG_SATURATED
 from ..dynamics.rigid_body import (
-    full_rhs_lane,
-    full_rhs_params,
     paper_to_state_lane,
     state_to_paper_lane,
 )
-from ..layout import NAUX, NDIST, NREF, NS, NU, NX, R_P, R_PSI
+from ..layout import (
+    NAUX,
+    NDIST,
+    NREF,
+    NS,
+    NU,
+    NX,
+    R_P,
+    R_PSI,
+    X_PHI,
+    X_PSI,
+    X_THETA,
+    X_X,
+    X_Y,
+    X_Z,
+)
 from ..metrics import (
     M_ANGLE_MAX,
     M_EFFORT,
@@ -77,81 +88,24 @@ from ..metrics import (
     O_ROTOR_REACTION,
     O_SSE_START,
 )
-from ..params import NP, P_INV_KF, P_INV_KM, P_KF, P_KM, P_KT, P_TAUM, P_WMAX, P_WMIN
+from ..params import NP, P_INV_KF, P_INV_KM, P_KF, P_KM, P_KT, P_WMAX, P_WMIN
 from ..trajectories import ref_eval
+from .integrate import ANCHOR, NTRIG, actuate_lane, blocks, half_step_forces, rk4_full, rk4_paper
+from .interface import PAPER
 from .lanepass import lane_block_size, lane_rows
 from .lawcall import call_lanes, call_law
 
-__all__ = ["ANCHOR", "ENTRY_SIGNATURE", "NTRIG", "PAPER", "PLANT_FULL", "PLANT_PAPER",
-           "ST_COLLAPSED", "ST_DIVERGED", "ST_LAW_ERROR", "ST_OK", "plant_marker", "run_impl",
-           "step_lanes"]
-
-PLANT_PAPER = 0
-PLANT_FULL = 1
-
-PAPER = None
-"""The paper plant as compiled code receives it (``plant``); the full plant is ``PLANT_FULL``.
-
-Compiled code branches on ``plant is PAPER``, and Numba prunes such a branch at compile
-time (it prunes a branch on ``is None``, not one on a constant int): an engine then
-compiles its own plant's code only, about 2 s less per engine (measured 2026-12-20).
-"""
-
-
-def plant_marker(plant: int) -> int | None:
-    """Return the ``plant`` argument of compiled code for ``PLANT_PAPER`` or ``PLANT_FULL``."""
-    return PAPER if plant == PLANT_PAPER else PLANT_FULL
+__all__ = ["ST_COLLAPSED", "ST_DIVERGED", "ST_LAW_ERROR", "ST_OK", "run_impl"]
 
 ST_OK = 0
 ST_COLLAPSED = 1
 ST_DIVERGED = 2
 ST_LAW_ERROR = 3
 
-_F64 = types.float64
-_A1 = types.float64[::1]
-_A2 = types.float64[:, ::1]
-ENTRY_SIGNATURE = types.void(
-    types.int64, types.int64,  # law, lane pass (0: none)
-    types.int64, types.int64, types.int64, types.int64,  # runs, lanes, groups
-    types.boolean,
-    _A1, _A1,  # plant parameters, rotor effectiveness (shared)
-    _A2, _A2, _A2, _A2, _A2, types.int64[::1],  # per run: gains, model, x0, scale, noise, seed
-    _A1, _A1, _A2, _A2, _A2,  # reference program, data, table; disturbance program, table
-    _F64, types.int64, types.int64, _A1,  # dt, n_steps, ctrl_every, opts
-    _A2, types.int64[::1], types.int64[::1],  # outputs: metrics, status, stop step
-    types.int64, _A1, _A2, _A2, _A2, _A2)  # logging (first run only)
-"""Signature of every generated engine entry (see :func:`run_impl` for the arguments)."""
 
 
-@njit(inline="always", error_model="numpy")
-def _offsets(ns, L):
-    # the structure-of-arrays buffer of a lane group: state, RK4 stage state and slopes,
-    # inputs U1..U4 and the residual rotor speed (paper plant), rotor speed commands (full
-    # plant), forces of the three half steps, the lanes' disturbance scales, the shared
-    # disturbance rows of the half steps, plant parameters and rotor effectiveness. One
-    # base pointer with constant offsets lets the compiler prove the blocks disjoint.
-    # Inlined by Numba (it is called with several constant ``ns``); S plain, as a literal 0
-    # would compile every helper it reaches once more (quadbench._jit.plain)
-    S = plain(0)
-    T = S + ns * L
-    K1 = T + ns * L
-    K2 = K1 + ns * L
-    K3 = K2 + ns * L
-    K4 = K3 + ns * L
-    U = K4 + ns * L
-    W = U + 5 * L
-    F0 = W + 4 * L
-    F1 = F0 + 6 * L
-    F2 = F1 + 6 * L
-    DS = F2 + 6 * L
-    DB = DS + NDIST * L
-    P = DB + 3 * NDIST
-    EF = P + NP
-    return S, T, K1, K2, K3, K4, U, W, F0, F1, F2, DS, DB, P, EF, EF + 4
 
 
-NTRIG = 7
-"""Rows per lane after a lane buffer that the paper plant's RK4 uses (sines and cosines)."""
 
 
 @njit(forceinline=True, error_model="numpy")
@@ -163,224 +117,22 @@ def _finite_lane(b, so, ns, L, l):
     return math.isfinite(total)
 
 
-@njit(forceinline=True, error_model="numpy")
-def _disturbances(b, ns, L, k, dprog, dtable, dt, kt, first_only):
-    # forces of the step's three half steps: the shared rows (the first is the previous
-    # step's last, the same half-step row), then each lane's scale; wind acts through drag:
-    # −kt (v − v_wind) = −kt v + kt v_wind. ``first_only``: recompute all three rows.
-    S, T, K1, K2, K3, K4, U, W, F0, F1, F2, DS, DB, P, EF, NB = _offsets(ns, L)
-    half = 0.5 * dt
-    row = 2 * k
-    if k == 0 or first_only:
-        dist_eval(dprog, dtable, row, row * half, b, DB)
-    else:
-        for i in range(NDIST):
-            b[DB + i] = b[DB + 2 * NDIST + i]
-    dist_eval(dprog, dtable, row + 1, (row + 1) * half, b, DB + NDIST)
-    dist_eval(dprog, dtable, row + 2, (row + 2) * half, b, DB + 2 * NDIST)
-    # ld/st: plain loads and stores, so that the lane loops become SIMD code
-    for h in range(3):
-        fo = F0 + 6 * L * h
-        do = DB + NDIST * h
-        for i in range(3):
-            f = ld(b, do + i)
-            w = ld(b, do + 6 + i)
-            for l in range(L):
-                st(b, fo + i * L + l, ld(b, DS + i * L + l) * f
-                   + kt * ld(b, DS + (6 + i) * L + l) * w)
-        for i in range(3, 6):
-            f = ld(b, do + i)
-            for l in range(L):
-                st(b, fo + i * L + l, ld(b, DS + i * L + l) * f)
 
 
-ANCHOR = 64
-"""Every ``ANCHOR``-th step (by the run's step index) the paper plant's RK4 takes the sines
-and cosines of the step's start from the C library; in between it carries them over from
-the previous step by angle addition over the step the state took (:func:`_advance_trig`):
-a fraction of the cost of three library calls, and within a few ulp of the library's
-values (6 ulp at most measured over 15,000 steps of a tumbling plant; a test checks)."""
 
 
-@njit(forceinline=True, error_model="numpy")
-def _lane_near(d0, d1, d2):
-    # the rule for the series, per lane: every angle moved at most NEAR (NaN: no)
-    return (abs(d0) <= NEAR) & (abs(d1) <= NEAR) & (abs(d2) <= NEAR)
 
 
-@njit(forceinline=True, error_model="numpy")
-def _paper_stage(b, L, src, dst, U, fo, P, TR, first):
-    # one right-hand side per lane. The first stage's sines and cosines are the TR block
-    # (the step's start); a later stage's come from them by angle addition
-    # (sincos_series), in one loop over the lanes that is straight-line arithmetic (SIMD).
-    # A lane where an angle moved more than NEAR from the step's start (or is not finite)
-    # is computed again with the library's values, after that loop.
-    prm = paper_rhs_params(b, P)
-    OK = TR + 6 * L  # per lane: 1.0 where the series holds
-    if first:
-        for l in range(L):
-            paper_rhs_lane(b, src, dst, U, fo, prm, l, L, ld(b, TR + l), ld(b, TR + L + l),
-                           ld(b, TR + 2 * L + l), ld(b, TR + 3 * L + l), ld(b, TR + 4 * L + l),
-                           ld(b, TR + 5 * L + l))
-        return
-    if L == 1:
-        # a single run: the same rule without the second pass (no SIMD to gain here)
-        d0 = b[src] - b[0]
-        d1 = b[src + 2] - b[2]
-        d2 = b[src + 4] - b[4]
-        if _lane_near(d0, d1, d2):
-            sphi, cphi = sincos_series(b[TR], b[TR + 1], d0)
-            sth, cth = sincos_series(b[TR + 2], b[TR + 3], d1)
-            spsi, cpsi = sincos_series(b[TR + 4], b[TR + 5], d2)
-        else:
-            sphi, cphi = sin_cos(b[src])
-            sth, cth = sin_cos(b[src + 2])
-            spsi, cpsi = sin_cos(b[src + 4])
-        paper_rhs_lane(b, src, dst, U, fo, prm, plain(0), L, sphi, cphi, sth, cth, spsi, cpsi)
-        return
-    for l in range(L):
-        d0 = ld(b, src + l) - ld(b, l)
-        d1 = ld(b, src + 2 * L + l) - ld(b, 2 * L + l)
-        d2 = ld(b, src + 4 * L + l) - ld(b, 4 * L + l)
-        sphi, cphi = sincos_series(ld(b, TR + l), ld(b, TR + L + l), d0)
-        sth, cth = sincos_series(ld(b, TR + 2 * L + l), ld(b, TR + 3 * L + l), d1)
-        spsi, cpsi = sincos_series(ld(b, TR + 4 * L + l), ld(b, TR + 5 * L + l), d2)
-        st(b, OK + l, 1.0 if _lane_near(d0, d1, d2) else 0.0)
-        paper_rhs_lane(b, src, dst, U, fo, prm, l, L, sphi, cphi, sth, cth, spsi, cpsi)
-    for l in range(L):
-        if b[OK + l] == 0.0:
-            sphi, cphi = sin_cos(b[src + l])
-            sth, cth = sin_cos(b[src + 2 * L + l])
-            spsi, cpsi = sin_cos(b[src + 4 * L + l])
-            paper_rhs_lane(b, src, dst, U, fo, prm, l, L, sphi, cphi, sth, cth, spsi, cpsi)
 
 
-@njit(forceinline=True, error_model="numpy")
-def _library_trig(b, L, TR, l):
-    # lane l of the TR block from the library: sines and cosines of the state's angles
-    for a in range(3):
-        sa, ca = sin_cos(b[2 * a * L + l])
-        b[TR + (2 * a) * L + l] = sa
-        b[TR + (2 * a + 1) * L + l] = ca
 
 
-@njit(forceinline=True, error_model="numpy")
-def _advance_trig(b, L, TR, D):
-    # the TR block of the next step from this one's by angle addition over the step's
-    # increments of the angles (rows 0, 2, 4 of the D block); lanes whose angles moved more
-    # than NEAR take the library's values (the rule of _paper_stage)
-    OK = TR + 6 * L
-    for l in range(L):
-        d0 = ld(b, D + l)
-        d1 = ld(b, D + 2 * L + l)
-        d2 = ld(b, D + 4 * L + l)
-        sphi, cphi = sincos_series(ld(b, TR + l), ld(b, TR + L + l), d0)
-        sth, cth = sincos_series(ld(b, TR + 2 * L + l), ld(b, TR + 3 * L + l), d1)
-        spsi, cpsi = sincos_series(ld(b, TR + 4 * L + l), ld(b, TR + 5 * L + l), d2)
-        st(b, TR + l, sphi)
-        st(b, TR + L + l, cphi)
-        st(b, TR + 2 * L + l, sth)
-        st(b, TR + 3 * L + l, cth)
-        st(b, TR + 4 * L + l, spsi)
-        st(b, TR + 5 * L + l, cpsi)
-        st(b, OK + l, 1.0 if _lane_near(d0, d1, d2) else 0.0)
-    for l in range(L):
-        if b[OK + l] == 0.0:
-            _library_trig(b, L, TR, l)
 
 
-@njit(forceinline=True, error_model="numpy")
-def _rk4_paper(L, b, dt, anchor):
-    # one RK4 step of every lane of the paper plant (U, Ωr and forces held); the state
-    # block starts at 0. The TR block holds the sines and cosines of the step's start:
-    # from the library when ``anchor``, else as the previous step left them.
-    S, T, K1, K2, K3, K4, U, W, F0, F1, F2, DS, DB, P, EF, NB = _offsets(NX, L)
-    TR = NB  # sines and cosines of the step's start (6 rows), then a flag row
-    h = 0.5 * dt
-    n = NX * L
-    if anchor:
-        for l in range(L):
-            _library_trig(b, L, TR, l)
-    _paper_stage(b, L, S, K1, U, F0, P, TR, plain(True))
-    for j in range(n):
-        st(b, T + j, ld(b, S + j) + h * ld(b, K1 + j))
-    _paper_stage(b, L, T, K2, U, F1, P, TR, plain(False))
-    for j in range(n):
-        st(b, T + j, ld(b, S + j) + h * ld(b, K2 + j))
-    _paper_stage(b, L, T, K3, U, F1, P, TR, plain(False))
-    for j in range(n):
-        st(b, T + j, ld(b, S + j) + dt * ld(b, K3 + j))
-    _paper_stage(b, L, T, K4, U, F2, P, TR, plain(False))
-    dt6 = dt / 6.0
-    for j in range(n):
-        old = ld(b, S + j)
-        new = old + dt6 * (ld(b, K1 + j) + 2.0 * ld(b, K2 + j) + 2.0 * ld(b, K3 + j)
-                           + ld(b, K4 + j))
-        st(b, S + j, new)
-        # the step the state really took (exact for a small step: Sterbenz), kept in K1
-        # (no longer needed): the next step's sines and cosines start from it
-        st(b, K1 + j, new - old)
-    _advance_trig(b, L, TR, K1)
 
 
-@njit(forceinline=True, error_model="numpy")
-def _rk4_full(L, b, rotor_reaction, dt):
-    # as _rk4_paper for the full plant (rotor commands and forces held), then the
-    # quaternions are renormalised
-    S, T, K1, K2, K3, K4, U, W, F0, F1, F2, DS, DB, P, EF, NB = _offsets(NS, L)
-    h = 0.5 * dt
-    n = NS * L
-    prm = full_rhs_params(b, P, EF)
-    for l in range(L):
-        full_rhs_lane(b, S, K1, W, F0, prm, l, L, rotor_reaction)
-    for j in range(n):
-        st(b, T + j, ld(b, S + j) + h * ld(b, K1 + j))
-    for l in range(L):
-        full_rhs_lane(b, T, K2, W, F1, prm, l, L, rotor_reaction)
-    for j in range(n):
-        st(b, T + j, ld(b, S + j) + h * ld(b, K2 + j))
-    for l in range(L):
-        full_rhs_lane(b, T, K3, W, F1, prm, l, L, rotor_reaction)
-    for j in range(n):
-        st(b, T + j, ld(b, S + j) + dt * ld(b, K3 + j))
-    for l in range(L):
-        full_rhs_lane(b, T, K4, W, F2, prm, l, L, rotor_reaction)
-    dt6 = dt / 6.0
-    for j in range(n):
-        st(b, S + j, ld(b, S + j) + dt6 * (ld(b, K1 + j) + 2.0 * ld(b, K2 + j)
-                                           + 2.0 * ld(b, K3 + j) + ld(b, K4 + j)))
-    for l in range(L):
-        qw = ld(b, S + 6 * L + l)
-        qx = ld(b, S + 7 * L + l)
-        qy = ld(b, S + 8 * L + l)
-        qz = ld(b, S + 9 * L + l)
-        qn = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
-        d = qn if qn > 0.0 else 1.0
-        st(b, S + 6 * L + l, qw / d)
-        st(b, S + 7 * L + l, qx / d)
-        st(b, S + 8 * L + l, qy / d)
-        st(b, S + 9 * L + l, qz / d)
 
 
-@njit(forceinline=True, error_model="numpy")
-def _actuate_lane(plant, L, l, b, ul, p_plant, physical, eff, wl, ua, first):
-    # the mixer, then the held inputs of lane l: U and Ωr (paper) or rotor commands (full)
-    S, T, K1, K2, K3, K4, U, W, F0, F1, F2, DS, DB, P, EF, NB = _offsets(
-        NX if plant is PAPER else NS, L)
-    flags = actuate(ul, p_plant, physical, eff, wl, ua)
-    if plant is PAPER:
-        for i in range(4):
-            b[U + i * L + l] = ua[i]
-        b[U + 4 * L + l] = (math.sqrt(max(wl[0], 0.0)) - math.sqrt(max(wl[1], 0.0))
-                            + math.sqrt(max(wl[2], 0.0)) - math.sqrt(max(wl[3], 0.0)))
-    else:
-        for i in range(4):
-            wc = math.copysign(math.sqrt(abs(wl[i])), wl[i])
-            b[W + i * L + l] = wc
-            if first or p_plant[P_TAUM] == 0.0:
-                # start on the commanded speeds; tau_m = 0 means algebraic motors
-                b[S + (13 + i) * L + l] = wc
-    return flags
 
 
 @njit(forceinline=True, error_model="numpy")
@@ -534,13 +286,13 @@ def _measure_lanes(L, b, C, LXM, r, t, k, n_steps, opts):
             v = ld(b, i * L + l)
             total += v
             st(b, LXM + i * L + l, v)
-        phi = ld(b, l)
-        theta = ld(b, 2 * L + l)
-        ex = r[R_P] - ld(b, 8 * L + l)
-        ey = r[R_P + 1] - ld(b, 10 * L + l)
-        ez = r[R_P + 2] - ld(b, 6 * L + l)
+        phi = ld(b, X_PHI * L + l)
+        theta = ld(b, X_THETA * L + l)
+        ex = r[R_P] - ld(b, X_X * L + l)
+        ey = r[R_P + 1] - ld(b, X_Y * L + l)
+        ez = r[R_P + 2] - ld(b, X_Z * L + l)
         en = sqrt(ex * ex + ey * ey + ez * ez)
-        e_psi, wrapped = wrap_angle_ok(r[R_PSI] - ld(b, 4 * L + l))
+        e_psi, wrapped = wrap_angle_ok(r[R_PSI] - ld(b, X_PSI * L + l))
         finite = (total - total) == 0.0  # false for ±inf and NaN
         stands = (abs(phi) < tilt) & (abs(theta) < tilt) & ((not late) | (en <= radius))
         st(b, E + l, ex)
@@ -567,16 +319,16 @@ def _measure_lane(plant, L, l, b, C, LXM, r, t, k, n_steps, opts, xt, xm, noisy,
     else:
         for i in range(NX):
             st(xl, i, ld(b, i * L + l))
-    ex = r[R_P] - xl[8]
-    ey = r[R_P + 1] - xl[10]
-    ez = r[R_P + 2] - xl[6]
+    ex = r[R_P] - xl[X_X]
+    ey = r[R_P + 1] - xl[X_Y]
+    ez = r[R_P + 2] - xl[X_Z]
     en = math.sqrt(ex * ex + ey * ey + ez * ez)
     end = ST_OK
     z = plain(0)  # plain arguments: _finite_lane compiles once for both calls
     if not _finite_lane(b, z, plain(ns), plain(L), l) or (plant is not PAPER and not _finite_lane(
             xl, z, plain(NX), plain(1), z)):
         end = ST_DIVERGED
-    elif (abs(xl[0]) >= opts[O_COLLAPSE_TILT] or abs(xl[2]) >= opts[O_COLLAPSE_TILT]
+    elif (abs(xl[X_PHI]) >= opts[O_COLLAPSE_TILT] or abs(xl[X_THETA]) >= opts[O_COLLAPSE_TILT]
           or (t >= opts[O_COLLAPSE_GRACE] and en > opts[O_COLLAPSE_RADIUS])):
         end = ST_COLLAPSED
     if end != ST_OK or k == n_steps:
@@ -603,15 +355,15 @@ def _store_errors(L, l, b, C, r, xl):
     # them. A single run stores them after the law call: stored before it, they cost
     # single runs about 10 ns a step (measured; batches do not notice)
     E = _control_rows(L)[0] + C
-    ex = r[R_P] - xl[8]
-    ey = r[R_P + 1] - xl[10]
-    ez = r[R_P + 2] - xl[6]
+    ex = r[R_P] - xl[X_X]
+    ey = r[R_P + 1] - xl[X_Y]
+    ez = r[R_P + 2] - xl[X_Z]
     st(b, E + l, ex)
     st(b, E + L + l, ey)
     st(b, E + 2 * L + l, ez)
-    st(b, E + 3 * L + l, wrap_angle(r[R_PSI] - xl[4]))
+    st(b, E + 3 * L + l, wrap_angle(r[R_PSI] - xl[X_PSI]))
     st(b, E + 4 * L + l, math.sqrt(ex * ex + ey * ey + ez * ez))
-    st(b, E + 5 * L + l, max(abs(xl[0]), abs(xl[2])))
+    st(b, E + 5 * L + l, max(abs(xl[X_PHI]), abs(xl[X_THETA])))
 
 
 @njit(forceinline=True, error_model="numpy")
@@ -709,7 +461,7 @@ def _control_lanes(plant, L, law, lanes_law, base, n_runs, k, t, n_steps, c, tc,
         if L == 1:
             _store_errors(L, l, b, C, r, xt[l])
         if plant is not PAPER:
-            flags = _actuate_lane(plant, L, l, b, ul, p_plant, physical, eff, w2[l], uact[l],
+            flags = actuate_lane(plant, L, l, b, ul, p_plant, physical, eff, w2[l], uact[l],
                                   k == 0)
             b[SAT + l] = 1.0 if flags & FLAG_SATURATED else 0.0
             b[NPH + l] = 1.0 if flags & FLAG_NONPHYSICAL else 0.0
@@ -729,7 +481,7 @@ def _control_lanes(plant, L, law, lanes_law, base, n_runs, k, t, n_steps, c, tc,
                 log_aux[li, i] = aux[0, i]
             li += 1
     if plant is PAPER:
-        S, T, K1, K2, K3, K4, U, W, F0, F1, F2, DS, DB, P, EF, NB = _offsets(NX, L)
+        S, T, K1, K2, K3, K4, U, W, F0, F1, F2, DS, DB, P, EF, NB = blocks(NX, L)
         _mix_paper_lanes(L, b, U, C, p_plant, physical, eff)
     _metrics_lanes(L, b, C, t, c, opts)
     return ended, li
@@ -743,14 +495,15 @@ def _carve2(buf, o, rows, cols):
 
 
 @njit(error_model="numpy")
-def run_impl(plant, L, law, lanes_law, grp, n_runs, physical, p_plant, eff, per_run, reference,
+def run_impl(plant, L, grp, law, lanes_law, n_runs, physical, p_plant, eff, per_run, reference,
              disturbance, dt, n_steps, ctrl_every, opts, outputs, log_every, logs):
     """Simulate lane group ``grp``: runs ``grp·L .. grp·L + L − 1`` (those below ``n_runs``).
 
     Compiled per plant and lane count (literal arguments: the offsets of the lane
-    blocks are then constants).
-    Arrays travel in tuples (``per_run``, ``reference``, ``disturbance``, ``outputs``,
-    ``logs``, in the order below). Never raises on divergence: a run ends with a status.
+    blocks are then constants). The other arguments are those of an engine entry,
+    declared once in :data:`quadbench._core.interface.ENTRY` (arrays of one kind travel in
+    tuples: ``per_run``, ``reference``, ``disturbance``, ``outputs``, ``logs``). Never
+    raises on divergence: a run ends with a status.
 
     Parameters
     ----------
@@ -818,7 +571,7 @@ def run_impl(plant, L, law, lanes_law, grp, n_runs, physical, p_plant, eff, per_
     opts = unmanaged(opts)
     ns = NX if plant is PAPER else NS
     base = grp * L
-    S, T, K1, K2, K3, K4, U, W, F0, F1, F2, DS, DB, P, EF, NB = _offsets(ns, L)
+    S, T, K1, K2, K3, K4, U, W, F0, F1, F2, DS, DB, P, EF, NB = blocks(ns, L)
     # the lane buffer, the RK4's sines and cosines, then the control block (commands,
     # errors and metric accumulators of every lane, see _control_rows)
     C = NB + NTRIG * L
@@ -906,11 +659,11 @@ def run_impl(plant, L, law, lanes_law, grp, n_runs, physical, p_plant, eff, per_
             if n_active == 0:
                 break
         countdown -= 1
-        _disturbances(b, plain(ns), lanes, k, dprog, dtable, dt, kt, False)
+        half_step_forces(b, plain(ns), lanes, k, dprog, dtable, dt, kt, False)
         if plant is PAPER:
-            _rk4_paper(L, b, dt, k % ANCHOR == 0)
+            rk4_paper(L, b, dt, k % ANCHOR == 0)
         else:
-            _rk4_full(L, b, rotor_reaction, dt)
+            rk4_full(L, b, rotor_reaction, dt)
     for l in range(L):
         run = base + l
         if run >= n_runs:
@@ -923,113 +676,3 @@ def run_impl(plant, L, law, lanes_law, grp, n_runs, physical, p_plant, eff, per_
     own[0] = own[0]
     own_a[0] = own_a[0]
     own_i[0] = own_i[0]
-
-
-@njit(nogil=True, error_model="numpy")
-def _step_lanes(plant, L, physical, p_plant, eff, s, trig, u_cmd, dprog, dtable, row0,
-                dist_scale, dt, n_sub, rotor_reaction, first, flags):
-    """Advance ``N`` plants ``n_sub`` RK4 steps with their commands held (no controller).
-
-    The counterpart of :func:`run_impl` for Python-side controllers (the Gymnasium
-    environments, user policies): the same mixer, right-hand sides, RK4 and disturbance
-    program, for plants that share parameters and the disturbance, in groups of ``L``
-    lanes (a literal: 1, or :data:`quadbench._core.kernels.LANES`).
-
-    Parameters
-    ----------
-    s : ndarray (N, NS)
-        Plant states (paper plant: first 12 slots), advanced in place.
-    trig : ndarray (N, 6)
-        Paper plant: sin and cos of φ, θ, ψ of each state as the RK4 carries them from
-        step to step (see :data:`ANCHOR`; at a step whose index ``row0 // 2 + j`` is a
-        multiple of it they are computed afresh), advanced in place. Unused for the
-        full plant.
-    u_cmd : ndarray (N, 4)
-        Commanded U [N, N, N, N·m] per plant.
-    dprog, dtable : ndarray
-        Disturbance program and table (half-step row ``row0`` starts the first step).
-    dist_scale : ndarray (N, NDIST)
-        Per-plant disturbance column multipliers.
-    first : bool
-        First call of the runs: rotor speeds of the full plant start at the commanded ones.
-    flags : ndarray (N,) int64
-        Output: actuator flags (``FLAG_*`` of :mod:`quadbench.dynamics.mixer`).
-    """
-    literally(L)
-    ns = NX if plant is PAPER else NS
-    S, T, K1, K2, K3, K4, U, W, F0, F1, F2, DS, DB, P, EF, NB = _offsets(ns, L)
-    own = np.zeros(NB + NTRIG * L + 8)
-    b = unmanaged(own)
-    w2 = b[NB + NTRIG * L:NB + NTRIG * L + 4]
-    ua = b[NB + NTRIG * L + 4:NB + NTRIG * L + 8]
-    for i in range(NP):
-        b[P + i] = p_plant[i]
-    for i in range(4):
-        b[EF + i] = eff[i]
-    kt = p_plant[P_KT]
-    n = s.shape[0]
-    for g0 in range(0, n, L):
-        for l in range(L):
-            w = min(g0 + l, n - 1)  # padding lanes repeat the last plant
-            for i in range(ns):
-                b[S + i * L + l] = s[w, i]
-            for i in range(NDIST):
-                b[DS + i * L + l] = dist_scale[w, i]
-            if plant is PAPER:
-                for i in range(6):
-                    b[NB + i * L + l] = trig[w, i]
-            f = _actuate_lane(plain(plant), plain(L), l, b, u_cmd[w], p_plant, physical, eff, w2,
-                              ua, first)
-            if g0 + l < n:
-                flags[w] = f
-        for j in range(n_sub):
-            # the table rows of step j start at half step row0 + 2 j
-            _disturbances(b, plain(ns), plain(L), (row0 // 2) + j, dprog, dtable, dt, kt, True)
-            if plant is PAPER:
-                _rk4_paper(L, b, dt, (row0 // 2 + j) % ANCHOR == 0)
-            else:
-                _rk4_full(L, b, rotor_reaction, dt)
-        for l in range(L):
-            if g0 + l < n:
-                for i in range(ns):
-                    s[g0 + l, i] = b[S + i * L + l]
-                if plant is PAPER:
-                    for i in range(6):
-                        trig[g0 + l, i] = b[NB + i * L + l]
-    own[0] = own[0]
-
-
-def step_lanes(plant, physical, p_plant, eff, s, trig, u_cmd, dprog, dtable, row0, dist_scale,
-               dt, n_sub, rotor_reaction, first, flags):  # noqa: D417
-    """Advance ``N`` plants ``n_sub`` RK4 steps with their commands held (no controller).
-
-    The counterpart of :func:`run_impl` for Python-side controllers (user policies, see
-    :mod:`quadbench.sim.stepper`): the same mixer, right-hand sides, RK4 and disturbance
-    program, one plant after the other.
-
-    Parameters
-    ----------
-    plant : int
-        ``PLANT_PAPER`` or ``PLANT_FULL``.
-    s : ndarray (N, NS)
-        Plant states (paper plant: first 12 slots), advanced in place.
-    trig : ndarray (N, 6)
-        The RK4's sines and cosines of each state (paper plant; see :func:`_step_lanes`),
-        advanced in place: keep it with ``s`` from call to call (any values at step 0).
-    u_cmd : ndarray (N, 4)
-        Commanded U [N, N, N, N·m] per plant.
-    dprog, dtable : ndarray
-        Disturbance program and table (half-step row ``row0`` starts the first step).
-    dist_scale : ndarray (N, NDIST)
-        Per-plant disturbance column multipliers.
-    first : bool
-        First call of the runs: rotor speeds of the full plant start at the commanded ones.
-    flags : ndarray (N,) int64
-        Output: actuator flags (``FLAG_*`` of :mod:`quadbench.dynamics.mixer`).
-    """
-    from .kernels import wrapped
-
-    # a compiled entry per plant: a literal argument passed from Python would re-dispatch
-    # on every call
-    wrapped("step", plant, 1)(physical, p_plant, eff, s, trig, u_cmd, dprog, dtable, row0,
-                              dist_scale, dt, n_sub, rotor_reaction, first, flags)

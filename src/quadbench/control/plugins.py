@@ -20,7 +20,7 @@ import os
 import sys
 from pathlib import Path
 
-from .registry import CONTROLLERS, PluginError
+from .registry import PluginError, registered, unregister
 
 __all__ = ["ENTRY_POINT_GROUP", "discover", "load_plugin_file", "load_plugins",
            "loaded_plugin_files"]
@@ -45,14 +45,14 @@ def load_plugin_file(path: str | os.PathLike[str]) -> list[str]:
         raise PluginError(f"plugin {str(real)!r}: must be a Python file (.py)")
     key = str(real)
     if key in _LOADED:
-        return [n for n, s in CONTROLLERS.items() if s.origin == key]
+        return registered(origin=key)
     digest = hashlib.sha256(key.encode()).hexdigest()[:10]
     modname = f"quadbench_plugin_{real.stem}_{digest}"
     spec = importlib.util.spec_from_file_location(modname, real)
     if spec is None or spec.loader is None:
         raise PluginError(f"plugin {key}: cannot be imported")
     module = importlib.util.module_from_spec(spec)
-    before = set(CONTROLLERS)
+    before = set(registered())
     sys.modules[modname] = module
     _ORIGIN.append(key)
     try:
@@ -72,7 +72,7 @@ def load_plugin_file(path: str | os.PathLike[str]) -> list[str]:
                           f"{str(exc)[:200]}") from None
     finally:
         _ORIGIN.pop()
-    added = [n for n in CONTROLLERS if n not in before]
+    added = [n for n in registered() if n not in before]
     if not added:
         del sys.modules[modname]
         raise PluginError(f"plugin {key}: registers no controller (call "
@@ -82,8 +82,7 @@ def load_plugin_file(path: str | os.PathLike[str]) -> list[str]:
 
 
 def _forget(before: set[str]) -> None:
-    for n in [n for n in CONTROLLERS if n not in before]:
-        del CONTROLLERS[n]
+    unregister(n for n in registered() if n not in before)
 
 
 _ORIGIN: list[str] = []
@@ -121,7 +120,7 @@ def discover() -> None:
 
     for ep in entry_points(group=ENTRY_POINT_GROUP):
         where = f"entry point {ep.name} = {ep.value}"
-        before = set(CONTROLLERS)
+        before = set(registered())
         _ORIGIN.append(where)
         try:
             obj = ep.load()

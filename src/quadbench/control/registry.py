@@ -11,14 +11,14 @@ from __future__ import annotations
 
 import inspect
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from ..errors import InvalidParameterError, UnknownNameError
+from ..errors import InvalidParameterError, UnknownNameError, first_line
 from ..params import QuadParams
 from .bsc import BSC_LANE_MEM, BSCGains, bsc_compute, bsc_lane, bsc_paper_compute
 from .contract import LANE_SIGNATURE, LAW_ARGS, LAW_SIGNATURE, NMEM
@@ -33,7 +33,7 @@ from .se3 import SE3_LANE_MEM, SE3Gains, se3_compute, se3_lane
 from .smc import SMC_LANE_MEM, SMCGains, smc_compute, smc_lane
 
 __all__ = ["BUILTIN", "CONTROLLERS", "ControllerSpec", "PluginError", "controller_spec",
-           "controllers", "register_controller"]
+           "controllers", "register_controller", "registered", "unregister"]
 
 BUILTIN = "built-in"
 
@@ -152,10 +152,8 @@ def _check_lane_form(name: str, lane_law: Any, lane_mem: Any, n_args: int, check
         try:
             lane_law.compile(LANE_SIGNATURE)
         except Exception as exc:
-            from .._core.kernels import _first_line
-
             raise fail(f"controller {name!r}: the lane form does not compile: "
-                       f"{_first_line(exc)}") from None
+                       f"{first_line(exc)}") from None
 
 
 def register_controller(name: str, law: Any, gains_type: type[Gains], *, summary: str = "",
@@ -259,10 +257,8 @@ def register_controller(name: str, law: Any, gains_type: type[Gains], *, summary
         try:
             law.compile(LAW_SIGNATURE)
         except Exception as exc:
-            from .._core.kernels import _first_line
-
             raise fail(f"controller {name!r}: the law does not compile: "
-                       f"{_first_line(exc)}") from None
+                       f"{first_line(exc)}") from None
     if lane_law is not None:
         _check_lane_form(name, lane_law, lane_mem, len(params), check, fail)
     spec = ControllerSpec(name=name, law=law, gains_type=gains_type, summary=summary or
@@ -320,6 +316,28 @@ def controller_spec(name: str) -> ControllerSpec:
     if spec is None:
         raise UnknownNameError("controller", name, controllers())
     return spec
+
+
+def registered(origin: str | None = None) -> list[str]:
+    """Return every registered name (hidden ones too), in order; only ``origin``'s if given.
+
+    Unlike :func:`controllers` this loads no plugin: it is what the plugin loader uses to
+    see what a file registered.
+    """
+    return [n for n, s in CONTROLLERS.items() if origin is None or s.origin == origin]
+
+
+def unregister(names: Iterable[str]) -> None:
+    """Remove the plugin controllers ``names`` (a plugin file whose import failed).
+
+    Built-in controllers cannot be removed (:class:`PluginError`).
+    """
+    names = list(names)
+    for n in names:
+        if n in CONTROLLERS and CONTROLLERS[n].builtin:
+            raise PluginError(f"controller {n!r} is built in and cannot be unregistered")
+    for n in names:
+        CONTROLLERS.pop(n, None)
 
 
 def controllers() -> list[str]:

@@ -20,22 +20,21 @@ import math
 import numpy as np
 from numba import njit
 
-from .._core.engine import (
+from .._core.integrate import (
     ANCHOR,
     NTRIG,
-    PAPER,
-    PLANT_FULL,
-    _actuate_lane,
-    _disturbances,
-    _offsets,
-    _rk4_full,
-    _rk4_paper,
+    actuate_lane,
+    blocks,
+    half_step_forces,
+    rk4_full,
+    rk4_paper,
 )
+from .._core.interface import PAPER, PLANT_FULL
 from .._jit.nrt import unmanaged
 from .._jit.plain import plain
 from .._jit.rng import rng_init, rng_normal
 from ..dynamics.rigid_body import paper_to_state_lane, state_to_paper_lane
-from ..layout import NREF, NS, NX, R_P, R_PSI, R_V
+from ..layout import NREF, NS, NX, R_P, R_PSI, R_V, X_X, X_Y, X_Z
 from ..metrics import O_COLLAPSE_GRACE, O_COLLAPSE_RADIUS, O_COLLAPSE_TILT
 from ..params import NP, P_G, P_IXX, P_IYY, P_IZZ, P_KT, P_L, P_M, P_TILT
 from ..trajectories import ref_eval
@@ -139,8 +138,8 @@ def env_step(plant, physical, mode, p_plant, eff, s, trig, actions, k, first, di
     Parameters
     ----------
     plant : None or int
-        :data:`quadbench._core.engine.PAPER` or ``PLANT_FULL``
-        (:func:`quadbench._core.engine.plant_marker`;
+        :data:`quadbench._core.interface.PAPER` or ``PLANT_FULL``
+        (:func:`quadbench._core.interface.plant_marker`;
         compiled per plant).
     physical : bool
         Physical actuators (rotor-speed limits).
@@ -152,7 +151,7 @@ def env_step(plant, physical, mode, p_plant, eff, s, trig, actions, k, first, di
         World states (paper plant: first 12 slots), advanced in place.
     trig : ndarray (N, 6)
         Paper plant: the RK4's sines and cosines of each world's angles, carried from step
-        to step (:data:`quadbench._core.engine.ANCHOR`), advanced in place.
+        to step (:data:`quadbench._core.integrate.ANCHOR`), advanced in place.
     actions : ndarray (N, 4)
         Actions in [−1, 1] (clipped here).
     k : ndarray (N,) int64
@@ -185,7 +184,7 @@ def env_step(plant, physical, mode, p_plant, eff, s, trig, actions, k, first, di
         position error [m] and actuator flags of the step.
     """
     ns = NX if plant is PAPER else NS
-    S, T, K1, K2, K3, K4, U, W, F0, F1, F2, DS, DB, P, EF, NB = _offsets(ns, 1)
+    S, T, K1, K2, K3, K4, U, W, F0, F1, F2, DS, DB, P, EF, NB = blocks(ns, 1)
     own = np.zeros(NB + NTRIG + 16 + 2 * NX + NREF)
     b = unmanaged(own)
     o = NB + NTRIG
@@ -219,13 +218,13 @@ def env_step(plant, physical, mode, p_plant, eff, s, trig, actions, k, first, di
             if j == 0 or mode == MODE_ATTITUDE:
                 _true_state(plant, b, x)
                 _command(mode, a, x, p_plant, u)
-                f |= _actuate_lane(plain(plant), 1, 0, b, u, p_plant, physical, eff, w2, ua,
+                f |= actuate_lane(plain(plant), 1, 0, b, u, p_plant, physical, eff, w2, ua,
                                    first[w] and j == 0)
-            _disturbances(b, plain(ns), 1, k[w] + j, dprog, dtable, dt, kt, True)
+            half_step_forces(b, plain(ns), 1, k[w] + j, dprog, dtable, dt, kt, True)
             if plant is PAPER:
-                _rk4_paper(1, b, dt, (k[w] + j) % ANCHOR == 0)
+                rk4_paper(1, b, dt, (k[w] + j) % ANCHOR == 0)
             else:
-                _rk4_full(1, b, rotor_reaction, dt)
+                rk4_full(1, b, rotor_reaction, dt)
         first[w] = False
         k[w] += n_sub
         for i in range(ns):
@@ -236,9 +235,9 @@ def env_step(plant, physical, mode, p_plant, eff, s, trig, actions, k, first, di
         _true_state(plant, b, x)
         t = k[w] * dt
         ref_eval(traj, tdata, ref_table, k[w] // n_sub, t, r)
-        ex = r[R_P] - x[8]
-        ey = r[R_P + 1] - x[10]
-        ez = r[R_P + 2] - x[6]
+        ex = r[R_P] - x[X_X]
+        ey = r[R_P + 1] - x[X_Y]
+        ez = r[R_P + 2] - x[X_Z]
         e = math.sqrt(ex * ex + ey * ey + ez * ez)
         finite = True
         for i in range(ns):

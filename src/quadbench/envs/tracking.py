@@ -36,8 +36,9 @@ import gymnasium as gym
 import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 
+from .._core.interface import ENV_STEP, EnvObserveArgs, EnvStepArgs, position
 from ..errors import InvalidParameterError
-from ..layout import NS
+from ..layout import NS, X_X, X_Y, X_Z
 from ..metrics import O_ROTOR_REACTION
 from ..sim import prepare
 from .kernel import MODE_ATTITUDE, MODE_U, NOBS, OBS_BOUND, env_seed, reset_state
@@ -45,7 +46,10 @@ from .kernel import MODE_ATTITUDE, MODE_U, NOBS, OBS_BOUND, env_seed, reset_stat
 __all__ = ["ACTION_MODES", "TrackingEnv", "TrackingVectorEnv"]
 
 ACTION_MODES = {"u": MODE_U, "attitude": MODE_ATTITUDE}
-_POS = [8, 10, 6]  # x, y, z slots of the paper state
+_POS = [X_X, X_Y, X_Z]  # position slots of the paper state
+# the step kernel's arguments that change from step to step
+_AT_ACTIONS, _AT_W0, _AT_W1, _AT_LIVE = (position(ENV_STEP, n) for n in ("actions", "w0", "w1",
+                                                                            "live"))
 _OPTIONS = ("scenario", "disturbance_scale")
 
 
@@ -95,6 +99,17 @@ class _Worlds:
         self._threads = min(2, os.cpu_count() or 1) if n >= 64 else 1
         self._pool: ThreadPoolExecutor | None = None  # started on the first threaded step
         self.live = np.ones(n, dtype=np.bool_)
+        # the step kernel's arguments by name (interface.ENV_STEP); step() fills in the
+        # actions, the world range and the live mask
+        self._argv = list(EnvStepArgs(
+            physical=st.physical, mode=self.mode, p_plant=st.p_plant, eff=st.eff, s=self.s,
+            trig=self.trig, actions=None, k=self.k, first=self.first, dist_scale=self.scale,
+            dprog=st.dprog, dtable=st.dtable, traj=st.traj, tdata=st.tdata,
+            ref_table=st.ref_table, dt=st.dt, n_sub=st.ctrl_every, n_steps=st.n_steps,
+            rotor_reaction=self._reaction, noise_std=st.noise_std, rng=self.rng,
+            spare=self.spare, opts=st.opts, w0=0, w1=n, live=self.live, obs=self.obs,
+            reward=self.reward, terminated=self.terminated, truncated=self.truncated,
+            err=self.err, flags=self.flags))
 
     def reset(self, w: int, generator: np.random.Generator) -> None:
         """Start world ``w`` again: initial offset and noise key from ``generator``."""
@@ -106,23 +121,24 @@ class _Worlds:
         key = np.array([generator.integers(0, 2**63 - 1, dtype=np.int64)])
         env_seed(key, self.rng[w:w + 1])
         st = self.setup
-        self._observe(self.s[w:w + 1], self.k[w:w + 1], st.dt, st.traj, st.tdata, st.ref_table,
-                      st.ctrl_every, st.noise_std, self.rng[w:w + 1], self.spare[w:w + 1],
-                      self.obs[w:w + 1])
+        self._observe(*EnvObserveArgs(
+            s=self.s[w:w + 1], k=self.k[w:w + 1], dt=st.dt, traj=st.traj, tdata=st.tdata,
+            ref_table=st.ref_table, n_sub=st.ctrl_every, noise_std=st.noise_std,
+            rng=self.rng[w:w + 1], spare=self.spare[w:w + 1], obs=self.obs[w:w + 1]))
 
     def step(self, actions: np.ndarray, live: np.ndarray | None = None) -> None:
         """Step the worlds with ``actions`` (n, 4) (only those ``live``); results in the arrays."""
-        st = self.setup
         w0, w1 = 0, self.n
         if live is None:
             live = self.live
 
         def part(a: int, b: int) -> None:
-            self._step(st.physical, self.mode, st.p_plant, st.eff, self.s, self.trig, actions,
-                       self.k, self.first, self.scale, st.dprog, st.dtable, st.traj, st.tdata,
-                       st.ref_table, st.dt, st.ctrl_every, st.n_steps, self._reaction,
-                       st.noise_std, self.rng, self.spare, st.opts, a, b, live, self.obs,
-                       self.reward, self.terminated, self.truncated, self.err, self.flags)
+            argv = self._argv.copy()  # the arrays that persist, set once in __init__
+            argv[_AT_ACTIONS] = actions
+            argv[_AT_W0] = a
+            argv[_AT_W1] = b
+            argv[_AT_LIVE] = live
+            self._step(*argv)
 
         if self._threads > 1 and w1 - w0 >= 64:
             mid = (w0 + w1) // 2

@@ -74,10 +74,10 @@ def closed_loop_damping(controller: str, gains: Gains | None = None) -> Damping:
         linearised (not differentiable at hover, or a law whose loop rebuilt here does not
         reproduce its engine run).
     """
-    from .._core.engine import step_lanes
     from ..control.contract import NMEM, NWORK
     from ..layout import NAUX, NS, NX
     from ..sim import prepare
+    from ..sim.stepper import step_lanes
     from ..trajectories import Hover
 
     kw = {"gains": gains} if gains is not None else {}

@@ -45,7 +45,8 @@ def python_engine_call(setup: RunSetup, n_steps: int) -> tuple[Any, tuple[Any, .
     from dataclasses import replace
 
     from .._core import lawcall
-    from .._core.engine import plant_marker, run_impl
+    from .._core.engine import run_impl
+    from .._core.interface import EngineArgs, impl_args, plant_marker
 
     short = replace(setup, n_steps=n_steps)
     _, args = engine_call(short, 0)
@@ -54,14 +55,8 @@ def python_engine_call(setup: RunSetup, n_steps: int) -> tuple[Any, tuple[Any, .
     lawcall.PY_LAWS[key] = dejit(setup.spec.law)
 
     def run(*a: Any) -> None:
-        (law, lanes_law, n_runs, lanes, g0, g1, physical, p_plant, eff, gains, p_ctrl, x0,
-         dist_scale, noise_std, seeds, traj, tdata, ref_table, dprog, dtable, dt, steps,
-         ctrl_every, opts, acc, status, stop, log_every, log_t, log_x, log_s, log_u,
-         log_aux) = a
-        py_run(plant_marker(setup.plant), 1, key, None, 0, n_runs, physical, p_plant, eff,
-               (gains, p_ctrl, x0, dist_scale, noise_std, seeds), (traj, tdata, ref_table),
-               (dprog, dtable), dt, steps, ctrl_every, opts, (acc, status, stop), log_every,
-               (log_t, log_x, log_s, log_u, log_aux))
+        args = EngineArgs(*a)._replace(law=key)
+        py_run(plant_marker(setup.plant), 1, 0, *impl_args(args, None))
 
     return run, args
 

@@ -7,7 +7,8 @@ from typing import Any
 import numpy as np
 
 from .._checks import integer
-from .._core.engine import PLANT_FULL, ST_COLLAPSED, ST_DIVERGED, ST_LAW_ERROR
+from .._core.engine import ST_COLLAPSED, ST_DIVERGED, ST_LAW_ERROR
+from .._core.interface import PLANT_FULL, EngineArgs
 from ..errors import InvalidParameterError
 from ..layout import NAUX, NDIST, NS, NU, NX
 from ..metrics import (
@@ -19,7 +20,7 @@ from ..scenarios import Scenario
 from . import resources
 from .setup import SHRINK_HINT, RunSetup, log_rows, log_width, prepare
 
-__all__ = ["engine_call", "law_failure", "run_batch", "run_setup", "simulate"]
+__all__ = ["engine_args", "engine_call", "law_failure", "run_batch", "run_setup", "simulate"]
 
 _EXIT = {ST_COLLAPSED: ExitStatus.COLLAPSED, ST_DIVERGED: ExitStatus.DIVERGED}
 
@@ -33,26 +34,48 @@ def law_failure(setup: RunSetup, stop: int) -> InvalidParameterError:
                        "NUMBA_DISABLE_JIT=1 to see the Python traceback)")
 
 
-def engine_call(setup: RunSetup, log_every: int = 1) -> tuple[Any, tuple[Any, ...]]:
+def engine_args(setup: RunSetup, *, law: int, lanes_law: int, lanes: int, gains: np.ndarray,
+                p_ctrl: np.ndarray, x0: np.ndarray, dist_scale: np.ndarray,
+                noise_std: np.ndarray, seeds: np.ndarray, log_every: int = 0,
+                n_log: int = 0) -> EngineArgs:
+    """Return the arguments of an engine entry for the runs of ``setup`` (the one place built).
+
+    The per-run arrays (``n`` rows) give each run its gains, controller model, initial
+    state, disturbance scales, noise and generator key; the shared ones come from
+    ``setup``; the outputs (metric accumulators, status, stop step) and the log of the
+    first run (``n_log`` rows, every ``log_every``-th control step) are allocated here.
+    The entry runs lane groups ``g0 .. g1 − 1`` (all of them, as returned).
+    """
+    n = seeds.shape[0]
+    full = setup.plant == PLANT_FULL
+    return EngineArgs(
+        law=law, lanes_law=lanes_law, n_runs=n, lanes=lanes, g0=0, g1=(n + lanes - 1) // lanes,
+        physical=setup.physical, p_plant=setup.p_plant, eff=setup.eff,
+        gains=gains, p_ctrl=p_ctrl, x0=x0, dist_scale=dist_scale, noise_std=noise_std,
+        seeds=seeds, traj=setup.traj, tdata=setup.tdata, ref_table=setup.ref_table,
+        dprog=setup.dprog, dtable=setup.dtable, dt=setup.dt, n_steps=setup.n_steps,
+        ctrl_every=setup.ctrl_every, opts=setup.opts, acc=np.zeros((n, NMET)),
+        status=np.zeros(n, dtype=np.int64), stop=np.zeros(n, dtype=np.int64),
+        log_every=max(log_every, 0), log_t=np.empty(n_log), log_x=np.empty((n_log, NX)),
+        log_s=np.empty((n_log if full else 0, NS)), log_u=np.empty((n_log, NU)),
+        log_aux=np.empty((n_log, NAUX)))
+
+
+def engine_call(setup: RunSetup, log_every: int = 1) -> tuple[Any, EngineArgs]:
     """Return the compiled single-run engine and its arguments for ``setup``.
 
-    Calling ``run(*args)`` runs the simulation and fills the output arrays inside
-    ``args`` (see :func:`run_setup`, which reads them back); ``log_every`` control steps
-    between log rows (0: none).
+    Calling ``run(*args)`` runs the simulation and fills the output arrays of ``args``
+    (``args.acc``, ``args.log_t``, …; see :func:`run_setup`, which reads them back);
+    ``log_every`` control steps between log rows (0: none).
     """
     from .._core.kernels import engine, law_address
 
-    n_log = log_rows(setup.n_steps, setup.ctrl_every, log_every)
-    full = setup.plant == PLANT_FULL
-    args = (law_address(setup.spec), 0, 1, 1, 0, 1, setup.physical, setup.p_plant, setup.eff,
-            setup.gains[None, :], setup.p_ctrl[None, :], setup.x0[None, :],
-            setup.dist_scale[None, :], setup.noise_std[None, :],
-            np.array([setup.seed_key], dtype=np.int64), setup.traj, setup.tdata,
-            setup.ref_table, setup.dprog, setup.dtable, setup.dt, setup.n_steps,
-            setup.ctrl_every, setup.opts, np.zeros((1, NMET)), np.zeros(1, dtype=np.int64),
-            np.zeros(1, dtype=np.int64), max(log_every, 0), np.empty(n_log),
-            np.empty((n_log, NX)), np.empty((n_log if full else 0, NS)), np.empty((n_log, NU)),
-            np.empty((n_log, NAUX)))
+    args = engine_args(
+        setup, law=law_address(setup.spec), lanes_law=0, lanes=1,
+        gains=setup.gains[None, :], p_ctrl=setup.p_ctrl[None, :], x0=setup.x0[None, :],
+        dist_scale=setup.dist_scale[None, :], noise_std=setup.noise_std[None, :],
+        seeds=np.array([setup.seed_key], dtype=np.int64), log_every=log_every,
+        n_log=log_rows(setup.n_steps, setup.ctrl_every, log_every))
     return engine(setup.plant, 1), args
 
 
@@ -64,21 +87,20 @@ def run_setup(setup: RunSetup, log_every: int = 1) -> SimResult:
         log_width(setup.plant == PLANT_FULL))}, SHRINK_HINT)
     run, args = engine_call(setup, log_every)
     run(*args)
-    acc, status, stop = args[24:27]
-    log_t, log_x, log_s, log_u, log_aux = args[28:33]
-    st, sp = int(status[0]), int(stop[0])
+    st, sp = int(args.status[0]), int(args.stop[0])
+    log_t = args.log_t
     if st == ST_LAW_ERROR:
         raise law_failure(setup, sp)
     n_ctrl_done = sp // setup.ctrl_every + (1 if sp % setup.ctrl_every else 0)
     n_done = 0 if log_every <= 0 else min(log_t.size, (n_ctrl_done + log_every - 1) // log_every)
     exit_status = _EXIT.get(st, ExitStatus.OK)
     t = log_t[:n_done]
-    x = log_x[:n_done]
+    x = args.log_x[:n_done]
     return SimResult(
-        controller=setup.controller, scenario=setup.scenario, t=t, x=x, u=log_u[:n_done],
-        _ref=lambda: setup.reference(t), aux=log_aux[:n_done],
-        s=log_s[:n_done] if setup.plant == PLANT_FULL else x,
-        metrics=finalize(acc[0], setup.onset, exit_status.failed), status=exit_status,
+        controller=setup.controller, scenario=setup.scenario, t=t, x=x, u=args.log_u[:n_done],
+        _ref=lambda: setup.reference(t), aux=args.log_aux[:n_done],
+        s=args.log_s[:n_done] if setup.plant == PLANT_FULL else x,
+        metrics=finalize(args.acc[0], setup.onset, exit_status.failed), status=exit_status,
         collapse_time=None if exit_status is ExitStatus.OK else float(sp * setup.dt),
         config=setup.config,
     )
@@ -131,26 +153,19 @@ def run_batch(setup: RunSetup, gains: np.ndarray, p_ctrl: np.ndarray, x0: np.nda
     if np.shape(seed_keys) != (n,):
         raise InvalidParameterError(f"run_batch: seed_keys must have shape ({n},), "
                                     f"got {np.shape(seed_keys)}")
-    acc = np.zeros((n, NMET))
-    status = np.zeros(n, dtype=np.int64)
-    stop = np.zeros(n, dtype=np.int64)
     if n == 0:
-        return acc, status, stop
-    arrays = [np.ascontiguousarray(a, dtype=float) for a in (gains, p_ctrl, x0, dist_scale,
-                                                              noise_std)]
-    keys = np.ascontiguousarray(seed_keys, dtype=np.int64)
+        return np.zeros((0, NMET)), np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+    g, pm, x, ds, ns = (np.ascontiguousarray(a, dtype=float) for a in (gains, p_ctrl, x0,
+                                                                         dist_scale, noise_std))
     run = engine(setup.plant, LANES)
-    law = law_address(setup.spec)
-    lanes_law = lanes_address(setup.spec)
-    none = (np.zeros(0), np.zeros((0, NX)), np.zeros((0, NS)), np.zeros((0, NU)),
-            np.zeros((0, NAUX)))
-    groups = (n + LANES - 1) // LANES
+    args = engine_args(setup, law=law_address(setup.spec), lanes_law=lanes_address(setup.spec),
+                       lanes=LANES, gains=g, p_ctrl=pm, x0=x, dist_scale=ds, noise_std=ns,
+                       seeds=np.ascontiguousarray(seed_keys, dtype=np.int64))
+    groups = args.g1
     workers = max(1, min(threads or os.cpu_count() or 1, groups))
 
     def part(g0: int, g1: int) -> None:
-        run(law, lanes_law, n, LANES, g0, g1, setup.physical, setup.p_plant, setup.eff, *arrays,
-            keys, setup.traj, setup.tdata, setup.ref_table, setup.dprog, setup.dtable, setup.dt,
-            setup.n_steps, setup.ctrl_every, setup.opts, acc, status, stop, 0, *none)
+        run(*args._replace(g0=g0, g1=g1))
 
     if workers == 1:
         part(0, groups)
@@ -159,6 +174,7 @@ def run_batch(setup: RunSetup, gains: np.ndarray, p_ctrl: np.ndarray, x0: np.nda
         edges = np.linspace(0, groups, workers + 1).round().astype(int)
         with ThreadPoolExecutor(workers) as pool:
             list(pool.map(part, edges[:-1], edges[1:]))
+    acc, status, stop = args.acc, args.status, args.stop
     if np.any(status == ST_LAW_ERROR):
         raise law_failure(setup, int(stop[np.argmax(status == ST_LAW_ERROR)]))
     return acc, status, stop

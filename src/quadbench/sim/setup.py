@@ -10,7 +10,7 @@ from typing import Any, cast
 import numpy as np
 
 from .._checks import boolean, integer, nonneg, positive, vector
-from .._core.engine import PLANT_FULL, PLANT_PAPER
+from .._core.interface import PLANT_FULL, PLANT_PAPER
 from .._jit.rng import check_seed, seed_key
 from ..control.gains import Gains
 from ..control.registry import ControllerSpec, controller_spec

@@ -15,7 +15,8 @@ from typing import Any
 
 import numpy as np
 
-from .._core.engine import PLANT_FULL, PLANT_PAPER, step_lanes
+from .._core.interface import PLANT_FULL, PLANT_PAPER
+from .._core.kernels import wrapped
 from ..control.allocation import wrap_angle
 from ..dynamics.rigid_body import paper_to_state, state_to_paper
 from ..errors import InvalidParameterError
@@ -29,9 +30,31 @@ from ..metrics import (
 )
 from ..results import ExitStatus, SimResult
 from ..scenarios import Scenario
-from .run import RunSetup, prepare
+from .setup import RunSetup, prepare
 
-__all__ = ["Policy", "PlantStepper", "simulate_policy"]
+__all__ = ["Policy", "PlantStepper", "simulate_policy", "step_lanes"]
+
+
+def step_lanes(plant: int, *args: Any) -> None:
+    """Advance ``N`` plants ``n_sub`` RK4 steps with their commands held (no controller).
+
+    The counterpart of the engine's loop body for Python-side controllers (user policies,
+    :class:`PlantStepper`): the same mixer, right-hand sides, RK4 and disturbance program,
+    compiled once per plant (:func:`quadbench._core.integrate.step_lanes_impl`).
+
+    Parameters
+    ----------
+    plant : int
+        ``PLANT_PAPER`` or ``PLANT_FULL``.
+    *args
+        The arguments of :data:`quadbench._core.interface.STEP`, in its order: physical,
+        p_plant, eff, s (N, NS) and trig (N, 6) advanced in place (keep trig with s from
+        call to call), u_cmd (N, 4), dprog, dtable, row0, dist_scale (N, NDIST), dt [s],
+        n_sub, rotor_reaction, first, flags (N,) (output).
+    """
+    # a compiled entry per plant: a literal argument passed from Python would re-dispatch
+    # on every call
+    wrapped("step", plant, 1)(*args)
 
 Policy = Callable[[float, np.ndarray, np.ndarray], Sequence[float]]
 """``policy(t [s], x_measured (12,), reference row (NREF,)) -> U (4,) [N, N, N, N·m]``."""
