@@ -90,12 +90,26 @@ from ..metrics import (
 )
 from ..params import NP, P_INV_KF, P_INV_KM, P_KF, P_KM, P_KT, P_WMAX, P_WMIN
 from ..trajectories import ref_eval
-from .integrate import ANCHOR, NTRIG, actuate_lane, blocks, half_step_forces, rk4_full, rk4_paper
+from .integrate import (
+    ANCHOR,
+    NTRIG,
+    U_RES,
+    actuate_lane,
+    blocks,
+    half_step_forces,
+    rk4_full,
+    rk4_paper,
+)
 from .interface import PAPER
 from .lanepass import lane_block_size, lane_rows
 from .lawcall import call_lanes, call_law
 
 __all__ = ["ST_COLLAPSED", "ST_DIVERGED", "ST_LAW_ERROR", "ST_OK", "run_impl"]
+
+E_X, E_Y, E_Z, E_PSI, E_NORM, E_TILT = range(6)
+"""Rows of the control block's error block: position and yaw errors [m, rad], ‖e_pos‖ [m],
+max(|φ|, |θ|) [rad]."""
+NE = 6
 
 ST_OK = 0
 ST_COLLAPSED = 1
@@ -146,7 +160,7 @@ def _control_rows(L):
     # vectorise), a flag row (1.0: the measurement pass did the lane's checks, see
     # _measure_lanes). Returns the offsets from the start of the block and its length.
     E = 0
-    GO = E + 6 * L
+    GO = E + NE * L
     SAT = GO + L
     NPH = SAT + L
     UP = NPH + L
@@ -210,7 +224,7 @@ def _mix_paper_lanes(L, b, U, C, p, physical, eff):
         st(b, U + L + l, o2 if go else ld(b, U + L + l))
         st(b, U + 2 * L + l, o3 if go else ld(b, U + 2 * L + l))
         st(b, U + 3 * L + l, o4 if go else ld(b, U + 3 * L + l))
-        st(b, U + 4 * L + l, om if go else ld(b, U + 4 * L + l))
+        st(b, U + U_RES * L + l, om if go else ld(b, U + U_RES * L + l))
         st(b, SAT + l, 1.0 if sat else 0.0)
         st(b, NPH + l, 1.0 if nph else 0.0)
 
@@ -256,12 +270,12 @@ def _metrics_lanes(L, b, C, t, c, opts):
             up = ld(b, UP + j * L + l)
             _add(b, MET + (M_TV + j) * L + l, abs(u - up), go & (c > 0))
             st(b, UP + j * L + l, u if go else up)
-        en = ld(b, E + 4 * L + l)
+        en = ld(b, E + E_NORM * L + l)
         _raise(b, MET + M_POS_MAX * L + l, en, go)
         _raise(b, MET + M_PEAK_ONSET * L + l, en, go & after)
         old = ld(b, MET + M_LAST_OUT * L + l)
         st(b, MET + M_LAST_OUT * L + l, t if go & after & (en > band) else old)
-        _raise(b, MET + M_ANGLE_MAX * L + l, ld(b, E + 5 * L + l), go)
+        _raise(b, MET + M_ANGLE_MAX * L + l, ld(b, E + E_TILT * L + l), go)
         _add(b, MET + M_SAT * L + l, 1.0, go & (ld(b, SAT + l) != 0.0))
         _add(b, MET + M_NONPHYS * L + l, 1.0, go & (ld(b, NPH + l) != 0.0))
         _add(b, MET + M_U1_NEG * L + l, 1.0, go & (ld(b, UC + l) < 0.0))
@@ -295,12 +309,12 @@ def _measure_lanes(L, b, C, LXM, r, t, k, n_steps, opts):
         e_psi, wrapped = wrap_angle_ok(r[R_PSI] - ld(b, X_PSI * L + l))
         finite = (total - total) == 0.0  # false for ±inf and NaN
         stands = (abs(phi) < tilt) & (abs(theta) < tilt) & ((not late) | (en <= radius))
-        st(b, E + l, ex)
-        st(b, E + L + l, ey)
-        st(b, E + 2 * L + l, ez)
-        st(b, E + 3 * L + l, e_psi)
-        st(b, E + 4 * L + l, en)
-        st(b, E + 5 * L + l, max(abs(phi), abs(theta)))
+        st(b, E + E_X * L + l, ex)
+        st(b, E + E_Y * L + l, ey)
+        st(b, E + E_Z * L + l, ez)
+        st(b, E + E_PSI * L + l, e_psi)
+        st(b, E + E_NORM * L + l, en)
+        st(b, E + E_TILT * L + l, max(abs(phi), abs(theta)))
         st(b, FL + l, 1.0 if finite & stands & wrapped & (not last) else 0.0)
 
 
@@ -354,16 +368,17 @@ def _store_errors(L, l, b, C, r, xl):
     # the error rows of lane l from its paper-order state ``xl``, as _measure_lanes has
     # them. A single run stores them after the law call: stored before it, they cost
     # single runs about 10 ns a step (measured; batches do not notice)
-    E = _control_rows(L)[0] + C
+    E, GO, SAT, NPH, UP, UC, MET, OUT, FL, NC = _control_rows(L)
+    E = E + C
     ex = r[R_P] - xl[X_X]
     ey = r[R_P + 1] - xl[X_Y]
     ez = r[R_P + 2] - xl[X_Z]
-    st(b, E + l, ex)
-    st(b, E + L + l, ey)
-    st(b, E + 2 * L + l, ez)
-    st(b, E + 3 * L + l, wrap_angle(r[R_PSI] - xl[X_PSI]))
-    st(b, E + 4 * L + l, math.sqrt(ex * ex + ey * ey + ez * ez))
-    st(b, E + 5 * L + l, max(abs(xl[X_PHI]), abs(xl[X_THETA])))
+    st(b, E + E_X * L + l, ex)
+    st(b, E + E_Y * L + l, ey)
+    st(b, E + E_Z * L + l, ez)
+    st(b, E + E_PSI * L + l, wrap_angle(r[R_PSI] - xl[X_PSI]))
+    st(b, E + E_NORM * L + l, math.sqrt(ex * ex + ey * ey + ez * ez))
+    st(b, E + E_TILT * L + l, max(abs(xl[X_PHI]), abs(xl[X_THETA])))
 
 
 @njit(forceinline=True, error_model="numpy")

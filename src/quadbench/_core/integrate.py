@@ -23,12 +23,12 @@ from ..disturbances import dist_eval
 from ..dynamics.mixer import actuate
 from ..dynamics.paper import paper_rhs_lane, paper_rhs_params
 from ..dynamics.rigid_body import full_rhs_lane, full_rhs_params
-from ..layout import NDIST, NS, NX, S_Q, S_ROT
+from ..layout import D_WIND, NDIST, NS, NU, NX, S_Q, S_ROT, X_PHI, X_PSI, X_THETA
 from ..params import NP, P_KT, P_TAUM
 from .interface import PAPER
 
-__all__ = ["ANCHOR", "NTRIG", "actuate_lane", "blocks", "half_step_forces", "rk4_full",
-           "rk4_paper", "step_lanes_impl"]
+__all__ = ["ANCHOR", "NF", "NTRIG", "U_RES", "actuate_lane", "blocks", "half_step_forces",
+           "rk4_full", "rk4_paper", "step_lanes_impl"]
 
 
 @njit(inline="always", error_model="numpy")
@@ -48,19 +48,26 @@ def blocks(ns, L):
     K3 = K2 + ns * L
     K4 = K3 + ns * L
     U = K4 + ns * L
-    W = U + 5 * L
+    W = U + (U_RES + 1) * L
     F0 = W + 4 * L
-    F1 = F0 + 6 * L
-    F2 = F1 + 6 * L
-    DS = F2 + 6 * L
+    F1 = F0 + NF * L
+    F2 = F1 + NF * L
+    DS = F2 + NF * L
     DB = DS + NDIST * L
     P = DB + 3 * NDIST
     EF = P + NP
     return S, T, K1, K2, K3, K4, U, W, F0, F1, F2, DS, DB, P, EF, EF + 4
 
 
+U_RES = NU
+"""Row of the U block after U1..U4: the residual rotor speed Ωr [rad/s] (paper plant)."""
+NF = D_WIND
+"""Rows of a half step's force block: the force (world) and the torque (body)."""
+
+TR_SPHI, TR_CPHI, TR_STH, TR_CTH, TR_SPSI, TR_CPSI, TR_OK = range(7)
 NTRIG = 7
-"""Rows per lane after a lane buffer that the paper plant's RK4 uses (sines and cosines)."""
+"""Rows per lane after a lane buffer that the paper plant's RK4 uses: the sines and cosines
+of φ, θ, ψ at the step's start (``TR_*``) and a flag row (``TR_OK``: the series held)."""
 
 
 @njit(forceinline=True, error_model="numpy")
@@ -81,7 +88,7 @@ def half_step_forces(b, ns, L, k, dprog, dtable, dt, kt, first_only):
     dist_eval(dprog, dtable, row + 2, (row + 2) * half, b, DB + 2 * NDIST)
     # ld/st: plain loads and stores, so that the lane loops become SIMD code
     for h in range(3):
-        fo = F0 + 6 * L * h
+        fo = F0 + NF * L * h
         do = DB + NDIST * h
         for i in range(3):
             f = ld(b, do + i)
@@ -117,52 +124,58 @@ def _paper_stage(b, L, src, dst, U, fo, P, TR, first):
     # A lane where an angle moved more than NEAR from the step's start (or is not finite)
     # is computed again with the library's values, after that loop.
     prm = paper_rhs_params(b, P)
-    OK = TR + 6 * L  # per lane: 1.0 where the series holds
+    OK = TR + TR_OK * L  # per lane: 1.0 where the series holds
     if first:
         for l in range(L):
-            paper_rhs_lane(b, src, dst, U, fo, prm, l, L, ld(b, TR + l), ld(b, TR + L + l),
-                           ld(b, TR + 2 * L + l), ld(b, TR + 3 * L + l), ld(b, TR + 4 * L + l),
-                           ld(b, TR + 5 * L + l))
+            paper_rhs_lane(b, src, dst, U, fo, prm, l, L, ld(b, TR + TR_SPHI * L + l),
+                           ld(b, TR + TR_CPHI * L + l), ld(b, TR + TR_STH * L + l),
+                           ld(b, TR + TR_CTH * L + l), ld(b, TR + TR_SPSI * L + l),
+                           ld(b, TR + TR_CPSI * L + l))
         return
     if L == 1:
         # a single run: the same rule without the second pass (no SIMD to gain here)
-        d0 = b[src] - b[0]
-        d1 = b[src + 2] - b[2]
-        d2 = b[src + 4] - b[4]
+        d0 = b[src + X_PHI] - b[X_PHI]
+        d1 = b[src + X_THETA] - b[X_THETA]
+        d2 = b[src + X_PSI] - b[X_PSI]
         if _lane_near(d0, d1, d2):
-            sphi, cphi = sincos_series(b[TR], b[TR + 1], d0)
-            sth, cth = sincos_series(b[TR + 2], b[TR + 3], d1)
-            spsi, cpsi = sincos_series(b[TR + 4], b[TR + 5], d2)
+            sphi, cphi = sincos_series(b[TR + TR_SPHI], b[TR + TR_CPHI], d0)
+            sth, cth = sincos_series(b[TR + TR_STH], b[TR + TR_CTH], d1)
+            spsi, cpsi = sincos_series(b[TR + TR_SPSI], b[TR + TR_CPSI], d2)
         else:
-            sphi, cphi = sin_cos(b[src])
-            sth, cth = sin_cos(b[src + 2])
-            spsi, cpsi = sin_cos(b[src + 4])
+            sphi, cphi = sin_cos(b[src + X_PHI])
+            sth, cth = sin_cos(b[src + X_THETA])
+            spsi, cpsi = sin_cos(b[src + X_PSI])
         paper_rhs_lane(b, src, dst, U, fo, prm, plain(0), L, sphi, cphi, sth, cth, spsi, cpsi)
         return
     for l in range(L):
-        d0 = ld(b, src + l) - ld(b, l)
-        d1 = ld(b, src + 2 * L + l) - ld(b, 2 * L + l)
-        d2 = ld(b, src + 4 * L + l) - ld(b, 4 * L + l)
-        sphi, cphi = sincos_series(ld(b, TR + l), ld(b, TR + L + l), d0)
-        sth, cth = sincos_series(ld(b, TR + 2 * L + l), ld(b, TR + 3 * L + l), d1)
-        spsi, cpsi = sincos_series(ld(b, TR + 4 * L + l), ld(b, TR + 5 * L + l), d2)
+        d0 = ld(b, src + X_PHI * L + l) - ld(b, X_PHI * L + l)
+        d1 = ld(b, src + X_THETA * L + l) - ld(b, X_THETA * L + l)
+        d2 = ld(b, src + X_PSI * L + l) - ld(b, X_PSI * L + l)
+        sphi, cphi = sincos_series(ld(b, TR + TR_SPHI * L + l), ld(b, TR + TR_CPHI * L + l), d0)
+        sth, cth = sincos_series(ld(b, TR + TR_STH * L + l), ld(b, TR + TR_CTH * L + l), d1)
+        spsi, cpsi = sincos_series(ld(b, TR + TR_SPSI * L + l), ld(b, TR + TR_CPSI * L + l), d2)
         st(b, OK + l, 1.0 if _lane_near(d0, d1, d2) else 0.0)
         paper_rhs_lane(b, src, dst, U, fo, prm, l, L, sphi, cphi, sth, cth, spsi, cpsi)
     for l in range(L):
         if b[OK + l] == 0.0:
-            sphi, cphi = sin_cos(b[src + l])
-            sth, cth = sin_cos(b[src + 2 * L + l])
-            spsi, cpsi = sin_cos(b[src + 4 * L + l])
+            sphi, cphi = sin_cos(b[src + X_PHI * L + l])
+            sth, cth = sin_cos(b[src + X_THETA * L + l])
+            spsi, cpsi = sin_cos(b[src + X_PSI * L + l])
             paper_rhs_lane(b, src, dst, U, fo, prm, l, L, sphi, cphi, sth, cth, spsi, cpsi)
 
 
 @njit(forceinline=True, error_model="numpy")
 def _library_trig(b, L, TR, l):
     # lane l of the TR block from the library: sines and cosines of the state's angles
-    for a in range(3):
-        sa, ca = sin_cos(b[2 * a * L + l])
-        b[TR + (2 * a) * L + l] = sa
-        b[TR + (2 * a + 1) * L + l] = ca
+    sa, ca = sin_cos(b[X_PHI * L + l])
+    b[TR + TR_SPHI * L + l] = sa
+    b[TR + TR_CPHI * L + l] = ca
+    sa, ca = sin_cos(b[X_THETA * L + l])
+    b[TR + TR_STH * L + l] = sa
+    b[TR + TR_CTH * L + l] = ca
+    sa, ca = sin_cos(b[X_PSI * L + l])
+    b[TR + TR_SPSI * L + l] = sa
+    b[TR + TR_CPSI * L + l] = ca
 
 
 @njit(forceinline=True, error_model="numpy")
@@ -170,20 +183,20 @@ def _advance_trig(b, L, TR, D):
     # the TR block of the next step from this one's by angle addition over the step's
     # increments of the angles (rows 0, 2, 4 of the D block); lanes whose angles moved more
     # than NEAR take the library's values (the rule of _paper_stage)
-    OK = TR + 6 * L
+    OK = TR + TR_OK * L
     for l in range(L):
-        d0 = ld(b, D + l)
-        d1 = ld(b, D + 2 * L + l)
-        d2 = ld(b, D + 4 * L + l)
-        sphi, cphi = sincos_series(ld(b, TR + l), ld(b, TR + L + l), d0)
-        sth, cth = sincos_series(ld(b, TR + 2 * L + l), ld(b, TR + 3 * L + l), d1)
-        spsi, cpsi = sincos_series(ld(b, TR + 4 * L + l), ld(b, TR + 5 * L + l), d2)
-        st(b, TR + l, sphi)
-        st(b, TR + L + l, cphi)
-        st(b, TR + 2 * L + l, sth)
-        st(b, TR + 3 * L + l, cth)
-        st(b, TR + 4 * L + l, spsi)
-        st(b, TR + 5 * L + l, cpsi)
+        d0 = ld(b, D + X_PHI * L + l)
+        d1 = ld(b, D + X_THETA * L + l)
+        d2 = ld(b, D + X_PSI * L + l)
+        sphi, cphi = sincos_series(ld(b, TR + TR_SPHI * L + l), ld(b, TR + TR_CPHI * L + l), d0)
+        sth, cth = sincos_series(ld(b, TR + TR_STH * L + l), ld(b, TR + TR_CTH * L + l), d1)
+        spsi, cpsi = sincos_series(ld(b, TR + TR_SPSI * L + l), ld(b, TR + TR_CPSI * L + l), d2)
+        st(b, TR + TR_SPHI * L + l, sphi)
+        st(b, TR + TR_CPHI * L + l, cphi)
+        st(b, TR + TR_STH * L + l, sth)
+        st(b, TR + TR_CTH * L + l, cth)
+        st(b, TR + TR_SPSI * L + l, spsi)
+        st(b, TR + TR_CPSI * L + l, cpsi)
         st(b, OK + l, 1.0 if _lane_near(d0, d1, d2) else 0.0)
     for l in range(L):
         if b[OK + l] == 0.0:
@@ -275,7 +288,7 @@ def actuate_lane(plant, L, l, b, ul, p_plant, physical, eff, wl, ua, first):
     if plant is PAPER:
         for i in range(4):
             b[U + i * L + l] = ua[i]
-        b[U + 4 * L + l] = (math.sqrt(max(wl[0], 0.0)) - math.sqrt(max(wl[1], 0.0))
+        b[U + U_RES * L + l] = (math.sqrt(max(wl[0], 0.0)) - math.sqrt(max(wl[1], 0.0))
                             + math.sqrt(max(wl[2], 0.0)) - math.sqrt(max(wl[3], 0.0)))
     else:
         for i in range(4):

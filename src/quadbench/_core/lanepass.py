@@ -55,7 +55,8 @@ def lane_rows(L):
 @njit(cache=True, forceinline=True, error_model="numpy")
 def lane_block_size(L, ng):
     """Length of a lane block of width ``L`` for ``ng`` gains [float64 values]."""
-    return lane_rows(L)[9] + ng * L
+    XM, R, U, AUX, WK, OK, MEM, SAVE, PM, G = lane_rows(L)
+    return G + ng * L
 
 
 # not cached on disk by Numba: its specialisations take a compiled function (the lane form)
