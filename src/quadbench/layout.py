@@ -7,7 +7,10 @@ Paper state (docs/model.md §1, eq. 15 order), shape ``(12,)``:
 
 Full rigid-body state, shape ``(17,)``: ``p_W`` (3) [m], ``v_W`` (3) [m/s],
 unit quaternion body→world ``q = (w, x, y, z)`` (4), ``omega_B`` (3) [rad/s],
-rotor speeds ``Omega`` (4) [rad/s].
+rotor speeds ``Omega`` (4) [rad/s], rotor 1 first (``S_ROT + ROT1``).
+
+Inputs, shape ``(NU,)``: ``U1..U4`` (``U_THRUST``, ``U_ROLL``, ``U_PITCH``, ``U_YAW``)
+[N, N, N, N·m].
 
 Reference row, shape ``(NREF,)``: position, velocity, acceleration, jerk and snap in
 the world frame, yaw and its two derivatives, and an attitude-mode block (used for
@@ -38,8 +41,18 @@ NREF = 21
 D_F, D_TAU, D_WIND = 0, 3, 6
 NDIST = 9
 
-# inputs
+# inputs U (the controller's ``u``, docs/model.md §1): U1 total thrust [N], U2 roll and
+# U3 pitch thrust differences kf(Ω4² − Ω2²), kf(Ω1² − Ω3²) [N], U4 yaw drag torque [N·m]
+U_THRUST, U_ROLL, U_PITCH, U_YAW = 0, 1, 2, 3
 NU = 4
+# the paper plant's input block (quadbench.dynamics.paper.paper_rhs_lane) holds U, then
+# the residual rotor speed Ω1 − Ω2 + Ω3 − Ω4 [rad/s] in this row
+U_RES = NU
+
+# rotors: rotor i's slot in any per-rotor 4-vector (speeds [rad/s], squared speeds
+# [rad²/s²], effectiveness [-]); in the full state rotor i's speed is slot S_ROT + ROTi
+ROT1, ROT2, ROT3, ROT4 = 0, 1, 2, 3
+NROT = 4
 
 # controller auxiliary outputs (logged): attitude references and a free slot
 A_PHID, A_THETAD, A_PSID, A_S = 0, 1, 2, 3

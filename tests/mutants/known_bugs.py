@@ -29,10 +29,10 @@ ROOT = Path(__file__).resolve().parents[2]
 # (name, file under src/quadbench, text, replacement, pytest arguments)
 BUGS: list[tuple[str, str, str, str, str]] = [
     ("paper model: gyroscopic term of roll flipped", "dynamics/paper.py",
-     "- b[po + P_A2] * dtheta * omega_r", "+ b[po + P_A2] * dtheta * omega_r",
+     "- a2 * dtheta * omega_r", "+ a2 * dtheta * omega_r",
      "tests/test_physics_independent.py"),
     ("paper model: gyroscopic term of pitch flipped", "dynamics/paper.py",
-     "+ b[po + P_A4] * dphi * omega_r", "- b[po + P_A4] * dphi * omega_r",
+     "+ a4 * dphi * omega_r", "- a4 * dphi * omega_r",
      "tests/test_physics_independent.py"),
     ("full model: rotor momentum term (roll row) flipped", "dynamics/rigid_body.py",
      "- wq * h - kr * wp", "+ wq * h - kr * wp", "tests/test_physics_independent.py"),
@@ -63,8 +63,8 @@ BUGS: list[tuple[str, str, str, str, str]] = [
      "(en > opts[O_COLLAPSE_RADIUS])",
      "tests/test_logic_edges.py -k 'collapse and not diverged'"),
     ("wind drag force flipped", "_core/integrate.py",
-     "+ kt * ld(b, DS + (6 + i) * L + l) * w)",
-     "- kt * ld(b, DS + (6 + i) * L + l) * w)",
+     "+ kt * ld(b, DS + (D_WIND + i) * L + l) * w)",
+     "- kt * ld(b, DS + (D_WIND + i) * L + l) * w)",
      "tests/test_physics_independent.py -k wind"),
     ("tuning collapse penalty of the wrong size", "experiments/tune.py",
      "self.collapse_penalty * (2.0 - flown)", "self.collapse_penalty * (1.0 - flown)",

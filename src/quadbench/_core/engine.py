@@ -53,6 +53,7 @@ from ..layout import (
     NX,
     R_P,
     R_PSI,
+    U_RES,
     X_PHI,
     X_PSI,
     X_THETA,
@@ -93,7 +94,6 @@ from ..trajectories import ref_eval
 from .integrate import (
     ANCHOR,
     NTRIG,
-    U_RES,
     actuate_lane,
     blocks,
     half_step_forces,

@@ -23,11 +23,27 @@ from ..disturbances import dist_eval
 from ..dynamics.mixer import actuate
 from ..dynamics.paper import paper_rhs_lane, paper_rhs_params
 from ..dynamics.rigid_body import full_rhs_lane, full_rhs_params
-from ..layout import D_WIND, NDIST, NS, NU, NX, S_Q, S_ROT, X_PHI, X_PSI, X_THETA
+from ..layout import (
+    D_WIND,
+    NDIST,
+    NROT,
+    NS,
+    NX,
+    ROT1,
+    ROT2,
+    ROT3,
+    ROT4,
+    S_Q,
+    S_ROT,
+    U_RES,
+    X_PHI,
+    X_PSI,
+    X_THETA,
+)
 from ..params import NP, P_KT, P_TAUM
 from .interface import PAPER
 
-__all__ = ["ANCHOR", "NF", "NTRIG", "U_RES", "actuate_lane", "blocks", "half_step_forces",
+__all__ = ["ANCHOR", "NF", "NTRIG", "actuate_lane", "blocks", "half_step_forces",
            "rk4_full", "rk4_paper", "step_lanes_impl"]
 
 
@@ -49,7 +65,7 @@ def blocks(ns, L):
     K4 = K3 + ns * L
     U = K4 + ns * L
     W = U + (U_RES + 1) * L
-    F0 = W + 4 * L
+    F0 = W + NROT * L
     F1 = F0 + NF * L
     F2 = F1 + NF * L
     DS = F2 + NF * L
@@ -59,8 +75,6 @@ def blocks(ns, L):
     return S, T, K1, K2, K3, K4, U, W, F0, F1, F2, DS, DB, P, EF, EF + 4
 
 
-U_RES = NU
-"""Row of the U block after U1..U4: the residual rotor speed Ωr [rad/s] (paper plant)."""
 NF = D_WIND
 """Rows of a half step's force block: the force (world) and the torque (body)."""
 
@@ -92,10 +106,10 @@ def half_step_forces(b, ns, L, k, dprog, dtable, dt, kt, first_only):
         do = DB + NDIST * h
         for i in range(3):
             f = ld(b, do + i)
-            w = ld(b, do + 6 + i)
+            w = ld(b, do + D_WIND + i)
             for l in range(L):
                 st(b, fo + i * L + l, ld(b, DS + i * L + l) * f
-                   + kt * ld(b, DS + (6 + i) * L + l) * w)
+                   + kt * ld(b, DS + (D_WIND + i) * L + l) * w)
         for i in range(3, 6):
             f = ld(b, do + i)
             for l in range(L):
@@ -288,8 +302,9 @@ def actuate_lane(plant, L, l, b, ul, p_plant, physical, eff, wl, ua, first):
     if plant is PAPER:
         for i in range(4):
             b[U + i * L + l] = ua[i]
-        b[U + U_RES * L + l] = (math.sqrt(max(wl[0], 0.0)) - math.sqrt(max(wl[1], 0.0))
-                            + math.sqrt(max(wl[2], 0.0)) - math.sqrt(max(wl[3], 0.0)))
+        b[U + U_RES * L + l] = (math.sqrt(max(wl[ROT1], 0.0)) - math.sqrt(max(wl[ROT2], 0.0))
+                                + math.sqrt(max(wl[ROT3], 0.0))
+                                - math.sqrt(max(wl[ROT4], 0.0)))
     else:
         for i in range(4):
             wc = math.copysign(math.sqrt(abs(wl[i])), wl[i])

@@ -18,11 +18,16 @@ from numba import njit
 from .._jit.kmath import fast_atan, fast_atan2, fast_atan2_flag, fast_sincos, fast_sincos_flag, sqrt
 from ..params import P_G, P_M, P_SIN_TILT, P_TAN_TILT
 
-__all__ = ["ACC_Z_FLOOR", "allocate", "allocate_paper", "cone_angles", "cone_angles_cs",
-           "cone_horizontal", "wrap_angle", "wrap_angle_flag", "wrap_angle_ok"]
+__all__ = ["ACC_Z_FLOOR", "AL_PHI", "AL_THETA", "AL_THRUST", "allocate", "allocate_paper",
+           "cone_angles", "cone_angles_cs", "cone_horizontal", "wrap_angle", "wrap_angle_flag",
+           "wrap_angle_ok"]
 
 ACC_Z_FLOOR = 0.5
 """Floor on az + g [m/s²]: thrust can only push up, and the atan2 form needs a sign."""
+
+AL_THRUST, AL_PHI, AL_THETA = 0, 1, 2
+"""Slots of the output ``out`` (3,) of :func:`allocate` and :func:`allocate_paper`:
+U1 [N], φd [rad], θd [rad]."""
 
 
 @njit(cache=True, forceinline=True, error_model="numpy")
@@ -180,9 +185,9 @@ def allocate(ax, ay, az, psi, pm, out, lane=None):
     n = ax * cpsi + ay * spsi
     e = ax * spsi - ay * cpsi
     d = sqrt(n * n + bz * bz)
-    out[0] = pm[P_M] * sqrt(d * d + e * e)
-    out[1] = fast_atan(e / d)
-    out[2], ok2 = fast_atan2_flag(n, bz, lane)
+    out[AL_THRUST] = pm[P_M] * sqrt(d * d + e * e)
+    out[AL_PHI] = fast_atan(e / d)
+    out[AL_THETA], ok2 = fast_atan2_flag(n, bz, lane)
     return ok & ok2
 
 
@@ -216,6 +221,6 @@ def allocate_paper(ax, ay, az, phi, theta, psi, pm, out):
     phi_d = math.asin(sphi)
     # |ux cψ + uy sψ| ≤ √(sin²α − sφd²) ≤ cφd: no clip needed beyond round-off
     theta_d = math.asin(_clip((ux * cpsi + uy * spsi) / math.sqrt(1.0 - sphi * sphi), 1.0))
-    out[0] = u1
-    out[1] = phi_d
-    out[2] = theta_d
+    out[AL_THRUST] = u1
+    out[AL_PHI] = phi_d
+    out[AL_THETA] = theta_d

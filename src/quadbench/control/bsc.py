@@ -28,6 +28,10 @@ from ..layout import (
     R_P,
     R_PSI,
     R_V,
+    U_PITCH,
+    U_ROLL,
+    U_THRUST,
+    U_YAW,
     X_DPHI,
     X_DPSI,
     X_DTHETA,
@@ -44,6 +48,13 @@ from ..layout import (
 from ..params import P_INV_B1, P_INV_B2, P_INV_B3
 from .allocation import wrap_angle_flag
 from .cascade import (
+    ATT_DDPHI,
+    ATT_DDTHETA,
+    ATT_DPHI,
+    ATT_DTHETA,
+    ATT_PHI,
+    ATT_THETA,
+    ATT_THRUST,
     M_FREE,
     MODE_EXACT,
     MODE_PAPER,
@@ -94,13 +105,15 @@ def attitude_bs(xm, att, dpsid, ddpsid, psid, k1a, k2a, k1y, k2y, pm, mem, u, la
     wrapping (the lane is then redone).
     """
     f_phi, f_th, f_psi = attitude_model(xm, pm, mem)
-    v = bs_channel(att[1] - xm[X_PHI], att[2], att[3], xm[X_DPHI], k1a, k2a)
-    u[1] = (v - f_phi) * pm[P_INV_B1]
-    v = bs_channel(att[4] - xm[X_THETA], att[5], att[6], xm[X_DTHETA], k1a, k2a)
-    u[2] = (v - f_th) * pm[P_INV_B2]
+    v = bs_channel(att[ATT_PHI] - xm[X_PHI], att[ATT_DPHI], att[ATT_DDPHI], xm[X_DPHI], k1a,
+                   k2a)
+    u[U_ROLL] = (v - f_phi) * pm[P_INV_B1]
+    v = bs_channel(att[ATT_THETA] - xm[X_THETA], att[ATT_DTHETA], att[ATT_DDTHETA],
+                   xm[X_DTHETA], k1a, k2a)
+    u[U_PITCH] = (v - f_th) * pm[P_INV_B2]
     e_psi, ok = wrap_angle_flag(psid - xm[X_PSI], lane)
     v = bs_channel(e_psi, dpsid, ddpsid, xm[X_DPSI], k1y, k2y)
-    u[3] = (v - f_psi) * pm[P_INV_B3]
+    u[U_YAW] = (v - f_psi) * pm[P_INV_B3]
     return ok
 
 
@@ -115,7 +128,7 @@ def _bsc(xm, r, g, pm, mem, dtc, u, aux, att, ff, mode, lane=None):
     az = bs_channel(r[R_P + 2] - xm[X_Z], ff * r[R_V + 2], ff * r[R_A + 2], xm[X_DZ],
                     g[G.k1_z], g[G.k2_z])
     ok = outer_to_attitude(ax, ay, az, xm, r, pm, mem, dtc, g[G.filter_wn], mode, att, lane)
-    u[0] = att[0]
+    u[U_THRUST] = att[ATT_THRUST]
     ok = ok & attitude_bs(xm, att, ff * r[R_DPSI], ff * r[R_DDPSI], r[R_PSI], g[G.k1_att],
                           g[G.k2_att], g[G.k1_yaw], g[G.k2_yaw], pm, mem, u, lane)
     publish_targets(aux, att, r)

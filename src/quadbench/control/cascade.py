@@ -20,6 +20,10 @@ from ..layout import (
     R_PHI,
     R_PSI,
     R_THETA,
+    U_PITCH,
+    U_ROLL,
+    U_THRUST,
+    U_YAW,
     X_DPHI,
     X_DPSI,
     X_DTHETA,
@@ -28,11 +32,12 @@ from ..layout import (
     X_THETA,
 )
 from ..params import P_A1, P_A2, P_A3, P_A4, P_A5, P_G, P_INV_KF, P_INV_KM, P_M
-from .allocation import allocate, allocate_paper
+from .allocation import AL_PHI, AL_THETA, AL_THRUST, allocate, allocate_paper
 from .filters import command_filter
 
 __all__ = [
-    "M_FREE", "M_OMR", "NMEM", "attitude_model", "outer_to_attitude", "publish_targets",
+    "ATT_DDPHI", "ATT_DDTHETA", "ATT_DPHI", "ATT_DTHETA", "ATT_PHI", "ATT_THETA", "ATT_THRUST",
+    "M_FREE", "M_OMR", "NATT", "NMEM", "attitude_model", "outer_to_attitude", "publish_targets",
     "remember_input",
 ]
 
@@ -44,6 +49,13 @@ NMEM = 64
 
 MODE_EXACT = 0
 MODE_PAPER = 1
+
+ATT_THRUST, ATT_PHI, ATT_DPHI, ATT_DDPHI, ATT_THETA, ATT_DTHETA, ATT_DDTHETA = range(7)
+"""Slots of the attitude targets ``att`` that :func:`outer_to_attitude` writes (the law's
+work array): U1 [N], φd, φ̇d, φ̈d, θd, θ̇d, θ̈d [rad, rad/s, rad/s²]. The allocation writes
+its output (``AL_*``) into the same array first: U1 and φd are already in place, θd moves."""
+NATT = 7
+assert ATT_THRUST == AL_THRUST and ATT_PHI == AL_PHI
 
 
 @njit(cache=True, forceinline=True, error_model="numpy")
@@ -69,8 +81,8 @@ def outer_to_attitude(ax, ay, az, xm, r, pm, mem, dtc, wn, mode, att, lane=None)
     mode : int
         ``MODE_EXACT`` (atan2 allocation, filtered derivatives) or ``MODE_PAPER`` (the
         paper's asin allocation, attitude-reference derivatives zero).
-    att : ndarray (7,)
-        Output: U1 [N], φd, φ̇d, φ̈d, θd, θ̇d, θ̈d [rad, rad/s, rad/s²].
+    att : ndarray (NATT,)
+        Output: U1 [N], φd, φ̇d, φ̈d, θd, θ̇d, θ̈d [rad, rad/s, rad/s²] (``ATT_*`` slots).
     lane : None or bool
         True in a lane pass (``MODE_EXACT`` only): no library call, and the attitude-mode
         and paper branches are left out; returns False where the lane must be redone by
@@ -88,36 +100,37 @@ def outer_to_attitude(ax, ay, az, xm, r, pm, mem, dtc, wn, mode, att, lane=None)
     if lane is not None and lane:
         ok = allocate(ax, ay, az, psi, pm, att, lane)
         ok = ok & (r[R_ATT_MODE] == 0.0) & (mode == MODE_EXACT)
-        phi_raw = att[1]
-        theta_raw = att[2]
-        ok = ok & command_filter(phi_raw, wn, dtc, mem, plain(M_FILT_PHI), att, plain(1), lane)
+        phi_raw = att[AL_PHI]
+        theta_raw = att[AL_THETA]
+        ok = ok & command_filter(phi_raw, wn, dtc, mem, plain(M_FILT_PHI), att, plain(ATT_PHI),
+                                 lane)
         return ok & command_filter(theta_raw, wn, dtc, mem, plain(M_FILT_THETA), att,
-                                   plain(4), lane)
+                                   plain(ATT_THETA), lane)
     if r[R_ATT_MODE] != 0.0:
         # Attitude regulation: exact targets with zero derivatives; thrust holds altitude.
         bz = az + pm[P_G]
-        att[0] = pm[P_M] * bz / (math.cos(phi) * math.cos(theta))
-        att[1] = r[R_PHI]
-        att[2] = 0.0
-        att[3] = 0.0
-        att[4] = r[R_THETA]
-        att[5] = 0.0
-        att[6] = 0.0
+        att[ATT_THRUST] = pm[P_M] * bz / (math.cos(phi) * math.cos(theta))
+        att[ATT_PHI] = r[R_PHI]
+        att[ATT_DPHI] = 0.0
+        att[ATT_DDPHI] = 0.0
+        att[ATT_THETA] = r[R_THETA]
+        att[ATT_DTHETA] = 0.0
+        att[ATT_DDTHETA] = 0.0
         return True
     if mode == MODE_PAPER:
         allocate_paper(ax, ay, az, phi, theta, psi, pm, att)
-        att[4] = att[2]
-        att[2] = 0.0
-        att[3] = 0.0
-        att[5] = 0.0
-        att[6] = 0.0
+        att[ATT_THETA] = att[AL_THETA]
+        att[ATT_DPHI] = 0.0
+        att[ATT_DDPHI] = 0.0
+        att[ATT_DTHETA] = 0.0
+        att[ATT_DDTHETA] = 0.0
         return True
     allocate(ax, ay, az, psi, pm, att)
-    phi_raw = att[1]
-    theta_raw = att[2]
+    phi_raw = att[AL_PHI]
+    theta_raw = att[AL_THETA]
     # plain slots: one compile of the filter for both calls (quadbench._jit.plain)
-    command_filter(phi_raw, wn, dtc, mem, plain(M_FILT_PHI), att, plain(1))
-    command_filter(theta_raw, wn, dtc, mem, plain(M_FILT_THETA), att, plain(4))
+    command_filter(phi_raw, wn, dtc, mem, plain(M_FILT_PHI), att, plain(ATT_PHI))
+    command_filter(theta_raw, wn, dtc, mem, plain(M_FILT_THETA), att, plain(ATT_THETA))
     return True
 
 
@@ -125,10 +138,10 @@ def outer_to_attitude(ax, ay, az, xm, r, pm, mem, dtc, wn, mode, att, lane=None)
 def remember_input(u, pm, mem):
     """Store the residual rotor speed [rad/s] the model predicts for command ``u``."""
     ikf = pm[P_INV_KF]
-    a = u[0] * (0.25 * ikf)
-    b = u[1] * (0.5 * ikf)
-    c = u[2] * (0.5 * ikf)
-    d = u[3] * (0.25 * pm[P_INV_KM])
+    a = u[U_THRUST] * (0.25 * ikf)
+    b = u[U_ROLL] * (0.5 * ikf)
+    c = u[U_PITCH] * (0.5 * ikf)
+    d = u[U_YAW] * (0.25 * pm[P_INV_KM])
     # Same formula as mixer.mix_sq/omega_residual, on scalars (no allocation per step).
     mem[M_OMR] = (sqrt(max(a + c - d, 0.0)) - sqrt(max(a - b + d, 0.0))
                   + sqrt(max(a - c - d, 0.0)) - sqrt(max(a + b + d, 0.0)))
@@ -153,6 +166,6 @@ def attitude_model(xm, pm, mem):
 @njit(cache=True, forceinline=True, error_model="numpy")
 def publish_targets(aux, att, r):
     """Log the attitude targets φd, θd (from ``outer_to_attitude``) and ψd in ``aux``."""
-    aux[A_PHID] = att[1]
-    aux[A_THETAD] = att[4]
+    aux[A_PHID] = att[ATT_PHI]
+    aux[A_THETAD] = att[ATT_THETA]
     aux[A_PSID] = r[R_PSI]

@@ -23,6 +23,10 @@ from ..layout import (
     R_P,
     R_PSI,
     R_V,
+    U_PITCH,
+    U_ROLL,
+    U_THRUST,
+    U_YAW,
     X_DPHI,
     X_DPSI,
     X_DTHETA,
@@ -39,6 +43,13 @@ from ..layout import (
 from ..params import P_INV_B1, P_INV_B2, P_INV_B3
 from .allocation import wrap_angle
 from .cascade import (
+    ATT_DDPHI,
+    ATT_DDTHETA,
+    ATT_DPHI,
+    ATT_DTHETA,
+    ATT_PHI,
+    ATT_THETA,
+    ATT_THRUST,
     M_FREE,
     MODE_EXACT,
     attitude_model,
@@ -79,6 +90,9 @@ class IBSGains(Gains):
 G = slots(IBSGains)
 """Slots of :class:`IBSGains` in the kernel's gains array: ``g[G.c1_xy]``."""
 
+_I_X, _I_Y, _I_Z, _I_PHI, _I_THETA, _I_PSI = range(6)
+"""Memory slots of the channels' integrals χ, after ``M_FREE``: ``mem[M_FREE + _I_X]``."""
+
 
 @njit(cache=True, forceinline=True, error_model="numpy")
 def _channel(mem, i, e1, dx1d, ddx1d, x2, c1, c2, lam, dtc):
@@ -91,26 +105,26 @@ def _channel(mem, i, e1, dx1d, ddx1d, x2, c1, c2, lam, dtc):
 def ibs_compute(t, xm, r, g, pm, mem, dtc, u, aux, att):
     """Integral backstepping on all six channels (integrals in ``mem[M_FREE:M_FREE+6]``)."""
     m0 = plain(M_FREE)  # plain: each helper below compiles once (quadbench._jit.plain)
-    ax = _channel(mem, m0, r[R_P] - xm[X_X], r[R_V], r[R_A], xm[X_DX], g[G.c1_xy],
+    ax = _channel(mem, m0 + _I_X, r[R_P] - xm[X_X], r[R_V], r[R_A], xm[X_DX], g[G.c1_xy],
                   g[G.c2_xy], g[G.lam_xy], dtc)
-    ay = _channel(mem, m0 + 1, r[R_P + 1] - xm[X_Y], r[R_V + 1], r[R_A + 1], xm[X_DY],
+    ay = _channel(mem, m0 + _I_Y, r[R_P + 1] - xm[X_Y], r[R_V + 1], r[R_A + 1], xm[X_DY],
                   g[G.c1_xy], g[G.c2_xy], g[G.lam_xy], dtc)
-    az = _channel(mem, m0 + 2, r[R_P + 2] - xm[X_Z], r[R_V + 2], r[R_A + 2], xm[X_DZ],
+    az = _channel(mem, m0 + _I_Z, r[R_P + 2] - xm[X_Z], r[R_V + 2], r[R_A + 2], xm[X_DZ],
                   g[G.c1_z], g[G.c2_z], g[G.lam_z], dtc)
     outer_to_attitude(ax, ay, az, xm, r, pm, mem, dtc, g[G.filter_wn], MODE_EXACT, att, None)
-    u[0] = att[0]
+    u[U_THRUST] = att[ATT_THRUST]
     dphi = xm[X_DPHI]
     dth = xm[X_DTHETA]
     dpsi = xm[X_DPSI]
     f_phi, f_th, f_psi = attitude_model(xm, pm, mem)
-    v = _channel(mem, m0 + 3, att[1] - xm[X_PHI], att[2], att[3], dphi, g[G.c1_att],
-                 g[G.c2_att], g[G.lam_att], dtc)
-    u[1] = (v - f_phi) * pm[P_INV_B1]
-    v = _channel(mem, m0 + 4, att[4] - xm[X_THETA], att[5], att[6], dth, g[G.c1_att],
-                 g[G.c2_att], g[G.lam_att], dtc)
-    u[2] = (v - f_th) * pm[P_INV_B2]
-    v = _channel(mem, m0 + 5, wrap_angle(r[R_PSI] - xm[X_PSI]), r[R_DPSI], r[R_DDPSI], dpsi,
+    v = _channel(mem, m0 + _I_PHI, att[ATT_PHI] - xm[X_PHI], att[ATT_DPHI], att[ATT_DDPHI],
+                 dphi, g[G.c1_att], g[G.c2_att], g[G.lam_att], dtc)
+    u[U_ROLL] = (v - f_phi) * pm[P_INV_B1]
+    v = _channel(mem, m0 + _I_THETA, att[ATT_THETA] - xm[X_THETA], att[ATT_DTHETA],
+                 att[ATT_DDTHETA], dth, g[G.c1_att], g[G.c2_att], g[G.lam_att], dtc)
+    u[U_PITCH] = (v - f_th) * pm[P_INV_B2]
+    v = _channel(mem, m0 + _I_PSI, wrap_angle(r[R_PSI] - xm[X_PSI]), r[R_DPSI], r[R_DDPSI], dpsi,
                  g[G.c1_yaw], g[G.c2_yaw], g[G.lam_yaw], dtc)
-    u[3] = (v - f_psi) * pm[P_INV_B3]
+    u[U_YAW] = (v - f_psi) * pm[P_INV_B3]
     publish_targets(aux, att, r)
     remember_input(u, pm, mem)

@@ -40,6 +40,7 @@ from ..layout import (
     A_PHID,
     A_PSID,
     A_THETAD,
+    NU,
     NX,
     R_A,
     R_DDPSI,
@@ -49,6 +50,10 @@ from ..layout import (
     R_PSI,
     R_S,
     R_V,
+    U_PITCH,
+    U_ROLL,
+    U_THRUST,
+    U_YAW,
     X_DPHI,
     X_DPSI,
     X_DTHETA,
@@ -75,7 +80,7 @@ from ..params import (
 from .allocation import ACC_Z_FLOOR, cone_angles_cs, wrap_angle
 from .gains import Gains, gain
 
-__all__ = ["K_PHI", "K_PSI", "K_THETA", "K_Z", "LQRGains", "lqr_design", "lqr_compute",
+__all__ = ["K_PHI", "K_PSI", "K_THETA", "K_Z", "LQRGains", "W_DX", "lqr_design", "lqr_compute",
            "lqr_prepare"]
 
 K_Z, K_PHI, K_THETA, K_PSI = 0, NX, 2 * NX, 3 * NX
@@ -84,6 +89,9 @@ K_Z, K_PHI, K_THETA, K_PSI = 0, NX, 2 * NX, 3 * NX
 The law's ``g`` is K row-major (:func:`lqr_prepare`), not the fields of :class:`LQRGains`;
 the entry of state slot ``X_*`` in row ``K_*`` is ``g[K_* + X_*]``.
 """
+
+W_DX = 16
+"""First slot of δx (``NX`` slots, state order) in the law's scratch array: ``w[W_DX + X_*]``."""
 
 
 @dataclass(frozen=True)
@@ -115,8 +123,8 @@ def lqr_design(gains: LQRGains, params: QuadParams) -> dict[str, np.ndarray]:
         a[i, i + 1] = 1.0
     a[X_DX, X_THETA] = params.g   # ẍ' = g θ
     a[X_DY, X_PHI] = -params.g  # ÿ' = −g φ
-    b = np.zeros((NX, 4))
-    b[X_DZ, 0] = b[X_DPHI, 1] = b[X_DTHETA, 2] = b[X_DPSI, 3] = 1.0
+    b = np.zeros((NX, NU))  # the normalised input v_i drives U_i (module doc)
+    b[X_DZ, U_THRUST] = b[X_DPHI, U_ROLL] = b[X_DTHETA, U_PITCH] = b[X_DPSI, U_YAW] = 1.0
     q = np.diag([gains.q_att, gains.q_rate, gains.q_att, gains.q_rate, gains.q_yaw,
                  gains.q_yaw_rate, gains.q_z, gains.q_vz, gains.q_xy, gains.q_vxy, gains.q_xy,
                  gains.q_vxy])
@@ -135,7 +143,7 @@ def lqr_prepare(gains: Gains, params: QuadParams) -> np.ndarray:
 
 @njit(cache=True, forceinline=True, error_model="numpy")
 def lqr_compute(t, xm, r, g, pm, mem, dtc, u, aux, w):
-    """LQR law; ``g`` is K (4×12) row-major; scratch ``w[16:32]`` holds δx and v."""
+    """LQR law; ``g`` is K (4×12) row-major; scratch ``w[W_DX:W_DX + NX]`` holds δx."""
     grav = pm[P_G]
     psi = xm[X_PSI]
     s, c = fast_sincos(psi)
@@ -151,7 +159,7 @@ def lqr_compute(t, xm, r, g, pm, mem, dtc, u, aux, w):
     sy = -s * r[R_S] + c * r[R_S + 1]
     theta_r = ax / grav
     phi_r = -ay / grav
-    d = 16
+    d = W_DX
     # δx in state order (horizontal slots in the yaw-aligned frame): w[d + X_*]
     w[d + X_PHI] = xm[X_PHI] - phi_r
     w[d + X_DPHI] = xm[X_DPHI] + jy / grav
@@ -191,10 +199,10 @@ def lqr_compute(t, xm, r, g, pm, mem, dtc, u, aux, w):
     bz = grav + v0
     if bz < ACC_Z_FLOOR:
         bz = ACC_Z_FLOOR
-    u[0] = pm[P_M] * bz / (math.cos(xm[X_PHI]) * math.cos(xm[X_THETA]))
-    u[1] = v1 * pm[P_INV_B1]
-    u[2] = v2 * pm[P_INV_B2]
-    u[3] = v3 * pm[P_INV_B3]
+    u[U_THRUST] = pm[P_M] * bz / (math.cos(xm[X_PHI]) * math.cos(xm[X_THETA]))
+    u[U_ROLL] = v1 * pm[P_INV_B1]
+    u[U_PITCH] = v2 * pm[P_INV_B2]
+    u[U_YAW] = v3 * pm[P_INV_B3]
     aux[A_PHID] = phi_c
     aux[A_THETAD] = theta_c
     aux[A_PSID] = r[R_PSI]

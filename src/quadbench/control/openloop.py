@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 from numba import njit
 
+from ..layout import U_PITCH, U_ROLL, U_THRUST, U_YAW
 from .gains import Gains, gain, slots
 
 __all__ = ["OpenLoopInput", "openloop_compute"]
@@ -28,7 +29,7 @@ G = slots(OpenLoopInput)
 @njit(cache=True, forceinline=True, error_model="numpy")
 def openloop_compute(t, xm, r, g, pm, mem, dtc, u, aux, att):
     """Write the constant inputs ``g[G.u1]`` .. ``g[G.u4]`` into ``u``."""
-    u[0] = g[G.u1]
-    u[1] = g[G.u2]
-    u[2] = g[G.u3]
-    u[3] = g[G.u4]
+    u[U_THRUST] = g[G.u1]
+    u[U_ROLL] = g[G.u2]
+    u[U_PITCH] = g[G.u3]
+    u[U_YAW] = g[G.u4]

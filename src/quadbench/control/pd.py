@@ -21,6 +21,10 @@ from ..layout import (
     R_P,
     R_PSI,
     R_V,
+    U_PITCH,
+    U_ROLL,
+    U_THRUST,
+    U_YAW,
     X_DPHI,
     X_DPSI,
     X_DTHETA,
@@ -36,7 +40,17 @@ from ..layout import (
 )
 from ..params import P_COS_TILT, P_G, P_INV_B1, P_INV_B2, P_INV_B3, P_M, P_SIN_TILT
 from .allocation import cone_angles_cs, wrap_angle, wrap_angle_flag
-from .cascade import M_FREE, MODE_EXACT, outer_to_attitude, publish_targets
+from .cascade import (
+    ATT_DPHI,
+    ATT_DTHETA,
+    ATT_PHI,
+    ATT_THETA,
+    ATT_THRUST,
+    M_FREE,
+    MODE_EXACT,
+    outer_to_attitude,
+    publish_targets,
+)
 from .gains import Gains, gain, slots
 
 __all__ = ["PDGains", "PDHoverGains", "PD_LANE_MEM", "pd_compute", "pd_hover_compute", "pd_lane"]
@@ -86,13 +100,13 @@ def _pd(xm, r, g, pm, mem, dtc, u, aux, att, lane=None):
     az = g[G.kp_z] * (r[R_P + 2] - xm[X_Z]) + g[G.kd_z] * (r[R_V + 2] - xm[X_DZ])
     ok = outer_to_attitude(ax, ay, az, xm, r, pm, mem, dtc, g[G.filter_wn], MODE_EXACT, att,
                            lane)
-    u[0] = att[0]
-    u[1] = (g[G.kp_att] * (att[1] - xm[X_PHI])
-            + g[G.kd_att] * (att[2] - xm[X_DPHI])) * pm[P_INV_B1]
-    u[2] = (g[G.kp_att] * (att[4] - xm[X_THETA])
-            + g[G.kd_att] * (att[5] - xm[X_DTHETA])) * pm[P_INV_B2]
+    u[U_THRUST] = att[ATT_THRUST]
+    u[U_ROLL] = (g[G.kp_att] * (att[ATT_PHI] - xm[X_PHI])
+            + g[G.kd_att] * (att[ATT_DPHI] - xm[X_DPHI])) * pm[P_INV_B1]
+    u[U_PITCH] = (g[G.kp_att] * (att[ATT_THETA] - xm[X_THETA])
+            + g[G.kd_att] * (att[ATT_DTHETA] - xm[X_DTHETA])) * pm[P_INV_B2]
     e_psi, ok_psi = wrap_angle_flag(r[R_PSI] - xm[X_PSI], lane)
-    u[3] = (g[G.kp_yaw] * e_psi + g[G.kd_yaw] * (r[R_DPSI] - xm[X_DPSI])) * pm[P_INV_B3]
+    u[U_YAW] = (g[G.kp_yaw] * e_psi + g[G.kd_yaw] * (r[R_DPSI] - xm[X_DPSI])) * pm[P_INV_B3]
     publish_targets(aux, att, r)
     return ok & ok_psi
 
@@ -131,11 +145,12 @@ def pd_hover_compute(t, xm, r, g, pm, mem, dtc, u, aux, att):
     phi_d, theta_d = cone_angles_cs((ax * spsi - ay * cpsi) / grav,
                                     (ax * cpsi + ay * spsi) / grav, pm[P_COS_TILT],
                                     pm[P_SIN_TILT])
-    u[0] = pm[P_M] * (grav + az)
-    u[1] = (g[GH.kp_att] * (phi_d - xm[X_PHI]) - g[GH.kd_att] * xm[X_DPHI]) * pm[P_INV_B1]
-    u[2] = (g[GH.kp_att] * (theta_d - xm[X_THETA]) - g[GH.kd_att] * xm[X_DTHETA]) * pm[P_INV_B2]
+    u[U_THRUST] = pm[P_M] * (grav + az)
+    u[U_ROLL] = (g[GH.kp_att] * (phi_d - xm[X_PHI]) - g[GH.kd_att] * xm[X_DPHI]) * pm[P_INV_B1]
+    u[U_PITCH] = (g[GH.kp_att] * (theta_d - xm[X_THETA])
+                  - g[GH.kd_att] * xm[X_DTHETA]) * pm[P_INV_B2]
     e_psi = wrap_angle(r[R_PSI] - xm[X_PSI])
-    u[3] = (g[GH.kp_yaw] * e_psi + g[GH.kd_yaw] * (r[R_DPSI] - xm[X_DPSI])) * pm[P_INV_B3]
+    u[U_YAW] = (g[GH.kp_yaw] * e_psi + g[GH.kd_yaw] * (r[R_DPSI] - xm[X_DPSI])) * pm[P_INV_B3]
     aux[A_PHID] = phi_d
     aux[A_THETAD] = theta_d
     aux[A_PSID] = r[R_PSI]

@@ -20,6 +20,10 @@ from ..layout import (
     R_P,
     R_PSI,
     R_V,
+    U_PITCH,
+    U_ROLL,
+    U_THRUST,
+    U_YAW,
     X_DPHI,
     X_DPSI,
     X_DTHETA,
@@ -35,7 +39,19 @@ from ..layout import (
 )
 from ..params import P_INV_B1, P_INV_B2, P_INV_B3
 from .allocation import wrap_angle
-from .cascade import M_FREE, MODE_EXACT, outer_to_attitude, publish_targets
+from .cascade import (
+    ATT_DDPHI,
+    ATT_DDTHETA,
+    ATT_DPHI,
+    ATT_DTHETA,
+    ATT_PHI,
+    ATT_THETA,
+    ATT_THRUST,
+    M_FREE,
+    MODE_EXACT,
+    outer_to_attitude,
+    publish_targets,
+)
 from .gains import Gains, gain, slots
 
 __all__ = ["PIDGains", "pid_compute"]
@@ -67,6 +83,9 @@ class PIDGains(Gains):
 G = slots(PIDGains)
 """Slots of :class:`PIDGains` in the kernel's gains array: ``g[G.kp_xy]``."""
 
+_I_X, _I_Y, _I_Z, _I_PSI = 0, 1, 2, 3
+"""Memory slots of the integrators χ, after ``M_FREE``: ``mem[M_FREE + _I_X]``."""
+
 
 @njit(cache=True, forceinline=True, error_model="numpy")
 def _integrate(mem, i, e, ki, dtc, lim):
@@ -91,18 +110,18 @@ def pid_compute(t, xm, r, g, pm, mem, dtc, u, aux, att):
     ez = r[R_P + 2] - xm[X_Z]
     # a plain first slot: _integrate compiles once for all four calls (quadbench._jit.plain)
     ax = r[R_A] + g[G.kp_xy] * ex + g[G.kd_xy] * (r[R_V] - xm[X_DX]) + _integrate(
-        mem, plain(M_FREE), ex, g[G.ki_xy], dtc, lim)
+        mem, plain(M_FREE + _I_X), ex, g[G.ki_xy], dtc, lim)
     ay = r[R_A + 1] + g[G.kp_xy] * ey + g[G.kd_xy] * (r[R_V + 1] - xm[X_DY]) + _integrate(
-        mem, M_FREE + 1, ey, g[G.ki_xy], dtc, lim)
+        mem, M_FREE + _I_Y, ey, g[G.ki_xy], dtc, lim)
     az = r[R_A + 2] + g[G.kp_z] * ez + g[G.kd_z] * (r[R_V + 2] - xm[X_DZ]) + _integrate(
-        mem, M_FREE + 2, ez, g[G.ki_z], dtc, lim)
+        mem, M_FREE + _I_Z, ez, g[G.ki_z], dtc, lim)
     outer_to_attitude(ax, ay, az, xm, r, pm, mem, dtc, g[G.filter_wn], MODE_EXACT, att, None)
-    u[0] = att[0]
-    u[1] = (att[3] + g[G.kp_att] * (att[1] - xm[X_PHI])
-            + g[G.kd_att] * (att[2] - xm[X_DPHI])) * pm[P_INV_B1]
-    u[2] = (att[6] + g[G.kp_att] * (att[4] - xm[X_THETA])
-            + g[G.kd_att] * (att[5] - xm[X_DTHETA])) * pm[P_INV_B2]
+    u[U_THRUST] = att[ATT_THRUST]
+    u[U_ROLL] = (att[ATT_DDPHI] + g[G.kp_att] * (att[ATT_PHI] - xm[X_PHI])
+            + g[G.kd_att] * (att[ATT_DPHI] - xm[X_DPHI])) * pm[P_INV_B1]
+    u[U_PITCH] = (att[ATT_DDTHETA] + g[G.kp_att] * (att[ATT_THETA] - xm[X_THETA])
+            + g[G.kd_att] * (att[ATT_DTHETA] - xm[X_DTHETA])) * pm[P_INV_B2]
     epsi = wrap_angle(r[R_PSI] - xm[X_PSI])
-    u[3] = (r[R_DDPSI] + g[G.kp_yaw] * epsi + g[G.kd_yaw] * (r[R_DPSI] - xm[X_DPSI])
-            + _integrate(mem, M_FREE + 3, epsi, g[G.ki_yaw], dtc, lim)) * pm[P_INV_B3]
+    u[U_YAW] = (r[R_DDPSI] + g[G.kp_yaw] * epsi + g[G.kd_yaw] * (r[R_DPSI] - xm[X_DPSI])
+            + _integrate(mem, M_FREE + _I_PSI, epsi, g[G.ki_yaw], dtc, lim)) * pm[P_INV_B3]
     publish_targets(aux, att, r)

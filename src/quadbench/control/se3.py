@@ -38,6 +38,10 @@ from ..layout import (
     R_P,
     R_PSI,
     R_V,
+    U_PITCH,
+    U_ROLL,
+    U_THRUST,
+    U_YAW,
     X_DPHI,
     X_DPSI,
     X_DTHETA,
@@ -121,7 +125,7 @@ def _se3(xm, r, g, pm, u, aux, w, lane=None):
     if fh > lim:
         fx *= lim / fh
         fy *= lim / fh
-    u[0] = fx * r02 + fy * r12 + fz * r22
+    u[U_THRUST] = fx * r02 + fy * r12 + fz * r22
     fn = sqrt(fx * fx + fy * fy + fz * fz)
     b3x, b3y, b3z = fx / fn, fy / fn, fz / fn
     c1y, c1x, ok3 = fast_sincos_flag(r[R_PSI], lane)
@@ -170,9 +174,9 @@ def _se3(xm, r, g, pm, u, aux, w, lane=None):
           - iyy * (om2 * q0 - om0 * q2))
     mz = (izz * (-g[G.kr_yaw] * er2 - g[G.kw_yaw] * ew2) + (om0 * iyy * om1 - om1 * ixx * om0)
           - izz * (om0 * q1 - om1 * q0))
-    u[1] = mx / pm[P_L]
-    u[2] = my / pm[P_L]
-    u[3] = mz
+    u[U_ROLL] = mx / pm[P_L]
+    u[U_PITCH] = my / pm[P_L]
+    u[U_YAW] = mz
     # the targets' Euler angles (logged): Rd = Rz(ψd)Ry(θd)Rx(φd), so Rd₂₀ = −sin θd
     # (the lane form's asin holds for |θd| ≤ 38.7°, sin 38.7° = 0.625; the law redoes a
     # steeper target)

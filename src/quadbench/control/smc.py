@@ -23,6 +23,10 @@ from ..layout import (
     R_P,
     R_PSI,
     R_V,
+    U_PITCH,
+    U_ROLL,
+    U_THRUST,
+    U_YAW,
     X_DPHI,
     X_DPSI,
     X_DTHETA,
@@ -39,6 +43,13 @@ from ..layout import (
 from ..params import P_INV_B1, P_INV_B2, P_INV_B3
 from .allocation import wrap_angle_flag
 from .cascade import (
+    ATT_DDPHI,
+    ATT_DDTHETA,
+    ATT_DPHI,
+    ATT_DTHETA,
+    ATT_PHI,
+    ATT_THETA,
+    ATT_THRUST,
     M_FREE,
     MODE_EXACT,
     attitude_model,
@@ -111,22 +122,22 @@ def _smc(xm, r, g, pm, mem, dtc, u, aux, att, lane=None):
                         g[G.k_z], g[G.eta_z], php, mode, lane)
     ok = outer_to_attitude(ax, ay, az, xm, r, pm, mem, dtc, g[G.filter_wn], MODE_EXACT, att,
                            lane)
-    u[0] = att[0]
+    u[U_THRUST] = att[ATT_THRUST]
     dphi = xm[X_DPHI]
     dth = xm[X_DTHETA]
     dpsi = xm[X_DPSI]
     f_phi, f_th, f_psi = attitude_model(xm, pm, mem)
     pha = g[G.phi_att]
-    v, s_phi = smc_channel(att[1] - xm[X_PHI], att[2], att[3], dphi, g[G.lam_att], g[G.k_att],
-                           g[G.eta_att], pha, mode, lane)
-    u[1] = (v - f_phi) * pm[P_INV_B1]
-    v, _ = smc_channel(att[4] - xm[X_THETA], att[5], att[6], dth, g[G.lam_att], g[G.k_att],
-                       g[G.eta_att], pha, mode, lane)
-    u[2] = (v - f_th) * pm[P_INV_B2]
+    v, s_phi = smc_channel(att[ATT_PHI] - xm[X_PHI], att[ATT_DPHI], att[ATT_DDPHI], dphi,
+                           g[G.lam_att], g[G.k_att], g[G.eta_att], pha, mode, lane)
+    u[U_ROLL] = (v - f_phi) * pm[P_INV_B1]
+    v, _ = smc_channel(att[ATT_THETA] - xm[X_THETA], att[ATT_DTHETA], att[ATT_DDTHETA], dth,
+                       g[G.lam_att], g[G.k_att], g[G.eta_att], pha, mode, lane)
+    u[U_PITCH] = (v - f_th) * pm[P_INV_B2]
     e_psi, ok_psi = wrap_angle_flag(r[R_PSI] - xm[X_PSI], lane)
     v, _ = smc_channel(e_psi, r[R_DPSI], r[R_DDPSI], dpsi, g[G.lam_yaw], g[G.k_yaw],
                        g[G.eta_yaw], pha, mode, lane)
-    u[3] = (v - f_psi) * pm[P_INV_B3]
+    u[U_YAW] = (v - f_psi) * pm[P_INV_B3]
     publish_targets(aux, att, r)
     aux[A_S] = s_phi
     remember_input(u, pm, mem)

@@ -18,6 +18,7 @@ from numba import njit
 
 from .._checks import vector
 from ..errors import InvalidParameterError, quote
+from ..layout import NROT, NU, ROT1, ROT2, ROT3, ROT4, U_PITCH, U_ROLL, U_THRUST, U_YAW
 from ..params import P_INV_KF, P_INV_KM, P_KF, P_KM, P_WMAX, P_WMIN, QuadParams
 
 __all__ = ["mix", "unmix"]
@@ -36,26 +37,26 @@ def mix_sq(u1, u2, u3, u4, inv_kf, inv_km, w2):
     b = u2 * (0.5 * inv_kf)
     c = u3 * (0.5 * inv_kf)
     d = u4 * (0.25 * inv_km)
-    w2[0] = a + c - d
-    w2[1] = a - b + d
-    w2[2] = a - c - d
-    w2[3] = a + b + d
+    w2[ROT1] = a + c - d
+    w2[ROT2] = a - b + d
+    w2[ROT3] = a - c - d
+    w2[ROT4] = a + b + d
 
 
 @njit(cache=True, forceinline=True, error_model="numpy")
 def unmix_sq(w2, kf, km, u):
     """Write U = [U1 N, U2 N, U3 N, U4 N·m] produced by squared speeds ``w2`` into ``u``."""
-    u[0] = kf * (w2[0] + w2[1] + w2[2] + w2[3])
-    u[1] = kf * (w2[3] - w2[1])
-    u[2] = kf * (w2[0] - w2[2])
-    u[3] = km * (-w2[0] + w2[1] - w2[2] + w2[3])
+    u[U_THRUST] = kf * (w2[ROT1] + w2[ROT2] + w2[ROT3] + w2[ROT4])
+    u[U_ROLL] = kf * (w2[ROT4] - w2[ROT2])
+    u[U_PITCH] = kf * (w2[ROT1] - w2[ROT3])
+    u[U_YAW] = km * (-w2[ROT1] + w2[ROT2] - w2[ROT3] + w2[ROT4])
 
 
 @njit(cache=True, forceinline=True, error_model="numpy")
 def omega_residual(w2):
     """Residual rotor speed Ω1 − Ω2 + Ω3 − Ω4 [rad/s] from squared speeds (negatives as 0)."""
-    return (math.sqrt(max(w2[0], 0.0)) - math.sqrt(max(w2[1], 0.0))
-            + math.sqrt(max(w2[2], 0.0)) - math.sqrt(max(w2[3], 0.0)))
+    return (math.sqrt(max(w2[ROT1], 0.0)) - math.sqrt(max(w2[ROT2], 0.0))
+            + math.sqrt(max(w2[ROT3], 0.0)) - math.sqrt(max(w2[ROT4], 0.0)))
 
 
 @njit(cache=True, forceinline=True, error_model="numpy")
@@ -85,13 +86,15 @@ def actuate(u_cmd, p, physical, eff, w2, u_out):
     """
     kf = p[P_KF]
     km = p[P_KM]
-    mix_sq(u_cmd[0], u_cmd[1], u_cmd[2], u_cmd[3], p[P_INV_KF], p[P_INV_KM], w2)
+    mix_sq(u_cmd[U_THRUST], u_cmd[U_ROLL], u_cmd[U_PITCH], u_cmd[U_YAW], p[P_INV_KF],
+           p[P_INV_KM], w2)
     flags = 0
-    healthy = eff[0] == 1.0 and eff[1] == 1.0 and eff[2] == 1.0 and eff[3] == 1.0
+    healthy = (eff[ROT1] == 1.0 and eff[ROT2] == 1.0 and eff[ROT3] == 1.0
+               and eff[ROT4] == 1.0)
     if physical:
         lo = p[P_WMIN] * p[P_WMIN]
         hi = p[P_WMAX] * p[P_WMAX]
-        for i in range(4):
+        for i in range(NROT):
             if w2[i] < lo:
                 w2[i] = lo
                 flags |= FLAG_SATURATED
@@ -99,21 +102,22 @@ def actuate(u_cmd, p, physical, eff, w2, u_out):
                 w2[i] = hi
                 flags |= FLAG_SATURATED
     else:
-        if u_cmd[0] < 0.0 or w2[0] < 0.0 or w2[1] < 0.0 or w2[2] < 0.0 or w2[3] < 0.0:
+        if (u_cmd[U_THRUST] < 0.0 or w2[ROT1] < 0.0 or w2[ROT2] < 0.0 or w2[ROT3] < 0.0
+                or w2[ROT4] < 0.0):
             flags |= FLAG_NONPHYSICAL
     if healthy and flags & FLAG_SATURATED == 0:
         # Ideal (or unclipped) actuators pass U unchanged: no round-off from the round trip.
-        for i in range(4):
+        for i in range(NU):
             u_out[i] = u_cmd[i]
     else:
-        e0 = eff[0] * w2[0]
-        e1 = eff[1] * w2[1]
-        e2 = eff[2] * w2[2]
-        e3 = eff[3] * w2[3]
-        u_out[0] = kf * (e0 + e1 + e2 + e3)
-        u_out[1] = kf * (e3 - e1)
-        u_out[2] = kf * (e0 - e2)
-        u_out[3] = km * (-e0 + e1 - e2 + e3)
+        e0 = eff[ROT1] * w2[ROT1]
+        e1 = eff[ROT2] * w2[ROT2]
+        e2 = eff[ROT3] * w2[ROT3]
+        e3 = eff[ROT4] * w2[ROT4]
+        u_out[U_THRUST] = kf * (e0 + e1 + e2 + e3)
+        u_out[U_ROLL] = kf * (e3 - e1)
+        u_out[U_PITCH] = kf * (e0 - e2)
+        u_out[U_YAW] = km * (-e0 + e1 - e2 + e3)
     return flags
 
 
@@ -129,10 +133,11 @@ def mix(u: Sequence[float] | np.ndarray, params: QuadParams) -> np.ndarray:
     ``u`` must be 4 finite numbers [N, N, N, N·m]; anything else raises
     :class:`~quadbench.errors.InvalidParameterError` naming ``u``.
     """
-    us = vector("u", u, 4)
+    us = vector("u", u, NU)
     params = _params(params)
-    w2 = np.empty(4)
-    mix_sq(us[0], us[1], us[2], us[3], 1.0 / params.kf, 1.0 / params.km, w2)
+    w2 = np.empty(NROT)
+    mix_sq(us[U_THRUST], us[U_ROLL], us[U_PITCH], us[U_YAW], 1.0 / params.kf, 1.0 / params.km,
+           w2)
     return w2
 
 
@@ -141,8 +146,8 @@ def unmix(omega_sq: Sequence[float] | np.ndarray, params: QuadParams) -> np.ndar
 
     ``omega_sq`` must be 4 finite numbers [rad²/s²].
     """
-    w2 = vector("omega_sq", omega_sq, 4)
+    w2 = vector("omega_sq", omega_sq, NROT)
     params = _params(params)
-    u = np.empty(4)
+    u = np.empty(NU)
     unmix_sq(w2, params.kf, params.km, u)
     return u

@@ -15,7 +15,30 @@ from numba import njit
 from .._checks import real, vector
 from .._jit.nrt import ld, st
 from ..errors import InvalidParameterError, quote
-from ..layout import NX
+from ..layout import (
+    D_F,
+    D_TAU,
+    D_WIND,
+    NU,
+    NX,
+    U_PITCH,
+    U_RES,
+    U_ROLL,
+    U_THRUST,
+    U_YAW,
+    X_DPHI,
+    X_DPSI,
+    X_DTHETA,
+    X_DX,
+    X_DY,
+    X_DZ,
+    X_PHI,
+    X_PSI,
+    X_THETA,
+    X_X,
+    X_Y,
+    X_Z,
+)
 from ..params import (
     P_A1,
     P_A2,
@@ -70,39 +93,39 @@ def paper_rhs_lane(b, xo, ko, uo, fo, prm, l, L, sphi, cphi, sth, cth, spsi, cps
     sphi, cphi, sth, cth, spsi, cpsi : float
         sin and cos of φ, θ, ψ of this state.
     """
-    dphi = ld(b, xo + L + l)
-    dtheta = ld(b, xo + 3 * L + l)
-    dpsi = ld(b, xo + 5 * L + l)
-    u1 = ld(b, uo + l)
-    u2 = ld(b, uo + L + l)
-    u3 = ld(b, uo + 2 * L + l)
-    u4 = ld(b, uo + 3 * L + l)
-    omega_r = ld(b, uo + 4 * L + l)
-    fx = ld(b, fo + l)
-    fy = ld(b, fo + L + l)
-    fz = ld(b, fo + 2 * L + l)
-    tx = ld(b, fo + 3 * L + l)
-    ty = ld(b, fo + 4 * L + l)
-    tz = ld(b, fo + 5 * L + l)
+    dphi = ld(b, xo + X_DPHI * L + l)
+    dtheta = ld(b, xo + X_DTHETA * L + l)
+    dpsi = ld(b, xo + X_DPSI * L + l)
+    u1 = ld(b, uo + U_THRUST * L + l)
+    u2 = ld(b, uo + U_ROLL * L + l)
+    u3 = ld(b, uo + U_PITCH * L + l)
+    u4 = ld(b, uo + U_YAW * L + l)
+    omega_r = ld(b, uo + U_RES * L + l)
+    fx = ld(b, fo + D_F * L + l)
+    fy = ld(b, fo + (D_F + 1) * L + l)
+    fz = ld(b, fo + (D_F + 2) * L + l)
+    tx = ld(b, fo + D_TAU * L + l)
+    ty = ld(b, fo + (D_TAU + 1) * L + l)
+    tz = ld(b, fo + (D_TAU + 2) * L + l)
     a1, a2, a3, a4, a5, b1, b2, b3, iixx, iiyy, iizz, m, im, g, kt, kr = prm
-    st(b, ko + l, dphi)
-    st(b, ko + L + l, a1 * dtheta * dpsi - a2 * dtheta * omega_r + b1 * u2
+    st(b, ko + X_PHI * L + l, dphi)
+    st(b, ko + X_DPHI * L + l, a1 * dtheta * dpsi - a2 * dtheta * omega_r + b1 * u2
        + (tx - kr * dphi) * iixx)
-    st(b, ko + 2 * L + l, dtheta)
-    st(b, ko + 3 * L + l, a3 * dphi * dpsi + a4 * dphi * omega_r + b2 * u3
+    st(b, ko + X_THETA * L + l, dtheta)
+    st(b, ko + X_DTHETA * L + l, a3 * dphi * dpsi + a4 * dphi * omega_r + b2 * u3
        + (ty - kr * dtheta) * iiyy)
-    st(b, ko + 4 * L + l, dpsi)
-    st(b, ko + 5 * L + l, a5 * dphi * dtheta + b3 * u4 + (tz - kr * dpsi) * iizz)
+    st(b, ko + X_PSI * L + l, dpsi)
+    st(b, ko + X_DPSI * L + l, a5 * dphi * dtheta + b3 * u4 + (tz - kr * dpsi) * iizz)
     # Written as (thrust - weight)/m so that U1 = m g holds hover bit-exactly.
-    vz = ld(b, xo + 7 * L + l)
-    vx = ld(b, xo + 9 * L + l)
-    vy = ld(b, xo + 11 * L + l)
-    st(b, ko + 6 * L + l, vz)
-    st(b, ko + 7 * L + l, (cphi * cth * u1 - m * g - kt * vz + fz) * im)
-    st(b, ko + 8 * L + l, vx)
-    st(b, ko + 9 * L + l, ((cphi * sth * cpsi + sphi * spsi) * u1 - kt * vx + fx) * im)
-    st(b, ko + 10 * L + l, vy)
-    st(b, ko + 11 * L + l, ((cphi * sth * spsi - sphi * cpsi) * u1 - kt * vy + fy) * im)
+    vz = ld(b, xo + X_DZ * L + l)
+    vx = ld(b, xo + X_DX * L + l)
+    vy = ld(b, xo + X_DY * L + l)
+    st(b, ko + X_Z * L + l, vz)
+    st(b, ko + X_DZ * L + l, (cphi * cth * u1 - m * g - kt * vz + fz) * im)
+    st(b, ko + X_X * L + l, vx)
+    st(b, ko + X_DX * L + l, ((cphi * sth * cpsi + sphi * spsi) * u1 - kt * vx + fx) * im)
+    st(b, ko + X_Y * L + l, vy)
+    st(b, ko + X_DY * L + l, ((cphi * sth * spsi - sphi * cpsi) * u1 - kt * vy + fy) * im)
 
 
 @njit(cache=True, forceinline=True, error_model="numpy")
@@ -113,22 +136,30 @@ def paper_rhs_params(p, po):
             p[po + P_M], p[po + P_INV_M], p[po + P_G], p[po + P_KT], p[po + P_KR])
 
 
+# _paper_eval's one-lane buffer: state, derivative, inputs (U, then Ωr in row U_RES), force
+# and torque (the disturbance rows below D_WIND)
+_E_X = 0
+_E_K = NX
+_E_U = 2 * NX
+_E_F = _E_U + U_RES + 1
+
+
 @njit(cache=True, error_model="numpy")
 def _paper_eval(x, u, omega_r, f, p, out):
     # one lane: the buffer holds state, derivative, inputs and disturbance
-    b = np.empty(2 * NX + 5 + 6)
+    b = np.empty(_E_F + D_WIND)
     for i in range(NX):
-        b[i] = x[i]
-    for i in range(4):
-        b[2 * NX + i] = u[i]
-    b[2 * NX + 4] = omega_r
-    for i in range(6):
-        b[2 * NX + 5 + i] = f[i]
-    paper_rhs_lane(b, 0, NX, 2 * NX, 2 * NX + 5, paper_rhs_params(p, 0), 0, 1, math.sin(x[0]),
-                   math.cos(x[0]), math.sin(x[2]), math.cos(x[2]), math.sin(x[4]),
-                   math.cos(x[4]))
+        b[_E_X + i] = x[i]
+    for i in range(NU):
+        b[_E_U + i] = u[i]
+    b[_E_U + U_RES] = omega_r
+    for i in range(D_WIND):
+        b[_E_F + i] = f[i]
+    paper_rhs_lane(b, _E_X, _E_K, _E_U, _E_F, paper_rhs_params(p, 0), 0, 1,
+                   math.sin(x[X_PHI]), math.cos(x[X_PHI]), math.sin(x[X_THETA]),
+                   math.cos(x[X_THETA]), math.sin(x[X_PSI]), math.cos(x[X_PSI]))
     for i in range(NX):
-        out[i] = b[NX + i]
+        out[i] = b[_E_K + i]
 
 
 def paper_dynamics(
@@ -159,13 +190,13 @@ def paper_dynamics(
         State derivative.
     """
     xs = vector("x", x, NX)
-    us = vector("u", u, 4)
+    us = vector("u", u, NU)
     fs = vector("force", force, 3)
     wr = real("omega_r", omega_r)
     if not isinstance(params, QuadParams):
         raise InvalidParameterError(f"params must be a QuadParams, got {quote(params)}")
     out = np.empty(NX)
-    f6 = np.zeros(6)
-    f6[:3] = fs
+    f6 = np.zeros(D_WIND)
+    f6[D_F:D_F + 3] = fs
     _paper_eval(xs, us, wr, f6, params.to_array(), out)
     return out
