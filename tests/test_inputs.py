@@ -249,10 +249,10 @@ def test_paper_tuned_with_a_hand_written_gains_file(tmp_path, capsys):
     assert not (tmp_path / "r").exists()
     # a hand-written file (no [tuning] records) is accepted as it is; the full report with
     # it is built in test_safety.test_paper_one_writer_out_dot_and_force
-    from quadbench.cli.main import _tuned_gains
+    from quadbench.experiments.paper import load_tuned
 
     (tmp_path / "gains.toml").write_text("[gains.bsc]\nk1_att = 25.0\n")
-    tuned, tuning = _tuned_gains(str(tmp_path))
+    tuned, tuning = load_tuned(str(tmp_path))
     assert tuning == {} and tuned["bsc"].k1_att == 25.0
 
 

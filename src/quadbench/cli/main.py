@@ -6,7 +6,11 @@ exits with status 2; it never shows a traceback. Ctrl-C prints one line
 Optuna trials, Dask); what was finished is kept and the same command resumes.
 
 Output folders follow :mod:`quadbench.files.outdir`: one writer per folder, and ``--force``
-removes only the files quadbench wrote there.
+removes only the files quadbench wrote there. ``paper``, ``sweep`` and ``tune`` parse their
+arguments, call the Python function that does the work with the same safety
+(:func:`quadbench.experiments.paper.write_paper`,
+:func:`quadbench.experiments.sweep.write_sweep`,
+:func:`quadbench.experiments.tune.write_tuning`) and print what it returns.
 """
 
 from __future__ import annotations
@@ -282,119 +286,17 @@ def _cmd_run(ns: argparse.Namespace) -> int:
     return 0
 
 
-_PAPER_FILES = ("report.html", "metrics.csv", "metrics.json")
-
-
-def _adopt_old_report(od: Any) -> None:
-    """Adopt a report folder written by an earlier quadbench (no manifest yet)."""
-    from ..files.userfiles import parse_json, read_text
-
-    if od.files or not od.exists("report.html") or od.owns("report.html"):
-        return
-    try:
-        head = (od.path / "report.html").read_bytes()[:4000]
-        meta = parse_json(read_text(od.path / "metrics.json", "metrics"), "metrics.json")
-    except (OSError, QuadbenchError):
-        return
-    if b"<title>quadbench: paper reproduction</title>" not in head or not (
-            isinstance(meta, dict) and "claims" in meta):
-        return
-    old = [f for f in _PAPER_FILES if od.exists(f)]
-    figs = od.path / "figures"
-    if figs.is_dir() and not figs.is_symlink():
-        old += [f"figures/{p.name}" for p in figs.iterdir()
-                if p.is_file() and p.suffix in (".png", ".svg")]
-    od.adopt(old)
-    od.complete = True
-    od.save()
-
-
-def _tuned_gains(folder: str) -> tuple[dict[str, Any], dict[str, dict[str, Any]]]:
-    """Read ``--tuned DIR``: ``DIR/gains.toml`` from tune, or written by hand."""
-    from pathlib import Path
-
-    from ..files.gainsfile import load_gains
-
-    d = Path(folder)
-    if not d.is_dir():
-        raise QuadbenchError(f"--tuned {quote(folder)} is not a folder (give the --out folder "
-                             "of quadbench tune)")
-    path = d / "gains.toml"
-    if not path.exists():
-        raise QuadbenchError(f"--tuned {quote(folder)} has no gains.toml (write it with "
-                             "quadbench tune --out DIR, or by hand with [gains.NAME] tables)")
-    gf = load_gains(path)
-    if not gf.gains:
-        raise QuadbenchError(f"{quote(str(path))} has no [gains.NAME] table: nothing to "
-                             "compare with the defaults")
-    return gf.gains, gf.tuning
-
-
 def _cmd_paper(ns: argparse.Namespace) -> int:
-    import shutil
-
-    from ..control.registry import controller_spec
-    from ..experiments.paper import run_paper
-    from ..files.gainsfile import load_gains
-    from ..files.outdir import OutputDir, preflight
+    from ..experiments.paper import write_paper
     from .progress import Progress
 
-    if ns.gains is not None and ns.tuned is not None:
-        raise QuadbenchError("give --gains or --tuned, not both (--tuned compares the defaults "
-                             "with the tuned gains)")
-    gains = load_gains(ns.gains).gains if ns.gains is not None else None
-    tuned = tuning = None
-    if ns.tuned is not None:
-        tuned, tuning = _tuned_gains(ns.tuned)
-    names = None
-    if ns.controllers is not None:  # checked before the folder is touched
-        names = tuple(c.strip() for c in ns.controllers.split(",") if c.strip())
-        if not names:
-            raise QuadbenchError(f"--controllers {quote(ns.controllers)}: give at least one "
-                                 "controller name")
-        for c in names:
-            controller_spec(c)
-    real = preflight(ns.out)
-    with OutputDir(real, "paper") as od:
-        _adopt_old_report(od)
-        od.refuse_foreign(_PAPER_FILES)
-        if od.complete and od.exists("report.html") and not ns.force:
-            raise QuadbenchError(f"--out {quote(ns.out)} holds a report from an earlier run; use "
-                                 "--force to replace it (only the files quadbench wrote are "
-                                 "replaced)")
-        formats = ("png",) if ns.quick else ("png", "svg", "pdf")
-        # built in a scratch folder and moved into place file by file, report.html last:
-        # a killed run leaves no report that looks done, and other files are untouched
-        staged = od.scratch("quadbench-partial")
-        early: list[Any] = []
-        try:
-            with Progress("paper") as bar:
-                from ..report.drawing import FigureJobs, can_fork
-                from ..report.figures import figure_specs, paper_figure_specs
-                from ..report.html import write_report
-
-                def draw_paper_figures(partial: Any) -> None:
-                    # one worker draws the paper's figures while the rest is simulated
-                    if can_fork():
-                        (staged / "figures").mkdir(exist_ok=True)
-                        early.append(FigureJobs(paper_figure_specs(partial), formats,
-                                                staged / "figures", 1))
-
-                # run_paper compiles the kernels it needs first (in parallel) and says so
-                res = run_paper(quick=ns.quick, progress=bar, controller_names=names,
-                                gains=gains, tuned=tuned, tuning=tuning,
-                                on_paper_runs=draw_paper_figures)
-                bar.update(description="report: figures and page")
-                write_report(res, staged, figure_specs(res), formats=formats, note=ns.note,
-                             started=early[0] if early else None)
-            od.publish(staged, last="report.html")
-        finally:
-            for jobs in early:
-                jobs.close()
-            shutil.rmtree(staged, ignore_errors=True)
-            od.dirs.discard(staged.name)
-            od.save()
-    print(f"wrote {real / 'report.html'} ({res.seconds:.1f} s of simulation)")
+    with Progress("paper") as bar:
+        # write_paper compiles the kernels it needs first (in parallel) and says so
+        report = write_paper(ns.out, quick=ns.quick, controllers=ns.controllers,
+                             gains=ns.gains, tuned=ns.tuned, note=ns.note, force=ns.force,
+                             progress=bar)
+    res = report.results
+    print(f"wrote {report.path} ({res.seconds:.1f} s of simulation)")
     for c in res.claims:
         print(f"  [{c.verdict}] {c.claim}")
     return 0
@@ -426,17 +328,8 @@ def _cmd_sweep(ns: argparse.Namespace) -> int:
 
     from rich.progress import BarColumn, TextColumn, TimeRemainingColumn
 
-    from ..experiments import dataset
-    from ..experiments.sweep import (
-        check_scheduler,
-        check_sweep,
-        idle_scales,
-        parse_sweep,
-        read_sweep_file,
-        run_sweep,
-    )
-    from ..files.outdir import OutputDir, preflight
-    from .progress import Progress, compile_kernels, tasks_for
+    from ..experiments.sweep import parse_sweep, read_sweep_file, write_sweep
+    from .progress import Bars, say
 
     if (ns.file is None) == (ns.controllers is None):
         raise QuadbenchError("give either a sweep FILE or --controllers (not both)")
@@ -444,108 +337,43 @@ def _cmd_sweep(ns: argparse.Namespace) -> int:
         spec = read_sweep_file(ns.file)  # validates everything before anything is written
     else:
         spec = parse_sweep(_flags_doc(ns), "command line")
-    if ns.gains is not None:
-        from dataclasses import replace
-
-        from ..files.gainsfile import load_gains
-
-        gf = load_gains(ns.gains)
-        spec = replace(spec, gains=tuple(
-            (c, tuple(gf.gains[c].as_dict().items())) for c in spec.controllers
-            if c in gf.gains))
-    if ns.scheduler is not None:
-        check_scheduler(ns.scheduler)
-        if ns.dask_local:
-            raise QuadbenchError("give --scheduler or --dask-local, not both")
-    real = preflight(ns.out)
-    check_sweep(spec, real, dask_local=ns.dask_local)  # every run, memory and disk: no writes
-    idle = idle_scales(spec)  # said once the sweep is done: an error stays the only line
-    if ns.scheduler is None:  # a cluster's workers compile (and cache) on their own machines
-        from .._core.kernels import LANES
-        from ..sim import PLANTS
-
-        compile_kernels(tasks_for(spec.controllers, [PLANTS.index(spec.plant)], LANES))
-    t0 = time.perf_counter()
     columns = (TextColumn("sweep"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
                TextColumn("{task.fields[rate]} runs/s"), TimeRemainingColumn())
-    with OutputDir(real, "sweep", patterns=[dataset.CHUNK_PATTERN]) as od:
-        od.refuse_foreign([dataset.META, dataset.SUMMARY])
-        with Progress("sweep", total=spec.n_runs, columns=columns) as bar:
+    t0 = 0.0
+
+    def tick(done: int, total: int) -> None:
+        nonlocal t0
+        bar, new = bars.get("sweep", total=total, columns=columns)
+        if new:  # the runs start: the folder is held
+            t0 = time.perf_counter()
             bar.update(description="runs", completed=0, rate="-")
+            return
+        rate = done / max(time.perf_counter() - t0, 1e-9)
+        bar.update(completed=done, rate=f"{rate:.0f}")
 
-            def tick(done: int, total: int) -> None:
-                rate = done / max(time.perf_counter() - t0, 1e-9)
-                bar.update(completed=done, rate=f"{rate:.0f}")
-
-            run_sweep(spec, od, scheduler=ns.scheduler, dask_local=ns.dask_local,
-                      progress=tick, force=ns.force)
-        from ..report.sweep_html import write_dataset_summary
-
-        summary = write_dataset_summary(od)
-    print(f"{spec.n_runs} runs in {real} ({time.perf_counter() - t0:.1f} s); summary {summary}")
-    for msg in idle:
+    with Bars() as bars:
+        report = write_sweep(spec, ns.out, gains=ns.gains, scheduler=ns.scheduler,
+                             dask_local=ns.dask_local, force=ns.force, progress=tick, say=say)
+    print(f"{report.runs} runs in {report.path} ({report.seconds:.1f} s); summary "
+          f"{report.summary}")
+    for msg in report.warnings:
         print(f"quadbench sweep: warning: {msg}", file=sys.stderr, flush=True)
     return 0
 
 
-_STUDY_FILES = ("study.db", "study.db-journal", "study.db-wal", "study.db-shm")
-
-
-def _adopt_old_tuning(od: Any) -> None:
-    """Adopt ``study.db`` and ``gains.toml`` written by an earlier ``quadbench tune``."""
-    import sqlite3
-
-    from ..files.gainsfile import load_gains
-
-    if od.files:
-        return
-    old = []
-    db = od.path / "study.db"
-    if db.is_file() and not db.is_symlink():
-        try:
-            with open(db, "rb") as f:
-                magic = f.read(16)
-            con = sqlite3.connect(f"file:{db}?mode=ro", uri=True, timeout=5)
-            try:
-                names = {r[0] for r in con.execute(
-                    "SELECT name FROM sqlite_master WHERE type = 'table'")}
-            finally:
-                con.close()
-            if magic == b"SQLite format 3\x00" and {"studies", "trials"} <= names:
-                old += [f for f in _STUDY_FILES if od.exists(f)]
-        except (OSError, sqlite3.Error):
-            pass
-    g = od.path / "gains.toml"
-    if g.is_file():
-        try:
-            gf = load_gains(g)
-        except QuadbenchError:
-            gf = None
-        # tune writes a [tuning.NAME] record, with the study name, for every [gains.NAME]
-        if gf is not None and gf.gains and all(
-                "study" in gf.tuning.get(c, {}) for c in gf.gains):
-            old.append("gains.toml")
-    if old:
-        od.adopt(old)
-
-
 def _cmd_tune(ns: argparse.Namespace) -> int:
-    import time
-
     from rich.progress import BarColumn, TextColumn, TimeRemainingColumn
 
     from ..experiments.tune import (
         DEFAULT_SCENARIOS,
         TuneObjective,
+        TuneResult,
         TuneSpec,
-        check_tune,
         parse_scenarios,
-        tune,
+        write_tuning,
     )
     from ..files.config import TuneFile, load_config, parse_config
-    from ..files.gainsfile import GainsFile, dumps_gains, load_gains
-    from ..files.outdir import OutputDir, preflight
-    from ..files.provenance import provenance
+    from .progress import Bars, say
 
     if ns.controller is not None:  # -c wins over the file's controllers
         chosen = ns.controller if ns.controller == "all" else ns.controller.split(",")
@@ -567,55 +395,34 @@ def _cmd_tune(ns: argparse.Namespace) -> int:
                       setting=ns.setting or cfg.setting, separation=cfg.separation,
                       duration=ns.duration if ns.duration is not None else cfg.duration,
                       objective=objective) for c in names]
-    for spec in specs:
-        check_tune(spec)  # every objective run is valid and fits: before any study exists
-    from ..experiments.paper import SETTINGS
-    from ..sim import PLANTS
-    from .progress import Progress, compile_kernels, tasks_for
+    columns = (TextColumn("{task.description}"), BarColumn(),
+               TextColumn("trial {task.completed}/{task.total}"),
+               TextColumn("best {task.fields[best]}"), TimeRemainingColumn())
 
-    explicit = ns.storage or cfg.storage
-    real = preflight(ns.out)
-    with OutputDir(real, "tune") as od:
-        _adopt_old_tuning(od)
-        od.refuse_foreign(["gains.toml", *([] if explicit else _STUDY_FILES)])
-        if ns.force:
-            od.remove_owned()
-        gains_rel = "gains.toml"
-        existing = load_gains(od.path / gains_rel) if od.exists(gains_rel) else GainsFile()
-        if not explicit:
-            od.claim(_STUDY_FILES)
-        storage = explicit or f"sqlite:///{od.path / 'study.db'}"
-        # after every check of the input and the folder: a mistake is reported first
-        compile_kernels(tasks_for([sp.controller for sp in specs],
-                                  [PLANTS.index(SETTINGS[sp.setting]["plant"]) for sp in specs]))
-        columns = (TextColumn("{task.description}"), BarColumn(),
-                   TextColumn("trial {task.completed}/{task.total}"),
-                   TextColumn("best {task.fields[best]}"), TimeRemainingColumn())
-        for spec in specs:
-            with Progress(f"tune {spec.controller}", total=spec.trials, columns=columns) as bar:
-                bar.update(description=f"tune {spec.controller}", completed=0, best="-")
+    def tick(controller: str, done: int, total: int, best: float | None) -> None:
+        bar, _ = bars.get(f"tune {controller}", total=total, columns=columns)
+        if best is None:  # the study starts
+            bar.update(description=f"tune {controller}", completed=0, best="-")
+        else:
+            bar.update(completed=done, best=f"{best:.4g}")
 
-                def tick(done: int, total: int, best: float, bar: Any = bar) -> None:
-                    bar.update(completed=done, best=f"{best:.4g}")
+    def tuned(spec: TuneSpec, r: TuneResult, seconds: float) -> None:
+        bars.close()
+        change = (r.best_objective / r.default_objective - 1) * 100 \
+            if r.default_objective > 0 else 0.0
+        print(f"{spec.controller}: objective {r.default_objective:.4g} (default) -> "
+              f"{r.best_objective:.4g} ({change:+.0f} %), {r.trials} trials, {seconds:.1f} s")
+        if r.settled:
+            print(f"  resumed: {r.settled} trial(s) left running by a stopped process "
+                  "were marked failed and drawn again")
+        if len(r.seeds) > 1:
+            print(f"  note: this study has trials from seeds {', '.join(map(str, r.seeds))}"
+                  " (recorded in gains.toml)")
 
-                t0 = time.perf_counter()
-                r = tune(spec, storage, jobs=jobs, exclusive=not explicit, progress=tick)
-            existing = existing.merged(GainsFile({spec.controller: r.best_gains},
-                                                 {spec.controller: r.tuning_record(spec)},
-                                                 {spec.controller: provenance()}))
-            od.write_bytes(gains_rel, dumps_gains(existing).encode())  # kept per controller
-            change = (r.best_objective / r.default_objective - 1) * 100 \
-                if r.default_objective > 0 else 0.0
-            print(f"{spec.controller}: objective {r.default_objective:.4g} (default) -> "
-                  f"{r.best_objective:.4g} ({change:+.0f} %), {r.trials} trials, "
-                  f"{time.perf_counter() - t0:.1f} s")
-            if r.settled:
-                print(f"  resumed: {r.settled} trial(s) left running by a stopped process "
-                      "were marked failed and drawn again")
-            if len(r.seeds) > 1:
-                print(f"  note: this study has trials from seeds {', '.join(map(str, r.seeds))}"
-                      " (recorded in gains.toml)")
-    print(f"wrote {real / gains_rel} (study: {storage})")
+    with Bars() as bars:
+        report = write_tuning(ns.out, specs, storage=ns.storage or cfg.storage, jobs=jobs,
+                              force=ns.force, progress=tick, on_result=tuned, say=say)
+    print(f"wrote {report.path} (study: {report.storage})")
     return 0
 
 

@@ -16,7 +16,14 @@ from collections.abc import Iterable
 from types import TracebackType
 from typing import Any, TextIO
 
-__all__ = ["QUIET_START", "Progress", "compile_kernels", "tasks_for"]
+__all__ = ["QUIET_START", "Bars", "Progress", "compile_kernels", "say", "tasks_for"]
+
+
+def say(msg: str, stream: TextIO | None = None) -> None:
+    """Write the one line ``quadbench: MSG`` on stderr (or ``stream``), e.g. a compilation's."""
+    out = stream or sys.stderr
+    out.write(f"quadbench: {msg}\n")
+    out.flush()
 
 
 def compile_kernels(tasks: Iterable[Any], stream: TextIO | None = None) -> None:
@@ -28,28 +35,18 @@ def compile_kernels(tasks: Iterable[Any], stream: TextIO | None = None) -> None:
     """
     from .._core.kernels import ensure
 
-    out = stream or sys.stderr
-
-    def say(msg: str) -> None:
-        out.write(f"quadbench: {msg}\n")
-        out.flush()
-
-    ensure(tasks, say)
+    ensure(tasks, lambda msg: say(msg, stream))
 
 
 def tasks_for(controllers: Iterable[str], plants: Iterable[int], lanes: int = 1) -> list[Any]:
     """Return the kernel tasks of runs of ``controllers`` on ``plants`` (engine codes).
 
-    With ``lanes > 1`` (batches) also the lane passes of the controllers that have one.
+    With ``lanes > 1`` (batches) also the lane passes of the controllers that have one
+    (:func:`quadbench.experiments._kernels.kernel_tasks`).
     """
-    from .._core.kernels import Task
-    from ..control.registry import controller_spec
+    from ..experiments._kernels import kernel_tasks
 
-    names = tuple(dict.fromkeys(controllers))
-    return [*(Task(plant=p, lanes=lanes) for p in dict.fromkeys(plants)),
-            *(Task(controller=c) for c in names),
-            *(Task(controller=c, lanes=lanes) for c in names
-              if lanes > 1 and controller_spec(c).lane_law is not None)]
+    return kernel_tasks(controllers, plants, lanes)
 
 
 QUIET_START = 1.0
@@ -175,3 +172,43 @@ class Progress:
     def __call__(self, description: str) -> None:
         """Report a new step by its description (a ``progress=`` callback)."""
         self.update(description=description)
+
+
+class Bars:
+    """One :class:`Progress` display at a time, each opened when its work starts.
+
+    For work that reports through callbacks (the Python functions behind ``sweep`` and
+    ``tune``): :meth:`get` returns the display of a label, opening it (and closing the one
+    before, with its "done" line) the first time; leaving the ``with`` block closes the
+    last one, with the exception if one is unwinding (then it prints no "done" line).
+    """
+
+    def __init__(self) -> None:
+        self.current: Progress | None = None
+
+    def __enter__(self) -> Bars:
+        return self
+
+    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
+                 tb: TracebackType | None) -> None:
+        self.close(exc_type, exc, tb)
+
+    def get(self, label: str, total: int | None = None, **kwargs: Any) -> tuple[Progress, bool]:
+        """Return the display of ``label`` and whether it was opened by this call.
+
+        ``total`` and ``kwargs`` (those of :class:`Progress`) apply when it is opened.
+        """
+        if self.current is not None and self.current.label == label:
+            return self.current, False
+        self.close()
+        bar = Progress(label, total, **kwargs)
+        bar.__enter__()
+        self.current = bar
+        return bar, True
+
+    def close(self, exc_type: type[BaseException] | None = None,
+              exc: BaseException | None = None, tb: TracebackType | None = None) -> None:
+        """Close the open display, if any."""
+        bar, self.current = self.current, None
+        if bar is not None:
+            bar.__exit__(exc_type, exc, tb)

@@ -1,4 +1,4 @@
-"""The report page (one self-contained HTML file), ``metrics.csv``, ``metrics.json``, figures.
+"""The report page (one self-contained HTML file) and its figures.
 
 The page reads like the paper and goes beyond it: the paper's claims checked against the
 numbers; the paper's figures one controller at a time; a comparison built for many
@@ -6,18 +6,20 @@ controllers (small multiples, breaking-point bars with the feasibility bound, RM
 the disturbance scale, ranked tables with units); the paper's literal 9 N scenario; the
 fair comparison of tuned gains. Figures are interactive (Plotly, embedded: the file works
 offline and makes no request); the same figures are written as PNG, SVG and PDF into
-``figures/`` for a paper.
+``figures/`` for a paper. The page's style sheet and script are package files
+(``templates/report.css``, ``templates/report.js``); the data files ``metrics.csv`` and
+``metrics.json`` are computed by :mod:`quadbench.experiments.paper.export`.
 """
 
 from __future__ import annotations
 
 import base64
-import csv
 import html
-import io
 import json
 import math
 from dataclasses import fields
+from functools import cache
+from importlib.resources import files
 from pathlib import Path
 from typing import Any
 
@@ -34,6 +36,8 @@ from ..experiments.paper import (
     real_tilt_deg,
     setting_tilt,
 )
+from ..experiments.paper.claims import literal_thrust
+from ..experiments.paper.export import metrics_csv, write_metrics
 from ..files.atomic import atomic_write_bytes
 from ..metrics import NUMERICAL_FLOOR
 from ..params import QuadParams
@@ -82,58 +86,11 @@ PARAM_UNITS = {"m": "kg", "Ixx": "kg·m²", "Iyy": "kg·m²", "Izz": "kg·m²", 
                "omega_max": "rad/s", "tau_m": "s", "kt": "N·s/m", "kr": "N·m·s",
                "max_tilt": "deg", "g": "m/s²"}
 
-_CSS = """
-body{font-family:"DejaVu Sans",Arial,sans-serif;max-width:1240px;margin:0 auto;padding:0 18px;
-color:#222;line-height:1.45;font-size:14px}
-h1{font-size:22px;margin:.8em 0 .4em}h2{font-size:19px;margin:1.6em 0 .4em;border-bottom:2px
-solid #ddd;padding-bottom:2px}h3{font-size:16px;margin:1.2em 0 .3em}
-nav{font-size:13px;background:#f6f6f6;padding:6px 10px;border-radius:4px}
-nav a{margin-right:12px;white-space:nowrap}
-.tw{max-width:100%;overflow-x:auto}
-table{border-collapse:collapse;font-size:12px;margin:.5em 0}
-td,th{border:1px solid #c8c8c8;padding:2px 6px;text-align:right;vertical-align:top}
-th{background:#f2f2f2;font-weight:600}
-td.l,th.l,td:first-child,th:first-child{text-align:left}
-table.wide{width:100%;table-layout:fixed}
-table.wide td,table.wide th{text-align:left;overflow-wrap:anywhere}
-.floor{background:#eee;color:#777}.v-holds{background:#d8f0d8}
-.v-does-not-hold{background:#f6d6d6}.v-not-meaningful{background:#eee}
-.v-indistinguishable{background:#fdf3cf}.v-analytical{background:#e3ecf8}
-.flag{background:#f9dcdc;font-weight:600}.ok{background:#e2f3e2}
-figure{margin:.4em 0 1.2em}figcaption{font-size:12px;color:#444;margin-top:2px}
-.ifig .plot{width:100%}
-img.static{width:100%;height:auto;display:block}
-.grid2{display:grid;grid-template-columns:repeat(auto-fit,minmax(520px,1fr));gap:4px 18px}
-.gains{display:grid;grid-template-columns:repeat(auto-fill,minmax(270px,1fr));gap:2px 14px}
-.gains table{width:100%}
-.toggles{position:sticky;top:0;z-index:10;background:rgba(255,255,255,.96);padding:5px 4px;
-border-bottom:1px solid #ddd;font-size:13px}
-.toggles label{margin-right:10px;white-space:nowrap;cursor:pointer}
-.sw{display:inline-block;width:10px;height:10px;margin:0 3px 0 2px;border-radius:2px}
-tr.qb-off{opacity:.35}
-.statement{background:#fff6e0;border-left:4px solid #e0a800;padding:6px 10px}
-th.sort{cursor:pointer}th.sort:after{content:" ↕";color:#999}
-.files{columns:3 260px;font-size:12px}.files li{break-inside:avoid}
-"""
 
-_SORT_JS = r"""
-document.querySelectorAll("table.sortable").forEach(function (table) {
-  table.querySelectorAll("th.sort").forEach(function (th, col) {
-    th.addEventListener("click", function () {
-      var body = table.tBodies[0], rows = Array.prototype.slice.call(body.rows);
-      var idx = th.cellIndex, asc = th.getAttribute("data-asc") !== "1";
-      rows.sort(function (a, b) {
-        var x = parseFloat(a.cells[idx].getAttribute("data-v")),
-            y = parseFloat(b.cells[idx].getAttribute("data-v"));
-        if (isNaN(x)) x = Infinity; if (isNaN(y)) y = Infinity;
-        return asc ? x - y : y - x;
-      });
-      rows.forEach(function (r) { body.appendChild(r); });
-      th.setAttribute("data-asc", asc ? "1" : "0");
-    });
-  });
-});
-"""
+@cache
+def template(name: str) -> str:
+    """Return the package file ``quadbench/report/templates/NAME`` (the page's CSS and JS)."""
+    return files("quadbench.report").joinpath("templates", name).read_text(encoding="utf-8")
 
 
 # -- small formatting helpers -------------------------------------------------------------
@@ -175,79 +132,6 @@ def _table(tid: str, head: str, rows: str, cls: str = "") -> str:
 
 def _swatch(c: str) -> str:
     return f'<span class="sw" style="background:{hex_color(c)}"></span>'
-
-
-# -- data files ---------------------------------------------------------------------------
-_ID_COLUMNS = ("setting", "scenario", "controller", "status", "collapse_time")
-
-
-def metrics_csv(rows: list[dict[str, Any]]) -> str:
-    """Return ``metrics.csv``: one row per run; an undefined value (None, NaN) is empty.
-
-    Identification columns come first (those present), then the metrics in name order.
-    """
-    first = [c for c in _ID_COLUMNS if any(c in r for r in rows)]
-    names = first + sorted({k for r in rows for k in r} - set(first))
-    buf = io.StringIO()
-    w = csv.DictWriter(buf, fieldnames=names, lineterminator="\n")
-    w.writeheader()
-    for r in rows:
-        w.writerow({k: "" if v is None or (isinstance(v, float) and not math.isfinite(v))
-                    else v for k, v in r.items()})
-    return buf.getvalue()
-
-
-def _rows(res: PaperResults) -> list[dict[str, Any]]:
-    rows = []
-    for (setting, scn, c), r in res.runs.items():
-        row: dict[str, Any] = {"setting": setting, "scenario": scn, "controller": c,
-                               "status": str(r.status), "collapse_time": r.collapse_time}
-        row.update(r.metrics)
-        rows.append(row)
-    return rows
-
-
-def _clean(v: Any) -> Any:
-    return None if isinstance(v, float) and not math.isfinite(v) else v
-
-
-def _breaking_json(res: PaperResults, setting: str, c: str) -> dict[str, Any]:
-    b = res.breaking[(setting, c)]
-    lo, hi = res.breaking_range(setting, c)
-    return {"setting": setting, "controller": c, "collapse_radius": COLLAPSE_RADIUS,
-            "scale": _clean(b.scale), "bracket": [_clean(x) for x in b.bracket],
-            "runs": b.runs,
-            "alternative_radii": [
-                {"collapse_radius": r, "scale": _clean(a.scale),
-                 "bracket": [_clean(x) for x in a.bracket]}
-                for (s, cc, r), a in res.breaking_alt.items() if s == setting and cc == c],
-            "range": [_clean(lo), _clean(hi)],
-            "sensitivity": _clean(res.sensitivity(setting, c)),
-            "feasibility_bound": _clean(res.feasibility[setting]["s_max"]),
-            "rmse_vs_scale": [{"scale": s, "collapsed": f, "rmse_pos": _clean(v)}
-                              for s, f, v in res.rmse_vs_scale(setting, c)]}
-
-
-def _literal_json(res: PaperResults, setting: str, c: str) -> dict[str, Any]:
-    r = res.literal[(setting, c)]
-    return {"setting": setting, "controller": c, "scale": LITERAL_SCALE, "status": str(r.status),
-            "collapse_time": r.collapse_time,
-            "max_real_tilt_deg": _clean(float(real_tilt_deg(r).max())) if r.t.size else None}
-
-
-def _damping_json(d: Any) -> dict[str, Any] | None:
-    if d is None:
-        return None
-    return {"zeta": _clean(d.zeta), "wn": _clean(d.wn), "reason": d.reason}
-
-
-def _fair_json(r: Any) -> dict[str, Any]:
-    out = {k: _clean(v) if not isinstance(v, dict) else v for k, v in r.__dict__.items()
-           if k not in ("damping",)}
-    out["damping"] = {"default": _damping_json(r.damping[0]),
-                      "tuned": _damping_json(r.damping[1])}
-    out["concerns"] = r.concerns()
-    return out
 
 
 # -- sections -----------------------------------------------------------------------------
@@ -413,9 +297,7 @@ def _literal_html(res: PaperResults, fs: FigureSet) -> str:
         return ""
     bound = res.feasibility["physical"]["s_max"]
     up = res.feasibility["physical"]["s_thrust_up"]
-    p = QuadParams.paper()
-    w = p.m * p.g
-    thrust = math.sqrt(2 * 81.0 + (w - 9.0) ** 2)
+    thrust, w, _lean = literal_thrust()
     settings = [st for st in SETTINGS if any(k[0] == st for k in res.literal)]
     tilt_lit = []
     cells: dict[str, dict[str, str]] = {}
@@ -661,8 +543,6 @@ def write_report(res: PaperResults, out: Path, figures: list[tuple[str, str, Any
     """
     import os
 
-    from .. import __version__
-
     out.mkdir(parents=True, exist_ok=True)
     figdir = out / "figures"
     figdir.mkdir(exist_ok=True)
@@ -673,22 +553,7 @@ def write_report(res: PaperResults, out: Path, figures: list[tuple[str, str, Any
               for (stem, cap, _), png in zip(figures, pngs, strict=True) if png is not None}
     written = [(stem, cap, list(formats)) for stem, cap, _ in figures]
 
-    rows = _rows(res)
-    atomic_write_bytes(out / "metrics.csv", metrics_csv(rows).encode())
-    payload = {
-        "runs": [{k: _clean(v) for k, v in r.items()} for r in rows],
-        "breaking_points": [_breaking_json(res, s, c) for (s, c) in res.breaking],
-        "feasibility": {s: {k: _clean(v) for k, v in f.items()}
-                        for s, f in res.feasibility.items()},
-        "tracking_bound": {s: _clean(v) for s, v in res.tracking.items()},
-        "literal": [_literal_json(res, s, c) for (s, c) in res.literal],
-        "claims": [c.__dict__ for c in res.claims],
-        "fair": [_fair_json(r) for r in res.fair],
-        "seconds": res.seconds,
-        "version": __version__,
-        "provenance": res.provenance,
-    }
-    atomic_write_bytes(out / "metrics.json", json.dumps(payload, indent=1).encode())
+    rows = write_metrics(res, out)  # metrics.csv and metrics.json
 
     fs = FigureSet()
     paper = _paper_html(res, fs, images)
@@ -702,10 +567,12 @@ def write_report(res: PaperResults, out: Path, figures: list[tuple[str, str, Any
         ("corrections", "corrections"), ("parameters", "parameters and gains"),
         ("files", "figure files"), ("provenance", "provenance")))
     corrections = "".join(f"<li>{e(x)}</li>" for x in CORRECTIONS)
+    tw = literal_thrust().ratio  # thrust/weight that holding 9 N per axis needs (the claims')
     doc = f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8">
 <meta name="viewport" content="width=device-width, initial-scale=1">
-<title>quadbench: paper reproduction</title><style>{_CSS}</style></head><body>
+<title>quadbench: paper reproduction</title><style>
+{template("report.css")}</style></head><body>
 <h1>Reproduction of Saibi et al., "Enhanced backstepping control for disturbances rejection
 in quadrotors"</h1>
 {f'<p id="note"><b>Note:</b> {e(note)}</p>' if note else ""}
@@ -719,7 +586,7 @@ Ramp runs use disturbance scale {RAMP_SCALE:g} ({9 * RAMP_SCALE:.2f} N per axis)
 points scan the scale. Every equation, correction and definition used here is in the
 project's model document, <code>{MODEL_DOC}</code>.</p>
 <p class="statement"><b>The paper's 9 N per axis cannot be rejected by a 0.2 kg vehicle with
-real actuators:</b> holding it needs about 7.4× the weight in thrust and inverted flight; the
+real actuators:</b> holding it needs about {tw:.1f}× the weight in thrust and inverted flight; the
 largest rejectable scale is s ≤ {res.feasibility['physical']['s_max']:.3f} with a 40° tilt
 limit and s &lt; {res.feasibility['physical']['s_thrust_up']:.3f} for any tilt
 (<a href="#literal">what the literal scenario does</a>).</p>
@@ -739,14 +606,8 @@ limit and s &lt; {res.feasibility['physical']['s_thrust_up']:.3f} for any tilt
 <p>Run time {res.seconds:.1f} s {'(quick mode)' if res.quick else ''}; seed 0 (noise
 runs).</p>
 {fs.script()}
-<script>{_SORT_JS}
-// lets a headless browser report that every embedded image decoded
-window.addEventListener("load", function () {{
-  var imgs = Array.prototype.slice.call(document.images);
-  var ok = imgs.filter(function (i) {{ return i.complete && i.naturalWidth > 0; }}).length;
-  document.body.setAttribute("data-images-loaded", ok + "/" + imgs.length);
-}});
-</script>
+<script>
+{template("report.js")}</script>
 </body></html>
 """
     atomic_write_bytes(out / "report.html", doc.encode())
