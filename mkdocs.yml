@@ -8,6 +8,7 @@ nav:
   - Experiment files: files.md
   - Model: model.md
   - Write your own controller: plugins.md
+  - Architecture: architecture.md
   - Sweep datasets: dataset.md
   - Safety: safety.md
   - API reference: api.md

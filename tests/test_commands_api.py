@@ -15,7 +15,7 @@ OLD_PAPER_NAMES = (
     "ALT_RADII", "COLLAPSE_RADIUS", "FIGURE_SET", "LITERAL_LOG_EVERY", "LITERAL_SCALE",
     "PAPER_TRIO", "RAMP_SCALE", "SETTINGS", "Claim", "FairRow", "InputTrace", "PaperResults",
     "fmt", "input_trace", "paper_claims", "real_tilt_deg", "run_paper", "setting_tilt",
-    "SCENARIOS", "RUN_LOG_EVERY", "INPUT_WINDOW", "ZOOM", "_decimate",
+    "SCENARIOS", "RUN_LOG_EVERY", "INPUT_WINDOW", "ZOOM", "decimate",
 )
 
 
@@ -59,7 +59,7 @@ def test_the_page_style_and_script_are_package_files():
     ({"gains": "missing.toml"}, "missing.toml"),
 ])
 def test_write_paper_checks_everything_before_the_folder(tmp_path, kw, text):
-    from quadbench.experiments.paper import write_paper
+    from quadbench.workflows import write_paper
 
     with pytest.raises(QuadbenchError, match=text):
         write_paper(tmp_path / "r", quick=True, **kw)
@@ -67,7 +67,7 @@ def test_write_paper_checks_everything_before_the_folder(tmp_path, kw, text):
 
 
 def test_write_paper_refuses_a_foreign_report(tmp_path):
-    from quadbench.experiments.paper import write_paper
+    from quadbench.workflows import write_paper
 
     (tmp_path / "report.html").write_text("mine")
     with pytest.raises(QuadbenchError, match="did not write"):
@@ -82,7 +82,8 @@ SWEEP_DOC = {"name": "api", "controllers": ["bsc", "pd"], "scenarios": ["paper-r
 def test_write_sweep_is_the_command(tmp_path, capsys):
     from quadbench.experiments.dataset import META, SUMMARY
     from quadbench.experiments.summary import load_rows
-    from quadbench.experiments.sweep import parse_sweep, write_sweep
+    from quadbench.experiments.sweep import parse_sweep
+    from quadbench.workflows import write_sweep
 
     seen = []
     report = write_sweep(parse_sweep(SWEEP_DOC), tmp_path / "a",
@@ -113,7 +114,8 @@ def test_write_sweep_is_the_command(tmp_path, capsys):
 
 
 def test_write_sweep_checks_the_scheduler_before_the_folder(tmp_path):
-    from quadbench.experiments.sweep import parse_sweep, write_sweep
+    from quadbench.experiments.sweep import parse_sweep
+    from quadbench.workflows import write_sweep
 
     with pytest.raises(QuadbenchError, match="not both"):
         write_sweep(parse_sweep(SWEEP_DOC), tmp_path / "s", scheduler="tcp://127.0.0.1:1",
@@ -122,8 +124,9 @@ def test_write_sweep_checks_the_scheduler_before_the_folder(tmp_path):
 
 
 def test_write_tuning_writes_gains_and_refuses_foreign_files(tmp_path):
-    from quadbench.experiments.tune import TuneSpec, write_tuning
+    from quadbench.experiments.tune import TuneSpec
     from quadbench.files.gainsfile import load_gains
+    from quadbench.workflows import write_tuning
 
     spec = TuneSpec("pd", scenarios=(("paper-nominal", 1.0),), trials=2, duration=1.0)
     seen, done = [], []

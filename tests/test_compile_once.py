@@ -19,7 +19,8 @@ import importlib, json, sys
 import numba
 from quadbench._core.kernels import engine
 engine(int(sys.argv[1]), 1)
-mods = ["quadbench._core.engine", "quadbench._core.integrate", "quadbench._jit.kmath", "quadbench.trajectories",
+mods = ["quadbench._core.engine", "quadbench._core.integrate", "quadbench._jit.kmath",
+        "quadbench.trajectories",
         "quadbench.disturbances", "quadbench.metrics", "quadbench._jit.rng",
         "quadbench.dynamics.paper", "quadbench.dynamics.rigid_body", "quadbench.dynamics.mixer",
         "quadbench.control.allocation"]

@@ -317,8 +317,8 @@ def test_every_controller_and_scenario_is_bit_identical_across_runs_and_processe
 
 def test_atomic_outputs_get_the_usual_permissions(tmp_path):
     """Temporary files are created private (0600); what is published follows the umask."""
-    from quadbench.files.atomic import atomic_write_text
     from quadbench.files.outdir import OutputDir
+    from quadbench.store.atomic import atomic_write_text
 
     mask = os.umask(0)
     os.umask(mask)

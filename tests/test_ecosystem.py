@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import quadbench as qb
-from quadbench.files.export import REF_NAMES, UNITS, X_NAMES, load_npz
+from quadbench.store.export import REF_NAMES, UNITS, X_NAMES, load_npz
 
 
 @pytest.fixture(scope="module")

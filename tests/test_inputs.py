@@ -249,7 +249,7 @@ def test_paper_tuned_with_a_hand_written_gains_file(tmp_path, capsys):
     assert not (tmp_path / "r").exists()
     # a hand-written file (no [tuning] records) is accepted as it is; the full report with
     # it is built in test_safety.test_paper_one_writer_out_dot_and_force
-    from quadbench.experiments.paper import load_tuned
+    from quadbench.workflows import load_tuned
 
     (tmp_path / "gains.toml").write_text("[gains.bsc]\nk1_att = 25.0\n")
     tuned, tuning = load_tuned(str(tmp_path))
@@ -448,7 +448,7 @@ def test_public_modules_export_no_unchecked_kernels():
 # -- memory estimates (item 4) -------------------------------------------------------------
 
 def test_work_that_cannot_fit_is_refused_in_under_a_second(tmp_path, capsys):
-    from quadbench.sim.resources import physical_memory
+    from quadbench.store.resources import physical_memory
 
     qb.simulate("bsc", "hover", duration=0.01)  # warm imports: time only the refusal
     grid = "\n".join(f"{k} = {[i / 100 for i in range(100)]}" for k in (

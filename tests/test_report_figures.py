@@ -26,7 +26,7 @@ from quadbench.experiments.damping import LOW_DAMPING, closed_loop_damping  # no
 from quadbench.experiments.paper import (  # noqa: E402
     FIGURE_SET,
     RAMP_SCALE,
-    _decimate,
+    decimate,
     input_trace,
     run_paper,
 )
@@ -229,7 +229,7 @@ def test_decimated_full_rate_run_is_the_10_ms_log_bit_for_bit():
                        duration=3.0)
     ten = qb.simulate("smc", "paper-ramp", disturbance_scale=RAMP_SCALE, log_every=10,
                       duration=3.0)
-    d = _decimate(full, 10, "paper-ramp")
+    d = decimate(full, 10, "paper-ramp")
     for name in ("t", "x", "u", "ref", "aux", "s"):
         assert np.array_equal(getattr(d, name), getattr(ten, name)), name
     assert d.metrics == ten.metrics

@@ -52,8 +52,8 @@ class _NumbaCacheFirst:
 _MOVED = {
     # documented import paths of modules that now live in a layer's folder: the old name
     # is the same module object (docs/architecture.md)
-    "simulate": "sim", "stepper": "sim.stepper", "resources": "sim.resources",
-    "config": "files.config", "gainsfile": "files.gainsfile", "export": "files.export",
+    "simulate": "sim", "stepper": "sim.stepper", "resources": "store.resources",
+    "config": "files.config", "gainsfile": "files.gainsfile", "export": "store.export",
     "outdir": "files.outdir", "provenance": "files.provenance", "plugins": "control.plugins",
     "_kmath": "_jit.kmath",
 }

@@ -84,14 +84,14 @@ class SimResult:
         return rows
 
     def to_pandas(self) -> Any:
-        """Return the log as a pandas DataFrame (columns as in :mod:`quadbench.files.export`)."""
-        from .files.export import to_pandas
+        """Return the log as a pandas DataFrame (columns as in :mod:`quadbench.store.export`)."""
+        from .store.export import to_pandas
 
         return to_pandas(self)
 
     def save(self, path: Any) -> Any:
         """Write the run to ``.csv``, ``.parquet``, ``.mat`` or ``.npz`` (by suffix)."""
-        from .files.export import save
+        from .store.export import save
 
         return save(self, path)
 

@@ -8,15 +8,14 @@ Optuna trials, Dask); what was finished is kept and the same command resumes.
 Output folders follow :mod:`quadbench.files.outdir`: one writer per folder, and ``--force``
 removes only the files quadbench wrote there. ``paper``, ``sweep`` and ``tune`` parse their
 arguments, call the Python function that does the work with the same safety
-(:func:`quadbench.experiments.paper.write_paper`,
-:func:`quadbench.experiments.sweep.write_sweep`,
-:func:`quadbench.experiments.tune.write_tuning`) and print what it returns.
+(:func:`quadbench.workflows.write_paper`, :func:`quadbench.workflows.write_sweep`,
+:func:`quadbench.workflows.write_tuning`) and print what it returns.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
+import importlib
 import math
 import os
 import signal
@@ -204,346 +203,6 @@ def _build_parser() -> _Parser:
     return p
 
 
-def _cmd_run(ns: argparse.Namespace) -> int:
-    from ..sim import prepare, run_setup
-    from .progress import compile_kernels, tasks_for
-
-    overrides: dict[str, Any] = {}
-    controller, scenario = ns.controller, ns.scenario
-    if ns.config is not None:
-        from ..files.config import RunConfig, load_config
-
-        cfg = load_config(ns.config, RunConfig)
-        controller = controller or cfg.controller
-        scenario = scenario or cfg.scenario
-        if controller != cfg.controller and cfg.gains is not None:
-            raise QuadbenchError(f"{quote(ns.config)} sets gains for {cfg.controller!r}, but -c "
-                                 f"chose {quote(controller)}")
-        # --dt keeps the file's control period (re-checked against the new dt)
-        overrides.update(cfg.overrides(dt=ns.dt, source=ns.config))
-    if controller is None or scenario is None:
-        raise QuadbenchError("give -c NAME and -s SCENARIO (or a --config file that sets "
-                             "controller and scenario)")
-    overrides["log_every"] = 0
-    save = None
-    if ns.save is not None:
-        from ..files.export import FORMATS
-        from ..files.outdir import preflight_file
-
-        save = preflight_file(ns.save, "--save", ns.force, FORMATS)  # before simulating
-        overrides["log_every"] = 1 if ns.log_every is None else ns.log_every
-    elif ns.force:
-        raise QuadbenchError("--force only applies to --save FILE")
-    elif ns.log_every is not None:
-        raise QuadbenchError("--log-every sets the rows of the --save log: give --save FILE")
-    for key in ("duration", "dt", "actuators", "plant", "seed"):
-        if getattr(ns, key) is not None:
-            overrides[key] = getattr(ns, key)
-    if ns.disturbance_scale is not None:
-        overrides["disturbance_scale"] = ns.disturbance_scale
-    if ns.gains is not None:
-        from ..control.registry import controller_spec
-        from ..files.gainsfile import load_gains
-
-        controller_spec(controller)  # an unknown name is reported as such first
-        g = load_gains(ns.gains).gains.get(controller)
-        if g is None:
-            raise QuadbenchError(f"gains file {quote(ns.gains)} has no [gains.{controller}]")
-        overrides["gains"] = g
-    log_every = overrides["log_every"]
-    setup = prepare(controller, scenario, **overrides)  # log_every: in the memory estimate
-    if save is not None:
-        from ..sim import resources
-
-        rows = setup.n_steps // (setup.ctrl_every * log_every) + 1
-        # a lower bound (>= 10 characters per CSV value; binary formats compress at most
-        # ~4x here): refuse only a file that surely cannot fit, before simulating
-        least = rows * (46 * 10 if save.suffix == ".csv" else 63 * 2)
-        resources.require_disk("--save", least, save.parent,
-                               "free some space, save elsewhere, or shorten the run")
-    compile_kernels(tasks_for([controller], [setup.plant]))
-    res = run_setup(setup, log_every)
-    if save is not None:
-        res.save(save)
-    if ns.json:
-        metrics = {k: (v if math.isfinite(v) else None) for k, v in res.metrics.items()}
-        print(json.dumps({
-            "controller": res.controller, "scenario": res.scenario, "status": str(res.status),
-            "collapse_time": res.collapse_time, "metrics": metrics,
-            "config": {k: v for k, v in res.config.items() if k not in ("params", "ctrl_params")},
-        }))
-        return 0
-    from rich.console import Console
-    from rich.table import Table
-
-    t = Table(title=f"{res.controller} on {res.scenario}: {res.status}"
-              + (f" at t = {res.collapse_time:.3f} s" if res.collapse_time is not None else ""))
-    t.add_column("metric")
-    t.add_column("value", justify="right")
-    for k, v in res.metrics.items():
-        t.add_row(k, f"{v:.6g}")
-    Console().print(t)
-    return 0
-
-
-def _cmd_paper(ns: argparse.Namespace) -> int:
-    from ..experiments.paper import write_paper
-    from .progress import Progress
-
-    with Progress("paper") as bar:
-        # write_paper compiles the kernels it needs first (in parallel) and says so
-        report = write_paper(ns.out, quick=ns.quick, controllers=ns.controllers,
-                             gains=ns.gains, tuned=ns.tuned, note=ns.note, force=ns.force,
-                             progress=bar)
-    res = report.results
-    print(f"wrote {report.path} ({res.seconds:.1f} s of simulation)")
-    for c in res.claims:
-        print(f"  [{c.verdict}] {c.claim}")
-    return 0
-
-
-def _flags_doc(ns: argparse.Namespace) -> dict[str, Any]:
-    """Return the sweep document that the command-line flags describe."""
-
-    def numbers(flag: str, text: str) -> list[float]:
-        try:
-            return [float(x) for x in text.split(",")]
-        except ValueError:
-            raise QuadbenchError(f"{flag} {quote(text)}: expected comma-separated numbers") \
-                from None
-
-    doc: dict[str, Any] = {
-        "name": "cli", "controllers": ns.controllers.split(","),
-        "scenarios": ns.scenarios.split(","), "seeds": ns.seeds,
-        "grid": {"disturbance_scale": numbers("--scales", ns.scales),
-                 "mass_error": numbers("--mass-errors", ns.mass_errors)},
-    }
-    if ns.duration is not None:
-        doc["duration"] = ns.duration
-    return doc
-
-
-def _cmd_sweep(ns: argparse.Namespace) -> int:
-    import time
-
-    from rich.progress import BarColumn, TextColumn, TimeRemainingColumn
-
-    from ..experiments.sweep import parse_sweep, read_sweep_file, write_sweep
-    from .progress import Bars, say
-
-    if (ns.file is None) == (ns.controllers is None):
-        raise QuadbenchError("give either a sweep FILE or --controllers (not both)")
-    if ns.file is not None:
-        spec = read_sweep_file(ns.file)  # validates everything before anything is written
-    else:
-        spec = parse_sweep(_flags_doc(ns), "command line")
-    columns = (TextColumn("sweep"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
-               TextColumn("{task.fields[rate]} runs/s"), TimeRemainingColumn())
-    t0 = 0.0
-
-    def tick(done: int, total: int) -> None:
-        nonlocal t0
-        bar, new = bars.get("sweep", total=total, columns=columns)
-        if new:  # the runs start: the folder is held
-            t0 = time.perf_counter()
-            bar.update(description="runs", completed=0, rate="-")
-            return
-        rate = done / max(time.perf_counter() - t0, 1e-9)
-        bar.update(completed=done, rate=f"{rate:.0f}")
-
-    with Bars() as bars:
-        report = write_sweep(spec, ns.out, gains=ns.gains, scheduler=ns.scheduler,
-                             dask_local=ns.dask_local, force=ns.force, progress=tick, say=say)
-    print(f"{report.runs} runs in {report.path} ({report.seconds:.1f} s); summary "
-          f"{report.summary}")
-    for msg in report.warnings:
-        print(f"quadbench sweep: warning: {msg}", file=sys.stderr, flush=True)
-    return 0
-
-
-def _cmd_tune(ns: argparse.Namespace) -> int:
-    from rich.progress import BarColumn, TextColumn, TimeRemainingColumn
-
-    from ..experiments.tune import (
-        DEFAULT_SCENARIOS,
-        TuneObjective,
-        TuneResult,
-        TuneSpec,
-        parse_scenarios,
-        write_tuning,
-    )
-    from ..files.config import TuneFile, load_config, parse_config
-    from .progress import Bars, say
-
-    if ns.controller is not None:  # -c wins over the file's controllers
-        chosen = ns.controller if ns.controller == "all" else ns.controller.split(",")
-        sel = parse_config({"controllers": chosen}, TuneFile, "-c")
-        cfg = load_config(ns.config, TuneFile) if ns.config is not None else sel
-        names = sel.names()
-    elif ns.config is not None:
-        cfg = load_config(ns.config, TuneFile)
-        names = cfg.names()
-    else:
-        raise QuadbenchError("give -c NAME (or a --config tuning file)")
-    scns = parse_scenarios(ns.scenarios) if ns.scenarios else (
-        parse_scenarios(",".join(cfg.scenarios)) if cfg.scenarios else DEFAULT_SCENARIOS)
-    trials = ns.trials if ns.trials is not None else cfg.trials
-    jobs = ns.jobs if ns.jobs is not None else cfg.jobs
-    objective = TuneObjective(**cfg.objective.model_dump())
-    specs = [TuneSpec(c, scenarios=scns, trials=trials, sampler=ns.sampler or cfg.sampler,
-                      seed=ns.seed if ns.seed is not None else cfg.seed,
-                      setting=ns.setting or cfg.setting, separation=cfg.separation,
-                      duration=ns.duration if ns.duration is not None else cfg.duration,
-                      objective=objective) for c in names]
-    columns = (TextColumn("{task.description}"), BarColumn(),
-               TextColumn("trial {task.completed}/{task.total}"),
-               TextColumn("best {task.fields[best]}"), TimeRemainingColumn())
-
-    def tick(controller: str, done: int, total: int, best: float | None) -> None:
-        bar, _ = bars.get(f"tune {controller}", total=total, columns=columns)
-        if best is None:  # the study starts
-            bar.update(description=f"tune {controller}", completed=0, best="-")
-        else:
-            bar.update(completed=done, best=f"{best:.4g}")
-
-    def tuned(spec: TuneSpec, r: TuneResult, seconds: float) -> None:
-        bars.close()
-        change = (r.best_objective / r.default_objective - 1) * 100 \
-            if r.default_objective > 0 else 0.0
-        print(f"{spec.controller}: objective {r.default_objective:.4g} (default) -> "
-              f"{r.best_objective:.4g} ({change:+.0f} %), {r.trials} trials, {seconds:.1f} s")
-        if r.settled:
-            print(f"  resumed: {r.settled} trial(s) left running by a stopped process "
-                  "were marked failed and drawn again")
-        if len(r.seeds) > 1:
-            print(f"  note: this study has trials from seeds {', '.join(map(str, r.seeds))}"
-                  " (recorded in gains.toml)")
-
-    with Bars() as bars:
-        report = write_tuning(ns.out, specs, storage=ns.storage or cfg.storage, jobs=jobs,
-                              force=ns.force, progress=tick, on_result=tuned, say=say)
-    print(f"wrote {report.path} (study: {report.storage})")
-    return 0
-
-
-def _cmd_animate(ns: argparse.Namespace) -> int:
-    import shutil
-    from pathlib import Path
-
-    from ..files.outdir import preflight_file
-    from ..params import P_G, P_M
-    from ..report.animate import animate
-    from .progress import Progress, compile_kernels, tasks_for
-
-    out = preflight_file(ns.out, "--out", ns.force, (".gif", ".mp4"))  # before any work
-    if out.suffix.lower() == ".mp4" and shutil.which("ffmpeg") is None:
-        raise QuadbenchError("MP4 needs ffmpeg (apt-get install ffmpeg); or use .gif")
-    if ns.frames < 2:
-        raise QuadbenchError(f"--frames must be >= 2, got {ns.frames}")
-    src = Path(ns.run)
-    if src.suffix == ".npz":
-        from ..files.export import load_run_npz
-
-        run = load_run_npz(src)
-        mass, g = run["mass"], run["g"]
-        t, x, u, ref = run["t"], run["x"], run["u"], run["ref"]
-        title = f"{run['info']['controller']} on {run['info']['scenario']}"
-    else:
-        from ..sim import prepare, run_setup
-
-        if ns.controller is None:
-            raise QuadbenchError(f"{quote(ns.run)} is not a .npz run file; to simulate a "
-                                 "scenario, give -c CONTROLLER")
-        kw: dict[str, Any] = {}
-        if ns.duration is not None:
-            kw["duration"] = ns.duration
-        if ns.disturbance_scale is not None:
-            kw["disturbance_scale"] = ns.disturbance_scale
-        setup = prepare(ns.controller, ns.run, log_every=10, **kw)
-        compile_kernels(tasks_for([ns.controller], [setup.plant]))
-        with Progress("animate") as bar:
-            bar.update(description=f"simulate: {ns.controller} on {ns.run}")
-            res = run_setup(setup, log_every=10)
-        mass, g = float(setup.p_plant[P_M]), float(setup.p_plant[P_G])
-        t, x, u, ref = res.t, res.x, res.u, res.ref
-        title = f"{res.controller} on {res.scenario}: {res.status}"
-    with Progress("animate") as bar:
-        bar.update(description="render: frames")
-        path = animate(t, x, u, ref, out, mass=mass, g=g, fps=ns.fps, max_frames=ns.frames,
-                       title=title, progress=bar)
-    print(f"wrote {path}")
-    return 0
-
-
-def _cmd_list(ns: argparse.Namespace) -> int:
-    from rich.console import Console
-    from rich.table import Table
-
-    from ..control.registry import CONTROLLERS, controllers
-    from ..params import PRESETS
-    from ..scenarios import SCENARIOS
-    from ..trajectories import TRAJECTORIES
-
-    con = Console()
-    t = Table(title="controllers")
-    t.add_column("name")
-    t.add_column("law")
-    t.add_column("from")
-    for name in controllers():  # plugins from the environment and packages included
-        spec = CONTROLLERS[name]
-        t.add_row(name, spec.summary, spec.origin)
-    con.print(t)
-    t = Table(title="scenarios")
-    t.add_column("name")
-    t.add_column("v")
-    t.add_column("description")
-    for name, scn in SCENARIOS.items():
-        t.add_row(name, str(scn.version), scn.description)
-    con.print(t)
-    con.print("trajectories: " + ", ".join(TRAJECTORIES))
-    from rich.markup import escape
-
-    from ..disturbances import DISTURBANCES
-
-    t = Table(title="disturbance types")
-    t.add_column("name")
-    t.add_column("description")
-    for name, cls in DISTURBANCES.items():  # units in brackets are text, not rich markup
-        t.add_row(name, escape((cls.__doc__ or "").strip().splitlines()[0].replace("``", "")))
-    con.print(t)
-    con.print("presets: " + ", ".join(PRESETS))
-    return 0
-
-
-def _cmd_bench(ns: argparse.Namespace) -> int:
-    from ..sim import resources
-    from ..sim.bench import run_benchmark
-
-    if ns.runs > MAX_BENCH_RUNS:
-        raise QuadbenchError(f"--runs {ns.runs} is more than {MAX_BENCH_RUNS:,} (the batch "
-                             "would run for hours); use fewer runs")
-    # the batch's per-run input and output arrays (parameters, gains, states, metrics)
-    resources.require_memory(f"bench --runs {ns.runs}",
-                             {"batch arrays": ns.runs * _BENCH_RUN_BYTES},
-                             "use fewer --runs")
-    r = run_benchmark(batch_runs=ns.runs)
-    if ns.json:
-        print(json.dumps(r.as_dict()))
-        return 0
-    print(f"{r.controller} on {r.scenario} (paper plant):")
-    print(f"  single run     {r.single_ns:9.1f} ns/step")
-    print(f"  plain Python   {r.python_ns:9.1f} ns/step  (compiled is {r.speedup_vs_python:.0f}x"
-          " faster)")
-    print(f"  batch of {r.batch_runs}: {r.batch_ns_per_run_step:9.1f} ns/run-step = "
-          f"{r.batch_run_steps_per_s:.3g} run-steps/s on {r.threads} threads")
-    return 0
-
-
-MAX_BENCH_RUNS = 1_000_000
-"""Most runs of ``quadbench bench --runs``."""
-_BENCH_RUN_BYTES = 8 * 400
-"""Bytes per batch run in ``bench`` (two parameter arrays, gains, state, metrics), rounded up."""
-
 _interrupted = False
 
 
@@ -572,14 +231,8 @@ def _on_sigint(signum: int, frame: Any) -> None:
     raise KeyboardInterrupt
 
 
-def _cmd_screenshots(ns: argparse.Namespace) -> int:
-    from pathlib import Path
-
-    from ..report.screenshots import take_screenshots
-
-    for path in take_screenshots(Path(ns.report), Path(ns.out)):
-        print(f"wrote {path} ({path.stat().st_size // 1024} KiB)")
-    return 0
+_COMMANDS = {"run": "run", "list": "listing", "bench": "bench", "paper": "paper",
+             "sweep": "sweep", "tune": "tune", "animate": "animate", "screenshots": "screenshots"}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -594,9 +247,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             ns = _build_parser().parse_args(argv)
         except SystemExit as exc:  # a usage error (2), --help or --version (0)
             return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 2)
-        handler = {"run": _cmd_run, "list": _cmd_list, "bench": _cmd_bench,
-                   "paper": _cmd_paper, "sweep": _cmd_sweep, "tune": _cmd_tune,
-                   "animate": _cmd_animate, "screenshots": _cmd_screenshots}[ns.command]
+        # one module per command, imported when it runs (the package stays light)
+        module = importlib.import_module(f".commands.{_COMMANDS[ns.command]}", __package__)
+        handler = module.command
         if getattr(ns, "plugin", None):
             from ..control.plugins import load_plugins
 

@@ -42,9 +42,9 @@ def tasks_for(controllers: Iterable[str], plants: Iterable[int], lanes: int = 1)
     """Return the kernel tasks of runs of ``controllers`` on ``plants`` (engine codes).
 
     With ``lanes > 1`` (batches) also the lane passes of the controllers that have one
-    (:func:`quadbench.experiments._kernels.kernel_tasks`).
+    (:func:`quadbench.sim.compile.kernel_tasks`).
     """
-    from ..experiments._kernels import kernel_tasks
+    from ..sim.compile import kernel_tasks
 
     return kernel_tasks(controllers, plants, lanes)
 

@@ -182,7 +182,7 @@ def read_meta(folder: str | Path) -> dict[str, Any] | None:
     None when there is none, or when it is empty or damaged (then it is not trusted: the
     chunks' own configuration hashes decide).
     """
-    from ..files.userfiles import parse_json, read_text
+    from ..store.userfiles import parse_json, read_text
 
     p = Path(folder)
     for name in (META, LEGACY_META):

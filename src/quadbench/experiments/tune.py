@@ -28,25 +28,22 @@ import os
 import socket
 import time
 import warnings
-from collections.abc import Callable, Iterable
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
-from pathlib import Path
 from typing import Any
 
 from .._checks import integer
 from .._jit.rng import check_seed
 from ..control.gains import Gains
 from ..control.registry import controller_spec
-from ..errors import InvalidParameterError, OutputError, QuadbenchError, quote
-from ..files.outdir import OutputDir, preflight
+from ..errors import InvalidParameterError, OutputError, quote
+from ..files.config import parse_scenarios
 from ..results import ExitStatus, SimResult
-from ..scenarios import scenario as get_scenario
 from ..sim import check_run, simulate
 from .paper import RAMP_SCALE, SETTINGS
 
-__all__ = ["DEFAULT_SCENARIOS", "SAMPLERS", "STUDY_FILES", "TuneObjective", "TuneResult",
-           "TuneSpec", "TuningReport", "check_tune", "evaluate", "parse_scenarios",
-           "settle_dead_trials", "tune", "write_tuning"]
+__all__ = ["DEFAULT_SCENARIOS", "SAMPLERS", "TuneObjective", "TuneResult", "TuneSpec",
+           "check_tune", "evaluate", "parse_scenarios", "settle_dead_trials", "tune"]
 
 DEFAULT_SCENARIOS: tuple[tuple[str, float], ...] = (
     ("paper-nominal", 1.0), ("paper-ramp", RAMP_SCALE), ("lemniscate-dryden", 1.0),
@@ -90,23 +87,6 @@ class TuneObjective:
             flown = (res.collapse_time or 0.0) / t
             j = (0.0 if not math.isfinite(j) else j) + self.collapse_penalty * (2.0 - flown)
         return j
-
-
-def parse_scenarios(text: str) -> tuple[tuple[str, float], ...]:
-    """Parse ``"name[:scale],..."`` (a disturbance scale per scenario, default 1)."""
-    out = []
-    for item in text.split(","):
-        name, _, scale = item.strip().partition(":")
-        get_scenario(name)
-        try:
-            s = float(scale) if scale else 1.0
-        except ValueError:
-            raise InvalidParameterError(f"scenario {item!r}: scale {scale!r} is not a number") \
-                from None
-        if not math.isfinite(s) or s < 0:
-            raise InvalidParameterError(f"scenario {item!r}: scale must be finite and >= 0")
-        out.append((name, s))
-    return tuple(out)
 
 
 @dataclass(frozen=True)
@@ -444,160 +424,3 @@ def _tune(spec: TuneSpec, study: Any, name: str, storage: str | None, defaults: 
                       default_objective=evaluate(spec, defaults),
                       best_objective=float(best.value), trials=len(done), study_name=name,
                       seconds=time.perf_counter() - t0, seeds=tuple(seeds), settled=settled)
-
-
-# -- the whole command: quadbench tune ----------------------------------------------------
-STUDY_FILES = ("study.db", "study.db-journal", "study.db-wal", "study.db-shm")
-"""The default SQLite study of a tuning folder and its side files."""
-GAINS_FILE = "gains.toml"
-"""The tuned gains of a tuning folder (:mod:`quadbench.files.gainsfile`)."""
-
-
-@dataclass(frozen=True)
-class TuningReport:
-    """What :func:`write_tuning` wrote.
-
-    Attributes
-    ----------
-    path : Path
-        The gains file, ``OUT/gains.toml`` (``OUT`` resolved), with every controller tuned
-        there so far.
-    storage : str
-        The Optuna storage URL of the studies.
-    results : tuple of TuneResult
-        One per spec, in order.
-    """
-
-    path: Path
-    storage: str
-    results: tuple[TuneResult, ...]
-
-
-def _adopt_old_tuning(od: OutputDir) -> None:
-    """Adopt ``study.db`` and ``gains.toml`` written by an earlier ``quadbench tune``."""
-    import sqlite3
-
-    from ..files.gainsfile import load_gains
-
-    if od.files:
-        return
-    old = []
-    db = od.path / "study.db"
-    if db.is_file() and not db.is_symlink():
-        try:
-            with open(db, "rb") as f:
-                magic = f.read(16)
-            con = sqlite3.connect(f"file:{db}?mode=ro", uri=True, timeout=5)
-            try:
-                names = {r[0] for r in con.execute(
-                    "SELECT name FROM sqlite_master WHERE type = 'table'")}
-            finally:
-                con.close()
-            if magic == b"SQLite format 3\x00" and {"studies", "trials"} <= names:
-                old += [f for f in STUDY_FILES if od.exists(f)]
-        except (OSError, sqlite3.Error):
-            pass
-    g = od.path / GAINS_FILE
-    if g.is_file():
-        try:
-            gf = load_gains(g)
-        except QuadbenchError:
-            gf = None
-        # tune writes a [tuning.NAME] record, with the study name, for every [gains.NAME]
-        if gf is not None and gf.gains and all(
-                "study" in gf.tuning.get(c, {}) for c in gf.gains):
-            old.append(GAINS_FILE)
-    if old:
-        od.adopt(old)
-
-
-def write_tuning(out: str | Path, specs: TuneSpec | Iterable[TuneSpec], *,
-                 storage: str | None = None, jobs: int = 1, force: bool = False,
-                 progress: Callable[[str, int, int, float | None], None] | None = None,
-                 on_result: Callable[[TuneSpec, TuneResult, float], None] | None = None,
-                 say: Callable[[str], None] | None = None) -> TuningReport:
-    """Tune controllers into the folder ``out``: ``quadbench tune`` in Python, resumable.
-
-    Every objective run of every spec is checked before the folder is touched
-    (:func:`check_tune`); then the folder is locked (one writer at a time) and each study
-    runs (or resumes, see :func:`tune`) in turn. After each one ``OUT/gains.toml`` is
-    rewritten atomically with that controller's best gains, a ``[tuning.NAME]`` record and
-    the provenance, keeping the controllers tuned there before. Only the files quadbench
-    wrote are ever replaced; a folder of an earlier quadbench version (no manifest) is
-    adopted as quadbench's.
-
-    Parameters
-    ----------
-    out : str or Path
-        The tuning folder: ``gains.toml`` and, unless ``storage`` is given, the SQLite study
-        ``study.db``.
-    specs : TuneSpec or iterable of TuneSpec
-        What to tune, one study per controller.
-    storage : str or None
-        An Optuna storage URL shared with other processes or machines (default: the SQLite
-        file in ``out``, which this process then holds alone).
-    jobs : int
-        Parallel trials (threads) per study; one keeps a study reproducible.
-    force : bool
-        Discard the studies and gains quadbench wrote in ``out`` and start again.
-    progress : callable or None
-        ``progress(controller, finished, total, best)``: once when a study starts
-        (``finished`` 0, ``best`` None), then after every trial with the best objective.
-    on_result : callable or None
-        ``on_result(spec, result, seconds)`` after each study, once its gains are written.
-    say : callable or None
-        Receives the kernel compilation's announcement and its end (nothing when every
-        kernel is cached).
-
-    Returns
-    -------
-    TuningReport
-        The gains file, the storage URL and the results.
-
-    Raises
-    ------
-    QuadbenchError
-        A bad spec, or a folder that cannot be used (in use, a foreign file where an output
-        goes), before anything is written; a study made with other settings.
-    """
-    from ..files.gainsfile import GainsFile, dumps_gains, load_gains
-    from ..files.provenance import provenance
-    from ..sim import PLANTS
-    from ._kernels import compile_for
-
-    todo = [specs] if isinstance(specs, TuneSpec) else list(specs)
-    for spec in todo:
-        check_tune(spec)  # every objective run is valid and fits: before any study exists
-    real = preflight(out)
-    results = []
-    with OutputDir(real, "tune") as od:
-        _adopt_old_tuning(od)
-        od.refuse_foreign([GAINS_FILE, *([] if storage else STUDY_FILES)])
-        if force:
-            od.remove_owned()
-        existing = load_gains(od.path / GAINS_FILE) if od.exists(GAINS_FILE) else GainsFile()
-        if not storage:
-            od.claim(STUDY_FILES)
-        url = storage or f"sqlite:///{od.path / 'study.db'}"
-        # after every check of the input and the folder: a mistake is reported first
-        compile_for([sp.controller for sp in todo],
-                    [PLANTS.index(SETTINGS[sp.setting]["plant"]) for sp in todo], say=say)
-        for spec in todo:
-            name = spec.controller
-
-            def tick(done: int, total: int, best: float, name: str = name) -> None:
-                if progress is not None:
-                    progress(name, done, total, best)
-
-            if progress is not None:
-                progress(name, 0, spec.trials, None)
-            t0 = time.perf_counter()
-            r = tune(spec, url, jobs=jobs, exclusive=not storage, progress=tick)
-            existing = existing.merged(GainsFile({name: r.best_gains},
-                                                 {name: r.tuning_record(spec)},
-                                                 {name: provenance()}))
-            od.write_bytes(GAINS_FILE, dumps_gains(existing).encode())  # kept per controller
-            results.append(r)
-            if on_result is not None:
-                on_result(spec, r, time.perf_counter() - t0)
-    return TuningReport(real / GAINS_FILE, url, tuple(results))

@@ -20,13 +20,30 @@ from ..params import PRESETS, QuadParams
 from ..scenarios import scenario as get_scenario
 
 __all__ = ["GRID_KEYS", "ConfigError", "RunConfig", "SweepFile", "TuneFile", "load_config",
-           "parse_config"]
+           "parse_config", "parse_scenarios"]
 
 Finite = Annotated[float, Field(allow_inf_nan=False)]
 Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 NonNegative = Annotated[float, Field(ge=0, allow_inf_nan=False)]
 Count = Annotated[int, Field(ge=1)]
 Seed = Annotated[int, Field(ge=0, lt=2**64)]
+
+
+def parse_scenarios(text: str) -> tuple[tuple[str, float], ...]:
+    """Parse ``"name[:scale],..."`` (a disturbance scale per scenario, default 1)."""
+    out = []
+    for item in text.split(","):
+        name, _, scale = item.strip().partition(":")
+        get_scenario(name)
+        try:
+            s = float(scale) if scale else 1.0
+        except ValueError:
+            raise InvalidParameterError(f"scenario {item!r}: scale {scale!r} is not a number") \
+                from None
+        if not math.isfinite(s) or s < 0:
+            raise InvalidParameterError(f"scenario {item!r}: scale must be finite and >= 0")
+        out.append((name, s))
+    return tuple(out)
 
 
 class ConfigError(InvalidParameterError):
@@ -283,8 +300,6 @@ class TuneFile(_Model):
     @classmethod
     def _scenarios(cls, v: list[str] | None) -> list[str] | None:
         if v is not None:
-            from ..experiments.tune import parse_scenarios
-
             parse_scenarios(",".join(v))
         return v
 
@@ -349,7 +364,7 @@ def load_config(path: str | Path, model: type[M]) -> M:
 
     The file must be a regular file of at most 1 MiB, nested at most 32 levels deep.
     """
-    from .userfiles import parse_toml, read_text
+    from ..store.userfiles import parse_toml, read_text
 
     try:
         doc = parse_toml(read_text(path, "config file"), f"config file {quote(str(path))}")

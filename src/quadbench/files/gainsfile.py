@@ -31,7 +31,7 @@ from typing import Any
 from ..control.gains import Gains
 from ..control.registry import CONTROLLERS, controller_spec, controllers
 from ..errors import InvalidParameterError, quote
-from .atomic import atomic_write_text
+from ..store.atomic import atomic_write_text
 
 __all__ = ["GainsFile", "dumps_gains", "gains_for", "load_gains", "parse_gains", "save_gains"]
 
@@ -125,7 +125,7 @@ def parse_gains(doc: dict[str, Any], source: str = "<gains>") -> GainsFile:
 
 def load_gains(path: str | Path) -> GainsFile:
     """Read and validate a gains file (a regular file of at most 1 MiB)."""
-    from .userfiles import parse_toml, read_text
+    from ..store.userfiles import parse_toml, read_text
 
     p = str(path)
     doc = parse_toml(read_text(p, "gains file"), f"gains file {quote(p)}")

@@ -35,7 +35,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import InvalidParameterError, OutputError, ResourceError, quote
-from .atomic import atomic_write_text
+from ..store.atomic import atomic_write_text
 
 __all__ = ["LOCK_NAME", "MANIFEST_NAME", "OutputDir", "preflight", "preflight_file"]
 
@@ -260,7 +260,7 @@ class OutputDir:
         m = self.path / MANIFEST_NAME
         if not m.exists():
             return
-        from .userfiles import parse_json, read_text
+        from ..store.userfiles import parse_json, read_text
 
         try:
             doc = parse_json(read_text(m, "manifest"), f"manifest {str(m)!r}")
@@ -339,7 +339,7 @@ class OutputDir:
 
     def write_bytes(self, rel: str, data: bytes) -> Path:
         """Write ``rel`` atomically, after checking it is not a foreign file."""
-        from .atomic import atomic_write_bytes
+        from ..store.atomic import atomic_write_bytes
 
         self.refuse_foreign([rel])
         self.claim([rel])

@@ -17,8 +17,8 @@ from typing import Any
 import numpy as np
 
 from ..errors import InvalidParameterError, OutputError
-from ..files.atomic import publish_file
 from ..layout import R_P, X_PHI, X_PSI, X_THETA, X_X, X_Y, X_Z
+from ..store.atomic import publish_file
 
 __all__ = ["animate", "rotation"]
 

@@ -18,7 +18,7 @@ from contextlib import nullcontext
 from pathlib import Path
 from typing import Any
 
-from ..files.atomic import atomic_write_bytes
+from ..store.atomic import atomic_write_bytes
 from .pdffonts import lean_pdf_fonts
 
 __all__ = ["FigureJobs", "can_fork", "write_figures"]

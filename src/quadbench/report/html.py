@@ -38,10 +38,10 @@ from ..experiments.paper import (
 )
 from ..experiments.paper.claims import literal_thrust
 from ..experiments.paper.export import metrics_csv, write_metrics
-from ..files.atomic import atomic_write_bytes
 from ..metrics import NUMERICAL_FLOOR
 from ..params import QuadParams
 from ..scenarios import scenario
+from ..store.atomic import atomic_write_bytes
 from . import plots
 from .drawing import FigureJobs, write_figures
 from .interactive import FigureSet

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import QuadbenchError
-from ..files.atomic import atomic_write_bytes
+from ..store.atomic import atomic_write_bytes
 from .browser import Browser
 
 __all__ = ["SECTIONS", "Section", "take_screenshots"]

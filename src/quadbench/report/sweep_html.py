@@ -23,8 +23,8 @@ from ..experiments.summary import (
     outcome,
     summarize,
 )
-from ..files.atomic import atomic_write_bytes
 from ..files.outdir import OutputDir  # noqa: E402
+from ..store.atomic import atomic_write_bytes
 from .interactive import FigureSet
 from .plots import FONT
 from .style import hex_color

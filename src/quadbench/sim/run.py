@@ -17,7 +17,7 @@ from ..metrics import (
 )
 from ..results import ExitStatus, SimResult
 from ..scenarios import Scenario
-from . import resources
+from ..store import resources
 from .setup import SHRINK_HINT, RunSetup, log_rows, log_width, prepare
 
 __all__ = ["engine_args", "engine_call", "law_failure", "run_batch", "run_setup", "simulate"]

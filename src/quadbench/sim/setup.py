@@ -30,8 +30,8 @@ from ..metrics import (
 from ..params import QuadParams
 from ..scenarios import Scenario
 from ..scenarios import scenario as get_scenario
+from ..store import resources
 from ..trajectories import NTRAJ, Trajectory
-from . import resources
 
 __all__ = ["ACTUATORS", "IDEAL_TILT", "MAX_STEPS", "PLANTS", "SHRINK_HINT", "RunSetup",
            "check_run", "log_rows", "log_width", "prepare", "run_memory", "tables_needed"]

@@ -5,8 +5,8 @@ resolution, feasibility bounds, the literal 9 N ramp, and each claim of the pape
 against the numbers. Every sentence of the claims table is computed from the results
 (:func:`paper_claims`); a claim checked by reading the equations says "analytical".
 
-The package has three parts: :mod:`.run` runs the experiments (:func:`run_paper`) and
-writes the report folder as ``quadbench paper`` does (:func:`write_paper`);
+The package has three parts: :mod:`.run` runs the experiments (:func:`run_paper`; the
+report folder of ``quadbench paper`` is :func:`quadbench.workflows.write_paper`);
 :mod:`.results` is the results model (:class:`PaperResults` and its parts);
 :mod:`.claims` computes the claims and writes their sentences (:func:`paper_claims`).
 :mod:`.export` writes the data files, ``metrics.csv`` and ``metrics.json``. Every name
@@ -36,14 +36,13 @@ from .results import (
     real_tilt_deg,
     setting_tilt,
 )
-from .run import PAPER_FILES, PaperReport, load_tuned, run_paper, write_paper
-from .run import _decimate as _decimate  # private, but imported from here before the split
+from .run import decimate, run_paper
 
 __all__ = [
     "ALT_RADII", "COLLAPSE_RADIUS", "FIGURE_SET", "INPUT_WINDOW", "LITERAL_LOG_EVERY",
-    "LITERAL_SCALE", "PAPER_FILES", "PAPER_TRIO", "RAMP_SCALE", "RUN_LOG_EVERY", "SCENARIOS",
-    "SETTINGS", "ZOOM", "Claim", "FairRow", "InputTrace", "PaperReport", "PaperResults",
-    "ThrustNeed", "fmt", "input_trace", "literal_thrust", "load_tuned", "metrics_csv",
+    "LITERAL_SCALE", "PAPER_TRIO", "RAMP_SCALE", "RUN_LOG_EVERY", "SCENARIOS",
+    "SETTINGS", "ZOOM", "Claim", "FairRow", "InputTrace", "PaperResults",
+    "ThrustNeed", "decimate", "fmt", "input_trace", "literal_thrust", "metrics_csv",
     "metrics_json", "metrics_rows", "paper_claims", "real_tilt_deg", "run_paper",
-    "setting_tilt", "write_metrics", "write_paper",
+    "setting_tilt", "write_metrics",
 ]

@@ -14,7 +14,7 @@ import math
 from pathlib import Path
 from typing import Any
 
-from ...files.atomic import atomic_write_bytes
+from ...store.atomic import atomic_write_bytes
 from .results import COLLAPSE_RADIUS, LITERAL_SCALE, PaperResults, real_tilt_deg
 
 __all__ = ["metrics_csv", "metrics_json", "metrics_rows", "write_metrics"]

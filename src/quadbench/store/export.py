@@ -153,7 +153,7 @@ def load_npz(path: str | Path) -> dict[str, Any]:
     import zipfile
 
     from ..layout import NAUX, NREF, NS, NU, NX
-    from ..sim import resources
+    from ..store import resources
     from .userfiles import check_regular, parse_json
 
     text = str(path)

@@ -1,0 +1,1 @@
+"""One module per command; each defines ``command(ns) -> int`` (the exit status)."""
