@@ -19,6 +19,7 @@ from __future__ import annotations
 import ast
 import hashlib
 from collections.abc import Iterable
+from functools import cache
 from pathlib import Path
 
 __all__ = ["PACKAGE_DIR", "closure", "imports_of_source", "key"]
@@ -83,11 +84,13 @@ def _imports(module: str, path: Path, pkg_dir: Path) -> list[str]:
     return [m for m in found if _file(m, pkg_dir) is not None]
 
 
+@cache
 def imports_of_source(text: str | bytes, pkg_dir: Path = PACKAGE_DIR) -> tuple[str, ...]:
     """Return the quadbench modules a source text outside the package imports at module level.
 
     For generated kernel modules and plugin files: their absolute imports (``from
-    quadbench.control.gains import slots``) are the roots of their closure.
+    quadbench.control.gains import slots``) are the roots of their closure. Cached by
+    text: a file is parsed once per content.
     """
     tree = ast.parse(text)
     found: list[str] = []

@@ -181,6 +181,7 @@ def _import(path: Path) -> ModuleType:
     return mod
 
 
+@cache
 def _engine_source(plant: int, lanes: int) -> str:
     wrap = functools.partial(textwrap.fill, width=96, break_long_words=False,
                              break_on_hyphens=False)
