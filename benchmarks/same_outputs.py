@@ -22,7 +22,7 @@ def _walk(a, b, path=""):
         if set(a) != set(b):
             return f"{path}: keys differ: {sorted(set(a) ^ set(b))[:5]}"
         for k in a:
-            if path == "" and k == "provenance":
+            if path == "" and k in ("provenance", "seconds"):
                 continue
             d = _walk(a[k], b[k], f"{path}.{k}")
             if d:
