@@ -64,12 +64,17 @@ class _Alias(importlib.abc.Loader):
 
     def __init__(self, target: str) -> None:
         self.target = target
+        self.spec: Any = None
 
     def create_module(self, spec: Any) -> types.ModuleType:
-        return importlib.import_module(self.target)
+        module = importlib.import_module(self.target)
+        self.spec = module.__spec__
+        return module
 
     def exec_module(self, module: types.ModuleType) -> None:
-        return None  # already executed under its own name
+        # already executed under its own name; the import system has just set the alias's
+        # spec on it: the module keeps its own (its real name, file and loader)
+        module.__spec__ = self.spec
 
 
 if not any(isinstance(f, _NumbaCacheFirst) for f in sys.meta_path):
