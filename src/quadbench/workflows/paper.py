@@ -1,4 +1,5 @@
 """``quadbench paper`` as a Python function: the reproduction written as a report folder."""
+
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
@@ -15,7 +16,7 @@ from ..experiments.paper.results import (
 from ..experiments.paper.run import run_paper
 from ..files.outdir import OutputDir, preflight
 
-__all__: list[str] = []
+__all__ = ["PAPER_FILES", "PaperReport", "load_tuned", "write_paper"]
 
 
 PAPER_FILES = ("report.html", "metrics.csv", "metrics.json")

@@ -1,4 +1,5 @@
 """``quadbench sweep`` as a Python function: a grid run into a dataset folder with its summary."""
+
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
@@ -18,7 +19,7 @@ from ..experiments.sweep import (
 )
 from ..files.outdir import OutputDir, preflight
 
-__all__: list[str] = []
+__all__ = ["SweepReport", "with_gains", "write_sweep"]
 
 
 @dataclass(frozen=True)

@@ -1,4 +1,5 @@
 """``quadbench tune`` as a Python function: tuning studies written into a folder."""
+
 from __future__ import annotations
 
 import time
@@ -16,7 +17,7 @@ from ..experiments.tune import (
 )
 from ..files.outdir import OutputDir, preflight
 
-__all__: list[str] = []
+__all__ = ["GAINS_FILE", "STUDY_FILES", "TuningReport", "write_tuning"]
 
 
 STUDY_FILES = ("study.db", "study.db-journal", "study.db-wal", "study.db-shm")
