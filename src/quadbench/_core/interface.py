@@ -208,7 +208,7 @@ ENV_STEP: tuple[Arg, ...] = (
     Arg("mode", _I, "MODE_U or MODE_ATTITUDE"),
     Arg("p_plant", _A1, "plant parameters (NP,)", "SI"),
     Arg("eff", _A1, "rotor effectiveness (4,)"),
-    Arg("s", _A2, "world states (N, NS), advanced in place"),
+    Arg("s", _A2, "world states (N, NS); the step advances them in place"),
     Arg("trig", _A2, "paper plant: the RK4's sines and cosines (N, 6)"),
     Arg("actions", _A2, "actions in [−1, 1] (N, 4)"),
     Arg("k", _I1, "physics step of each world (N,)"),
@@ -240,19 +240,9 @@ ENV_STEP: tuple[Arg, ...] = (
 )
 """Arguments of the Gymnasium step kernel (after the plant)."""
 
-ENV_OBSERVE: tuple[Arg, ...] = (
-    Arg("s", _A2, "world states (N, NS)"),
-    Arg("k", _I1, "physics step of each world (N,)"),
-    Arg("dt", _F, "physics step", "s"),
-    Arg("traj", _A1, "reference program"),
-    Arg("tdata", _A1, "reference data"),
-    Arg("ref_table", _A2, "reference table"),
-    Arg("n_sub", _I, "physics steps per environment step"),
-    Arg("noise_std", _A1, "measurement-noise standard deviations (NX,)"),
-    Arg("rng", types.int64[:, ::1], "per-world noise generators (N, 4)"),
-    Arg("spare", _A2, "per-world cached normal variate (N, 1)"),
-    Arg("obs", types.float32[:, ::1], "output: observations (N, 18)"),
-)
+_ENV_ARG = {a.name: a for a in ENV_STEP}
+ENV_OBSERVE: tuple[Arg, ...] = tuple(_ENV_ARG[n] for n in (
+    "s", "k", "dt", "traj", "tdata", "ref_table", "n_sub", "noise_std", "rng", "spare", "obs"))
 """Arguments of the Gymnasium observation kernel (after the plant)."""
 
 EnvStepArgs = _carrier("EnvStepArgs", ENV_STEP)
