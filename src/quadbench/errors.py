@@ -12,7 +12,7 @@ from collections.abc import Sequence
 from typing import Any
 
 __all__ = ["InvalidParameterError", "OutputError", "QUOTE_LIMIT", "QuadbenchError", "first_line",
-           "ResourceError", "UnknownNameError", "quote", "shorten", "suggest"]
+           "ResourceError", "UnknownNameError", "printable", "quote", "shorten", "suggest"]
 
 QUOTE_LIMIT = 200
 """Most characters of a bad value that an error message quotes."""
@@ -33,16 +33,31 @@ def first_line(exc: BaseException) -> str:
 def quote(value: Any, limit: int = QUOTE_LIMIT) -> str:
     """Return ``repr(value)`` cut to ``limit`` characters (a message quotes, never floods).
 
+    Non-printable characters in it are escaped (:func:`printable`; a ``str``'s ``repr``
+    already does that, another object's ``__repr__`` need not).
+
     A huge integer is not even converted in full (Python refuses ``repr`` of integers over
     4300 digits): it is shown by its digit count.
     """
     if isinstance(value, int) and not isinstance(value, bool) and value.bit_length() > 600:
         return f"<an integer of about {int(value.bit_length() * 0.30103) + 1} digits>"
     try:
-        text = repr(value)
+        text = printable(repr(value))  # an object's own __repr__ may hold control characters
     except Exception:  # a repr that fails must not hide the real error
-        text = f"<{type(value).__name__}>"
+        text = f"<{printable(type(value).__name__)}>"
     return text if len(text) <= limit else text[:limit] + f"... ({len(text)} characters)"
+
+
+def printable(text: str) -> str:
+    r"""Return ``text`` with every non-printable character escaped as ``repr`` writes it.
+
+    For text from outside quadbench (a plugin's exception, a file path) that a message or a
+    listing prints: an ANSI escape sequence shows as ``\x1b[31m``, a newline as ``\n``,
+    so it can neither restyle the terminal nor break the one-line message.
+    """
+    if text.isprintable():
+        return text
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
 
 
 def shorten(text: str, limit: int = 2 * QUOTE_LIMIT) -> str:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from ._checks import integer, safe_name, text
 from .disturbances import ConstantForce, Disturbance, DrydenWind, PaperRamp
 from .errors import UnknownNameError
 from .params import QuadParams
@@ -20,9 +21,10 @@ class Scenario:
     Attributes
     ----------
     name, version : str, int
-        Registry name and version (bumped whenever the numbers it produces change).
+        Registry name (:data:`quadbench._checks.NAME_RULE`: lowercase letters, digits,
+        ``-`` and ``_``) and version (>= 0, bumped whenever the numbers it produces change).
     description : str
-        One line for listings and reports.
+        One line of printable text (at most 200 characters) for listings and reports.
     trajectory : Trajectory
         Reference.
     duration : float
@@ -65,6 +67,13 @@ class Scenario:
     noise_std: tuple[float, ...] = (0.0,) * 12
     model_mass_factor: float = 1.0
     rotor_effectiveness: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)
+
+    def __post_init__(self) -> None:
+        # the text fields are printed and written into files (tables, TOML, CSV headers);
+        # the numbers are checked by quadbench.sim.prepare, which names its overrides
+        safe_name("Scenario.name", self.name)
+        integer("Scenario.version", self.version, low=0)
+        text("Scenario.description", self.description)
 
 
 _PAPER_T = 20.0 * math.pi  # one turn of the helix (ω = 0.1 rad/s)

@@ -5,24 +5,30 @@ stdout is not a terminal (CI, a pipe, a notebook) it prints plain lines on stder
 one when the phase changes (the text before ``:`` in a description) and otherwise at
 most one every few seconds, each with the elapsed time, the count and an estimate of the
 time left when the total is known. :func:`compile_kernels` compiles the kernels a
-command needs before its work starts, saying so when they are not cached yet.
+command needs before its work starts, saying so when they are not cached yet, and
+:func:`preflight_output` checks a command's output file before that work.
 """
 
 from __future__ import annotations
 
+import os
 import sys
 import time
 from collections.abc import Iterable
+from pathlib import Path
 from types import TracebackType
 from typing import Any, TextIO
 
-__all__ = ["QUIET_START", "Bars", "Progress", "compile_kernels", "say", "tasks_for"]
+from ..errors import InvalidParameterError, OutputError, printable, quote
+
+__all__ = ["QUIET_START", "Bars", "Progress", "compile_kernels", "preflight_output", "say",
+           "tasks_for"]
 
 
 def say(msg: str, stream: TextIO | None = None) -> None:
     """Write the one line ``quadbench: MSG`` on stderr (or ``stream``), e.g. a compilation's."""
     out = stream or sys.stderr
-    out.write(f"quadbench: {msg}\n")
+    out.write(f"quadbench: {printable(msg)}\n")
     out.flush()
 
 
@@ -47,6 +53,40 @@ def tasks_for(controllers: Iterable[str], plants: Iterable[int], lanes: int = 1)
     from ..sim.compile import kernel_tasks
 
     return kernel_tasks(controllers, plants, lanes)
+
+
+def preflight_output(path: str | Path, flag: str, force: bool, suffixes: Iterable[str]) -> Path:
+    """Check before any work that the output file ``path`` can be written; return it.
+
+    :func:`quadbench.files.outdir.preflight_file`'s checks, then two that only the write
+    would find otherwise, after the run: the suffix exactly as the writers take it
+    (``UP.CSV`` is refused, naming ``.csv``), and a file actually created and removed in
+    the folder (a folder that looks writable but is not, such as ``/proc``).
+
+    Raises
+    ------
+    InvalidParameterError
+        For a suffix, name or folder that cannot be used.
+    OutputError
+        When no file can be created in the folder.
+    """
+    import tempfile
+
+    from ..files.outdir import preflight_file
+
+    sfx = tuple(suffixes)
+    out = preflight_file(path, flag, force, sfx)
+    if out.suffix not in sfx:  # preflight_file ignores case; the writers do not
+        raise InvalidParameterError(f"{flag} {quote(str(path))}: the suffix must be one of "
+                                    f"{', '.join(sfx)} (lowercase), got {quote(out.suffix)}")
+    try:
+        fd, probe = tempfile.mkstemp(dir=out.parent, prefix=".quadbench-probe-")
+    except OSError as exc:
+        raise OutputError(f"{flag} {quote(str(path))}: cannot create a file in "
+                          f"{quote(str(out.parent))}: {exc.strerror or exc}") from None
+    os.close(fd)
+    os.unlink(probe)
+    return out
 
 
 QUIET_START = 1.0
@@ -109,7 +149,7 @@ class Progress:
                 if self.total else (TextColumn("{task.description}"), TimeElapsedColumn()))
             self._bar = RichProgress(*cols, transient=True)
             self._bar.__enter__()
-            self._task = self._bar.add_task(self.label, total=self.total)
+            self._task = self._bar.add_task(_plain(self.label), total=self.total)
         return self
 
     def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
@@ -128,7 +168,7 @@ class Progress:
 
     def _write(self, text: str) -> None:
         out = self.stream or sys.stderr
-        out.write(f"quadbench {self.label}: {text}\n")
+        out.write(f"quadbench {self.label}: {printable(text)}\n")
         out.flush()
         self.lines += 1
 
@@ -140,9 +180,11 @@ class Progress:
         if completed is not None:
             self.completed = completed
         if self._bar is not None:
-            kw: dict[str, Any] = dict(fields)
+            # the bar's columns render rich markup: a name in brackets is text, not a style
+            kw: dict[str, Any] = {k: _plain(v) if isinstance(v, str) else v
+                                  for k, v in fields.items()}
             if description is not None:
-                kw["description"] = description
+                kw["description"] = _plain(description)
             if completed is not None:
                 kw["completed"] = completed
             self._bar.update(self._task, **kw)
@@ -172,6 +214,13 @@ class Progress:
     def __call__(self, description: str) -> None:
         """Report a new step by its description (a ``progress=`` callback)."""
         self.update(description=description)
+
+
+def _plain(text: str) -> str:
+    """Return ``text`` for a rich column: markup escaped, control characters made visible."""
+    from rich.markup import escape
+
+    return escape(printable(text))
 
 
 class Bars:

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import inspect
 import math
+import re
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, fields
 from pathlib import Path
@@ -18,7 +19,8 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import InvalidParameterError, UnknownNameError, first_line
+from .._checks import TEXT_LIMIT, name_problem, text
+from ..errors import InvalidParameterError, UnknownNameError, first_line, printable, quote
 from ..params import QuadParams
 from .bsc import BSC_LANE_MEM, BSCGains, bsc_compute, bsc_lane, bsc_paper_compute
 from .contract import LANE_SIGNATURE, LAW_ARGS, LAW_SIGNATURE, NMEM
@@ -32,14 +34,28 @@ from .pid import PIDGains, pid_compute
 from .se3 import SE3_LANE_MEM, SE3Gains, se3_compute, se3_lane
 from .smc import SMC_LANE_MEM, SMCGains, smc_compute, smc_lane
 
-__all__ = ["BUILTIN", "CONTROLLERS", "ControllerSpec", "PluginError", "controller_spec",
-           "controllers", "register_controller", "registered", "unregister"]
+__all__ = ["BUILTIN", "CONTROLLERS", "ControllerSpec", "MAX_PREPARED", "PluginError",
+           "UNIT_LIMIT", "controller_spec", "controllers", "register_controller", "registered",
+           "unregister"]
 
 BUILTIN = "built-in"
+MAX_PREPARED = 4096
+"""Most numbers a ``prepare=`` hook may return (LQR's 4×12 matrix is 48): each run of a batch
+holds its own row of them."""
+UNIT_LIMIT = 40
+"""Most characters of a gain's unit."""
+_GAIN_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]{0,63}")  # a TOML bare key and an identifier
 
 
 class PluginError(InvalidParameterError):
-    """A plugin controller is malformed (the message names its file and the problem)."""
+    """A plugin controller is malformed (the message names its file and the problem).
+
+    The message quotes text from the plugin (its exceptions, a path): it is made printable
+    (:func:`quadbench.errors.printable`), so it stays one line and cannot restyle a terminal.
+    """
+
+    def __init__(self, message: str) -> None:
+        super().__init__(printable(str(message)))
 
 
 def _plain(gains: Gains, model: QuadParams) -> np.ndarray:
@@ -131,6 +147,73 @@ def _law_source(law: Any) -> Path | None:
     return path if path.is_file() else None
 
 
+class _CheckedPrepare:
+    """A plugin's ``prepare=`` hook, held to its contract (a class, so a spec still pickles).
+
+    Whatever the hook raises (``sys.exit`` included, not Ctrl-C) becomes a one-line
+    :class:`PluginError` naming the plugin and the controller, and its result must be what
+    the law reads as ``g``: a 1-D array of finite real numbers, at least one per gain (the
+    gains in field order, then anything the law computes from them), at most
+    :data:`MAX_PREPARED`. It is returned as a fresh C-contiguous float64 array, so a hook
+    that keeps and later changes its array cannot change a run's gains.
+    """
+
+    def __init__(self, hook: Callable[[Gains, QuadParams], Any], name: str, where: str,
+                 n_gains: int) -> None:
+        self.hook = hook
+        self.name = name
+        self.where = where
+        self.n_gains = n_gains
+
+    def _fail(self, msg: str) -> PluginError:
+        return PluginError(f"plugin {self.where}: controller {self.name!r}: prepare= {msg}")
+
+    def __call__(self, gains: Gains, model: QuadParams) -> np.ndarray:
+        try:
+            out = self.hook(gains, model)
+        except SystemExit as exc:  # a plugin does not end the process; Ctrl-C still does
+            raise self._fail(f"called sys.exit({_exit_code(exc)})") from None
+        except Exception as exc:
+            raise self._fail(f"raised {type(exc).__name__}: {first_line(exc)}") from None
+        want = (f"a 1-D array of {self.n_gains} to {MAX_PREPARED} finite real numbers (the "
+                "gains in field order, then what the law reads after them)")
+        if isinstance(out, str | bytes | dict) or out is None:
+            raise self._fail(f"must return {want}, got {type(out).__name__} {quote(out, 80)}")
+        try:
+            arr = np.asarray(out)
+        except Exception:  # ragged nesting, an object whose __array__ fails
+            raise self._fail(f"must return {want}, got {type(out).__name__} "
+                             f"{quote(out, 80)}") from None
+        if arr.dtype.kind not in "iuf" or arr.ndim != 1:
+            raise self._fail(f"must return {want}, got {type(out).__name__} of dtype "
+                             f"{arr.dtype} and shape {arr.shape}")
+        if not self.n_gains <= arr.size <= MAX_PREPARED:
+            raise self._fail(f"must return {want}, got {arr.size} numbers")
+        res = np.array(arr, dtype=float, order="C")  # a copy, always
+        bad = np.flatnonzero(~np.isfinite(res))
+        if bad.size:
+            raise self._fail(f"must return {want}, got {float(res[bad[0]])!r} at index {bad[0]}")
+        return res
+
+
+def _exit_code(exc: SystemExit) -> str:
+    """Return the argument of the ``sys.exit`` call that raised ``exc``, as written."""
+    return "" if exc.code is None else quote(exc.code, 80)
+
+
+def _check_gains_fields(gains_type: type[Gains], fail: Callable[[str], PluginError]) -> None:
+    # gain names are TOML keys of gains files and printed in tables; units are printed
+    for f in fields(gains_type):
+        if not _GAIN_NAME.fullmatch(f.name):
+            raise fail(f"gain name {quote(f.name, 80)} of {gains_type.__name__} must be "
+                       "1 to 64 ASCII letters, digits or '_', not starting with a digit")
+        unit = f.metadata.get("unit", "")
+        try:
+            text(f"the unit of gain {f.name!r}", unit, UNIT_LIMIT)
+        except InvalidParameterError as exc:
+            raise fail(str(exc)) from None
+
+
 def _check_lane_form(name: str, lane_law: Any, lane_mem: Any, n_args: int, check: bool,
                      fail: Callable[[str], PluginError]) -> None:
     import numba
@@ -138,7 +221,7 @@ def _check_lane_form(name: str, lane_law: Any, lane_mem: Any, n_args: int, check
     compiled = hasattr(lane_law, "py_func") and hasattr(lane_law, "compile")
     if not compiled and not (callable(lane_law)
                              and numba.config.DISABLE_JIT):  # type: ignore[attr-defined]
-        raise fail(f"controller {name!r}: the lane form {lane_law!r} is not compiled; "
+        raise fail(f"controller {name!r}: the lane form {quote(lane_law, 80)} is not compiled; "
                    "decorate it with @numba.njit")
     py = lane_law.py_func if compiled else lane_law
     if len(inspect.signature(py).parameters) != n_args:
@@ -146,7 +229,7 @@ def _check_lane_form(name: str, lane_law: Any, lane_mem: Any, n_args: int, check
                    f"({', '.join(LAW_ARGS)})")
     if isinstance(lane_mem, bool) or not isinstance(lane_mem, int) \
             or not 0 <= lane_mem <= NMEM:
-        raise fail(f"controller {name!r}: lane_mem {lane_mem!r} must be an integer in "
+        raise fail(f"controller {name!r}: lane_mem {quote(lane_mem, 80)} must be an integer in "
                    f"0..{NMEM}")
     if check and compiled:
         try:
@@ -167,20 +250,26 @@ def register_controller(name: str, law: Any, gains_type: type[Gains], *, summary
     Parameters
     ----------
     name : str
-        Registry name (``-c NAME``); must not clash with a built-in or another plugin.
+        Registry name (``-c NAME``): 1 to 64 lowercase letters, digits, ``-`` or ``_``,
+        starting with a letter (it is a TOML key and an item of comma-separated lists);
+        must not clash with a built-in or another plugin.
     law : numba dispatcher
         A ``numba.njit`` function with the law contract's arguments
         ``(t, x, r, g, pm, mem, dtc, u, aux, work)`` (:mod:`quadbench.control.contract`).
     gains_type : type
         A frozen dataclass subclassing :class:`quadbench.control.gains.Gains` whose fields
-        are declared with :func:`quadbench.control.gains.gain` (unit, bound, tuning range).
+        are declared with :func:`quadbench.control.gains.gain` (unit, bound, tuning range);
+        field names are ASCII identifiers, units one line of at most 40 characters.
     summary : str
-        One line for ``quadbench list``.
+        One line for ``quadbench list`` (printable, at most 200 characters; printed as
+        text, so ``[m/s]`` is fine).
     feedforward : bool
         Whether the law uses the reference's derivatives.
     prepare : callable, optional
         ``(gains, model params) -> gains array`` if the law needs more than the gains in
-        field order (default: ``gains.to_array()``).
+        field order (default: ``gains.to_array()``): a 1-D array of finite numbers, at
+        least one per gain and at most :data:`MAX_PREPARED`. What it raises, or a result
+        that is not such an array, is a :class:`PluginError` when a run is prepared.
     origin : str, optional
         Where it comes from (a file, an entry point); shown in errors. Default: the file
         that defines the law.
@@ -203,8 +292,10 @@ def register_controller(name: str, law: Any, gains_type: type[Gains], *, summary
     Raises
     ------
     PluginError
-        For a name clash, a law that is not compiled with ``numba.njit``, wrong arguments,
-        a law that does not compile, or gains that are not a ``Gains`` dataclass.
+        For a name outside the alphabet above or that clashes, a summary or unit that is
+        not one line of printable text, a law that is not compiled with ``numba.njit``,
+        wrong arguments, a law that does not compile, gains that are not a ``Gains``
+        dataclass, or a ``prepare`` that is not a function of (gains, model params).
     """
     from .plugins import current_origin
 
@@ -217,32 +308,55 @@ def register_controller(name: str, law: Any, gains_type: type[Gains], *, summary
     def fail(msg: str) -> PluginError:
         return PluginError(f"plugin {where}: {msg}")
 
-    if not isinstance(name, str) or not name.strip() or len(name) > 64 or any(
-            c.isspace() or c in ",:" for c in name):
-        raise fail(f"controller name {str(name)[:80]!r} must be a short word without spaces, "
-                   "commas or colons")
+    problem = name_problem("controller name", name)
+    if problem is not None:
+        raise fail(problem)
+    try:  # every text a listing, a report or an error prints (rich markup is escaped there)
+        text(f"controller {name!r}: summary", summary)
+        if origin is not None:
+            text(f"controller {name!r}: origin", origin, 1000, empty=False)
+    except InvalidParameterError as exc:
+        raise fail(str(exc)) from None
+    for flag, value in (("feedforward", feedforward), ("check", check)):
+        if not isinstance(value, bool):
+            raise fail(f"controller {name!r}: {flag} must be True or False, got {quote(value)}")
+    if portable is not None and not isinstance(portable, bool):
+        raise fail(f"controller {name!r}: portable must be True, False or None, "
+                   f"got {quote(portable)}")
+    if prepare is not None and not callable(prepare):
+        raise fail(f"controller {name!r}: prepare= must be a function (gains, model params) "
+                   f"-> gains array, got {quote(prepare, 80)}")
     if name in CONTROLLERS:
         what = "a built-in controller" if CONTROLLERS[name].builtin else "already registered"
         raise fail(f"controller name {name!r} is {what}; choose another name")
     if not (isinstance(gains_type, type) and issubclass(gains_type, Gains)):
         raise fail(f"controller {name!r}: gains must be a Gains dataclass (subclass of "
-                   f"quadbench.control.gains.Gains), got {gains_type!r}")
+                   f"quadbench.control.gains.Gains), got {quote(gains_type, 80)}")
     try:
         defaults = gains_type()
     except Exception as exc:  # a dataclass without defaults, or defaults out of bounds
         raise fail(f"controller {name!r}: {gains_type.__name__}() must build the default "
-                   f"gains: {exc}") from None
+                   f"gains: {first_line(exc)}") from None
     if not all(isinstance(getattr(defaults, f.name), float) and math.isfinite(
             getattr(defaults, f.name)) for f in fields(defaults)):
         raise fail(f"controller {name!r}: every field of {gains_type.__name__} must be a gain")
+    _check_gains_fields(gains_type, lambda msg: fail(f"controller {name!r}: {msg}"))
+    if prepare is not None:
+        try:  # a hook that cannot take (gains, model params) fails here, not in a run
+            inspect.signature(prepare).bind(defaults, QuadParams.paper())
+        except TypeError:
+            raise fail(f"controller {name!r}: prepare= must take (gains, model params), "
+                       f"got {quote(prepare, 80)}") from None
+        except ValueError:  # no signature to inspect (some builtins): checked when called
+            pass
     if not hasattr(law, "py_func") or not hasattr(law, "compile"):
         if not callable(law):
-            raise fail(f"controller {name!r}: the law {law!r} is not a function")
+            raise fail(f"controller {name!r}: the law {quote(law, 80)} is not a function")
         import numba
 
         if not numba.config.DISABLE_JIT:  # type: ignore[attr-defined]
-            raise fail(f"controller {name!r}: the law {getattr(law, '__name__', law)!r} is not "
-                       "compiled; decorate it with @numba.njit")
+            raise fail(f"controller {name!r}: the law {quote(getattr(law, '__name__', law), 80)}"
+                       " is not compiled; decorate it with @numba.njit")
         py = law
     else:
         py = law.py_func
@@ -261,9 +375,11 @@ def register_controller(name: str, law: Any, gains_type: type[Gains], *, summary
                        f"{first_line(exc)}") from None
     if lane_law is not None:
         _check_lane_form(name, lane_law, lane_mem, len(params), check, fail)
+    hook = (_plain if prepare is None
+            else _CheckedPrepare(prepare, name, where, len(fields(gains_type))))
     spec = ControllerSpec(name=name, law=law, gains_type=gains_type, summary=summary or
-                          f"plugin ({where})", feedforward=feedforward,
-                          prepare=prepare or _plain, origin=where, source=source,
+                          f"plugin ({printable(where)[:TEXT_LIMIT - 10]})",
+                          feedforward=feedforward, prepare=hook, origin=where, source=source,
                           portable=bool(portable), lane_law=lane_law,
                           lane_mem=lane_mem if lane_law is not None else 0)
     _register(spec)

@@ -209,9 +209,10 @@ def _prepare(controller: Any, scenario: Any, overrides: dict[str, Any], sample: 
     actuators = _choice("actuators", ov.get("actuators", scn.actuators), ACTUATORS)
     dt = positive("dt", ov.get("dt", scn.dt))
     duration = positive("duration", ov.get("duration", scn.duration))
+    # no run has more steps than MAX_STEPS, so neither count needs to be larger
     ctrl_every = integer("ctrl_every (control period = ctrl_every * dt)",
-                         ov.get("ctrl_every", scn.ctrl_every), low=1)
-    log_every = integer("log_every", ov.get("log_every", 0), low=0)
+                         ov.get("ctrl_every", scn.ctrl_every), low=1, high=MAX_STEPS)
+    log_every = integer("log_every", ov.get("log_every", 0), low=0, high=MAX_STEPS)
     ratio = duration / dt  # may overflow to inf (duration 1e308, dt 1e-308)
     if not math.isfinite(ratio) or ratio > MAX_STEPS + 0.5:
         raise InvalidParameterError(f"duration/dt = {duration!r}/{dt!r} is more than "

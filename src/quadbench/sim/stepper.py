@@ -15,11 +15,12 @@ from typing import Any
 
 import numpy as np
 
+from .._checks import safe_name, vector
 from .._core.interface import PLANT_FULL, PLANT_PAPER
 from .._core.kernels import wrapped
 from ..control.allocation import wrap_angle
 from ..dynamics.rigid_body import paper_to_state, state_to_paper
-from ..errors import InvalidParameterError
+from ..errors import InvalidParameterError, quote
 from ..layout import NAUX, NS, NU, NX, R_P, R_PSI, X_PHI, X_PSI, X_THETA, X_X, X_Y, X_Z
 from ..metrics import (
     O_COLLAPSE_GRACE,
@@ -70,6 +71,9 @@ class PlantStepper:
     """
 
     def __init__(self, setup: RunSetup) -> None:
+        if not isinstance(setup, RunSetup):
+            raise InvalidParameterError(f"setup must be a RunSetup (from quadbench.sim.prepare), "
+                                        f"got {type(setup).__name__} {quote(setup, 80)}")
         self.setup = setup
         self._s2 = np.zeros((1, NS))
         self._trig2 = np.zeros((1, 6))  # the RK4's sines and cosines (paper plant)
@@ -84,9 +88,7 @@ class PlantStepper:
 
     def reset(self, x0: np.ndarray | None = None) -> np.ndarray:
         """Start again at ``x0`` (paper order, default the setup's); return the state."""
-        x = self.setup.x0 if x0 is None else np.asarray(x0, dtype=float)
-        if x.shape != (NX,) or not np.all(np.isfinite(x)):
-            raise InvalidParameterError(f"x0 must be 12 finite numbers, got {x0!r}")
+        x = self.setup.x0 if x0 is None else vector("x0", x0, NX)
         self._s[:] = 0.0
         if self.setup.plant == PLANT_PAPER:
             self._s[:NX] = x
@@ -121,7 +123,7 @@ class PlantStepper:
 
     def step(self, u: Sequence[float] | np.ndarray) -> int:
         """Hold ``u`` for one control period (or up to the end); return actuator flags."""
-        self._u2[0] = np.asarray(u, dtype=float).reshape(NU)
+        self._u2[0] = _command(u, "u")
         n = min(self.setup.ctrl_every, self.setup.n_steps - self.k)
         if n <= 0:
             raise InvalidParameterError("the run is over; call reset()")
@@ -139,6 +141,30 @@ class PlantStepper:
         return bool(np.all(np.isfinite(self._s)))
 
 
+_EXPECTED = f"{NU} finite real numbers U1..U4 (a sequence or an array of shape ({NU},))"
+
+
+def _command(out: Any, label: str) -> np.ndarray:
+    """Return a command ``U`` as a float64 array of shape (4,), or raise naming ``label``."""
+    if isinstance(out, str | bytes | dict) or out is None:
+        got = f"{type(out).__name__} {quote(out, 80)}"
+    else:
+        try:
+            raw = np.asarray(out)
+        except Exception:  # ragged nesting, or an object whose __array__ fails
+            raw = None
+        if raw is not None and raw.dtype.kind in "iuf" and raw.shape == (NU,):
+            u = raw.astype(float)
+            if np.all(np.isfinite(u)):
+                return u
+            got = f"non-finite values {quote(u.tolist(), 120)}"
+        elif raw is None:
+            got = f"{type(out).__name__} {quote(out, 80)}"
+        else:
+            got = f"{type(out).__name__} of dtype {raw.dtype} and shape {raw.shape}"
+    raise InvalidParameterError(f"{label} must be {_EXPECTED}, got {got}")
+
+
 def simulate_policy(policy: Policy, scenario: str | Scenario, *, name: str = "custom",
                     **overrides: Any) -> SimResult:
     """Simulate a Python controller ``policy`` on ``scenario``; same metrics as built-ins.
@@ -146,15 +172,29 @@ def simulate_policy(policy: Policy, scenario: str | Scenario, *, name: str = "cu
     Parameters
     ----------
     policy : callable
-        ``policy(t, x_measured, ref_row) -> U``, called once per control period; measured
-        state carries the scenario's sensor noise (a NumPy generator seeded by ``seed``).
+        ``policy(t, x_measured, ref_row) -> U`` (four finite numbers), called once per
+        control period with copies of the state and the reference row (changing them
+        changes nothing else); measured state carries the scenario's sensor noise (a NumPy
+        generator seeded by ``seed``).
     scenario : str or Scenario
         As for :func:`quadbench.simulate`.
     name : str
-        Controller label stored in the result.
+        Controller label stored in the result (a name as registries take them: lowercase
+        letters, digits, ``-`` and ``_``).
     **overrides
         As for :func:`quadbench.simulate` (``gains`` excluded).
+
+    Raises
+    ------
+    QuadbenchError
+        For a policy that is not callable or returns anything but four finite numbers, and
+        for bad names or values as :func:`quadbench.simulate`. What the policy raises
+        itself propagates unchanged (it is the caller's code).
     """
+    if not callable(policy):
+        raise InvalidParameterError(f"policy must be a callable policy(t, x, ref) -> U, got "
+                                    f"{type(policy).__name__} {quote(policy, 80)}")
+    safe_name("name", name)
     if "gains" in overrides:
         raise InvalidParameterError("gains do not apply to a Python policy")
     overrides.pop("log_every", None)
@@ -183,10 +223,10 @@ def simulate_policy(policy: Policy, scenario: str | Scenario, *, name: str = "cu
             break
         if stepper.done:
             break
-        xm = x + setup.noise_std * rng.standard_normal(NX) if np.any(setup.noise_std) else x
-        u = np.asarray(policy(t, xm, r.copy()), dtype=float).reshape(-1)
-        if u.shape != (NU,):
-            raise InvalidParameterError(f"the policy must return 4 numbers, got {u!r}")
+        # the policy gets its own arrays: the logged state stays the plant's (12 floats)
+        xm = x + setup.noise_std * rng.standard_normal(NX) if np.any(setup.noise_std) \
+            else x.copy()
+        u = _command(policy(t, xm, r.copy()), f"the policy's result at t = {t:g} s")
         ts.append(t)
         xs.append(x)
         us.append(u)

@@ -15,13 +15,14 @@ def command(ns: argparse.Namespace) -> int:
     import shutil
     from pathlib import Path
 
-    from ...files.outdir import preflight_file
+    from ...errors import printable
     from ...params import P_G, P_M
     from ...report.animate import animate
-    from ..progress import Progress, compile_kernels, tasks_for
+    from ..progress import Progress, compile_kernels, preflight_output, tasks_for
 
-    out = preflight_file(ns.out, "--out", ns.force, (".gif", ".mp4"))  # before any work
-    if out.suffix.lower() == ".mp4" and shutil.which("ffmpeg") is None:
+    # before any work: the suffix as the writer takes it, and a folder that takes files
+    out = preflight_output(ns.out, "--out", ns.force, (".gif", ".mp4"))
+    if out.suffix == ".mp4" and shutil.which("ffmpeg") is None:
         raise QuadbenchError("MP4 needs ffmpeg (apt-get install ffmpeg); or use .gif")
     if ns.frames < 2:
         raise QuadbenchError(f"--frames must be >= 2, got {ns.frames}")
@@ -56,5 +57,5 @@ def command(ns: argparse.Namespace) -> int:
         bar.update(description="render: frames")
         path = animate(t, x, u, ref, out, mass=mass, g=g, fps=ns.fps, max_frames=ns.frames,
                        title=title, progress=bar)
-    print(f"wrote {path}")
+    print(f"wrote {printable(str(path))}")
     return 0

@@ -28,10 +28,14 @@ def command(ns: argparse.Namespace) -> int:
     resources.require_memory(f"bench --runs {ns.runs}",
                              {"batch arrays": ns.runs * _BENCH_RUN_BYTES},
                              "use fewer --runs")
-    r = run_benchmark(batch_runs=ns.runs)
     if ns.json:
+        from ...control.plugins import stdout_to_stderr
+
+        with stdout_to_stderr():  # stdout carries the JSON only (a plugin's prints: stderr)
+            r = run_benchmark(batch_runs=ns.runs)
         print(json.dumps(r.as_dict()))
         return 0
+    r = run_benchmark(batch_runs=ns.runs)
     print(f"{r.controller} on {r.scenario} (paper plant):")
     print(f"  single run     {r.single_ns:9.1f} ns/step")
     print(f"  plain Python   {r.python_ns:9.1f} ns/step  (compiled is {r.speedup_vs_python:.0f}x"

@@ -14,8 +14,40 @@ __all__ = ["command"]
 
 def command(ns: argparse.Namespace) -> int:
     """Run one simulation as the flags describe; return the exit status."""
+    if ns.json:
+        from ...control.plugins import stdout_to_stderr
+
+        # stdout carries the JSON only: what plugins print meanwhile (Python or compiled
+        # code) goes to stderr
+        with stdout_to_stderr():
+            res = _simulate(ns)
+        metrics = {k: (v if math.isfinite(v) else None) for k, v in res.metrics.items()}
+        print(json.dumps({
+            "controller": res.controller, "scenario": res.scenario, "status": str(res.status),
+            "collapse_time": res.collapse_time, "metrics": metrics,
+            "config": {k: v for k, v in res.config.items() if k not in ("params", "ctrl_params")},
+        }))
+        return 0
+    res = _simulate(ns)
+    from rich.console import Console
+    from rich.markup import escape
+    from rich.table import Table
+
+    t = Table(title=escape(f"{res.controller} on {res.scenario}: {res.status}"
+                           + (f" at t = {res.collapse_time:.3f} s"
+                              if res.collapse_time is not None else "")))
+    t.add_column("metric")
+    t.add_column("value", justify="right")
+    for k, v in res.metrics.items():
+        t.add_row(escape(k), f"{v:.6g}")
+    Console().print(t)
+    return 0
+
+
+def _simulate(ns: argparse.Namespace) -> Any:
+    """Validate the flags, check the --save file, run, save; return the SimResult."""
     from ...sim import prepare, run_setup
-    from ..progress import compile_kernels, tasks_for
+    from ..progress import compile_kernels, preflight_output, tasks_for
 
     overrides: dict[str, Any] = {}
     controller, scenario = ns.controller, ns.scenario
@@ -36,10 +68,10 @@ def command(ns: argparse.Namespace) -> int:
     overrides["log_every"] = 0
     save = None
     if ns.save is not None:
-        from ...files.outdir import preflight_file
         from ...store.export import FORMATS
 
-        save = preflight_file(ns.save, "--save", ns.force, FORMATS)  # before simulating
+        # before simulating: the suffix as the writers take it, and a folder that takes files
+        save = preflight_output(ns.save, "--save", ns.force, FORMATS)
         overrides["log_every"] = 1 if ns.log_every is None else ns.log_every
     elif ns.force:
         raise QuadbenchError("--force only applies to --save FILE")
@@ -74,22 +106,4 @@ def command(ns: argparse.Namespace) -> int:
     res = run_setup(setup, log_every)
     if save is not None:
         res.save(save)
-    if ns.json:
-        metrics = {k: (v if math.isfinite(v) else None) for k, v in res.metrics.items()}
-        print(json.dumps({
-            "controller": res.controller, "scenario": res.scenario, "status": str(res.status),
-            "collapse_time": res.collapse_time, "metrics": metrics,
-            "config": {k: v for k, v in res.config.items() if k not in ("params", "ctrl_params")},
-        }))
-        return 0
-    from rich.console import Console
-    from rich.table import Table
-
-    t = Table(title=f"{res.controller} on {res.scenario}: {res.status}"
-              + (f" at t = {res.collapse_time:.3f} s" if res.collapse_time is not None else ""))
-    t.add_column("metric")
-    t.add_column("value", justify="right")
-    for k, v in res.metrics.items():
-        t.add_row(k, f"{v:.6g}")
-    Console().print(t)
-    return 0
+    return res
