@@ -104,7 +104,7 @@ from .interface import PAPER
 from .lanepass import lane_block_size, lane_rows
 from .lawcall import call_lanes, call_law
 
-__all__ = ["ST_COLLAPSED", "ST_DIVERGED", "ST_LAW_ERROR", "ST_OK", "run_impl"]
+__all__ = ["ST_COLLAPSED", "ST_DIVERGED", "ST_INTERRUPTED", "ST_LAW_ERROR", "ST_OK", "run_impl"]
 
 E_X, E_Y, E_Z, E_PSI, E_NORM, E_TILT = range(6)
 """Rows of the control block's error block: position and yaw errors [m, rad], ‖e_pos‖ [m],
@@ -115,6 +115,7 @@ ST_OK = 0
 ST_COLLAPSED = 1
 ST_DIVERGED = 2
 ST_LAW_ERROR = 3
+ST_INTERRUPTED = 4
 
 
 
@@ -393,7 +394,7 @@ def _control_lanes(plant, L, law, lanes_law, base, n_runs, k, t, n_steps, c, tc,
     # first lane. ``C``: offset of the control block in ``b``; ``LB``: of the lane block
     # (see quadbench._core.lanepass), whose XM rows hold the measurements. Returns (lanes that
     # ended, log rows written).
-    xt, xm, ucmd, uact, w2, aux, work, mem, spare = lane
+    xt, xm, ucmd, uact, w2, aux, work, mem, spare, r_law = lane
     rng, act, noisy = ints
     gains, p_ctrl, x0, dist_scale, noise_std, seeds = per_run
     log_t, log_x, log_s, log_u, log_aux = logs
@@ -452,7 +453,11 @@ def _control_lanes(plant, L, law, lanes_law, base, n_runs, k, t, n_steps, c, tc,
                 # measured by _measure_lanes, into the XM rows only
                 for i in range(NX):
                     xml[i] = b[LXM + i * L + l]
-            if call_law(law, t, xml, r, gains[run], p_ctrl[run], mem[l], tc, ul, aux[l],
+            # the law reads a copy of the reference row, fresh for every lane: whatever it
+            # writes there cannot reach the errors, the metrics or the other lanes
+            for i in range(NREF):
+                r_law[i] = r[i]
+            if call_law(law, t, xml, r_law, gains[run], p_ctrl[run], mem[l], tc, ul, aux[l],
                         work[l]) != 0:
                 status[run] = ST_LAW_ERROR
                 stop[run] = k
@@ -511,7 +516,7 @@ def _carve2(buf, o, rows, cols):
 
 @njit(error_model="numpy")
 def run_impl(plant, L, grp, law, lanes_law, n_runs, physical, p_plant, eff, per_run, reference,
-             disturbance, dt, n_steps, ctrl_every, opts, outputs, log_every, logs):
+             disturbance, dt, n_steps, ctrl_every, opts, halt, outputs, log_every, logs):
     """Simulate lane group ``grp``: runs ``grp·L .. grp·L + L − 1`` (those below ``n_runs``).
 
     Compiled per plant and lane count (literal arguments: the offsets of the lane
@@ -557,6 +562,10 @@ def run_impl(plant, L, grp, law, lanes_law, n_runs, physical, p_plant, eff, per_
     opts : ndarray (NOPT,)
         Collapse radius [m], grace time [s], onset [s], recovery band [m], rotor-reaction
         flag, start of the steady-state window [s], collapse angle [rad].
+    halt : ndarray (1,) int64
+        Read at every control instant: nonzero (set by another thread on an interrupt)
+        ends the active runs there with ``ST_INTERRUPTED``, so a caller stops within one
+        control period (their outputs are then partial).
     outputs : tuple
         ``acc`` (n_runs, NMET) metric accumulators, ``status`` and ``stop`` (n_runs,)
         int64: ``ST_*`` and the step at which each run ended. Overwritten.
@@ -584,6 +593,7 @@ def run_impl(plant, L, grp, law, lanes_law, n_runs, physical, p_plant, eff, per_
     p_plant = unmanaged(p_plant)
     eff = unmanaged(eff)
     opts = unmanaged(opts)
+    halt = unmanaged(halt)
     ns = NX if plant is PAPER else NS
     base = grp * L
     S, T, K1, K2, K3, K4, U, W, F0, F1, F2, DS, DB, P, EF, NB = blocks(ns, L)
@@ -598,7 +608,7 @@ def run_impl(plant, L, grp, law, lanes_law, n_runs, physical, p_plant, eff, per_
     ucmd, o = _carve2(b, C + OUT, L, NU)
     MET = C + MET
     # per-lane arrays of the control section
-    own_a = np.zeros(L * (2 * NX + 2 * NU + NAUX + NWORK + NMEM + 1) + NREF)
+    own_a = np.zeros(L * (2 * NX + 2 * NU + NAUX + NWORK + NMEM + 1) + 2 * NREF)
     ba = unmanaged(own_a)
     xt, o = _carve2(ba, 0, L, NX)
     xm, o = _carve2(ba, o, L, NX)
@@ -609,6 +619,7 @@ def run_impl(plant, L, grp, law, lanes_law, n_runs, physical, p_plant, eff, per_
     mem, o = _carve2(ba, o, L, NMEM)
     spare, o = _carve2(ba, o, L, 1)  # the normal generator's cached second variate
     r = ba[o:o + NREF]
+    r_law = ba[o + NREF:o + 2 * NREF]  # the law's copy of r (see _control_lanes)
     own_i = np.zeros(6 * L, dtype=np.int64)
     bi = unmanaged(own_i)
     rng = bi[0:4 * L].reshape((L, 4))
@@ -654,12 +665,18 @@ def run_impl(plant, L, grp, law, lanes_law, n_runs, physical, p_plant, eff, per_
     li = plain(0)
     c = plain(0)  # control steps evaluated
     ci = plain(0)  # control instants (table rows of a sampled reference)
-    lane = (xt, xm, ucmd, uact, w2, aux, work, mem, spare)
+    lane = (xt, xm, ucmd, uact, w2, aux, work, mem, spare, r_law)
     ints = (rng, act, noisy)
     # a plain (not literal) copy for the helpers compiled once for every width
     lanes = plain(L)
     for k in range(n_steps + 1):
         if countdown == 0 or k == n_steps:
+            if halt[0] != 0:
+                for l in range(L):
+                    if act[l] != 0:
+                        status[base + l] = ST_INTERRUPTED
+                        stop[base + l] = k
+                break
             countdown = ctrl_every
             ref_eval(traj, tdata, ref_table, ci, k * dt, r)
             ci += 1

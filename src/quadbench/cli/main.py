@@ -3,7 +3,9 @@
 A user's mistake (unknown name, bad value, a folder in use) prints one line on stderr and
 exits with status 2; it never shows a traceback. Ctrl-C prints one line
 (:data:`INTERRUPTED`) and exits with status 130, whatever was running (simulations,
-Optuna trials, Dask); what was finished is kept and the same command resumes.
+Optuna trials, Dask); what was finished is kept and the same command resumes. SIGTERM (a
+``kill``, a job scheduler's time limit) is handled the same way: one line
+(:data:`TERMINATED`), the folder's lock released, status 143.
 
 Output folders follow :mod:`quadbench.files.outdir`: one writer per folder, and ``--force``
 removes only the files quadbench wrote there. ``paper``, ``sweep`` and ``tune`` parse their
@@ -26,10 +28,15 @@ from typing import Any, NoReturn
 
 from ..errors import QuadbenchError, quote
 
-__all__ = ["INTERRUPTED", "main"]
+__all__ = ["INTERRUPTED", "TERMINATED", "main"]
 
 INTERRUPTED = "quadbench: interrupted; run the same command again to resume"
 """The one line printed on Ctrl-C."""
+
+TERMINATED = "quadbench: terminated; run the same command again to resume"
+"""The one line printed on SIGTERM."""
+
+_LINES: dict[int, str] = {signal.SIGINT: INTERRUPTED, signal.SIGTERM: TERMINATED}
 
 
 class _Parser(argparse.ArgumentParser):
@@ -59,35 +66,37 @@ def _finite_float(text: str) -> float:
     return v
 
 
-def _int(text: str) -> int:
+def _int(text: str, low: int = -(2**63), high: int = 2**63 - 1) -> int:
+    # every count reaches compiled code as an int64: a larger one would overflow there
     if len(text) > 100:  # int() of a huge string is slow, and no count needs 100 digits
         raise argparse.ArgumentTypeError(f"{quote(text)} is not an integer of at most "
                                          "100 digits")
     try:
-        return int(text)
+        v = int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"{quote(text)} is not an integer") from None
+    if v < low:
+        raise argparse.ArgumentTypeError(f"{quote(text)} must be >= {low}")
+    if v > high:
+        raise argparse.ArgumentTypeError(f"{quote(text)} must be <= {high}")
+    return v
 
 
 def _nonneg_int(text: str) -> int:
-    v = _int(text)
-    if v < 0:
-        raise argparse.ArgumentTypeError(f"{quote(text)} must be >= 0")
-    return v
+    return _int(text, low=0)
 
 
 def _pos_int(text: str) -> int:
-    v = _int(text)
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"{quote(text)} must be >= 1")
-    return v
+    return _int(text, low=1)
 
 
 def _seed(text: str) -> int:
-    v = _int(text)
-    if not 0 <= v < 2**64:
-        raise argparse.ArgumentTypeError(f"{quote(text)} must be in [0, 2**64)")
-    return v
+    # seeds are uint64 (quadbench._jit.rng.check_seed), the one range beyond int64
+    try:
+        return _int(text, low=0, high=2**64 - 1)
+    except argparse.ArgumentTypeError:
+        raise argparse.ArgumentTypeError(f"{quote(text)} must be an integer in "
+                                         "[0, 2**64)") from None
 
 
 def _build_parser() -> _Parser:
@@ -204,6 +213,7 @@ def _build_parser() -> _Parser:
 
 
 _interrupted = False
+_signum: int = signal.SIGINT  # the signal that interrupted the command (its exit status: 128 + it)
 
 
 def _silence_stderr() -> None:
@@ -218,13 +228,16 @@ def _silence_stderr() -> None:
         pass
 
 
-def _on_sigint(signum: int, frame: Any) -> None:
-    global _interrupted
+def _on_signal(signum: int, frame: Any) -> None:
+    # SIGINT and SIGTERM: one line, then unwind as a KeyboardInterrupt, so that every
+    # ``finally`` runs (locks released, scratch removed) and compiled work is halted
+    global _interrupted, _signum
     if not _interrupted:
         _interrupted = True
+        _signum = signum
         try:
             sys.stderr.flush()
-            os.write(2, (INTERRUPTED + "\n").encode())
+            os.write(2, (_LINES.get(signum, INTERRUPTED) + "\n").encode())
         except (OSError, ValueError):
             pass
         _silence_stderr()
@@ -237,11 +250,13 @@ _COMMANDS = {"run": "run", "list": "listing", "bench": "bench", "paper": "paper"
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``quadbench`` console script; returns the exit status."""
-    global _interrupted
+    global _interrupted, _signum
     _interrupted = False
-    previous = None
+    _signum = signal.SIGINT
+    previous: dict[int, Any] = {}
     if threading.current_thread() is threading.main_thread():
-        previous = signal.signal(signal.SIGINT, _on_sigint)
+        for sig in _LINES:
+            previous[sig] = signal.signal(sig, _on_signal)
     try:
         try:
             ns = _build_parser().parse_args(argv)
@@ -255,25 +270,25 @@ def main(argv: Sequence[str] | None = None) -> int:
 
             load_plugins(ns.plugin)
         status = handler(ns)
-        return 130 if _interrupted else status
+        return 128 + _signum if _interrupted else status
     except QuadbenchError as exc:
         if _interrupted:
-            return 130
+            return 128 + _signum
         sys.stderr.write(f"quadbench: error: {exc}\n")
         return 2
     except KeyboardInterrupt:
         if not _interrupted:  # raised without our handler (e.g. main called from a thread)
             sys.stderr.write(INTERRUPTED + "\n")
-        return 130
+        return 128 + _signum
     except OSError as exc:  # the machine, not the user: one line, no traceback
         if _interrupted:
-            return 130
+            return 128 + _signum
         sys.stderr.write(f"quadbench: error: {exc.strerror or exc}"
                          + (f": {quote(exc.filename)}" if exc.filename else "") + "\n")
         return 1
     except BaseException:
         if _interrupted:  # whatever the interrupt turned into while unwinding
-            return 130
+            return 128 + _signum
         raise
     finally:
         if _interrupted:
@@ -282,12 +297,13 @@ def main(argv: Sequence[str] | None = None) -> int:
             # interpreter flag that makes the process kill itself with SIGINT at exit even
             # though the interrupt was handled here; the next exec() of a string resets it
             exec("pass", {})  # noqa: S102 - a constant, to reset that flag
-        if previous is not None:
-            # as the process's entry point (no argv): the work is over, so a late Ctrl-C
-            # during interpreter shutdown is ignored rather than killing the process with
-            # SIGINT's status; called in-process (argv given), the caller's handler returns
-            done = _interrupted or argv is None
-            signal.signal(signal.SIGINT, signal.SIG_IGN if done else previous)
+        # as the process's entry point (no argv): the work is over, so a late Ctrl-C or
+        # SIGTERM during interpreter shutdown is ignored rather than killing the process
+        # with the signal's status; called in-process (argv given), the caller's handlers
+        # return
+        done = _interrupted or argv is None
+        for signo, handler_was in previous.items():
+            signal.signal(signo, signal.SIG_IGN if done else handler_was)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -7,8 +7,9 @@ from typing import Any
 import numpy as np
 
 from .._checks import integer
-from .._core.engine import ST_COLLAPSED, ST_DIVERGED, ST_LAW_ERROR
+from .._core.engine import ST_COLLAPSED, ST_DIVERGED, ST_INTERRUPTED, ST_LAW_ERROR
 from .._core.interface import PLANT_FULL, EngineArgs
+from .._core.interrupt import run_interruptibly
 from ..errors import InvalidParameterError
 from ..layout import NAUX, NDIST, NS, NU, NX
 from ..metrics import (
@@ -23,6 +24,18 @@ from .setup import SHRINK_HINT, RunSetup, log_rows, log_width, prepare
 __all__ = ["engine_args", "engine_call", "law_failure", "run_batch", "run_setup", "simulate"]
 
 _EXIT = {ST_COLLAPSED: ExitStatus.COLLAPSED, ST_DIVERGED: ExitStatus.DIVERGED}
+
+THREADED_WORK = 200_000
+"""Run-steps from which a single run goes to a worker thread, so that Ctrl-C stops it at
+once (:mod:`quadbench._core.interrupt`); shorter built-in runs end within ~0.1 s anyway and
+skip the thread's start. A plugin's law always runs in one (it may never return)."""
+
+
+def _interrupted(status: np.ndarray) -> None:
+    # the halt flag was set without an interrupt reaching this thread (a halt from a
+    # caller's own thread): the runs are partial, so no result may be built from them
+    if np.any(status == ST_INTERRUPTED):
+        raise KeyboardInterrupt
 
 
 def law_failure(setup: RunSetup, stop: int) -> InvalidParameterError:
@@ -44,17 +57,21 @@ def engine_args(setup: RunSetup, *, law: int, lanes_law: int, lanes: int, gains:
     state, disturbance scales, noise and generator key; the shared ones come from
     ``setup``; the outputs (metric accumulators, status, stop step) and the log of the
     first run (``n_log`` rows, every ``log_every``-th control step) are allocated here.
-    The entry runs lane groups ``g0 .. g1 − 1`` (all of them, as returned).
+    The entry runs lane groups ``g0 .. g1 − 1`` (all of them, as returned). The gains and
+    the controller model are copies: a law that writes into them changes only its own run.
     """
     n = seeds.shape[0]
     full = setup.plant == PLANT_FULL
     return EngineArgs(
         law=law, lanes_law=lanes_law, n_runs=n, lanes=lanes, g0=0, g1=(n + lanes - 1) // lanes,
         physical=setup.physical, p_plant=setup.p_plant, eff=setup.eff,
-        gains=gains, p_ctrl=p_ctrl, x0=x0, dist_scale=dist_scale, noise_std=noise_std,
+        gains=np.array(gains, dtype=float, order="C"),
+        p_ctrl=np.array(p_ctrl, dtype=float, order="C"), x0=x0, dist_scale=dist_scale,
+        noise_std=noise_std,
         seeds=seeds, traj=setup.traj, tdata=setup.tdata, ref_table=setup.ref_table,
         dprog=setup.dprog, dtable=setup.dtable, dt=setup.dt, n_steps=setup.n_steps,
-        ctrl_every=setup.ctrl_every, opts=setup.opts, acc=np.zeros((n, NMET)),
+        ctrl_every=setup.ctrl_every, opts=setup.opts, halt=np.zeros(1, dtype=np.int64),
+        acc=np.zeros((n, NMET)),
         status=np.zeros(n, dtype=np.int64), stop=np.zeros(n, dtype=np.int64),
         log_every=max(log_every, 0), log_t=np.empty(n_log), log_x=np.empty((n_log, NX)),
         log_s=np.empty((n_log if full else 0, NS)), log_u=np.empty((n_log, NU)),
@@ -86,7 +103,9 @@ def run_setup(setup: RunSetup, log_every: int = 1) -> SimResult:
         log_rows(setup.n_steps, setup.ctrl_every, log_every),
         log_width(setup.plant == PLANT_FULL))}, SHRINK_HINT)
     run, args = engine_call(setup, log_every)
-    run(*args)
+    run_interruptibly([lambda: run(*args)], args.halt,
+                      threads=not setup.spec.builtin or setup.n_steps >= THREADED_WORK)
+    _interrupted(args.status)
     st, sp = int(args.status[0]), int(args.stop[0])
     log_t = args.log_t
     if st == ST_LAW_ERROR:
@@ -136,7 +155,6 @@ def run_batch(setup: RunSetup, gains: np.ndarray, p_ctrl: np.ndarray, x0: np.nda
         Engine status (``ST_*``) and the step at which each run ended.
     """
     import os
-    from concurrent.futures import ThreadPoolExecutor
 
     from .._core.kernels import LANES, engine, lanes_address, law_address
 
@@ -164,17 +182,16 @@ def run_batch(setup: RunSetup, gains: np.ndarray, p_ctrl: np.ndarray, x0: np.nda
     groups = args.g1
     workers = max(1, min(threads or os.cpu_count() or 1, groups))
 
-    def part(g0: int, g1: int) -> None:
-        run(*args._replace(g0=g0, g1=g1))
+    def part(g0: int, g1: int) -> Any:
+        return lambda: run(*args._replace(g0=g0, g1=g1))
 
-    if workers == 1:
-        part(0, groups)
-    else:
-        # interleaved group ranges balance runs that end early (collapses) across threads
-        edges = np.linspace(0, groups, workers + 1).round().astype(int)
-        with ThreadPoolExecutor(workers) as pool:
-            list(pool.map(part, edges[:-1], edges[1:]))
+    # contiguous group ranges, one per thread; the main thread waits, so Ctrl-C stops the
+    # batch within a control period (quadbench._core.interrupt)
+    edges = np.linspace(0, groups, workers + 1).round().astype(int)
+    run_interruptibly([part(a, b) for a, b in zip(edges[:-1], edges[1:], strict=True)],
+                      args.halt)
     acc, status, stop = args.acc, args.status, args.stop
+    _interrupted(status)
     if np.any(status == ST_LAW_ERROR):
         raise law_failure(setup, int(stop[np.argmax(status == ST_LAW_ERROR)]))
     return acc, status, stop
