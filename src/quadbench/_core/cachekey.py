@@ -18,11 +18,14 @@ from __future__ import annotations
 
 import ast
 import hashlib
+import site
+import sys
+import sysconfig
 from collections.abc import Iterable
 from functools import cache
 from pathlib import Path
 
-__all__ = ["PACKAGE_DIR", "closure", "imports_of_source", "key"]
+__all__ = ["PACKAGE_DIR", "closure", "imports_of_source", "key", "user_sources"]
 
 PACKAGE_DIR = Path(__file__).resolve().parent.parent
 """The ``quadbench`` package folder."""
@@ -149,3 +152,66 @@ def key(roots: Iterable[str], *extra: bytes, pkg_dir: Path = PACKAGE_DIR) -> str
         h.update(len(p).to_bytes(8, "little"))
         h.update(p)
     return h.hexdigest()[:16]
+
+
+def _installed_roots() -> tuple[Path, ...]:
+    # where installed code lives (the standard library, site-packages, quadbench itself):
+    # its version, not its bytes, identifies it
+    paths = {sysconfig.get_paths()[k] for k in ("stdlib", "platstdlib", "purelib", "platlib")}
+    paths.update(site.getsitepackages() if hasattr(site, "getsitepackages") else ())
+    paths.add(site.getusersitepackages())
+    paths.update((sys.prefix, sys.base_prefix, sys.exec_prefix))
+    roots = [Path(p).resolve() for p in paths if p]
+    return (*roots, PACKAGE_DIR)
+
+
+def _module_file(name: str) -> Path | None:
+    mod = sys.modules.get(name)
+    f = getattr(mod, "__file__", None)
+    return Path(f).resolve() if f else None
+
+
+def user_sources(path: Path) -> list[tuple[str, bytes]]:
+    """Return the user's own source files that the file ``path`` imports, transitively.
+
+    A plugin's law can call compiled helpers from the user's other files (``from helpers
+    import poke``); those sources decide what the kernel computes, so they belong in its
+    key. Followed: module-level imports, absolute and relative, of modules already
+    imported (a plugin's imports ran when it was loaded), whose file is outside the
+    standard library, site-packages and quadbench (installed code is identified by its
+    version). Returns ``(module name, bytes)`` pairs sorted by name; ``path`` itself is not
+    included.
+    """
+    installed = _installed_roots()
+    seen: dict[str, bytes] = {}
+    todo: list[tuple[Path, str]] = [(path.resolve(), "")]
+    visited: set[Path] = set()
+    while todo:
+        file, package = todo.pop()
+        if file in visited:
+            continue
+        visited.add(file)
+        try:
+            tree = ast.parse(file.read_bytes(), str(file))
+        except (OSError, SyntaxError, ValueError):
+            continue
+        for node in _module_level(tree.body):
+            names: list[str] = []
+            if isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom):
+                base = node.module or ""
+                if node.level:
+                    parts = package.split(".") if package else []
+                    parts = parts[:len(parts) - (node.level - 1)] if node.level > 1 else parts
+                    base = ".".join([*parts, *([node.module] if node.module else [])])
+                names = [base, *(f"{base}.{a.name}" for a in node.names if a.name != "*")]
+            for name in names:
+                f = _module_file(name) if name else None
+                if f is None or not f.is_file() or name in seen \
+                        or any(f.is_relative_to(root) for root in installed):
+                    continue
+                seen[name] = f.read_bytes()
+                pkg = name if f.name == "__init__.py" else name.rpartition(".")[0]
+                todo.append((f, pkg))
+    return sorted(seen.items())

@@ -27,9 +27,11 @@ With ``NUMBA_DISABLE_JIT=1`` nothing is generated: the engine runs as plain Pyth
 from __future__ import annotations
 
 import functools
+import hashlib
 import importlib.util
 import os
 import re
+import signal
 import sys
 import textwrap
 import time
@@ -49,7 +51,8 @@ from . import cachekey, interface, lawcall
 from .interface import plant_marker
 
 __all__ = ["LANES", "LANES_C_SIGNATURE", "LAW_C_SIGNATURE", "KernelError", "Task", "cache_dir",
-           "engine", "ensure", "inlined_law", "lanes_address", "law_address", "wrapped"]
+           "code_key", "engine", "ensure", "inlined_law", "lanes_address", "law_address",
+           "wrapped"]
 
 LANES = 8
 """Runs per lane group in batches: they share the reference and disturbance evaluation."""
@@ -320,10 +323,33 @@ def _lanes_source(spec: Any) -> str:
                              nmem=spec.lane_mem, cache=spec.cacheable)
 
 
+def _law_extra(spec: Any) -> bytes:
+    # what identifies a plugin's code: its file's bytes, and those of the user's own files
+    # it imports (a compiled helper there is inlined into the kernel)
+    extra = spec.source_key()
+    if not spec.builtin and spec.source is not None:
+        for name, text in cachekey.user_sources(spec.source):
+            extra += f"\n{name} {len(text)}\n".encode() + text
+    return extra
+
+
 def _kernel_path(spec: Any, prefix: str, text: str) -> Path:
     safe = re.sub(r"[^A-Za-z0-9]+", "_", spec.name).strip("_") or "law"
-    k = _module_key(text, spec.source_key(), _law_roots(spec))
+    k = _module_key(text, _law_extra(spec), _law_roots(spec))
     return cache_dir() / f"{prefix}_{safe}_{k}.py"
+
+
+def code_key(spec: Any) -> str:
+    """Return a hash of everything that decides what controller ``spec`` computes.
+
+    The keys of its law kernel and lane pass: the generated sources, the quadbench modules
+    they can contain, the tool versions and, for a plugin, its file and the user's files
+    it imports. A sweep stores it in its configuration hash, so that a resumed sweep never
+    mixes two versions of a law.
+    """
+    law = _law_path(spec).stem
+    lanes = _lanes_path(spec).stem if spec.lane_law is not None else ""
+    return hashlib.sha256(f"{law}\n{lanes}".encode()).hexdigest()[:16]
 
 
 def _law_path(spec: Any) -> Path:
@@ -355,9 +381,33 @@ def law_address(spec: Any) -> int:
     """
     if not _JIT:
         key = id(spec.law)
+        _checked(spec, "law", lambda: _lawcheck().check_law(spec, None))
         lawcall.PY_LAWS[key] = spec.law
         return key
-    return _kernel_address(spec, _law_path(spec), _law_source(spec), "law_c", "the law")
+    path = _law_path(spec)
+    addr = _kernel_address(spec, path, _law_source(spec), "law_c", "the law")
+    _checked(spec, str(path), lambda: _lawcheck().check_law(spec, addr))
+    return addr
+
+
+_CHECKED: set[tuple[int, str]] = set()
+
+
+def _lawcheck() -> ModuleType:
+    # imported here, not at module level: the generated kernels import this module, and
+    # their cache key covers its module-level imports (quadbench._core.cachekey)
+    from . import lawcheck
+
+    return lawcheck
+
+
+def _checked(spec: Any, kernel: str, check: Callable[[], None]) -> None:
+    # a plugin's law and lane form pass quadbench._core.lawcheck once per process and
+    # kernel, before their first run; the built-in ones are covered by the test suite
+    if spec.builtin or (id(spec), kernel) in _CHECKED:
+        return
+    check()
+    _CHECKED.add((id(spec), kernel))
 
 
 def _kernel_address(spec: Any, path: Path, text: str, entry: str, what: str) -> int:
@@ -393,8 +443,10 @@ def lanes_address(spec: Any) -> int:
 
         lawcall.PY_LANES[key] = run
         return key
-    return _kernel_address(spec, _lanes_path(spec), _lanes_source(spec), "lanes_c",
-                           "the lane form")
+    path = _lanes_path(spec)
+    addr = _kernel_address(spec, path, _lanes_source(spec), "lanes_c", "the lane form")
+    _checked(spec, str(path), lambda: _lawcheck().check_lanes(spec, addr, LANES))
+    return addr
 
 
 @dataclass(frozen=True)
@@ -440,6 +492,11 @@ class Task:
 # 2026-12-20: an engine 8–11 s, a law or lane pass 1.5–3.7 s; the first `paper`, 12
 # kernels in 2 processes, 17–21 s)
 _COST = {"engine": 10.0, "law": 3.0}
+
+
+def _worker_init() -> None:
+    # the compile processes leave interrupts to their parent, which stops them
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def _worker(task: Task, plugin_files: tuple[str, ...]) -> str | None:
@@ -491,16 +548,22 @@ def ensure(tasks: Iterable[Task], progress: Callable[[str], None] | None = None,
         local = todo + local
     elif todo:
         import multiprocessing
-        from concurrent.futures import ProcessPoolExecutor
 
         ctx = multiprocessing.get_context("spawn")
         plugins = loaded_plugin_files()
         # engines first: they take longest
         ordered = sorted(todo, key=lambda t: t.controller is not None)
-        with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
-            for err in pool.map(_worker, ordered, [plugins] * len(ordered)):
-                if err:
-                    errors.append(err)
+        pool = ctx.Pool(workers, initializer=_worker_init)
+        try:
+            errors += [e for e in pool.starmap(_worker, [(t, plugins) for t in ordered]) if e]
+            pool.close()
+        except BaseException:
+            # an interrupt (Ctrl-C, SIGTERM) stops the compiles now, not when they end; a
+            # stopped kernel has no ``.ok`` marker yet, so it is compiled again next time
+            pool.terminate()
+            raise
+        finally:
+            pool.join()
     for task in local:
         try:
             task.build()
