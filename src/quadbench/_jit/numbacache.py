@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import stat
 import sys
 import tempfile
 from functools import cache
@@ -32,32 +33,91 @@ __all__ = ["cache_root", "install", "source_hash"]
 _PKG = Path(__file__).resolve().parent.parent  # the package, one folder up
 
 
+def _refusal(folder: Path, follow: bool) -> str | None:
+    """Why ``folder`` (existing) is not private to this user, or None if it is.
+
+    The cache holds generated Python modules that quadbench imports and machine code it
+    runs: a folder another user owns, or can write to, would run their code.
+    """
+    try:
+        st = os.stat(folder) if follow else os.lstat(folder)
+    except OSError as exc:
+        return f"cannot be checked ({exc.strerror})"
+    if not stat.S_ISDIR(st.st_mode):
+        return "is not a folder" if follow or not stat.S_ISLNK(st.st_mode) else \
+            "is a symbolic link"
+    if hasattr(os, "getuid") and st.st_uid != os.getuid():
+        return f"is owned by another user (uid {st.st_uid})"
+    if st.st_mode & (stat.S_IWGRP | stat.S_IWOTH):
+        return f"is writable by other users (mode {stat.S_IMODE(st.st_mode):o})"
+    return None
+
+
+def _usable(folder: Path, follow: bool) -> str | None:
+    """Create ``folder`` private (0700) if missing; return why it cannot be used, or None."""
+    try:
+        folder.mkdir(mode=0o700, parents=True)
+    except FileExistsError:
+        pass
+    except OSError as exc:
+        return f"cannot be created ({exc.strerror})"
+    why = _refusal(folder, follow)
+    if why is not None:
+        return why
+    try:
+        probe = folder / f".probe-{os.getpid()}"
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as exc:
+        return f"is not writable ({exc.strerror})"
+    return None
+
+
 def cache_root() -> Path:
-    """Return the writable root of quadbench's caches (created on first use).
+    """Return the writable, private root of quadbench's caches (created on first use).
 
     ``QUADBENCH_CACHE_DIR`` if set, else ``$XDG_CACHE_HOME/quadbench`` or
-    ``~/.cache/quadbench``; a per-user folder in the temporary directory if none of those
-    can be written.
+    ``~/.cache/quadbench``, else a per-user folder ``quadbench-<uid>`` in the temporary
+    directory. A folder quadbench creates is private (mode 0700). An existing one must
+    belong to this user and be writable by nobody else: the cache holds generated modules
+    that quadbench imports, so another user's folder would run their code.
+
+    A ``QUADBENCH_CACHE_DIR`` that fails this is refused (an error). The default folder
+    that fails it (or cannot be written) is skipped for the temporary one, which is used
+    only if it is a real folder (not a link) of this user that nobody else can write; if
+    that fails too, the error names both folders. The fix either way: make the folder
+    yours and private (``chmod go-w``) or set ``QUADBENCH_CACHE_DIR`` to a private folder.
+
+    Raises
+    ------
+    QuadbenchError
+        No usable folder, in one line naming the folders and the fix.
     """
+    from ..errors import QuadbenchError, quote
+
     env = os.environ.get("QUADBENCH_CACHE_DIR")
     if env:
-        root = Path(env)
-    else:
-        xdg = os.environ.get("XDG_CACHE_HOME")
-        root = (Path(xdg) if xdg else Path.home() / ".cache") / "quadbench"
-    for folder in (root, Path(tempfile.gettempdir()) / f"quadbench-{os.getuid()}"):
-        try:
-            folder.mkdir(parents=True, exist_ok=True)
-            probe = folder / f".probe-{os.getpid()}"
-            probe.write_bytes(b"")
-            probe.unlink()
-            return folder
-        except OSError:
-            continue
-    from ..errors import QuadbenchError
-
-    raise QuadbenchError(f"no writable folder for compiled kernels (tried {root}); set "
-                         "QUADBENCH_CACHE_DIR")
+        why = _usable(Path(env), follow=True)
+        if why is not None:
+            raise QuadbenchError(f"QUADBENCH_CACHE_DIR {quote(env)} {why}: quadbench imports "
+                                 "the compiled kernels it caches there; set "
+                                 "QUADBENCH_CACHE_DIR to a folder of yours that only you "
+                                 "can write")
+        return Path(env)
+    xdg = os.environ.get("XDG_CACHE_HOME")
+    root = (Path(xdg) if xdg else Path.home() / ".cache") / "quadbench"
+    tmp = Path(tempfile.gettempdir()) / f"quadbench-{os.getuid()}"
+    # the user's own cache folder may be a link (to another disk); the shared temporary
+    # directory's may not (anyone could have made it)
+    why = _usable(root, follow=True)
+    if why is None:
+        return root
+    why_tmp = _usable(tmp, follow=False)
+    if why_tmp is None:
+        return tmp
+    raise QuadbenchError(f"no usable folder for compiled kernels: {str(root)!r} {why}, and "
+                         f"{str(tmp)!r} {why_tmp}; set QUADBENCH_CACHE_DIR to a folder of "
+                         "yours that only you can write")
 
 
 @cache

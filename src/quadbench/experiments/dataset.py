@@ -12,17 +12,25 @@ so ``pandas.read_parquet(DIR)``, ``pyarrow.dataset.dataset(DIR)`` and DuckDB's
 earlier versions (``sweep.json``, ``summary.html``) are read too, and a resumed sweep
 renames them. :func:`load_sweep` returns the rows as a typed DataFrame. The columns and
 their units are documented in ``docs/dataset.md``.
+
+``status`` is ``ok`` (the run reached its end), ``collapsed`` (it left the collapse
+radius or tilt) or ``diverged``: its state became infinite or NaN, or its state stayed
+finite but a metric overflowed (errors or inputs beyond about 1e154, whose squares are
+infinite in float64; ``collapse_time`` is then the end of the run). A metric column is
+null where the metric is undefined (NaN: no onset, no steady-state window) or overflowed
+(±inf, only in a ``diverged`` row): an ``ok`` row's metrics are all finite or undefined.
 """
 
 from __future__ import annotations
 
 import math
+import os
 import re
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from ..errors import InvalidParameterError, quote
+from ..errors import InvalidParameterError, first_line, quote
 from ..files.config import GRID_KEYS
 
 if TYPE_CHECKING:
@@ -78,8 +86,8 @@ def chunk_schema(columns: Sequence[str]) -> pa.Schema:
     """Return the Arrow schema of a chunk with ``columns`` (and every metric column).
 
     ``run_id`` and ``seed`` are int64, names and provenance strings, everything else
-    float64 (nulls where a metric is undefined). Every chunk of every sweep has the same
-    types, so readers can concatenate them.
+    float64 (nulls where a metric is undefined or overflowed, see the module docstring).
+    Every chunk of every sweep has the same types, so readers can concatenate them.
     """
     import pyarrow as pa
 
@@ -198,32 +206,120 @@ def read_meta(folder: str | Path) -> dict[str, Any] | None:
     return None
 
 
-def _read_chunks(folder: Path) -> pa.Table | None:
+REQUIRED_COLUMNS = ("run_id", "scenario", "controller", "seed", "status", "config_hash")
+"""Columns every chunk has (a Parquet file without them is not a sweep chunk)."""
+
+
+def _folder(folder: Any) -> Path:
+    """Return ``folder`` as a Path to an existing folder; refuse anything else, in one line."""
+    if isinstance(folder, bool) or not isinstance(folder, str | os.PathLike):
+        raise InvalidParameterError(f"sweep folder {quote(folder)}: expected a path (a str "
+                                    "or a pathlib.Path)")
+    text = os.fsdecode(os.fspath(folder))
+    if not text:
+        raise InvalidParameterError("sweep folder '': empty path")
+    p = Path(text)
+    try:
+        is_dir = p.is_dir()
+    except (OSError, ValueError):  # a NUL byte, a name too long
+        is_dir = False
+    if not is_dir:
+        raise InvalidParameterError(f"sweep folder {quote(text)} does not exist or is not "
+                                    "a folder")
+    return p
+
+
+def _chunk(f: Path) -> pa.Table:
+    """Read one chunk and give it :func:`chunk_schema`'s types; refuse what is not a chunk."""
     import pyarrow as pa
     import pyarrow.parquet as pq
+
+    def bad(why: str) -> InvalidParameterError:
+        return InvalidParameterError(f"sweep chunk {str(f)!r} {why}")
+
+    if not f.is_file():
+        raise bad("is not a regular file")
+    try:
+        table = pq.read_table(f)
+    except (OSError, pa.ArrowException, ValueError) as exc:
+        raise bad(f"cannot be read: {quote(first_line(exc))}") from None
+    names = table.column_names
+    if len(set(names)) != len(names):
+        raise bad("is not a quadbench sweep chunk (a column name is repeated)")
+    missing = [c for c in REQUIRED_COLUMNS if c not in names]
+    if missing:
+        raise bad(f"is not a quadbench sweep chunk (no {missing[0]!r} column)")
+    want = chunk_schema(names)
+    fields = [want.field(n) for n in names]
+    for have, field in zip(table.schema, fields, strict=True):
+        try:  # the types every chunk has (an earlier version's null-typed columns too)
+            if not have.type.equals(field.type):
+                table = table.set_column(table.column_names.index(field.name), field,
+                                         table.column(field.name).cast(field.type))
+        except (pa.ArrowException, ValueError, TypeError):
+            raise bad(f"is not a quadbench sweep chunk (column {field.name!r} is "
+                      f"{have.type}, not {field.type})") from None
+    for col in _INT_COLUMNS:
+        if table.column(col).null_count:
+            raise bad(f"is not a quadbench sweep chunk (column {col!r} has empty values)")
+    return table
+
+
+def _read_chunks(folder: Path) -> pa.Table | None:
+    import pyarrow as pa
 
     tables = []
     for f in chunk_files(folder):
         try:
-            if f.stat().st_size == 0:
+            if f.stat().st_size == 0 and f.is_file():
                 continue  # an empty file is a chunk still to compute, not data
-            tables.append(pq.read_table(f))
-        except (OSError, pa.ArrowException) as exc:
-            raise InvalidParameterError(f"sweep chunk {str(f)!r} cannot be read: {exc}") \
-                from None
+        except OSError as exc:
+            raise InvalidParameterError(f"sweep chunk {str(f)!r} cannot be read: "
+                                        f"{exc.strerror}") from None
+        tables.append(_chunk(f))
     if not tables:
         return None
-    return pa.concat_tables(tables, promote_options="permissive")
+    try:
+        return pa.concat_tables(tables, promote_options="permissive")
+    except (pa.ArrowException, ValueError, TypeError) as exc:  # unreachable with one schema
+        raise InvalidParameterError(f"the chunks of {str(folder)!r} do not fit together: "
+                                    f"{quote(first_line(exc))}") from None
 
 
 def load_rows(folder: str | Path) -> list[dict[str, Any]]:
-    """Read every chunk of a sweep folder as a list of dicts, ordered by run id."""
-    table = _read_chunks(Path(folder))
+    """Read every chunk of a sweep folder as a list of dicts, ordered by run id.
+
+    Raises
+    ------
+    QuadbenchError
+        ``folder`` is not a folder, or one of its chunk files is not a readable sweep
+        chunk (named in the message).
+    """
+    table = _read_chunks(_folder(folder))
     if table is None:
         return []
     rows = table.to_pylist()
     rows.sort(key=lambda r: r["run_id"])
     return rows
+
+
+def _stored_spec(p: Path, meta: dict[str, Any] | None) -> dict[str, Any]:
+    """Return the stored sweep description of ``meta``, checked where it is used."""
+    spec = (meta or {}).get("spec", {})
+    where = f"the sweep metadata of {str(p)!r}"
+    if not isinstance(spec, dict):
+        raise InvalidParameterError(f"{where}: 'spec' must be an object, got "
+                                    f"{type(spec).__name__}")
+    for key in ("controllers", "scenarios"):
+        names = spec.get(key)
+        if names is None:
+            continue
+        if not isinstance(names, list) or not all(isinstance(x, str) for x in names):
+            raise InvalidParameterError(f"{where}: spec.{key} must be a list of names, got "
+                                        f"{quote(names, 80)}")
+        if len(set(names)) != len(names):
+            raise InvalidParameterError(f"{where}: spec.{key} lists a name twice")
+    return spec
 
 
 def load_sweep(folder: str | Path) -> pd.DataFrame:
@@ -244,14 +340,19 @@ def load_sweep(folder: str | Path) -> pd.DataFrame:
         ``initial_offset``, ``wind_scale``, ``noise_scale``) and every metric float64, NaN
         where undefined. ``df.attrs["sweep"]`` holds the stored sweep description.
         Columns, units and meaning: ``docs/dataset.md``.
+
+    Raises
+    ------
+    QuadbenchError
+        In one line naming the folder or file: ``folder`` is not a path to a folder, holds
+        no sweep, a chunk file is damaged or not a sweep chunk (a Parquet file without the
+        sweep's columns or with other types), or ``_sweep.json`` has the wrong types.
     """
     import pandas as pd
 
-    p = Path(folder)
-    if not p.is_dir():
-        raise InvalidParameterError(f"sweep folder {quote(str(p))} does not exist or is not "
-                                    "a folder")
+    p = _folder(folder)
     meta = read_meta(p)
+    spec = _stored_spec(p, meta)
     table = _read_chunks(p)
     if table is None:
         if meta is None:
@@ -264,7 +365,6 @@ def load_sweep(folder: str | Path) -> pd.DataFrame:
         table = pa.Table.from_pylist([], schema=chunk_schema(base))
     df = table.to_pandas()
     df = df.sort_values("run_id", kind="stable").reset_index(drop=True)
-    spec = (meta or {}).get("spec", {}) if isinstance(meta, dict) else {}
     for col in df.columns:
         if col in _INT_COLUMNS:
             df[col] = df[col].astype("int64")

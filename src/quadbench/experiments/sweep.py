@@ -43,7 +43,7 @@ from ..sim import check_run, prepare, run_batch, run_memory, tables_needed
 from ..store import resources
 from . import dataset
 
-__all__ = ["SweepSpec", "check_sweep", "chunk_runs", "idle_scales", "parse_sweep",
+__all__ = ["SweepSpec", "check_spec", "check_sweep", "chunk_runs", "idle_scales", "parse_sweep",
            "read_sweep_file", "run_sweep", "sweep_runs"]
 
 ROW_BYTES = 6500
@@ -59,7 +59,10 @@ _NEUTRAL = {"disturbance_scale": 1.0, "wind_scale": 1.0, "noise_scale": 1.0}
 
 @dataclass(frozen=True)
 class SweepSpec:
-    """A validated sweep description (see the module docstring and ``examples``).
+    """A sweep description (see the module docstring and ``examples``).
+
+    One parsed from TOML is valid; one built in Python is checked by the same rules
+    (:func:`check_spec`) when it is checked or run (:func:`check_sweep`, :func:`run_sweep`).
 
     Attributes
     ----------
@@ -138,6 +141,76 @@ def _to_spec(f: SweepFile) -> SweepSpec:
                      seeds=f.seeds, duration=f.duration, dt=f.dt, plant=f.plant,
                      actuators=f.actuators, chunk_size=f.chunk_size, grid=grid, mode=f.mode,
                      samples=f.samples, sample_seed=f.sample_seed)
+
+
+def _plain(v: Any) -> Any:
+    # a NumPy scalar (np.linspace's values, np.int64 seeds) is checked as the number it is
+    return v.item() if isinstance(v, np.generic) else v
+
+
+def _spec_doc(spec: SweepSpec) -> dict[str, Any]:
+    """Return the TOML document that describes ``spec`` (for :class:`SweepFile`'s checks)."""
+    def seq(v: Any) -> Any:
+        return [_plain(x) for x in v] if isinstance(v, tuple | list) else _plain(v)
+
+    grid = spec.grid
+    if not isinstance(grid, tuple | list) or not all(
+            isinstance(e, tuple | list) and len(e) == 2 and isinstance(e[0], str) for e in grid):
+        raise InvalidParameterError(f"SweepSpec: grid must be ((axis, values), ...), got "
+                                    f"{quote(grid)}")
+    axes = [k for k, _v in grid]
+    twice = next((k for k in axes if axes.count(k) > 1), None)
+    if twice is not None:
+        raise InvalidParameterError(f"SweepSpec: grid axis {quote(twice)} is given twice")
+    doc = {"name": spec.name, "controllers": seq(spec.controllers),
+           "scenarios": seq(spec.scenarios), "grid": {k: seq(v) for k, v in grid}}
+    for key in ("seeds", "duration", "dt", "plant", "actuators", "chunk_size", "mode",
+                "samples", "sample_seed"):
+        value = _plain(getattr(spec, key))
+        if value is not None:
+            doc[key] = value
+    return doc
+
+
+def _check_gains(spec: SweepSpec) -> None:
+    """Check the shape of ``spec.gains`` (the values are checked with every run)."""
+    gains = spec.gains
+    shape_ok = isinstance(gains, tuple | list) and all(
+        isinstance(e, tuple | list) and len(e) == 2 and isinstance(e[0], str)
+        and isinstance(e[1], tuple | list)
+        and all(isinstance(g, tuple | list) and len(g) == 2 and isinstance(g[0], str)
+                for g in e[1]) for e in gains)
+    if not shape_ok:
+        raise InvalidParameterError(f"SweepSpec: gains must be ((controller, ((gain, value), "
+                                    f"...)), ...), got {quote(gains)}")
+    seen: set[str] = set()
+    for c, _values in gains:
+        if c not in spec.controllers:
+            raise InvalidParameterError(f"SweepSpec: gains for {quote(c)}, which the sweep "
+                                        f"does not run (controllers: "
+                                        f"{', '.join(map(str, spec.controllers))})")
+        if c in seen:
+            raise InvalidParameterError(f"SweepSpec: gains for {quote(c)} are given twice")
+        seen.add(c)
+
+
+def check_spec(spec: SweepSpec) -> None:
+    """Validate a :class:`SweepSpec` exactly as a sweep file is validated.
+
+    A spec built in Python (not parsed from TOML) is turned back into the document it
+    stands for and checked by the same rules (:class:`~quadbench.files.config.SweepFile`):
+    names, counts (``chunk_size`` >= 1, ...), finite grid values in range, known grid
+    axes, the random mode's ranges; plus the shape of ``gains``.
+
+    Raises
+    ------
+    QuadbenchError
+        Naming the bad field and value, in one line.
+    """
+    if not isinstance(spec, SweepSpec):
+        raise InvalidParameterError(f"expected a SweepSpec, got {type(spec).__name__}")
+    parse_config(_spec_doc(spec), SweepFile, "SweepSpec")
+    _check_gains(spec)
 
 
 def parse_sweep(doc: dict[str, Any], source: str = "sweep") -> SweepSpec:
@@ -274,11 +347,19 @@ def run_chunk(spec: SweepSpec, runs: Sequence[dict[str, Any]]) -> list[dict[str,
         names = {0: ExitStatus.OK, 1: ExitStatus.COLLAPSED, 2: ExitStatus.DIVERGED}
         for i, r in enumerate(group):
             row = dict(r)
-            row["status"] = str(names[int(status[i])])
-            row["collapse_time"] = None if status[i] == 0 else float(stop[i] * t.dt)
-            # undefined metrics (NaN) are stored as nulls
-            row.update({k: (v if math.isfinite(v) else None)
-                        for k, v in finalize(acc[i], t.onset, status[i] != 0).items()})
+            code = int(status[i])
+            metrics = finalize(acc[i], t.onset, code != 0)
+            end = None if code == 0 else float(stop[i] * t.dt)
+            if code == 0 and any(math.isinf(v) for v in metrics.values()):
+                # the state stayed finite but its errors or inputs grew past ~1e154, whose
+                # squares overflow the metric sums: the run ran away, it is not "ok"
+                code = 2
+                metrics = finalize(acc[i], t.onset, True)
+                end = float(metrics["t_end"])
+            row["status"] = str(names[code])
+            row["collapse_time"] = end
+            # undefined (NaN) and overflowed (±inf) metrics are stored as nulls
+            row.update({k: (v if math.isfinite(v) else None) for k, v in metrics.items()})
             row["config_hash"] = config_hash
             row["version"] = __version__
             row["sweep"] = spec.name
@@ -344,6 +425,7 @@ def check_sweep(spec: SweepSpec, out: str | Path | None = None, *, dask_local: i
     QuadbenchError
         Naming the bad value, or the estimate and this machine's memory or disk.
     """
+    check_spec(spec)  # a spec built in Python passes the sweep file's checks first
     base = _base_overrides(spec)
     chosen = {c: dict(g) for c, g in spec.gains}
     per_template = 0
@@ -467,7 +549,12 @@ def _client(scheduler: str | None, dask_local: int) -> tuple[Any, Any]:
             f"{quote(str(exc), 120)})") from None
 
 
-def _chunk_rows(spec: SweepSpec, index: int) -> list[dict[str, Any]]:
+def _chunk_rows(spec: SweepSpec, index: int, plugins: tuple[str, ...] = ()
+                ) -> list[dict[str, Any]]:
+    if plugins:  # a Dask worker: the controllers of the caller's plugin files (once each)
+        from ..control.plugins import load_plugins
+
+        load_plugins(plugins)
     return run_chunk(spec, chunk_runs(spec, index))
 
 
@@ -535,6 +622,11 @@ def run_sweep(spec: SweepSpec, out: str | Path | OutputDir, *, scheduler: str | 
         ``tcp://HOST:PORT`` of a Dask scheduler; chunks go to its workers.
     dask_local : int
         Start a ``distributed.LocalCluster`` with this many workers (0: in-process).
+        The workers (local or a cluster's) load the plugin files loaded here
+        (``--plugin``, :func:`quadbench.control.plugins.loaded_plugin_files`) by the same
+        absolute paths before their first chunk, so on a cluster those files must be
+        reachable at those paths on every worker machine (a shared file system); a worker
+        that cannot find one fails the sweep with the plugin's error.
     progress : callable
         Called as ``progress(runs_done, runs_total)``.
     force : bool
@@ -589,11 +681,14 @@ def _run(spec: SweepSpec, od: OutputDir, scheduler: str | None, dask_local: int,
         if client is not None:
             from distributed import as_completed
 
+            from ..control.plugins import loaded_plugin_files
+
+            plugins = loaded_plugin_files()
             window = 2 * max(dask_local, len(client.scheduler_info().get("workers", {})), 1)
             pending = as_completed()
             index: dict[Any, int] = {}
             for i in todo:  # a bounded window of chunks in flight, refilled as they land
-                fut = client.submit(_chunk_rows, spec, i, pure=False)
+                fut = client.submit(_chunk_rows, spec, i, plugins, pure=False)
                 index[fut] = i
                 pending.add(fut)
                 if pending.count() >= window:

@@ -36,14 +36,15 @@ from .._checks import integer
 from .._jit.rng import check_seed
 from ..control.gains import Gains
 from ..control.registry import controller_spec
-from ..errors import InvalidParameterError, OutputError, quote
+from ..errors import InvalidParameterError, OutputError, first_line, quote
 from ..files.config import parse_scenarios
 from ..results import ExitStatus, SimResult
 from ..sim import check_run, simulate
 from .paper import RAMP_SCALE, SETTINGS
 
 __all__ = ["DEFAULT_SCENARIOS", "SAMPLERS", "TuneObjective", "TuneResult", "TuneSpec",
-           "check_tune", "evaluate", "parse_scenarios", "settle_dead_trials", "tune"]
+           "check_storage", "check_tune", "evaluate", "parse_scenarios", "settle_dead_trials",
+           "tune"]
 
 DEFAULT_SCENARIOS: tuple[tuple[str, float], ...] = (
     ("paper-nominal", 1.0), ("paper-ramp", RAMP_SCALE), ("lemniscate-dryden", 1.0),
@@ -186,11 +187,18 @@ class TuneResult:
     settled: int = 0
 
     def tuning_record(self, spec: TuneSpec) -> dict[str, Any]:
-        """Provenance written next to the gains in a gains file."""
+        """Provenance written next to the gains in a gains file.
+
+        ``seed`` is a sampler seed the study's trials were drawn with: ``spec.seed`` when
+        it drew some, else the study's first seed (a resumed study whose budget was
+        already spent draws nothing with a new seed); ``seeds`` lists them all when there
+        are several.
+        """
         from .. import __version__
 
+        seed = spec.seed if spec.seed in self.seeds or not self.seeds else self.seeds[0]
         rec = {"objective": self.best_objective, "default_objective": self.default_objective,
-               "trials": self.trials, "sampler": spec.sampler, "seed": spec.seed,
+               "trials": self.trials, "sampler": spec.sampler, "seed": seed,
                "setting": spec.setting, "separation": spec.separation,
                "scenarios": [f"{n}:{s!r}" for n, s in spec.scenarios],
                "study": self.study_name, "version": __version__}
@@ -282,6 +290,52 @@ def settle_dead_trials(study: Any, exclusive: bool) -> int:
     return n
 
 
+def check_storage(storage: str) -> str:
+    """Refuse a storage URL that cannot hold a resumable study, before anything is created.
+
+    Refused: what SQLAlchemy cannot parse, and an in-memory SQLite database
+    (``sqlite://``, ``sqlite:///:memory:``, ``file::memory:``, ``mode=memory``): every
+    connection (the trial threads, the heartbeat) would see its own empty database, and
+    the study would be lost at exit. Pass no storage to :func:`tune` for a study in memory.
+    """
+    from sqlalchemy.engine import make_url
+    from sqlalchemy.exc import ArgumentError
+
+    if not isinstance(storage, str) or not storage.strip():
+        raise InvalidParameterError(f"storage {quote(storage)}: expected a URL such as "
+                                    "sqlite:///PATH.db or postgresql://HOST/DB")
+    try:
+        url = make_url(storage)
+        backend = url.get_backend_name()
+    except (ArgumentError, ValueError, TypeError):
+        raise InvalidParameterError(f"storage {quote(storage)} is not a storage URL (expected "
+                                    "sqlite:///PATH.db or DIALECT://HOST/DB)") from None
+    if backend == "sqlite":
+        db = url.database or ""
+        if db in ("", ":memory:") or db.startswith("file::memory:") \
+                or url.query.get("mode") == "memory":
+            raise InvalidParameterError(
+                f"storage {quote(storage)} is an in-memory database: a study there is lost "
+                "when quadbench exits and cannot be resumed or shared; give a file "
+                "(sqlite:///PATH.db) or a database server's URL")
+    return storage
+
+
+def _discard_study(store: Any, name: str, storage: str) -> None:
+    """Delete the study ``name`` from ``store`` (``--force``), if quadbench tune made it."""
+    import optuna
+
+    try:
+        sid = store.get_study_id_from_name(name)
+    except KeyError:
+        return  # no such study: nothing to discard
+    if "fingerprint" not in store.get_study_user_attrs(sid):
+        raise InvalidParameterError(
+            f"study {name!r} in {quote(storage)} was not made by quadbench tune; quadbench "
+            "does not delete it: use another storage, or delete the study yourself")
+    optuna.delete_study(study_name=name, storage=store)
+
+
 def _storage(storage: str, exclusive: bool) -> Any:
     import optuna
 
@@ -297,7 +351,7 @@ def _storage(storage: str, exclusive: bool) -> Any:
 
 
 def tune(spec: TuneSpec, storage: str | None = None, *, study_name: str | None = None,
-         jobs: int = 1, exclusive: bool = False,
+         jobs: int = 1, exclusive: bool = False, fresh: bool = False,
          progress: Callable[[int, int, float], None] | None = None) -> TuneResult:
     """Run (or resume) a study until it holds ``spec.trials`` finished trials.
 
@@ -319,7 +373,11 @@ def tune(spec: TuneSpec, storage: str | None = None, *, study_name: str | None =
         in its locked ``--out`` folder): trials left RUNNING are all dead and are settled,
         and resuming with a different ``spec.seed`` is refused (it would not continue the
         same sequence). Otherwise only trials of dead processes on this host are settled,
-        and each new seed is recorded in the study (``TuneResult.seeds``).
+        and each seed that draws trials is recorded in the study (``TuneResult.seeds``).
+    fresh : bool
+        Start the study over (``--force``): a study of that name in ``storage`` is deleted
+        first, with every trial of every machine that worked on it; one that quadbench
+        tune did not make is refused, never deleted.
     progress : callable or None
         ``progress(finished, total, best_objective)`` after every trial.
     """
@@ -336,12 +394,15 @@ def tune(spec: TuneSpec, storage: str | None = None, *, study_name: str | None =
     name = study_name or spec.controller
     store: Any = None
     if storage is not None:
+        check_storage(storage)
         try:
             store = _storage(storage, exclusive)
         except Exception as exc:  # bad URL, missing driver, unreachable server
             raise InvalidParameterError(f"storage {quote(storage)} cannot be opened: "
-                                        f"{quote(str(exc))}") from None
+                                        f"{quote(first_line(exc))}") from None
     try:
+        if fresh and store is not None:
+            _discard_study(store, name, storage or "")
         study = optuna.create_study(study_name=name, storage=store, direction="minimize",
                                     sampler=_sampler(spec), load_if_exists=True)
         return _tune(spec, study, name, storage, defaults, space, jobs, exclusive, progress,
@@ -365,14 +426,19 @@ def _tune(spec: TuneSpec, study: Any, name: str, storage: str | None, defaults: 
             f"study {name!r} in {storage!r} was made with other settings "
             f"({quote(stored)}); use another storage or study name")
     seeds = [int(x) for x in study.user_attrs.get("seeds", [])]
-    if spec.seed not in seeds:
-        if exclusive and seeds:
-            raise InvalidParameterError(
-                f"study {name!r} was started with seed {seeds[0]}; resume it with --seed "
-                f"{seeds[0]} (a resumed study continues the same sequence), or use --force "
-                "to start again")
-        seeds.append(spec.seed)
-        study.set_user_attr("seeds", seeds)
+    if spec.seed not in seeds and exclusive and seeds:
+        raise InvalidParameterError(
+            f"study {name!r} was started with seed {seeds[0]}; resume it with --seed "
+            f"{seeds[0]} (a resumed study continues the same sequence), or use --force "
+            "to start again")
+
+    def use_seed() -> None:
+        # recorded when it is about to draw a trial: the study's seeds are those its
+        # trials were drawn with, never one that drew none
+        if spec.seed not in seeds:
+            seeds.append(spec.seed)
+            study.set_user_attr("seeds", seeds)
+
     settled = settle_dead_trials(study, exclusive)
     owner = _owner()
 
@@ -399,6 +465,7 @@ def _tune(spec: TuneSpec, study: Any, name: str, storage: str | None, defaults: 
 
     if jobs == 1:
         while (n := len(finished())) < spec.trials:
+            use_seed()
             study.sampler = _sampler(spec, n)
             study.optimize(objective, n_trials=1, callbacks=[callback])
     else:
@@ -406,6 +473,7 @@ def _tune(spec: TuneSpec, study: Any, name: str, storage: str | None, defaults: 
         # Optuna's threaded loop was seen finishing one trial fewer than asked (7 of 8 with
         # two jobs, cause not pinned down), so the budget is topped up until it is reached
         while (remaining := spec.trials - len(finished())) > 0:
+            use_seed()
             try:
                 study.optimize(objective, n_trials=remaining, n_jobs=jobs, callbacks=[callback])
             except optuna.exceptions.UpdateFinishedTrialError:

@@ -65,6 +65,15 @@ def _known_scenario(name: str) -> str:
     return name
 
 
+def _distinct(values: list[Any]) -> None:
+    """Refuse a list that names a value twice (a sweep's axis, a tuning's controllers)."""
+    seen: set[Any] = set()
+    for v in values:
+        if v in seen:
+            raise ValueError(f"{quote(v)} is listed twice; list each once")
+        seen.add(v)
+
+
 class ParamsTable(_Model):
     """``[params]``: a preset and any field overrides (SI units)."""
 
@@ -245,15 +254,25 @@ class SweepFile(_Model):
     @field_validator("controllers")
     @classmethod
     def _controllers(cls, v: list[str]) -> list[str]:
+        _distinct(v)  # a repeated name would repeat every run's id columns
         return [_known_controller(x) for x in v]
 
     @field_validator("scenarios")
     @classmethod
     def _scenarios(cls, v: list[str]) -> list[str]:
+        _distinct(v)
         return [_known_scenario(x) for x in v]
 
     @model_validator(mode="after")
     def _random(self) -> SweepFile:
+        if self.mode == "grid":
+            for k in GRID_KEYS:  # a repeated value would run the same cell twice
+                vals = self.grid.values(k)
+                if vals is not None:
+                    try:
+                        _distinct(list(vals))
+                    except ValueError as exc:
+                        raise ValueError(f"grid.{k}: {exc} (got {list(vals)})") from None
         if self.mode == "random":
             if self.samples < 1:
                 raise ValueError("samples must be >= 1 with mode = 'random'")
@@ -294,6 +313,7 @@ class TuneFile(_Model):
     def _controllers(cls, v: list[str] | str) -> list[str] | str:
         if isinstance(v, str):
             return v
+        _distinct(v)  # one study per controller
         return [_known_controller(x) for x in v]
 
     @field_validator("scenarios")

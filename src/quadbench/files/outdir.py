@@ -12,9 +12,21 @@ also hold the user's own files (``--out .`` in a thesis folder). The rules:
   ``_quadbench.lock`` for the whole command; the kernel releases it when the process
   dies, even by ``kill -9``. A second process refuses at once, naming the holder's PID.
 - **Checked before anything runs.** :func:`preflight` refuses a path that is a file, a
-  broken link, too long, or in a folder that cannot be written, without writing.
+  broken link or a loop of links, too long, or in a folder that cannot be written,
+  without writing.
 - A symbolic link as ``--out`` is resolved: the files go to the folder it points to and
   the link itself is left as it is (nothing is renamed over it).
+- **The manifest is not trusted.** It is a file anyone can edit, so every path read from
+  it is checked before it counts as ours: it must be relative and canonical (no ``..``,
+  no ``.``, no absolute path), its resolved parent must be inside the folder's real path
+  (a symbolic link is never followed out of it), it must be a name the command writes
+  (:data:`OUTPUTS`), and what is there must be a regular file (a folder, for a listed
+  folder), not a link. An entry failing this is dropped from the manifest and never
+  deleted; the check is made again just before anything is deleted.
+- **No child keeps the lock.** A process forked while a folder is held (the report's
+  figure workers) closes its copy of the lock's descriptor at once
+  (``os.register_at_fork``), so a parent killed with ``kill -9`` leaves the folder free
+  even while such a child still runs.
 
 Names starting with ``_`` are skipped by Parquet dataset readers (pyarrow, pandas), so the
 lock and the manifest never disturb a sweep dataset.
@@ -29,20 +41,37 @@ import json
 import os
 import shutil
 import socket
+import stat
 import time
 from collections.abc import Iterable
-from pathlib import Path
+from pathlib import Path, PurePosixPath
 from typing import Any
 
 from ..errors import InvalidParameterError, OutputError, ResourceError, quote
 from ..store.atomic import atomic_write_text
 
-__all__ = ["LOCK_NAME", "MANIFEST_NAME", "OutputDir", "preflight", "preflight_file"]
+__all__ = ["LOCK_NAME", "MANIFEST_NAME", "OUTPUTS", "OutputDir", "preflight", "preflight_file"]
 
 LOCK_NAME = "_quadbench.lock"
 MANIFEST_NAME = "_quadbench-manifest.json"
 _NAME_MAX = 255
 _PATH_MAX = 4096
+
+OUTPUTS: dict[str, tuple[str, ...]] = {
+    # quadbench.workflows.paper.PAPER_FILES, figures/ and the scratch folder
+    "paper": ("report.html", "metrics.csv", "metrics.json", "figures", "figures/*.png",
+              "figures/*.svg", "figures/*.pdf", "_quadbench-partial"),
+    # quadbench.experiments.dataset: META, SUMMARY, the legacy names and the chunks
+    "sweep": ("_sweep.json", "_summary.html", "sweep.json", "summary.html",
+              "chunk-[0-9][0-9][0-9][0-9][0-9][0-9].parquet"),
+    # quadbench.workflows.tune: GAINS_FILE and STUDY_FILES
+    "tune": ("gains.toml", "study.db", "study.db-journal", "study.db-wal", "study.db-shm"),
+}
+"""``fnmatch`` patterns of every path (relative to the folder) each command writes.
+
+A manifest entry outside its command's patterns is not trusted (see the module
+docstring); a command not listed here accepts any checked path.
+"""
 
 
 def _check_names(text: str, flag: str) -> None:
@@ -70,20 +99,35 @@ def _writable(folder: Path, flag: str, text: str) -> None:
                                     "writable")
 
 
+def _check_links(p: Path, flag: str, text: str) -> None:
+    """Refuse a path that is (or passes through) a symbolic link loop, or a broken link."""
+    try:
+        os.stat(p)
+    except OSError as exc:
+        if exc.errno == errno.ELOOP:
+            raise InvalidParameterError(f"{flag} {quote(text)} is (or passes through) a loop "
+                                        "of symbolic links") from None
+        if p.is_symlink():
+            raise InvalidParameterError(f"{flag} {quote(text)} is a broken symbolic "
+                                        "link") from None
+    except ValueError:  # a NUL byte
+        raise InvalidParameterError(f"{flag} {quote(text)}: the path holds a NUL "
+                                    "character") from None
+
+
 def preflight(path: str | Path, flag: str = "--out") -> Path:
     """Check that ``path`` can be an output folder and return its resolved real path.
 
     Nothing is written. Refused: an empty name, names over the system limits, a broken
-    symbolic link, an existing non-folder, and a folder (or the nearest existing parent of
-    a new one) that is read-only.
+    symbolic link or a loop of them, an existing non-folder, and a folder (or the nearest
+    existing parent of a new one) that is read-only.
     """
     text = str(path)
     if not text:
         raise InvalidParameterError(f"{flag}: empty path")
     _check_names(text, flag)
     p = Path(text)
-    if p.is_symlink() and not p.exists():
-        raise InvalidParameterError(f"{flag} {quote(text)} is a broken symbolic link")
+    _check_links(p, flag, text)
     real = Path(os.path.realpath(p))
     if real.exists():
         if not real.is_dir():
@@ -102,9 +146,10 @@ def preflight(path: str | Path, flag: str = "--out") -> Path:
 def preflight_file(path: str | Path, flag: str, force: bool, suffixes: Iterable[str]) -> Path:
     """Check that a single output file can be written at ``path``; return it (absolute).
 
-    Refused before any work: a wrong suffix, a name over the limits, a missing or
-    read-only folder, an existing folder at ``path``, and an existing file unless
-    ``force`` (then it is replaced atomically when the output is complete).
+    Refused before any work: a wrong suffix, a name over the limits, a broken symbolic
+    link or a loop of them, a missing or read-only folder, an existing folder at
+    ``path``, and an existing file unless ``force`` (then it is replaced atomically when
+    the output is complete).
     """
     text = str(path)
     sfx = tuple(suffixes)
@@ -113,6 +158,7 @@ def preflight_file(path: str | Path, flag: str, force: bool, suffixes: Iterable[
         raise InvalidParameterError(f"{flag} {quote(text)}: the suffix must be one of "
                                     f"{', '.join(sfx)}")
     _check_names(text, flag)
+    _check_links(p, flag, text)
     if len(os.fsencode(p.name)) > _NAME_MAX - 24:  # room for the temporary file's name
         raise InvalidParameterError(f"{flag} {quote(text)}: the file name is longer than "
                                     f"{_NAME_MAX - 24} bytes")
@@ -161,8 +207,10 @@ class OutputDir:
         self.dirs: set[str] = set()
         self.complete = False
         self._fd: int | None = None
+        self._pid = os.getpid()  # the process that holds the lock
         self._created: list[Path] = []
         self._had_manifest = False
+        self._outputs = OUTPUTS.get(command)
 
     # -- locking ---------------------------------------------------------------
     def __enter__(self) -> OutputDir:
@@ -225,12 +273,18 @@ class OutputDir:
             os.ftruncate(fd, 0)
             os.write(fd, json.dumps(info).encode())
             self._fd = fd
+            self._pid = os.getpid()
+            _LOCK_FDS.add(fd)
             return
         raise OutputError(f"{self.flag} {quote(str(self.path))}: cannot take the lock")
 
     def _unlock(self) -> None:
         if self._fd is None:
             return
+        if self._pid != os.getpid():  # a forked child's copy: the lock is its parent's
+            self._fd = None
+            return
+        _LOCK_FDS.discard(self._fd)
         try:
             os.unlink(self.path / LOCK_NAME)  # while still held: see the inode check
         except OSError:
@@ -270,14 +324,56 @@ class OutputDir:
             raise InvalidParameterError(
                 f"{self.flag} {quote(str(self.path))}: {MANIFEST_NAME} is damaged or not "
                 "quadbench's; move it away to let quadbench write here")
+        files, dirs = doc.get("files", []), doc.get("dirs", [])
+        if not isinstance(files, list) or not isinstance(dirs, list):
+            raise InvalidParameterError(
+                f"{self.flag} {quote(str(self.path))}: {MANIFEST_NAME} is damaged or not "
+                "quadbench's; move it away to let quadbench write here")
         if doc.get("command") != self.command:
             raise InvalidParameterError(
                 f"{self.flag} {quote(str(self.path))} holds the output of quadbench "
-                f"{doc.get('command')}; choose another {self.flag} for {self.command}")
-        self.files = {str(x) for x in doc.get("files", [])}
-        self.dirs = {str(x) for x in doc.get("dirs", [])}
+                f"{quote(doc.get('command'))}; choose another {self.flag} for {self.command}")
+        # anyone can edit the manifest: an entry counts as ours only if it passes the checks
+        self.files = {x for x in files if self._trusted(x, "file")}
+        self.dirs = {x for x in dirs if self._trusted(x, "dir")}
         self.complete = bool(doc.get("complete", False))
         self._had_manifest = True
+        if len(self.files) != len(files) or len(self.dirs) != len(dirs):
+            self.save()  # the untrusted entries are dropped, never deleted
+
+    def _trusted(self, rel: Any, kind: str) -> bool:
+        """Whether ``rel``, read from the manifest, may name one of our files (or folders).
+
+        It must be a canonical relative path (no ``..``, ``.``, empty part or absolute
+        path), one this command writes (:data:`OUTPUTS`), whose resolved parent lies inside
+        the folder's real path, and what is there now must be missing or a regular file
+        (``kind="file"``) or a folder (``kind="dir"``), never a symbolic link.
+        """
+        if not isinstance(rel, str) or not rel or "\x00" in rel or "\\" in rel:
+            return False
+        pure = PurePosixPath(rel)
+        if pure.is_absolute() or pure.as_posix() != rel or ".." in pure.parts \
+                or rel in (LOCK_NAME, MANIFEST_NAME):
+            return False
+        if self._outputs is not None and not any(fnmatch.fnmatchcase(rel, pat)
+                                                 for pat in self._outputs):
+            return False
+        return self._inside(rel, kind)
+
+    def _inside(self, rel: str, kind: str) -> bool:
+        """Whether ``rel`` resolves inside the folder to a missing entry or one of ``kind``."""
+        root = os.path.realpath(self.path)
+        head, name = os.path.split(rel)
+        parent = os.path.realpath(os.path.join(root, head))
+        if parent != root and not parent.startswith(root.rstrip(os.sep) + os.sep):
+            return False  # a symbolic link on the way leads out of the folder
+        try:
+            mode = os.lstat(os.path.join(parent, name)).st_mode
+        except FileNotFoundError:
+            return True  # nothing there: nothing to delete, and ours once written
+        except (OSError, ValueError):
+            return False
+        return stat.S_ISDIR(mode) if kind == "dir" else stat.S_ISREG(mode)
 
     @property
     def had_manifest(self) -> bool:
@@ -297,15 +393,27 @@ class OutputDir:
         return p.exists() or p.is_symlink()
 
     def owns(self, rel: str) -> bool:
-        """Whether ``rel`` is one of this command's outputs (listed or matching a pattern)."""
-        return (rel in self.files or rel in self.dirs or rel in (LOCK_NAME, MANIFEST_NAME)
-                or any(fnmatch.fnmatchcase(rel, pat) for pat in self.patterns))
+        """Whether ``rel`` is one of this command's outputs (listed or matching a pattern).
+
+        What is there must also be what quadbench writes: a regular file (a folder for a
+        listed folder) inside the folder, or nothing; a link or a folder at a file's name is
+        not ours.
+        """
+        if rel in (LOCK_NAME, MANIFEST_NAME):
+            return True
+        if rel in self.dirs:
+            return self._inside(rel, "dir")
+        if rel in self.files or any(fnmatch.fnmatchcase(rel, pat) for pat in self.patterns):
+            return self._inside(rel, "file")
+        return False
 
     def _pattern_files(self) -> list[str]:
         if not self.patterns:
             return []
+        # regular files only: a link or a folder with a chunk's name is not ours
         return sorted(e.name for e in os.scandir(self.path)
-                      if any(fnmatch.fnmatchcase(e.name, pat) for pat in self.patterns))
+                      if any(fnmatch.fnmatchcase(e.name, pat) for pat in self.patterns)
+                      and e.is_file(follow_symlinks=False))
 
     def refuse_foreign(self, rels: Iterable[str]) -> None:
         """Refuse (exit 2) when any of ``rels`` exists and is not ours."""
@@ -354,15 +462,17 @@ class OutputDir:
         return sorted(set(listed) | set(self._pattern_files()))
 
     def remove(self, rel: str) -> None:
-        """Delete one of our files (a foreign one is refused)."""
-        if not self.owns(rel):
+        """Delete one of our files (a foreign one is refused).
+
+        Only a regular file inside the folder is deleted; a listed name where something
+        else is now (a link, a folder) is dropped from the listing and left as it is.
+        """
+        if rel not in self.files and not any(fnmatch.fnmatchcase(rel, pat)
+                                             for pat in self.patterns):
             raise InvalidParameterError(f"refusing to remove {rel!r}: quadbench did not "
                                         "write it")
-        p = self.path / rel
-        if p.is_dir() and not p.is_symlink():
-            shutil.rmtree(p)
-        elif self.exists(rel):
-            p.unlink()
+        if self._inside(rel, "file") and self.exists(rel):  # checked again right before
+            (self.path / rel).unlink()
         self.files.discard(rel)
 
     def remove_owned(self, keep: Iterable[str] = ()) -> None:
@@ -376,7 +486,7 @@ class OutputDir:
                 self.remove(rel)
         for rel in sorted(self.dirs, key=lambda r: -r.count("/")):
             p = self.path / rel
-            if p.is_dir() and not p.is_symlink():
+            if self._inside(rel, "dir") and p.is_dir() and not p.is_symlink():
                 if rel.startswith("_"):  # our own scratch folders hold only our files
                     shutil.rmtree(p, ignore_errors=True)
                 else:
@@ -394,7 +504,7 @@ class OutputDir:
         self.refuse_foreign([rel])
         self.claim((), dirs=[rel])
         p = self.path / rel
-        if p.exists():
+        if p.exists() and self._inside(rel, "dir"):
             shutil.rmtree(p)
         p.mkdir()
         return p
@@ -436,6 +546,27 @@ class OutputDir:
         self.complete = True
         self.save()
         return new
+
+
+_LOCK_FDS: set[int] = set()
+"""The lock descriptors of the folders this process holds."""
+
+
+def _drop_locks_in_child() -> None:
+    # a forked child (a figure worker) shares the open lock file with its parent, and an
+    # flock lasts while any descriptor of that file is open: the child closes its copies,
+    # or it would keep the folder locked after a kill -9 of the parent (its OutputDir
+    # objects see the other PID and leave the lock alone)
+    for fd in _LOCK_FDS:
+        try:
+            os.close(fd)
+        except OSError:
+            pass
+    _LOCK_FDS.clear()
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_drop_locks_in_child)
 
 
 def _read_holder(fd: int) -> str:

@@ -5,13 +5,25 @@ it is plain single-threaded Python: worker processes draw figures in parallel. A
 :class:`FigureJobs` forks its workers when it is created, so they see the results as they
 are at that moment: ``quadbench paper`` starts the paper figures as soon as the runs they
 show are done and draws them while the rest of the reproduction is simulated.
+
+A worker never outlives its parent: on Linux it asks the kernel for ``SIGKILL`` when the
+parent dies (``prctl(PR_SET_PDEATHSIG)``; the "parent" is the thread that forked it, so
+create a :class:`FigureJobs` in a thread that lives as long as it), elsewhere a daemon
+thread checks ``os.getppid()`` twice a second; a worker whose parent is already gone when
+it starts exits at once. Forked workers also close their copy of a held output folder's
+lock (:mod:`quadbench.files.outdir`), so a ``kill -9`` of the parent frees the folder.
 """
 
 from __future__ import annotations
 
+import ctypes
 import io
 import multiprocessing as mp
+import os
 import signal
+import sys
+import threading
+import time
 from collections.abc import Sequence
 from concurrent.futures import Future, ProcessPoolExecutor
 from contextlib import nullcontext
@@ -48,8 +60,34 @@ def _save(stem: str, fig: Any, formats: tuple[str, ...], figdir: Path) -> bytes 
     return png
 
 
-def _init(figures: Sequence[Spec], formats: tuple[str, ...], figdir: Path) -> None:
+_PR_SET_PDEATHSIG = 1  # from <linux/prctl.h>
+
+
+def _die_with_parent(parent: int) -> None:
+    """End this worker when the process ``parent`` dies (see the module docstring)."""
+    armed = False
+    if sys.platform.startswith("linux"):
+        try:
+            libc = ctypes.CDLL(None, use_errno=True)
+            armed = libc.prctl(_PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0) == 0
+        except (OSError, AttributeError):
+            armed = False
+    if os.getppid() != parent:  # it died before the signal was asked for
+        os._exit(1)
+    if not armed:
+        def watch() -> None:
+            while os.getppid() == parent:
+                time.sleep(0.5)
+            os._exit(1)
+
+        threading.Thread(target=watch, name="quadbench-parent-watch", daemon=True).start()
+
+
+def _init(figures: Sequence[Spec], formats: tuple[str, ...], figdir: Path,
+          parent: int | None = None) -> None:
     global _WORK
+    if parent is not None:
+        _die_with_parent(parent)
     _WORK = (figures, formats, figdir)
     # Ctrl-C reaches the whole process group: the parent handles it and shuts the workers
     # down, so a worker waiting for its next figure prints no traceback
@@ -92,7 +130,8 @@ class FigureJobs:
         self.stems = [stem for stem, _cap, _make in figures]
         self._pool = ProcessPoolExecutor(max(1, min(jobs, len(figures))),
                                          mp_context=mp.get_context("fork"), initializer=_init,
-                                         initargs=(list(figures), formats, figdir))
+                                         initargs=(list(figures), formats, figdir,
+                                                   os.getpid()))
         self._futures: list[Future[bytes | None]] = [self._pool.submit(_draw, i)
                                                      for i in range(len(figures))]
 

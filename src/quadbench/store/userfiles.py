@@ -28,6 +28,8 @@ MAX_TEXT_BYTES = 1 << 20
 MAX_DEPTH = 32
 """Deepest nesting of tables and arrays accepted in a TOML or JSON document."""
 
+_BOM = "\ufeff"
+
 
 def _describe(mode: int) -> str:
     if stat.S_ISDIR(mode):
@@ -139,8 +141,10 @@ def _too_deep(label: str) -> InvalidParameterError:
 def parse_toml(text: str, label: str) -> dict[str, Any]:
     """Parse TOML text; a syntax error or excessive nesting raises, naming ``label``.
 
-    ``label`` names the document in messages, e.g. ``"config file 'run.toml'"``.
+    ``label`` names the document in messages, e.g. ``"config file 'run.toml'"``. A leading
+    UTF-8 byte order mark (which some editors write) is not part of the document.
     """
+    text = text.removeprefix(_BOM)
     try:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -155,7 +159,11 @@ def parse_toml(text: str, label: str) -> dict[str, Any]:
 
 
 def parse_json(text: str, label: str) -> Any:
-    """Parse JSON text; a syntax error or excessive nesting raises, naming ``label``."""
+    """Parse JSON text; a syntax error or excessive nesting raises, naming ``label``.
+
+    A leading UTF-8 byte order mark is not part of the document.
+    """
+    text = text.removeprefix(_BOM)
     try:
         doc = json.loads(text)
     except json.JSONDecodeError as exc:

@@ -87,9 +87,12 @@ def write_sweep(sweep: SweepSpec | str | Path, out: str | Path, *,
         ``{controller: Gains}``.
     scheduler : str or None
         ``tcp://HOST:PORT`` of a Dask scheduler: chunks go to its workers (which compile
-        their own kernels). Not with ``dask_local``.
+        their own kernels, and load this process's plugin files by the same paths: on a
+        cluster they must be reachable there, see :func:`run_sweep`). Not with
+        ``dask_local``.
     dask_local : int
-        Start a local Dask cluster with this many workers (0: in this process).
+        Start a local Dask cluster with this many workers (0: in this process); they load
+        this process's plugin files.
     force : bool
         Delete the earlier sweep in ``out`` (only the files quadbench wrote) and start again.
     progress : callable or None

@@ -7,11 +7,12 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..errors import QuadbenchError
+from ..errors import QuadbenchError, quote
 from ..experiments.paper import SETTINGS
 from ..experiments.tune import (
     TuneResult,
     TuneSpec,
+    check_storage,
     check_tune,
     tune,
 )
@@ -71,7 +72,7 @@ def _adopt_old_tuning(od: OutputDir) -> None:
         except (OSError, sqlite3.Error):
             pass
     g = od.path / GAINS_FILE
-    if g.is_file():
+    if g.is_file() and not g.is_symlink():  # a link is never a file quadbench wrote
         try:
             gf = load_gains(g)
         except QuadbenchError:
@@ -108,11 +109,14 @@ def write_tuning(out: str | Path, specs: TuneSpec | Iterable[TuneSpec], *,
         What to tune, one study per controller.
     storage : str or None
         An Optuna storage URL shared with other processes or machines (default: the SQLite
-        file in ``out``, which this process then holds alone).
+        file in ``out``, which this process then holds alone); not an in-memory database
+        (:func:`check_storage`).
     jobs : int
         Parallel trials (threads) per study; one keeps a study reproducible.
     force : bool
-        Discard the studies and gains quadbench wrote in ``out`` and start again.
+        Discard the studies and gains quadbench wrote in ``out`` and start again; with
+        ``storage``, each study tuned now is deleted from that storage first (with the
+        trials every machine added to it; a study quadbench did not make is refused).
     progress : callable or None
         ``progress(controller, finished, total, best)``: once when a study starts
         (``finished`` 0, ``best`` None), then after every trial with the best objective.
@@ -139,8 +143,14 @@ def write_tuning(out: str | Path, specs: TuneSpec | Iterable[TuneSpec], *,
     from ..sim.compile import compile_for
 
     todo = [specs] if isinstance(specs, TuneSpec) else list(specs)
+    names = [sp.controller for sp in todo]
+    twice = next((c for c in names if names.count(c) > 1), None)
+    if twice is not None:  # one study (and one gains table) per controller
+        raise QuadbenchError(f"controller {quote(twice)} is listed twice; list each once")
     for spec in todo:
         check_tune(spec)  # every objective run is valid and fits: before any study exists
+    if storage:
+        check_storage(storage)
     real = preflight(out)
     results = []
     with OutputDir(real, "tune") as od:
@@ -165,7 +175,7 @@ def write_tuning(out: str | Path, specs: TuneSpec | Iterable[TuneSpec], *,
             if progress is not None:
                 progress(name, 0, spec.trials, None)
             t0 = time.perf_counter()
-            r = tune(spec, url, jobs=jobs, exclusive=not storage, progress=tick)
+            r = tune(spec, url, jobs=jobs, exclusive=not storage, fresh=force, progress=tick)
             existing = existing.merged(GainsFile({name: r.best_gains},
                                                  {name: r.tuning_record(spec)},
                                                  {name: provenance()}))

@@ -10,6 +10,28 @@ from ...errors import QuadbenchError, quote
 
 __all__ = ["command"]
 
+FILE_FLAGS = {"controllers": "--controllers", "scenarios": "--scenarios", "scales": "--scales",
+              "mass_errors": "--mass-errors", "seeds": "--seeds", "duration": "--duration"}
+"""The flags that describe a sweep (dest: option): a sweep FILE decides them instead."""
+
+_FLAG_DEFAULTS: dict[str, Any] = {"scenarios": "paper-ramp", "scales": "1", "mass_errors": "0",
+                                  "seeds": 1}
+"""Their values when not given (a parser that leaves them None gets these)."""
+
+
+def _given(ns: argparse.Namespace) -> list[str]:
+    """Return the sweep-describing flags given on the command line, as options.
+
+    A flag left at the parser's default is not given; where the parser's default is
+    None, any value is (so ``--seeds 1`` counts as given there too).
+    """
+    from ..main import _build_parser
+
+    defaults = vars(_build_parser().parse_args(["sweep"]))
+    return [opt for dest, opt in FILE_FLAGS.items()
+            if getattr(ns, dest, None) is not None
+            and (defaults.get(dest) is None or getattr(ns, dest) != defaults.get(dest))]
+
 
 def _flags_doc(ns: argparse.Namespace) -> dict[str, Any]:
     """Return the sweep document that the command-line flags describe."""
@@ -21,11 +43,15 @@ def _flags_doc(ns: argparse.Namespace) -> dict[str, Any]:
             raise QuadbenchError(f"{flag} {quote(text)}: expected comma-separated numbers") \
                 from None
 
+    def flag(dest: str) -> Any:
+        v = getattr(ns, dest, None)
+        return _FLAG_DEFAULTS[dest] if v is None else v
+
     doc: dict[str, Any] = {
         "name": "cli", "controllers": ns.controllers.split(","),
-        "scenarios": ns.scenarios.split(","), "seeds": ns.seeds,
-        "grid": {"disturbance_scale": numbers("--scales", ns.scales),
-                 "mass_error": numbers("--mass-errors", ns.mass_errors)},
+        "scenarios": flag("scenarios").split(","), "seeds": flag("seeds"),
+        "grid": {"disturbance_scale": numbers("--scales", flag("scales")),
+                 "mass_error": numbers("--mass-errors", flag("mass_errors"))},
     }
     if ns.duration is not None:
         doc["duration"] = ns.duration
@@ -45,6 +71,10 @@ def command(ns: argparse.Namespace) -> int:
     if (ns.file is None) == (ns.controllers is None):
         raise QuadbenchError("give either a sweep FILE or --controllers (not both)")
     if ns.file is not None:
+        given = _given(ns)
+        if given:  # silently ignored before: the file decides them
+            raise QuadbenchError(f"{given[0]} cannot be combined with a sweep FILE "
+                                 f"({quote(ns.file)}): set it in the file")
         spec = read_sweep_file(ns.file)  # validates everything before anything is written
     else:
         spec = parse_sweep(_flags_doc(ns), "command line")
