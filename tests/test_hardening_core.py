@@ -294,3 +294,40 @@ def test_the_code_key_of_a_plugin_changes_with_its_helper(loaded, tmp_path):
         sys.modules.pop("hk_helper", None)
     assert k1 != k2
     assert code_key(CONTROLLERS["pd"]) == code_key(CONTROLLERS["pd"])
+
+
+# -- run --check: the chosen run with every index checked ------------------------------------
+
+def test_run_check_passes_a_sound_plugin_and_names_a_late_out_of_bounds_write(tmp_path):
+    sound = _plugin(tmp_path, "sound")
+    late = _plugin(tmp_path, "late-oob", "if t > 0.5:\n    u[10] = 1.0")
+    ok = subprocess.run([sys.executable, "-m", "quadbench", "run", "--plugin", str(sound),
+                         "-c", "sound", "-s", "paper-nominal", "--check"],
+                        capture_output=True, text=True, timeout=900)
+    assert ok.returncode == 0, ok.stderr
+    lines = ok.stdout.strip().splitlines()
+    assert len(lines) == 3 and all(ln.startswith("ok: ") for ln in lines)
+    assert "compiled run equals the plain-Python run" in lines[-1]
+    # the check before first use sees only t < 0.03 s: the write at t > 0.5 s passes it, and
+    # the checked run finds it
+    bad = subprocess.run([sys.executable, "-m", "quadbench", "run", "--plugin", str(late),
+                          "-c", "late-oob", "-s", "paper-nominal", "--check"],
+                         capture_output=True, text=True, timeout=900)
+    assert bad.returncode == 2
+    err = [ln for ln in bad.stderr.strip().splitlines() if not ln.startswith(
+        ("quadbench: compiling", "quadbench: compiled"))]
+    assert len(err) == 1 and "index 10 is out of bounds" in err[0], bad.stderr
+
+
+def test_a_sweep_resumed_after_an_edit_of_its_plugin_is_a_different_sweep(tmp_path):
+    path = _plugin(tmp_path, "edited")
+    out = tmp_path / "sw"
+    argv = [sys.executable, "-m", "quadbench", "sweep", "--plugin", str(path), "--controllers",
+            "edited", "--scenarios", "hover", "--seeds", "2", "--duration", "0.5", "--out",
+            str(out)]
+    first = subprocess.run(argv, capture_output=True, text=True, timeout=900)
+    assert first.returncode == 0, first.stderr
+    path.write_text(path.read_text().replace("4.0 * (r[R_V] - x[X_DX])",
+                                             "5.0 * (r[R_V] - x[X_DX])"))
+    again = subprocess.run(argv, capture_output=True, text=True, timeout=900)
+    assert again.returncode == 2 and "holds a different sweep" in again.stderr

@@ -15,6 +15,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import quadbench as qb
@@ -508,3 +509,16 @@ def test_a_run_whose_metrics_overflow_is_not_ok():
                                           if k.startswith("rmse"))
     assert wild["status"] == "diverged" and wild["rmse_pos"] is None
     assert wild["collapse_time"] == pytest.approx(wild["t_end"])
+
+
+def test_a_single_run_whose_metrics_overflow_is_not_ok_either():
+    # the same rule as a sweep row's (one function decides both)
+    import math
+
+    import quadbench as qb
+
+    x0 = np.zeros(12)
+    x0[8] = 1e200
+    res = qb.simulate("pd", "paper-ramp", duration=1.0, x0=x0)
+    assert str(res.status) == "diverged" and math.isinf(res.metrics["rmse_pos"])
+    assert res.collapse_time == pytest.approx(res.metrics["t_end"])

@@ -21,10 +21,14 @@ from llvmlite import ir
 from numba import types
 from numba.extending import intrinsic, overload
 
-__all__ = ["PY_LANES", "PY_LAWS", "call_lanes", "call_law"]
+__all__ = ["PY_ERRORS", "PY_LANES", "PY_LAWS", "call_lanes", "call_law"]
 
 PY_LAWS: dict[int, Any] = {}
 """Laws by key, for the plain-Python engine (``NUMBA_DISABLE_JIT=1``)."""
+
+PY_ERRORS: list[BaseException] = []
+"""The last exception a law raised in the plain-Python engine (for ``run --check``, which
+names it; compiled code cannot carry it)."""
 
 
 def call_law(law: int, t: float, x: Any, r: Any, g: Any, pm: Any, mem: Any, dtc: float, u: Any,
@@ -35,7 +39,8 @@ def call_law(law: int, t: float, x: Any, r: Any, g: Any, pm: Any, mem: Any, dtc:
     """
     try:
         PY_LAWS[law](t, x, r, g, pm, mem, dtc, u, aux, work)
-    except Exception:  # the compiled wrapper reports a raising law the same way
+    except Exception as exc:  # the compiled wrapper reports a raising law the same way
+        PY_ERRORS[:] = [exc]
         return 1
     return 0
 

@@ -129,6 +129,10 @@ def _build_parser() -> _Parser:
     r.add_argument("--log-every", type=_pos_int, default=None, metavar="N",
                    help="control steps between rows of the --save log (default 1: every step)")
     r.add_argument("--json", action="store_true", help="print one JSON object")
+    r.add_argument("--check", action="store_true",
+                   help="check the controller instead: its run (at most 1 s) and a batch "
+                        "with every index checked (plain Python), compared with the "
+                        "compiled run")
 
     pp = sub.add_parser("paper", parents=[plug],
                        help="reproduce the paper and write the report")
@@ -148,11 +152,13 @@ def _build_parser() -> _Parser:
                        help="run a sweep (a TOML file, or flags for a simple grid)")
     sw.add_argument("file", nargs="?", help="sweep description (TOML)")
     sw.add_argument("--controllers", help="comma-separated names (instead of a file)")
-    sw.add_argument("--scenarios", default="paper-ramp", help="comma-separated names")
-    sw.add_argument("--scales", default="1", help="disturbance scales, comma-separated")
-    sw.add_argument("--mass-errors", default="0",
-                    help="model mass errors, e.g. --mass-errors=-0.2,0,0.2")
-    sw.add_argument("--seeds", type=_pos_int, default=1, help="seeds per grid cell (>= 1)")
+    # no argparse defaults for the flags a sweep FILE decides: the command tells a flag
+    # given from one left out (quadbench.cli.commands.sweep fills in the defaults)
+    sw.add_argument("--scenarios", help="comma-separated names (default: paper-ramp)")
+    sw.add_argument("--scales", help="disturbance scales, comma-separated (default: 1)")
+    sw.add_argument("--mass-errors",
+                    help="model mass errors, e.g. --mass-errors=-0.2,0,0.2 (default: 0)")
+    sw.add_argument("--seeds", type=_pos_int, help="seeds per grid cell (>= 1; default: 1)")
     sw.add_argument("--duration", type=_finite_float)
     sw.add_argument("--out", default="results", help="dataset folder (default: results)")
     sw.add_argument("--scheduler", help="Dask scheduler address, e.g. tcp://HOST:8786")

@@ -35,11 +35,9 @@ from ..errors import InvalidParameterError, quote
 from ..files.config import GRID_KEYS as _GRID_KEYS
 from ..files.config import SweepFile, load_config, parse_config
 from ..files.outdir import OutputDir, preflight
-from ..metrics import finalize
 from ..params import QuadParams
-from ..results import ExitStatus
 from ..scenarios import scenario as get_scenario
-from ..sim import check_run, prepare, run_batch, run_memory, tables_needed
+from ..sim import check_run, prepare, run_batch, run_memory, run_outcome, tables_needed
 from ..store import resources
 from . import dataset
 
@@ -111,8 +109,17 @@ class SweepSpec:
         return dict(self.grid).get(key, (_NEUTRAL.get(key, 0.0),))
 
     def config_hash(self) -> str:
-        """Short hash of the whole description (stored as provenance)."""
-        return hashlib.sha256(json.dumps(asdict(self), sort_keys=True).encode()).hexdigest()[:16]
+        """Short hash of the whole description (stored as provenance).
+
+        With plugin controllers it also covers their code (the plugin file and the user's
+        files it imports, :func:`quadbench._core.kernels.code_key`): a sweep resumed after
+        an edit of a plugin's law is a different sweep, never a mix of two laws.
+        """
+        doc = asdict(self)
+        codes = _plugin_code(self.controllers)
+        if codes:
+            doc["plugin_code"] = codes
+        return hashlib.sha256(json.dumps(doc, sort_keys=True).encode()).hexdigest()[:16]
 
     @property
     def n_cells(self) -> int:
@@ -133,6 +140,16 @@ class SweepSpec:
     def n_chunks(self) -> int:
         """Number of chunk files."""
         return -(-self.n_runs // self.chunk_size)
+
+
+def _plugin_code(controllers: Sequence[str]) -> dict[str, str]:
+    # the code keys of the plugin controllers among ``controllers`` (built-in laws change
+    # with quadbench's version, which every row records)
+    from .._core.kernels import code_key
+    from ..control.registry import CONTROLLERS
+
+    return {c: code_key(CONTROLLERS[c]) for c in controllers
+            if c in CONTROLLERS and not CONTROLLERS[c].builtin}
 
 
 def _to_spec(f: SweepFile) -> SweepSpec:
@@ -344,19 +361,11 @@ def run_chunk(spec: SweepSpec, runs: Sequence[dict[str, Any]]) -> list[dict[str,
             noise[i] = t.noise_std * r["noise_scale"]
         keys = np.array([seed_key(r["seed"]) for r in group], dtype=np.int64)
         acc, status, stop = run_batch(t, gains, p_ctrl, x0, dscale, noise, keys)
-        names = {0: ExitStatus.OK, 1: ExitStatus.COLLAPSED, 2: ExitStatus.DIVERGED}
         for i, r in enumerate(group):
             row = dict(r)
-            code = int(status[i])
-            metrics = finalize(acc[i], t.onset, code != 0)
-            end = None if code == 0 else float(stop[i] * t.dt)
-            if code == 0 and any(math.isinf(v) for v in metrics.values()):
-                # the state stayed finite but its errors or inputs grew past ~1e154, whose
-                # squares overflow the metric sums: the run ran away, it is not "ok"
-                code = 2
-                metrics = finalize(acc[i], t.onset, True)
-                end = float(metrics["t_end"])
-            row["status"] = str(names[code])
+            exit_status, metrics, end = run_outcome(acc[i], int(status[i]), int(stop[i]),
+                                                    t.dt, t.onset)
+            row["status"] = str(exit_status)
             row["collapse_time"] = end
             # undefined (NaN) and overflowed (±inf) metrics are stored as nulls
             row.update({k: (v if math.isfinite(v) else None) for k, v in metrics.items()})

@@ -6,7 +6,7 @@
 (``quadbench.simulate`` is this package, under the path the docs have always used.)
 """
 
-from .run import engine_call, law_failure, run_batch, run_setup, simulate
+from .run import engine_call, law_failure, run_batch, run_outcome, run_setup, simulate
 from .setup import (
     ACTUATORS,
     IDEAL_TILT,
@@ -20,5 +20,5 @@ from .setup import (
 )
 
 __all__ = ["ACTUATORS", "IDEAL_TILT", "MAX_STEPS", "PLANTS", "RunSetup", "check_run",
-           "engine_call", "law_failure", "prepare", "run_batch", "run_memory", "run_setup",
-           "simulate", "tables_needed"]
+           "engine_call", "law_failure", "prepare", "run_batch", "run_memory", "run_outcome",
+           "run_setup", "simulate", "tables_needed"]

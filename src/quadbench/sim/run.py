@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -21,7 +22,8 @@ from ..scenarios import Scenario
 from ..store import resources
 from .setup import SHRINK_HINT, RunSetup, log_rows, log_width, prepare
 
-__all__ = ["engine_args", "engine_call", "law_failure", "run_batch", "run_setup", "simulate"]
+__all__ = ["engine_args", "engine_call", "law_failure", "run_batch", "run_outcome", "run_setup",
+           "simulate"]
 
 _EXIT = {ST_COLLAPSED: ExitStatus.COLLAPSED, ST_DIVERGED: ExitStatus.DIVERGED}
 
@@ -36,6 +38,26 @@ def _interrupted(status: np.ndarray) -> None:
     # caller's own thread): the runs are partial, so no result may be built from them
     if np.any(status == ST_INTERRUPTED):
         raise KeyboardInterrupt
+
+
+def run_outcome(acc: np.ndarray, status: int, stop: int, dt: float,
+                onset: float | None) -> tuple[ExitStatus, dict[str, float], float | None]:
+    """Return the exit status, metrics and end time [s] of one run from the engine's outputs.
+
+    The one place a run's outcome is decided, for single runs and batch rows alike. A run
+    the engine ended OK whose metrics overflowed (its errors or inputs grew past ~1e154, so
+    the squared sums are infinite, though the state stayed finite) ran away: it is
+    ``diverged``, ending at the end of the run, with its metrics as for a failed run.
+    ``end`` is None for an OK run.
+    """
+    exit_status = _EXIT.get(int(status), ExitStatus.OK)
+    metrics = finalize(acc, onset, exit_status.failed)
+    end = None if exit_status is ExitStatus.OK else float(stop * dt)
+    if exit_status is ExitStatus.OK and any(math.isinf(v) for v in metrics.values()):
+        exit_status = ExitStatus.DIVERGED
+        metrics = finalize(acc, onset, True)
+        end = float(metrics["t_end"])
+    return exit_status, metrics, end
 
 
 def law_failure(setup: RunSetup, stop: int) -> InvalidParameterError:
@@ -112,15 +134,14 @@ def run_setup(setup: RunSetup, log_every: int = 1) -> SimResult:
         raise law_failure(setup, sp)
     n_ctrl_done = sp // setup.ctrl_every + (1 if sp % setup.ctrl_every else 0)
     n_done = 0 if log_every <= 0 else min(log_t.size, (n_ctrl_done + log_every - 1) // log_every)
-    exit_status = _EXIT.get(st, ExitStatus.OK)
+    exit_status, metrics, end = run_outcome(args.acc[0], st, sp, setup.dt, setup.onset)
     t = log_t[:n_done]
     x = args.log_x[:n_done]
     return SimResult(
         controller=setup.controller, scenario=setup.scenario, t=t, x=x, u=args.log_u[:n_done],
         _ref=lambda: setup.reference(t), aux=args.log_aux[:n_done],
         s=args.log_s[:n_done] if setup.plant == PLANT_FULL else x,
-        metrics=finalize(args.acc[0], setup.onset, exit_status.failed), status=exit_status,
-        collapse_time=None if exit_status is ExitStatus.OK else float(sp * setup.dt),
+        metrics=metrics, status=exit_status, collapse_time=end,
         config=setup.config,
     )
 

@@ -14,6 +14,8 @@ __all__ = ["command"]
 
 def command(ns: argparse.Namespace) -> int:
     """Run one simulation as the flags describe; return the exit status."""
+    if getattr(ns, "check", False):
+        return _check(ns)
     if ns.json:
         from ...control.plugins import stdout_to_stderr
 
@@ -44,11 +46,33 @@ def command(ns: argparse.Namespace) -> int:
     return 0
 
 
-def _simulate(ns: argparse.Namespace) -> Any:
-    """Validate the flags, check the --save file, run, save; return the SimResult."""
-    from ...sim import prepare, run_setup
-    from ..progress import compile_kernels, preflight_output, tasks_for
+def _check(ns: argparse.Namespace) -> int:
+    # ``run --check``: the run, shortened, with every index checked (quadbench.sim.check)
+    from ...sim.check import check_controller
+    from ..progress import compile_kernels, tasks_for
 
+    if ns.save is not None or ns.log_every is not None or ns.force:
+        raise QuadbenchError("--check runs no simulation to save: leave out --save, "
+                             "--log-every and --force")
+    controller, scenario, overrides = _run_overrides(ns)
+    from ...sim import prepare
+
+    setup = prepare(controller, scenario, **overrides)
+    compile_kernels(tasks_for([controller], [setup.plant]))
+    gains = overrides.get("gains")
+    if gains is not None:
+        overrides["gains"] = gains.as_dict()
+    lines = check_controller(controller, scenario, **overrides)
+    if ns.json:
+        print(json.dumps({"controller": controller, "scenario": scenario, "passed": lines}))
+    else:
+        for line in lines:
+            print(f"ok: {line}")
+    return 0
+
+
+def _run_overrides(ns: argparse.Namespace) -> tuple[str, str, dict[str, Any]]:
+    """Return the controller, scenario and overrides the flags (and --config) describe."""
     overrides: dict[str, Any] = {}
     controller, scenario = ns.controller, ns.scenario
     if ns.config is not None:
@@ -65,18 +89,6 @@ def _simulate(ns: argparse.Namespace) -> Any:
     if controller is None or scenario is None:
         raise QuadbenchError("give -c NAME and -s SCENARIO (or a --config file that sets "
                              "controller and scenario)")
-    overrides["log_every"] = 0
-    save = None
-    if ns.save is not None:
-        from ...store.export import FORMATS
-
-        # before simulating: the suffix as the writers take it, and a folder that takes files
-        save = preflight_output(ns.save, "--save", ns.force, FORMATS)
-        overrides["log_every"] = 1 if ns.log_every is None else ns.log_every
-    elif ns.force:
-        raise QuadbenchError("--force only applies to --save FILE")
-    elif ns.log_every is not None:
-        raise QuadbenchError("--log-every sets the rows of the --save log: give --save FILE")
     for key in ("duration", "dt", "actuators", "plant", "seed"):
         if getattr(ns, key) is not None:
             overrides[key] = getattr(ns, key)
@@ -91,6 +103,27 @@ def _simulate(ns: argparse.Namespace) -> Any:
         if g is None:
             raise QuadbenchError(f"gains file {quote(ns.gains)} has no [gains.{controller}]")
         overrides["gains"] = g
+    return controller, scenario, overrides
+
+
+def _simulate(ns: argparse.Namespace) -> Any:
+    """Validate the flags, check the --save file, run, save; return the SimResult."""
+    from ...sim import prepare, run_setup
+    from ..progress import compile_kernels, preflight_output, tasks_for
+
+    controller, scenario, overrides = _run_overrides(ns)
+    overrides["log_every"] = 0
+    save = None
+    if ns.save is not None:
+        from ...store.export import FORMATS
+
+        # before simulating: the suffix as the writers take it, and a folder that takes files
+        save = preflight_output(ns.save, "--save", ns.force, FORMATS)
+        overrides["log_every"] = 1 if ns.log_every is None else ns.log_every
+    elif ns.force:
+        raise QuadbenchError("--force only applies to --save FILE")
+    elif ns.log_every is not None:
+        raise QuadbenchError("--log-every sets the rows of the --save log: give --save FILE")
     log_every = overrides["log_every"]
     setup = prepare(controller, scenario, **overrides)  # log_every: in the memory estimate
     if save is not None:

@@ -22,15 +22,9 @@ _FLAG_DEFAULTS: dict[str, Any] = {"scenarios": "paper-ramp", "scales": "1", "mas
 def _given(ns: argparse.Namespace) -> list[str]:
     """Return the sweep-describing flags given on the command line, as options.
 
-    A flag left at the parser's default is not given; where the parser's default is
-    None, any value is (so ``--seeds 1`` counts as given there too).
+    The parser gives them no defaults (None: not given), so ``--seeds 1`` counts as given.
     """
-    from ..main import _build_parser
-
-    defaults = vars(_build_parser().parse_args(["sweep"]))
-    return [opt for dest, opt in FILE_FLAGS.items()
-            if getattr(ns, dest, None) is not None
-            and (defaults.get(dest) is None or getattr(ns, dest) != defaults.get(dest))]
+    return [opt for dest, opt in FILE_FLAGS.items() if getattr(ns, dest, None) is not None]
 
 
 def _flags_doc(ns: argparse.Namespace) -> dict[str, Any]:
