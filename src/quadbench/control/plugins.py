@@ -151,8 +151,8 @@ def load_plugin_file(path: str | os.PathLike[str]) -> list[str]:
     if real.suffix != ".py":
         raise PluginError(f"plugin {quote(str(real))}: must be a Python file (.py)")
     key = str(real)
-    if key in _LOADED:
-        return registered(origin=key)
+    if key in _LOADED and registered(origin=key):
+        return registered(origin=key)  # (a file whose controllers were removed loads again)
     digest = hashlib.sha256(key.encode()).hexdigest()[:10]
     modname = f"quadbench_plugin_{real.stem}_{digest}"
     spec = importlib.util.spec_from_file_location(modname, real)
@@ -199,7 +199,9 @@ def load_plugins(files: tuple[str, ...] | list[str]) -> list[str]:
 
 def loaded_plugin_files() -> tuple[str, ...]:
     """Return the plugin files loaded in this process (for worker processes)."""
-    return tuple(_LOADED)
+    # only files whose controllers are still registered: worker processes load these, and
+    # a file whose controllers were removed (or that is gone) is not part of the work
+    return tuple(k for k in _LOADED if registered(origin=k))
 
 
 def discover() -> None:
