@@ -39,13 +39,14 @@ from ..metrics import O_COLLAPSE_GRACE, O_COLLAPSE_RADIUS, O_COLLAPSE_TILT
 from ..params import NP, P_G, P_IXX, P_IYY, P_IZZ, P_KT, P_L, P_M, P_TILT
 from ..trajectories import ref_eval
 
-__all__ = ["MODE_ATTITUDE", "MODE_U", "NOBS", "OBS_BOUND", "env_observe", "env_seed",
-           "env_step"]
+__all__ = ["COLLAPSE_PENALTY", "MODE_ATTITUDE", "MODE_U", "NOBS", "OBS_BOUND",
+           "actions_finite", "env_observe", "env_seed", "env_step"]
 
 MODE_U = 0
 MODE_ATTITUDE = 1
 NOBS = 18
 OBS_BOUND = 1e6
+COLLAPSE_PENALTY = 100.0
 _POS = (8, 10, 6)  # x, y, z slots of the paper state
 _VEL = (9, 11, 7)
 # the attitude mode's inner loop: ωn 10 rad/s, critically damped; yaw rate ±2 rad/s
@@ -59,6 +60,24 @@ def env_seed(keys, rng):
     """Seed the per-world generators ``rng`` (N, 4) from ``keys`` (N,) int64."""
     for w in range(keys.shape[0]):
         rng_init(keys[w], rng[w])
+
+
+@njit(cache=True, error_model="numpy", fastmath={"reassoc"})
+def actions_finite(actions):
+    """Whether every value of ``actions`` (N, 4) float64, C order, is finite.
+
+    ``v * 0`` is 0 for a finite ``v`` and NaN for a NaN or an infinity, so the sum is 0
+    exactly when all are finite: it cannot overflow, raises no floating-point warning, and
+    (reassociated) vectorises. About 0.25 µs for 1 or 16 worlds and 0.6 µs for 1024, where
+    ``np.isfinite(a).all()`` takes 1.8 and 2.7 µs (measured 2026-12-22). A check inside
+    :func:`env_step` instead cost its loop about 2 % (the same day), this one less than
+    the single environment saves by not converting its action twice.
+    """
+    flat = actions.reshape(-1)
+    total = 0.0
+    for i in range(flat.size):
+        total += flat[i] * 0.0
+    return total == 0.0
 
 
 @njit(forceinline=True, error_model="numpy")
@@ -153,7 +172,9 @@ def env_step(plant, physical, mode, p_plant, eff, s, trig, actions, k, first, di
         Paper plant: the RK4's sines and cosines of each world's angles, carried from step
         to step (:data:`quadbench._core.integrate.ANCHOR`), advanced in place.
     actions : ndarray (N, 4)
-        Actions in [−1, 1] (clipped here).
+        Actions in [−1, 1] (clipped here). The environments refuse NaN and infinite ones
+        before the call (:func:`actions_finite`); one that got here would make its world's
+        state non-finite, a collapse (reward −100).
     k : ndarray (N,) int64
         Physics step of each world, advanced by ``n_sub``.
     first : ndarray (N,) bool
@@ -181,7 +202,9 @@ def env_step(plant, physical, mode, p_plant, eff, s, trig, actions, k, first, di
         Worlds to step; the others (those about to be reset) are left as they are.
     obs, reward, terminated, truncated, err, flags : ndarray (N, …)
         Outputs: observation (float32), reward, collapse, end of episode without collapse,
-        position error [m] and actuator flags of the step.
+        position error [m] and actuator flags of the step. The reward is finite: where the
+        state, or the square of its position error, is not, the world has collapsed and its
+        reward is the collapse penalty alone (−100).
     """
     ns = NX if plant is PAPER else NS
     S, T, K1, K2, K3, K4, U, W, F0, F1, F2, DS, DB, P, EF, NB = blocks(ns, 1)
@@ -246,13 +269,18 @@ def env_step(plant, physical, mode, p_plant, eff, s, trig, actions, k, first, di
         for i in range(NX):
             if not math.isfinite(x[i]):
                 finite = False
-        collapsed = (not finite or max(abs(x[0]), abs(x[2])) >= opts[O_COLLAPSE_TILT]
-                     or (t >= opts[O_COLLAPSE_GRACE] and e > opts[O_COLLAPSE_RADIUS]))
         epsi = (r[R_PSI] - x[4] + math.pi) % (2.0 * math.pi) - math.pi
         rew = -(e * e + 0.1 * epsi * epsi
                 + 1e-3 * (a[0] * a[0] + a[1] * a[1] + a[2] * a[2] + a[3] * a[3]))
-        if collapsed:
-            rew -= 100.0
+        # a NaN or infinite state (or an error whose square overflows) has no tracking
+        # reward: it is a collapse, scored by the penalty alone, never NaN
+        sane = finite and math.isfinite(rew)
+        collapsed = (not sane or max(abs(x[0]), abs(x[2])) >= opts[O_COLLAPSE_TILT]
+                     or (t >= opts[O_COLLAPSE_GRACE] and e > opts[O_COLLAPSE_RADIUS]))
+        if not sane:
+            rew = -COLLAPSE_PENALTY
+        elif collapsed:
+            rew -= COLLAPSE_PENALTY
         if not finite:
             for j in range(NOBS):
                 obs[w, j] = 0.0
