@@ -12,17 +12,28 @@ Run: ``python tests/fuzz_cli.py [--quick] [--seed N] [--out table.md]``. Every c
 - **no resume**: after an interruption, kill or full disk, the same command (with room
   again) must complete and give the uninterrupted result.
 
-It prints a Markdown table: class, cases, outcomes by exit status, and the four counts.
+- **wrong**: a silently wrong result (stdout of ``--json`` that is not the JSON, a batch
+  row that differs from its single run, a NaN reward, a file outside ``--out`` touched);
+- **left**: a process of the command still alive after it was killed, or its folder still
+  locked (the rerun says "in use");
+- **slow**: an interrupt that took more than 2 s to stop the command (each class notes the
+  slowest).
+
+It prints a Markdown table: class, cases, outcomes by exit status, and the counts.
 Classes: bad values and overflow, special files, over-large and deep files, output paths,
 bad scheduler URLs, concurrency, Ctrl-C at random moments, kill -9 at random moments,
-disk full on a 16 MiB tmpfs (root only). Nothing here is part of the test suite's timing;
-``tests/test_inputs.py`` runs a quick in-process sample of the value class.
+disk full on a 16 MiB tmpfs (root only); and (issue 28) manifest tampering, kill -9 and
+SIGTERM at random phases of ``paper``, Ctrl-C latency in a long run, a sweep chunk and an
+endless plugin loop, hostile plugins, foreign dataset folders, Gymnasium inputs. Nothing
+here is part of the test suite's timing; ``tests/test_inputs.py`` runs a quick in-process
+sample of the value class.
 """
 
 from __future__ import annotations
 
 import argparse
 import collections
+import json
 import os
 import random
 import re
@@ -61,6 +72,10 @@ class Tally:
     lost: int = 0
     bad_message: int = 0
     no_resume: int = 0
+    wrong: int = 0
+    left: int = 0
+    slow: int = 0
+    worst_latency: float = 0.0
     notes: list[str] = field(default_factory=list)
 
 
@@ -83,7 +98,8 @@ def _lost(sent: dict[Path, bytes]) -> int:
 
 def run(cls: str, argv: list[str], *, timeout: float = 300, cwd: Path | None = None,
         sentinels: dict[Path, bytes] | None = None, expect: tuple[int, ...] = (0, 2),
-        one_line: bool = True, note: str = "") -> subprocess.CompletedProcess | None:
+        one_line: bool = True, note: str = "",
+        stderr_ok: bool = False) -> subprocess.CompletedProcess | None:
     t = TABLE.setdefault(cls, Tally())
     t.cases += 1
     try:
@@ -102,7 +118,7 @@ def run(cls: str, argv: list[str], *, timeout: float = 300, cwd: Path | None = N
     # notice are information, not messages about the input
     lines = [ln for ln in proc.stderr.strip().splitlines() if not _informational(ln)]
     if proc.returncode not in expect or (proc.returncode != 0 and one_line and len(lines) != 1) \
-            or (proc.returncode == 0 and lines):  # a success prints nothing else on stderr
+            or (proc.returncode == 0 and lines and not stderr_ok):  # a success: no more
         t.bad_message += 1
         t.notes.append(f"rc {proc.returncode}, {len(lines)} lines: {note or argv[:6]}: "
                        f"{proc.stderr[-200:]!r}")
@@ -462,23 +478,448 @@ def disk_full_cases(tmp: Path, reference: Path) -> None:
         subprocess.run(["umount", str(mnt)])
 
 
+# -- issue 28: manifests, kills of paper, interrupt latency, hostile plugins, Python entries ---
+
+def _tamper(out: Path, victims: Path) -> None:
+    # the manifest of a finished output folder, made to list the user's files outside it
+    m = out / "_quadbench-manifest.json"
+    doc = json.loads(m.read_text())
+    (out / "_x").mkdir(exist_ok=True)
+    link = out / "link-out.parquet"
+    if not link.exists():
+        link.symlink_to(victims / "USER-thesis.tex")
+    (out / "dirlink").symlink_to(victims / "dir") if not (out / "dirlink").exists() else None
+    doc["files"] = [*doc.get("files", []), "../victims/USER-thesis.tex",
+                    str(victims / "USER-thesis.tex"), "_x/../../victims/USER-thesis.tex",
+                    "link-out.parquet", "dirlink/USER-thesis.tex", "chunk-9999.parquet/../.."]
+    doc["dirs"] = [*doc.get("dirs", []), "../victims/dir", str(victims / "dir"),
+                   "_x/../../victims/dir", "dirlink", "..", "/"]
+    m.write_text(json.dumps(doc))
+
+
+def manifest_cases(tmp: Path) -> None:
+    cls = "manifest tampering (--force)"
+    victims = tmp / "victims"
+    sent = _sentinels(victims, victims / "dir")
+    small = {
+        "sweep": ["sweep", "--controllers", "bsc", "--scales", "0,0.05", "--seeds", "2",
+                  "--duration", "1"],
+        "paper": ["paper", "--quick", "--controllers", "pd"],
+        "tune": ["tune", "-c", "pd", "--trials", "2", "--duration", "1", "--scenarios",
+                 "hover"],
+    }
+    for kind, argv in small.items():
+        out = tmp / f"man-{kind}"
+        subprocess.run(PY + argv + ["--out", str(out)], capture_output=True, timeout=900)
+        if not (out / "_quadbench-manifest.json").exists():
+            TABLE.setdefault(cls, Tally()).notes.append(f"{kind}: no first output to tamper")
+            continue
+        for force in (["--force"], []):
+            _tamper(out, victims)
+            p = run(cls, argv + ["--out", str(out), *force], timeout=900, sentinels=sent,
+                    note=f"{kind} {' '.join(force)}")
+            t = TABLE[cls]
+            if p is not None and p.returncode:
+                t.notes.append(f"{kind} {' '.join(force)}: {p.stderr.strip()[-160:]}")
+            outside = [p for p in victims.rglob("*") if p not in sent and p.is_file()]
+            if not (victims / "dir").is_dir() or outside:
+                t.wrong += 1
+                t.notes.append(f"{kind}: the victims' folder changed: {outside[:3]}")
+
+
+def _alive(pgid: int) -> bool:
+    try:
+        os.killpg(pgid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def paper_kill_cases(rng: random.Random, tmp: Path, n: int) -> None:
+    # kill -9 and SIGTERM anywhere in paper, "report: figures" (forked workers) included:
+    # no process of the group survives, the folder is not left locked, the rerun completes
+    cls = "kill -9 / SIGTERM in paper"
+    argv0 = ["paper", "--quick", "--controllers", "pd", "--force"]
+    t_start = time.monotonic()
+    subprocess.run(PY + argv0 + ["--out", str(tmp / "pk-timing")], capture_output=True,
+                   timeout=900)
+    length = time.monotonic() - t_start  # the signals land anywhere in a run this long
+    for i in range(2 * n):
+        sig = signal.SIGKILL if i % 2 == 0 else signal.SIGTERM
+        out = tmp / f"pk{i}"
+        sent = _sentinels(out)
+        t = TABLE.setdefault(cls, Tally())
+        t.cases += 1
+        p = subprocess.Popen(PY + argv0 + ["--out", str(out)], stdout=subprocess.PIPE,
+                             stderr=subprocess.PIPE, text=True, start_new_session=True)
+        time.sleep(rng.uniform(0.5, max(length - 0.5, 1.0)))
+        t0 = time.monotonic()
+        try:
+            os.kill(p.pid, sig)  # the parent only: its children must not outlive it
+        except ProcessLookupError:
+            pass
+        try:
+            _, err = p.communicate(timeout=60)
+        except subprocess.TimeoutExpired:
+            os.killpg(p.pid, signal.SIGKILL)
+            _, err = p.communicate()
+            t.hangs += 1
+            t.codes["hang"] += 1
+            continue
+        if sig == signal.SIGTERM and p.returncode == 143:
+            t.worst_latency = max(t.worst_latency, time.monotonic() - t0)
+        t.codes[p.returncode] += 1
+        if _EXC.search(err):
+            t.tracebacks += 1
+            t.notes.append(f"traceback ({sig.name}): {err[-300:]!r}")
+        if sig == signal.SIGTERM and p.returncode == 143 and \
+                err.strip().splitlines()[-1:] != ["quadbench: terminated; run the same "
+                                                  "command again to resume"]:
+            t.bad_message += 1
+            t.notes.append(f"SIGTERM message: {err[-200:]!r}")
+        deadline = time.monotonic() + 5.0
+        while _alive(p.pid) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        if _alive(p.pid):
+            t.left += 1
+            t.notes.append(f"{sig.name}: processes of the group still alive after 5 s")
+            os.killpg(p.pid, signal.SIGKILL)
+        again = subprocess.run(PY + argv0 + ["--out", str(out)], capture_output=True,
+                               text=True, timeout=900)
+        if "in use" in again.stderr:
+            t.left += 1
+            t.notes.append(f"{sig.name}: the folder stayed locked: {again.stderr[-200:]!r}")
+        elif again.returncode != 0 or not (out / "report.html").exists():
+            t.no_resume += 1
+            t.notes.append(f"no resume after {sig.name}: {again.stderr[-200:]!r}")
+        t.lost += _lost(sent)
+
+
+def _latency(cls: str, argv: list[str], delay: float, cwd: Path | None = None) -> float | None:
+    t = TABLE.setdefault(cls, Tally())
+    t.cases += 1
+    p = subprocess.Popen(PY + argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                         start_new_session=True, cwd=cwd)
+    time.sleep(delay)
+    t0 = time.monotonic()
+    os.killpg(p.pid, signal.SIGINT)
+    try:
+        _, err = p.communicate(timeout=60)
+    except subprocess.TimeoutExpired:
+        os.killpg(p.pid, signal.SIGKILL)
+        p.communicate()
+        t.hangs += 1
+        t.codes["hang"] += 1
+        return None
+    took = time.monotonic() - t0
+    t.codes[p.returncode] += 1
+    t.worst_latency = max(t.worst_latency, took)
+    if took > 2.0:
+        t.slow += 1
+        t.notes.append(f"{took:.2f} s to stop: {argv[:4]}")
+    if _EXC.search(err):
+        t.tracebacks += 1
+    if p.returncode != 130 or not _interrupted_line(err):
+        t.bad_message += 1
+        t.notes.append(f"rc {p.returncode}: {err[-200:]!r}")
+    return took
+
+
+HOSTILE = {  # name: (imports, mischief, what must happen)
+    "oob-u10": ("", "u[10] = 1.0", "refused"),
+    "oob-big": ("", "u[100000] = 1.0", "refused"),
+    "oob-neg": ("", "aux[-40] = 1.0", "refused"),
+    "write-r": ("", "r[0] = x[8]", "refused"),
+    "write-g": ("", "g[0] = g[0] + 1.0", "refused"),
+    "write-x": ("", "x[8] = 0.0", "refused"),
+    "helper-oob": ("from fz_helper import poke", "poke(u)", "refused"),
+    "late-r": ("", "if t > 0.5:\n    r[0] = x[8]\n    r[1] = x[10]", "harmless"),
+    "late-g": ("", "if t > 0.5:\n    g[0] = 40.0", "harmless"),
+    "raises": ("", "if t > 0.3:\n    raise ValueError('boom')", "refused"),
+    "printer": ("print('hello from import')", "print(t)", "json"),
+    "exits": ("import sys\nsys.exit(7)", "", "refused"),
+    "endless-now": ("", "k = 0.0\nwhile t >= 0.0:\n    k += 1.0\nu[3] = k", "refused"),
+}
+
+_HOSTILE_SRC = """
+from dataclasses import dataclass
+from numba import njit
+import quadbench as qb
+from quadbench.control.cascade import MODE_EXACT, outer_to_attitude, publish_targets
+from quadbench.control.gains import Gains, gain
+{imports}
+
+
+@dataclass(frozen=True)
+class HGains(Gains):
+    kp: float = gain(4.0, "1/s2")
+
+
+@njit(error_model="numpy")
+def law(t, x, r, g, pm, mem, dtc, u, aux, work):
+    ax = g[0] * (r[0] - x[8]) + 4.0 * (r[3] - x[9])
+    ay = g[0] * (r[1] - x[10]) + 4.0 * (r[4] - x[11])
+    az = g[0] * (r[2] - x[6]) + 4.0 * (r[5] - x[7])
+    outer_to_attitude(ax, ay, az, x, r, pm, mem, dtc, 50.0, MODE_EXACT, work, None)
+    u[0] = work[0]
+    u[1] = (400.0 * (work[1] - x[0]) + 40.0 * (work[2] - x[1])) * pm[{b1}]
+    u[2] = (400.0 * (work[4] - x[2]) + 40.0 * (work[5] - x[3])) * pm[{b2}]
+    u[3] = 0.0
+    publish_targets(aux, work, r)
+{mischief}
+
+
+qb.register_controller("{name}", law, HGains, summary="hostile: {name}")
+"""
+
+
+def _write_hostile(folder: Path) -> dict[str, Path]:
+    from quadbench.params import P_INV_B1, P_INV_B2
+
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "fz_helper.py").write_text("from numba import njit\n@njit\ndef poke(u):\n"
+                                         "    u[6] = 2.0\n")
+    out = {}
+    for name, (imports, mischief, _) in HOSTILE.items():
+        indented = "\n".join("    " + ln for ln in mischief.splitlines())
+        path = folder / f"{name.replace('-', '_')}.py"
+        path.write_text(_HOSTILE_SRC.format(name=name, imports=imports, mischief=indented,
+                                            b1=P_INV_B1, b2=P_INV_B2))
+        out[name] = path
+    return out
+
+
+def hostile_plugin_cases(tmp: Path) -> None:
+    cls = "hostile plugins"
+    folder = tmp / "hostile"
+    files = _write_hostile(folder)
+    sent = _sentinels(folder)
+    for name, path in files.items():
+        want = HOSTILE[name][2]
+        base = ["run", "--plugin", str(path), "-c", name, "-s", "paper-nominal",
+                "--duration", "2", "--json"]
+        # a plugin's own prints go to stderr (the "printer" prints at import and per step)
+        p = run(cls, base, timeout=300, cwd=folder, sentinels=sent,
+                expect=(2,) if want == "refused" else (0,), note=name,
+                stderr_ok=want == "json")
+        t = TABLE[cls]
+        if p is None:
+            continue
+        if want in ("json", "harmless") and p.returncode == 0:
+            try:
+                single = json.loads(p.stdout)["metrics"]
+            except (ValueError, KeyError):
+                t.wrong += 1
+                t.notes.append(f"{name}: stdout is not the JSON: {p.stdout[:120]!r}")
+                continue
+            if want == "harmless":
+                # the same law in a sweep (a batch): its rows equal the single run
+                out = tmp / f"hs-{name}"
+                q = run(cls, ["sweep", "--plugin", str(path), "--controllers", name,
+                              "--scenarios", "paper-nominal", "--seeds", "3", "--duration",
+                              "2", "--out", str(out)], timeout=300, cwd=folder, note=name)
+                if q is not None and q.returncode == 0:
+                    rows = _rows(out)
+                    if any(r["rmse_x"] != single["rmse_x"] for r in rows):
+                        t.wrong += 1
+                        t.notes.append(f"{name}: batch rows differ from the single run")
+    # Ctrl-C in an endless loop that starts after the check's inputs
+    endless = folder / "endless_later.py"
+    endless.write_text(_HOSTILE_SRC.format(
+        name="endless-later", imports="", b1=0, b2=0,
+        mischief="    k = 0.0\n    while t >= 0.5:\n        k += 1.0\n    u[3] = k"))
+    subprocess.run(PY + ["run", "--plugin", str(endless), "-c", "endless-later", "-s",
+                         "hover", "--duration", "0.3"], capture_output=True, timeout=600)
+    _latency("Ctrl-C latency: endless plugin loop", ["run", "--plugin", str(endless), "-c",
+                                                     "endless-later", "-s", "hover",
+                                                     "--duration", "2"], 6.0)
+
+
+def latency_cases(rng: random.Random, tmp: Path, n: int) -> None:
+    # Ctrl-C in a long single run and in a sweep chunk (compiled work of minutes): the
+    # command stops within 2 s and the sweep resumes to the uninterrupted dataset
+    subprocess.run(PY + ["run", "-c", "bsc", "-s", "hover", "--duration", "1"],
+                   capture_output=True, timeout=600)
+    for _ in range(n):
+        _latency("Ctrl-C latency: long single run", ["run", "-c", "bsc", "-s", "hover",
+                                                     "--duration", "40000"],
+                 rng.uniform(3.0, 8.0))
+    # 64 runs of 3e6 steps in one chunk: 10-20 s of compiled work
+    sweep = ["sweep", "--controllers", "bsc", "--scenarios", "hover", "--seeds", "64",
+             "--duration", "3000"]
+    ref = tmp / "lat-ref"
+    subprocess.run(PY + sweep + ["--out", str(ref)], capture_output=True, timeout=900)
+    ref_rows = _rows(ref)
+    cls = "Ctrl-C latency: sweep chunk"
+    for i in range(n):
+        out = tmp / f"lat-sweep{i}"
+        sent = _sentinels(out)
+        _latency(cls, sweep + ["--out", str(out)], rng.uniform(3.0, 8.0))
+        t = TABLE[cls]
+        again = subprocess.run(PY + sweep + ["--out", str(out)], capture_output=True,
+                               text=True, timeout=900)
+        if "in use" in again.stderr:
+            t.left += 1
+        elif again.returncode != 0 or _rows(out) != ref_rows:
+            t.no_resume += 1
+            t.notes.append(f"no resume: {again.stderr[-200:]!r}")
+        t.lost += _lost(sent)
+
+
+# Python entry points in a subprocess: each case prints one JSON line with its outcome
+_PY_HARNESS = r"""
+import json, sys, traceback
+import numpy as np
+from quadbench.errors import QuadbenchError
+cases = json.loads(sys.argv[1])
+for name, code in cases:
+    out = {"case": name}
+    try:
+        value = eval(code, {"np": np, "__import__": __import__})
+        out["outcome"] = "ok"
+        out["wrong"] = bool(isinstance(value, float) and value != value)
+    except QuadbenchError as exc:
+        out["outcome"] = "refused"
+        out["lines"] = len(str(exc).splitlines())
+    except Exception as exc:
+        out["outcome"] = "traceback"
+        out["error"] = type(exc).__name__ + ": " + str(exc)[:200]
+    print(json.dumps(out), flush=True)
+"""
+
+DATASET_CASES = [
+    ("missing folder", "__import__('quadbench').load_sweep('{tmp}/nope')"),
+    ("a file", "__import__('quadbench').load_sweep('{tmp}/ds/file.txt')"),
+    ("empty folder", "__import__('quadbench').load_sweep('{tmp}/ds/empty')"),
+    ("random parquet", "__import__('quadbench').load_sweep('{tmp}/ds/foreign')"),
+    ("truncated chunk", "__import__('quadbench').load_sweep('{tmp}/ds/trunc')"),
+    ("bad _sweep.json", "__import__('quadbench').load_sweep('{tmp}/ds/badmeta')"),
+    ("int argument", "__import__('quadbench').load_sweep(7)"),
+    ("None argument", "__import__('quadbench').load_sweep(None)"),
+    ("bytes argument", "__import__('quadbench').load_sweep(b'/tmp')"),
+]
+
+GYM_CASES = [
+    ("NaN action", "__import__('quadbench.envs', fromlist=['x']).TrackingEnv()"
+     ".reset(seed=1) and float(__import__('quadbench.envs', fromlist=['x']).TrackingEnv()"
+     ".step(np.full(4, np.nan))[1])"),
+    ("NaN action after reset", "(lambda e: (e.reset(seed=1), float(e.step(np.full(4, np.nan))"
+     "[1]))[1])(__import__('quadbench.envs', fromlist=['x']).TrackingEnv())"),
+    ("inf action", "(lambda e: (e.reset(seed=1), float(e.step(np.full(4, np.inf))[1]))[1])"
+     "(__import__('quadbench.envs', fromlist=['x']).TrackingEnv())"),
+    ("shape (5,)", "(lambda e: (e.reset(seed=1), e.step(np.zeros(5))))"
+     "(__import__('quadbench.envs', fromlist=['x']).TrackingEnv())"),
+    ("shape (4, 1)", "(lambda e: (e.reset(seed=1), e.step(np.zeros((4, 1)))))"
+     "(__import__('quadbench.envs', fromlist=['x']).TrackingEnv())"),
+    ("string action", "(lambda e: (e.reset(seed=1), e.step('abcd')))"
+     "(__import__('quadbench.envs', fromlist=['x']).TrackingEnv())"),
+    ("complex action", "(lambda e: (e.reset(seed=1), e.step(np.zeros(4) + 1j)))"
+     "(__import__('quadbench.envs', fromlist=['x']).TrackingEnv())"),
+    ("vector (16,) for 4", "(lambda e: (e.reset(seed=1), e.step(np.zeros(16))))"
+     "(__import__('quadbench.envs', fromlist=['x']).TrackingVectorEnv(4))"),
+    ("vector (4, 1) for 4", "(lambda e: (e.reset(seed=1), e.step(np.zeros((4, 1)))))"
+     "(__import__('quadbench.envs', fromlist=['x']).TrackingVectorEnv(4))"),
+    ("offset 1e308", "__import__('quadbench.envs', fromlist=['x'])"
+     ".TrackingEnv(initial_offset=1e308).reset(seed=1)"),
+    ("offset float32", "__import__('quadbench.envs', fromlist=['x'])"
+     ".TrackingEnv(initial_offset=np.float32(0.1)).reset(seed=1) and 0.0"),
+    ("control_period True", "__import__('quadbench.envs', fromlist=['x'])"
+     ".TrackingEnv(control_period=True)"),
+    ("seed np.int64", "__import__('quadbench.envs', fromlist=['x'])"
+     ".TrackingVectorEnv(2).reset(seed=np.int64(1)) and 0.0"),
+    ("seed -1", "__import__('quadbench.envs', fromlist=['x']).TrackingEnv().reset(seed=-1)"),
+    ("seed 'a'", "__import__('quadbench.envs', fromlist=['x']).TrackingEnv().reset(seed='a')"),
+    ("num_envs 10**6", "__import__('quadbench.envs', fromlist=['x']).TrackingVectorEnv(10**6)"),
+    ("num_envs 0", "__import__('quadbench.envs', fromlist=['x']).TrackingVectorEnv(0)"),
+    ("step before reset", "__import__('quadbench.envs', fromlist=['x']).TrackingEnv()"
+     ".step(np.zeros(4))"),
+    ("close twice", "(lambda e: (e.close(), e.close()))"
+     "(__import__('quadbench.envs', fromlist=['x']).TrackingEnv())"),
+]
+
+
+def _dataset_folders(tmp: Path) -> None:
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    d = tmp / "ds"
+    (d / "empty").mkdir(parents=True)
+    (d / "file.txt").write_text("x")
+    (d / "foreign").mkdir()
+    pq.write_table(pa.table({"a": [1, 2], "b": ["x", None]}), d / "foreign" / "chunk-0000.parquet")
+    pq.write_table(pa.table({"run_id": ["a", "b"]}), d / "foreign" / "chunk-0001.parquet")
+    src = tmp / "ds-src"
+    subprocess.run(PY + ["sweep", "--controllers", "bsc", "--scales", "0,0.05", "--seeds", "2",
+                         "--duration", "1", "--out", str(src)], capture_output=True,
+                   timeout=900)
+    for name, damage in (("trunc", "chunk"), ("badmeta", "meta")):
+        dst = d / name
+        shutil.copytree(src, dst)
+        if damage == "chunk":
+            for c in dst.glob("chunk-*.parquet"):
+                c.write_bytes(c.read_bytes()[:200])
+        else:
+            (dst / "_sweep.json").write_text('{"config_hash": "0123456789abcdef", "spec": '
+                                             '{"controllers": 7, "seeds": "x"}}')
+
+
+def python_cases(cls: str, cases: list[tuple[str, str]], tmp: Path) -> None:
+    if cases is DATASET_CASES:
+        _dataset_folders(tmp)
+    filled = [(n, c.replace("{tmp}", str(tmp))) for n, c in cases]
+    t = TABLE.setdefault(cls, Tally())
+    for name, code in filled:  # one process per case: a case cannot hide another's hang
+        t.cases += 1
+        try:
+            p = subprocess.run([sys.executable, "-c", _PY_HARNESS, json.dumps([[name, code]])],
+                               capture_output=True, text=True, timeout=120)
+        except subprocess.TimeoutExpired:
+            t.hangs += 1
+            t.codes["hang"] += 1
+            t.notes.append(f"hang: {name}")
+            continue
+        try:
+            res = json.loads(p.stdout.strip().splitlines()[-1])
+        except (ValueError, IndexError):
+            t.tracebacks += 1
+            t.notes.append(f"{name}: harness died: {p.stderr[-200:]!r}")
+            continue
+        t.codes[res["outcome"]] += 1
+        if res["outcome"] == "traceback":
+            t.tracebacks += 1
+            t.notes.append(f"{name}: {res['error']}")
+        elif res["outcome"] == "refused" and res["lines"] != 1:
+            t.bad_message += 1
+        elif res.get("wrong"):
+            t.wrong += 1
+            t.notes.append(f"{name}: NaN")
+        elif res["outcome"] == "ok":
+            t.notes.append(f"accepted: {name}")
+
+
+
 def table() -> str:
     head = ("| class | cases | outcomes (exit status: count) | tracebacks | hangs | files lost "
-            "| bad messages | failed resumes |\n|---|---|---|---|---|---|---|---|\n")
+            "| bad messages | failed resumes | wrong results | left running or locked "
+            "| stops > 2 s (slowest) |\n|---|---|---|---|---|---|---|---|---|---|---|\n")
     rows = []
     tot = Tally()
+    keys = ("cases", "tracebacks", "hangs", "lost", "bad_message", "no_resume", "wrong",
+            "left", "slow")
     for cls, t in TABLE.items():
         codes = ", ".join(f"{k}: {v}" for k, v in sorted(t.codes.items(), key=str))
+        worst = f" ({t.worst_latency:.2f} s)" if t.worst_latency else ""
         rows.append(f"| {cls} | {t.cases} | {codes} | {t.tracebacks} | {t.hangs} | {t.lost} "
-                    f"| {t.bad_message} | {t.no_resume} |")
-        tot.cases += t.cases
-        tot.tracebacks += t.tracebacks
-        tot.hangs += t.hangs
-        tot.lost += t.lost
-        tot.bad_message += t.bad_message
-        tot.no_resume += t.no_resume
+                    f"| {t.bad_message} | {t.no_resume} | {t.wrong} | {t.left} "
+                    f"| {t.slow}{worst} |")
+        for k in keys:
+            setattr(tot, k, getattr(tot, k) + getattr(t, k))
+        tot.worst_latency = max(tot.worst_latency, t.worst_latency)
     rows.append(f"| **total** | {tot.cases} | | {tot.tracebacks} | {tot.hangs} | {tot.lost} | "
-                f"{tot.bad_message} | {tot.no_resume} |")
+                f"{tot.bad_message} | {tot.no_resume} | {tot.wrong} | {tot.left} "
+                f"| {tot.slow} ({tot.worst_latency:.2f} s) |")
     notes = [f"- {cls}: {n}" for cls, t in TABLE.items() for n in t.notes[:8]]
     return head + "\n".join(rows) + ("\n\nNotes:\n" + "\n".join(notes) if notes else "")
 
@@ -489,7 +930,8 @@ def main() -> int:
     ap.add_argument("--seed", type=int, default=12)
     ap.add_argument("--out", help="also write the table to this Markdown file")
     ap.add_argument("--only", help="comma-separated class keys: values,special,large,paths,"
-                    "scheduler,concurrency,ctrlc,kill,disk")
+                    "scheduler,concurrency,ctrlc,kill,disk,manifest,paperkill,latency,"
+                    "plugins,datasets,gym")
     ns = ap.parse_args()
     rng = random.Random(ns.seed)
     only = set(ns.only.split(",")) if ns.only else None
@@ -538,6 +980,18 @@ def _classes(ns: argparse.Namespace, rng: random.Random, tmp: Path, scale: int,
                         "kill -9 at random moments")
     if want("disk"):
         disk_full_cases(tmp, reference)
+    if want("manifest"):
+        manifest_cases(tmp)
+    if want("paperkill"):
+        paper_kill_cases(rng, tmp, 3 * scale)
+    if want("latency"):
+        latency_cases(rng, tmp, 2 * scale)
+    if want("plugins"):
+        hostile_plugin_cases(tmp)
+    if want("datasets"):
+        python_cases("foreign dataset folders", DATASET_CASES, tmp)
+    if want("gym"):
+        python_cases("Gymnasium inputs", GYM_CASES, tmp)
 
 
 def _finish(text: str, ns: argparse.Namespace, tmp: Path) -> int:
@@ -545,8 +999,8 @@ def _finish(text: str, ns: argparse.Namespace, tmp: Path) -> int:
     if ns.out:
         Path(ns.out).write_text(text)
     shutil.rmtree(tmp, ignore_errors=True)
-    bad = sum(t.tracebacks + t.hangs + t.lost + t.bad_message + t.no_resume
-              for t in TABLE.values())
+    bad = sum(t.tracebacks + t.hangs + t.lost + t.bad_message + t.no_resume + t.wrong
+              + t.left + t.slow for t in TABLE.values())
     return 1 if bad or "harness" in TABLE else 0
 
 

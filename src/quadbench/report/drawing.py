@@ -146,10 +146,20 @@ class FigureJobs:
         """Wait for every figure; return the embedded PNGs by stem (None: not embedded)."""
         return {stem: f.result() for stem, f in zip(self.stems, self._futures, strict=True)}
 
-    def close(self) -> None:
-        """Stop: figures not started are dropped, the workers end."""
+    def close(self, kill: bool = False) -> None:
+        """Stop: figures not started are dropped, the workers end.
+
+        ``kill``: on an interrupt, the workers are killed rather than waited for (a figure
+        takes up to a few seconds to draw; its half-written file is in the scratch folder,
+        which is removed).
+        """
         for f in self._futures:
             f.cancel()
+        if kill:
+            # the executor has no public way to stop a running task: its worker processes
+            # (a private attribute, present since Python 3.2) are killed instead
+            for proc in list(getattr(self._pool, "_processes", {}).values()):
+                proc.kill()
         self._pool.shutdown(wait=True, cancel_futures=True)
 
 
@@ -172,8 +182,10 @@ def write_figures(figures: Sequence[Spec], formats: tuple[str, ...], figdir: Pat
         more = FigureJobs(rest, formats, figdir, jobs)
         try:
             done.update(more.results())
-        finally:
-            more.close()
+        except BaseException:
+            more.close(kill=True)  # an interrupt: stop now, not after the figures
+            raise
+        more.close()
     else:
         with publication_style():
             for stem, _cap, make in rest:

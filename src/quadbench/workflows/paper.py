@@ -217,6 +217,11 @@ def write_paper(out: str | Path, *, quick: bool = False,
             write_report(res, staged, figure_specs(res), formats=formats, note=note,
                          started=early[0] if early else None)
             od.publish(staged, last="report.html")
+        except BaseException:
+            for jobs in early:  # an interrupt: stop the figure worker now
+                jobs.close(kill=True)
+            early.clear()
+            raise
         finally:
             for jobs in early:
                 jobs.close()
