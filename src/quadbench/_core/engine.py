@@ -453,11 +453,18 @@ def _control_lanes(plant, L, law, lanes_law, base, n_runs, k, t, n_steps, c, tc,
                 # measured by _measure_lanes, into the XM rows only
                 for i in range(NX):
                     xml[i] = b[LXM + i * L + l]
-            # the law reads a copy of the reference row, fresh for every lane: whatever it
-            # writes there cannot reach the errors, the metrics or the other lanes
-            for i in range(NREF):
-                r_law[i] = r[i]
-            if call_law(law, t, xml, r_law, gains[run], p_ctrl[run], mem[l], tc, ul, aux[l],
+            # what a law writes into the reference row must not reach the errors, the
+            # metrics or the other lanes: a single run stores its errors before the law
+            # (ref_eval rewrites every slot of r at the next instant), a batch hands every
+            # lane a fresh copy
+            r_in = r
+            if L == 1:
+                _store_errors(L, l, b, C, r, xt[l])
+            else:
+                for i in range(NREF):
+                    r_law[i] = r[i]
+                r_in = r_law
+            if call_law(law, t, xml, r_in, gains[run], p_ctrl[run], mem[l], tc, ul, aux[l],
                         work[l]) != 0:
                 status[run] = ST_LAW_ERROR
                 stop[run] = k
@@ -478,8 +485,6 @@ def _control_lanes(plant, L, law, lanes_law, base, n_runs, k, t, n_steps, c, tc,
                     aux[0, i] = b[LAUX + i * L]
         for i in range(NU):
             st(b, UC + i * L + l, ld(ul, i))
-        if L == 1:
-            _store_errors(L, l, b, C, r, xt[l])
         if plant is not PAPER:
             flags = actuate_lane(plant, L, l, b, ul, p_plant, physical, eff, w2[l], uact[l],
                                   k == 0)
