@@ -9,8 +9,8 @@ its own outputs.
 from __future__ import annotations
 
 import json
-import re
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -24,7 +24,6 @@ import pytest
 
 import quadbench as qb
 from conftest import batch_of
-from quadbench._core.engine import ST_INTERRUPTED
 from quadbench._core.lawcheck import LawCheckError
 from quadbench.cli.main import INTERRUPTED, TERMINATED
 from quadbench.control.plugins import load_plugin_file
@@ -158,19 +157,26 @@ def test_a_law_that_writes_its_gains_changes_only_its_own_run(loaded):
 
 # -- item 3: the halt flag and interrupts ----------------------------------------------------
 
-def test_the_engine_stops_at_a_set_halt_flag_with_the_interrupted_status():
+def test_a_halted_engine_ends_its_runs_at_the_next_control_instant():
+    from quadbench._core.engine import ST_COLLAPSED, halt
     from quadbench.sim import engine_call, prepare
 
     setup = prepare("pd", "paper-nominal", duration=5.0)
     run, args = engine_call(setup, 0)
-    args.halt[0] = 1
+    halt(args.opts)  # what an interrupt does from the main thread
     run(*args)
-    assert args.status[0] == ST_INTERRUPTED and args.stop[0] == 0
+    assert args.status[0] == ST_COLLAPSED and args.stop[0] == 0
+    # the engine's copy of the options, not the setup's: the next run is whole
+    assert qb.simulate("pd", "paper-nominal", duration=5.0).status == qb.ExitStatus.OK
+    run2, args2 = engine_call(setup, 0)
+    run2(*args2)
+    assert args2.stop[0] == setup.n_steps
 
 
 def test_an_interrupt_stops_a_long_batch_at_once_and_keeps_no_partial_result():
     from quadbench.sim import prepare
 
+    batch_of([prepare("bsc", "hover", duration=0.1)] * 8)  # compiled before the clock runs
     setup = prepare("bsc", "hover", duration=200.0)
     previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     timer = threading.Timer(1.5, lambda: os.kill(os.getpid(), signal.SIGINT))
@@ -278,22 +284,27 @@ def test_user_sources_follow_a_plugins_own_imports_not_installed_ones(tmp_path):
     assert names == ["pkg_a", "pkg_a.deep"]
 
 
-def test_the_code_key_of_a_plugin_changes_with_its_helper(loaded, tmp_path):
-    from quadbench._core.kernels import code_key
-
+def test_the_code_key_of_a_plugin_changes_with_its_helper(tmp_path):
+    # in a new process (a process keys the code it imported, as it was then)
     helper = tmp_path / "hk_helper.py"
+    path = _plugin(tmp_path, "keyed", "u[3] = yaw()", "from hk_helper import yaw")
+    code = ("import sys\nfrom quadbench.control.plugins import load_plugin_file\n"
+            "from quadbench.control.registry import CONTROLLERS\n"
+            "from quadbench._core.kernels import code_key\n"
+            f"load_plugin_file({str(path)!r})\n"
+            "print(code_key(CONTROLLERS['keyed']), code_key(CONTROLLERS['pd']))\n")
+
+    def keys() -> list[str]:
+        proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                              timeout=300, cwd=tmp_path)
+        assert proc.returncode == 0, proc.stderr
+        return proc.stdout.split()
+
     helper.write_text("from numba import njit\n@njit\ndef yaw():\n    return 0.0\n")
-    sys.path.insert(0, str(tmp_path))
-    try:
-        spec = loaded("keyed", "u[3] = yaw()", "from hk_helper import yaw")
-        k1 = code_key(spec)
-        helper.write_text("from numba import njit\n@njit\ndef yaw():\n    return 1.0\n")
-        k2 = code_key(spec)
-    finally:
-        sys.path.remove(str(tmp_path))
-        sys.modules.pop("hk_helper", None)
-    assert k1 != k2
-    assert code_key(CONTROLLERS["pd"]) == code_key(CONTROLLERS["pd"])
+    k1 = keys()
+    helper.write_text("from numba import njit\n@njit\ndef yaw():\n    return 1.0\n")
+    k2 = keys()
+    assert k1[0] != k2[0] and k1[1] == k2[1]  # the plugin's key moved, the built-in's not
 
 
 # -- run --check: the chosen run with every index checked ------------------------------------

@@ -104,7 +104,7 @@ from .interface import PAPER
 from .lanepass import lane_block_size, lane_rows
 from .lawcall import call_lanes, call_law
 
-__all__ = ["ST_COLLAPSED", "ST_DIVERGED", "ST_INTERRUPTED", "ST_LAW_ERROR", "ST_OK", "run_impl"]
+__all__ = ["ST_COLLAPSED", "ST_DIVERGED", "ST_LAW_ERROR", "ST_OK", "halt", "run_impl"]
 
 E_X, E_Y, E_Z, E_PSI, E_NORM, E_TILT = range(6)
 """Rows of the control block's error block: position and yaw errors [m, rad], ‖e_pos‖ [m],
@@ -115,7 +115,6 @@ ST_OK = 0
 ST_COLLAPSED = 1
 ST_DIVERGED = 2
 ST_LAW_ERROR = 3
-ST_INTERRUPTED = 4
 
 
 
@@ -512,6 +511,18 @@ def _control_lanes(plant, L, law, lanes_law, base, n_runs, k, t, n_steps, c, tc,
     return ended, li
 
 
+def halt(opts: np.ndarray) -> None:
+    """Stop the runs reading ``opts`` (an engine's own copy) at their next control instant.
+
+    Called from another thread (an interrupt, :mod:`quadbench._core.interrupt`): the
+    collapse angle becomes −1, so every lane's tilt check fails at its next control
+    instant and the runs end, as collapsed, through the loop's one exit. A flag of its own
+    would be a second exit of the hot loop, which cost 1.5–3 % of a paper-plant single
+    run (measured 2026-12-22); the runs are abandoned, so their status does not matter.
+    """
+    opts[O_COLLAPSE_TILT] = -1.0
+
+
 @njit(inline="always", error_model="numpy")
 def _carve2(buf, o, rows, cols):
     # a (rows, cols) view of the next slots of a flat scratch buffer, and the next offset
@@ -521,7 +532,7 @@ def _carve2(buf, o, rows, cols):
 
 @njit(error_model="numpy")
 def run_impl(plant, L, grp, law, lanes_law, n_runs, physical, p_plant, eff, per_run, reference,
-             disturbance, dt, n_steps, ctrl_every, opts, halt, outputs, log_every, logs):
+             disturbance, dt, n_steps, ctrl_every, opts, outputs, log_every, logs):
     """Simulate lane group ``grp``: runs ``grp·L .. grp·L + L − 1`` (those below ``n_runs``).
 
     Compiled per plant and lane count (literal arguments: the offsets of the lane
@@ -566,11 +577,9 @@ def run_impl(plant, L, grp, law, lanes_law, n_runs, physical, p_plant, eff, per_
         Number of integration steps.
     opts : ndarray (NOPT,)
         Collapse radius [m], grace time [s], onset [s], recovery band [m], rotor-reaction
-        flag, start of the steady-state window [s], collapse angle [rad].
-    halt : ndarray (1,) int64
-        Read at every control instant: nonzero (set by another thread on an interrupt)
-        ends the active runs there with ``ST_INTERRUPTED``, so a caller stops within one
-        control period (their outputs are then partial).
+        flag, start of the steady-state window [s], collapse angle [rad]. Read at every
+        control instant: an interrupt stops the runs by setting the collapse angle to −1
+        from another thread (:func:`halt`), so they end through the loop's one exit.
     outputs : tuple
         ``acc`` (n_runs, NMET) metric accumulators, ``status`` and ``stop`` (n_runs,)
         int64: ``ST_*`` and the step at which each run ended. Overwritten.
@@ -598,7 +607,6 @@ def run_impl(plant, L, grp, law, lanes_law, n_runs, physical, p_plant, eff, per_
     p_plant = unmanaged(p_plant)
     eff = unmanaged(eff)
     opts = unmanaged(opts)
-    halt = unmanaged(halt)
     ns = NX if plant is PAPER else NS
     base = grp * L
     S, T, K1, K2, K3, K4, U, W, F0, F1, F2, DS, DB, P, EF, NB = blocks(ns, L)
@@ -676,12 +684,6 @@ def run_impl(plant, L, grp, law, lanes_law, n_runs, physical, p_plant, eff, per_
     lanes = plain(L)
     for k in range(n_steps + 1):
         if countdown == 0 or k == n_steps:
-            if halt[0] != 0:
-                for l in range(L):
-                    if act[l] != 0:
-                        status[base + l] = ST_INTERRUPTED
-                        stop[base + l] = k
-                break
             countdown = ctrl_every
             ref_eval(traj, tdata, ref_table, ci, k * dt, r)
             ci += 1

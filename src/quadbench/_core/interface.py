@@ -106,9 +106,8 @@ ENTRY: tuple[Arg, ...] = (
     Arg("n_steps", _I, "integration steps per run"),
     Arg("ctrl_every", _I, "integration steps per control period"),
     Arg("opts", _A1, "run options (NOPT,): collapse radius, grace, onset, … "
-        "(quadbench.metrics.O_*)", "m, s, rad"),
-    Arg("halt", _I1, "input (1,): nonzero asks the loop to stop at its next control instant "
-        "(an interrupt); the runs then end with ST_INTERRUPTED"),
+        "(quadbench.metrics.O_*); the entry's own copy (an interrupt writes it: "
+        "quadbench._core.engine.halt)", "m, s, rad"),
     Arg("acc", _A2, "output: metric accumulators (n_runs, NMET)", group="outputs"),
     Arg("status", _I1, "output: engine status per run (ST_*)", group="outputs"),
     Arg("stop", _I1, "output: the step at which each run ended", group="outputs"),

@@ -4,8 +4,8 @@ A compiled loop holds the main thread until it returns, and Python runs signal h
 only between bytecodes of the main thread: a run of minutes would ignore Ctrl-C for
 minutes. :func:`run_interruptibly` therefore runs the compiled parts in worker threads
 (the engine releases the GIL) while the main thread waits, where the interrupt arrives at
-once. It then sets the ``halt`` flag the engine reads at every control instant
-(:data:`quadbench._core.interface.ENTRY`), waits for the parts to stop and re-raises the
+once. It then calls ``stop`` (for the engine: :func:`quadbench._core.engine.halt`, which
+ends every run at its next control instant), waits for the parts to stop and re-raises the
 interrupt. A part that does not stop within :data:`GRACE` (a controller law stuck in an
 endless loop never returns to the engine) is left behind in its daemon thread, and the
 interrupt is raised all the same: the caller gets control back, and a command line exits.
@@ -17,8 +17,6 @@ import threading
 import time
 from collections.abc import Callable, Sequence
 
-import numpy as np
-
 __all__ = ["GRACE", "TimedOut", "run_interruptibly"]
 
 GRACE = 0.5
@@ -29,17 +27,18 @@ class TimedOut(Exception):
     """The parts did not return within the ``timeout`` of :func:`run_interruptibly`."""
 
 
-def run_interruptibly(parts: Sequence[Callable[[], None]], halt: np.ndarray, *,
-                      threads: bool = True, timeout: float | None = None) -> None:
+def run_interruptibly(parts: Sequence[Callable[[], None]],
+                      stop: Callable[[], None] | None = None, *, threads: bool = True,
+                      timeout: float | None = None) -> None:
     """Run ``parts`` (each in its own thread) until all return, or until an interrupt.
 
     Parameters
     ----------
     parts : sequence of callables
         Compiled work that reads ``halt``; each runs in a daemon thread.
-    halt : ndarray (1,) int64
-        Set to 1 when the main thread is interrupted (the parts then stop at their next
-        control instant).
+    stop : callable or None
+        Called when the main thread is interrupted: it makes the parts return soon (the
+        engine's at their next control instant).
     threads : bool
         False runs the parts here, one after the other (short work, or a call from a thread
         other than the main one, where no signal arrives): no thread is started.
@@ -85,7 +84,8 @@ def run_interruptibly(parts: Sequence[Callable[[], None]], halt: np.ndarray, *,
                 if end is not None and time.monotonic() > end:
                     raise TimedOut
     except BaseException:
-        halt[0] = 1
+        if stop is not None:
+            stop()
         deadline = time.monotonic() + GRACE
         for d in done:
             d.wait(max(deadline - time.monotonic(), 0.0))

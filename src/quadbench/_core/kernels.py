@@ -323,9 +323,13 @@ def _lanes_source(spec: Any) -> str:
                              nmem=spec.lane_mem, cache=spec.cacheable)
 
 
+@cache
 def _law_extra(spec: Any) -> bytes:
     # what identifies a plugin's code: its file's bytes, and those of the user's own files
-    # it imports (a compiled helper there is inlined into the kernel)
+    # it imports (a compiled helper there is inlined into the kernel). Read once per spec
+    # and process: the kernel is compiled from the code this process imported, so the key
+    # is of the sources as they were then, not as a later edit left them (and reading
+    # them costs ~5 ms, once rather than at every run)
     extra = spec.source_key()
     if not spec.builtin and spec.source is not None:
         for name, text in cachekey.user_sources(spec.source):
@@ -564,9 +568,13 @@ def ensure(tasks: Iterable[Task], progress: Callable[[str], None] | None = None,
             raise
         finally:
             pool.join()
+    from .interrupt import run_interruptibly
+
     for task in local:
         try:
-            task.build()
+            # in a worker thread: LLVM holds the thread that compiles for seconds, and
+            # Ctrl-C must not wait for it (an abandoned compile leaves no .ok marker)
+            run_interruptibly([task.build])
         except QuadbenchError as exc:
             errors.append(str(exc))
     if errors:

@@ -114,7 +114,7 @@ def _timed(spec: Any, what: str, work: Callable[[], None]) -> None:
             errors.append(exc)
 
     try:
-        run_interruptibly([run], np.zeros(1, dtype=np.int64), timeout=TIMEOUT)
+        run_interruptibly([run], timeout=TIMEOUT)
     except TimedOut:
         raise _fail(spec, f"{what} did not return within {TIMEOUT:g} s on the check's "
                           "inputs (an endless loop?)") from None

@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 
 from .._checks import integer
-from .._core.engine import ST_COLLAPSED, ST_DIVERGED, ST_INTERRUPTED, ST_LAW_ERROR
+from .._core.engine import ST_COLLAPSED, ST_DIVERGED, ST_LAW_ERROR, halt
 from .._core.interface import PLANT_FULL, EngineArgs
 from .._core.interrupt import run_interruptibly
 from ..errors import InvalidParameterError
@@ -31,13 +31,6 @@ THREADED_WORK = 200_000
 """Run-steps from which a single run goes to a worker thread, so that Ctrl-C stops it at
 once (:mod:`quadbench._core.interrupt`); shorter built-in runs end within ~0.1 s anyway and
 skip the thread's start. A plugin's law always runs in one (it may never return)."""
-
-
-def _interrupted(status: np.ndarray) -> None:
-    # the halt flag was set without an interrupt reaching this thread (a halt from a
-    # caller's own thread): the runs are partial, so no result may be built from them
-    if np.any(status == ST_INTERRUPTED):
-        raise KeyboardInterrupt
 
 
 def run_outcome(acc: np.ndarray, status: int, stop: int, dt: float,
@@ -92,7 +85,7 @@ def engine_args(setup: RunSetup, *, law: int, lanes_law: int, lanes: int, gains:
         noise_std=noise_std,
         seeds=seeds, traj=setup.traj, tdata=setup.tdata, ref_table=setup.ref_table,
         dprog=setup.dprog, dtable=setup.dtable, dt=setup.dt, n_steps=setup.n_steps,
-        ctrl_every=setup.ctrl_every, opts=setup.opts, halt=np.zeros(1, dtype=np.int64),
+        ctrl_every=setup.ctrl_every, opts=setup.opts.copy(),  # its own: see engine.halt
         acc=np.zeros((n, NMET)),
         status=np.zeros(n, dtype=np.int64), stop=np.zeros(n, dtype=np.int64),
         log_every=max(log_every, 0), log_t=np.empty(n_log), log_x=np.empty((n_log, NX)),
@@ -125,9 +118,8 @@ def run_setup(setup: RunSetup, log_every: int = 1) -> SimResult:
         log_rows(setup.n_steps, setup.ctrl_every, log_every),
         log_width(setup.plant == PLANT_FULL))}, SHRINK_HINT)
     run, args = engine_call(setup, log_every)
-    run_interruptibly([lambda: run(*args)], args.halt,
+    run_interruptibly([lambda: run(*args)], lambda: halt(args.opts),
                       threads=not setup.spec.builtin or setup.n_steps >= THREADED_WORK)
-    _interrupted(args.status)
     st, sp = int(args.status[0]), int(args.stop[0])
     log_t = args.log_t
     if st == ST_LAW_ERROR:
@@ -210,9 +202,8 @@ def run_batch(setup: RunSetup, gains: np.ndarray, p_ctrl: np.ndarray, x0: np.nda
     # batch within a control period (quadbench._core.interrupt)
     edges = np.linspace(0, groups, workers + 1).round().astype(int)
     run_interruptibly([part(a, b) for a, b in zip(edges[:-1], edges[1:], strict=True)],
-                      args.halt)
+                      lambda: halt(args.opts))
     acc, status, stop = args.acc, args.status, args.stop
-    _interrupted(status)
     if np.any(status == ST_LAW_ERROR):
         raise law_failure(setup, int(stop[np.argmax(status == ST_LAW_ERROR)]))
     return acc, status, stop
