@@ -46,6 +46,8 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from test_hardening_core import TEMPLATE  # the hostile plugins' template (a PD cascade)
+
 INTERRUPTED = "quadbench: interrupted; run the same command again to resume"
 PY = [sys.executable, "-m", "quadbench"]
 _EXC = re.compile(r"^(Traceback|\w+(Error|Exception|Interrupt)\b)", re.M)
@@ -643,41 +645,7 @@ HOSTILE = {  # name: (imports, mischief, what must happen)
     "endless-now": ("", "k = 0.0\nwhile t >= 0.0:\n    k += 1.0\nu[3] = k", "refused"),
 }
 
-_HOSTILE_SRC = """
-from dataclasses import dataclass
-from numba import njit
-import quadbench as qb
-from quadbench.control.cascade import MODE_EXACT, outer_to_attitude, publish_targets
-from quadbench.control.gains import Gains, gain
-{imports}
-
-
-@dataclass(frozen=True)
-class HGains(Gains):
-    kp: float = gain(4.0, "1/s2")
-
-
-@njit(error_model="numpy")
-def law(t, x, r, g, pm, mem, dtc, u, aux, work):
-    ax = g[0] * (r[0] - x[8]) + 4.0 * (r[3] - x[9])
-    ay = g[0] * (r[1] - x[10]) + 4.0 * (r[4] - x[11])
-    az = g[0] * (r[2] - x[6]) + 4.0 * (r[5] - x[7])
-    outer_to_attitude(ax, ay, az, x, r, pm, mem, dtc, 50.0, MODE_EXACT, work, None)
-    u[0] = work[0]
-    u[1] = (400.0 * (work[1] - x[0]) + 40.0 * (work[2] - x[1])) * pm[{b1}]
-    u[2] = (400.0 * (work[4] - x[2]) + 40.0 * (work[5] - x[3])) * pm[{b2}]
-    u[3] = 0.0
-    publish_targets(aux, work, r)
-{mischief}
-
-
-qb.register_controller("{name}", law, HGains, summary="hostile: {name}")
-"""
-
-
 def _write_hostile(folder: Path) -> dict[str, Path]:
-    from quadbench.params import P_INV_B1, P_INV_B2
-
     folder.mkdir(parents=True, exist_ok=True)
     (folder / "fz_helper.py").write_text("from numba import njit\n@njit\ndef poke(u):\n"
                                          "    u[6] = 2.0\n")
@@ -685,8 +653,7 @@ def _write_hostile(folder: Path) -> dict[str, Path]:
     for name, (imports, mischief, _) in HOSTILE.items():
         indented = "\n".join("    " + ln for ln in mischief.splitlines())
         path = folder / f"{name.replace('-', '_')}.py"
-        path.write_text(_HOSTILE_SRC.format(name=name, imports=imports, mischief=indented,
-                                            b1=P_INV_B1, b2=P_INV_B2))
+        path.write_text(TEMPLATE.format(name=name, imports=imports, mischief=indented))
         out[name] = path
     return out
 
@@ -727,8 +694,8 @@ def hostile_plugin_cases(tmp: Path) -> None:
                         t.notes.append(f"{name}: batch rows differ from the single run")
     # Ctrl-C in an endless loop that starts after the check's inputs
     endless = folder / "endless_later.py"
-    endless.write_text(_HOSTILE_SRC.format(
-        name="endless-later", imports="", b1=0, b2=0,
+    endless.write_text(TEMPLATE.format(
+        name="endless-later", imports="",
         mischief="    k = 0.0\n    while t >= 0.5:\n        k += 1.0\n    u[3] = k"))
     subprocess.run(PY + ["run", "--plugin", str(endless), "-c", "endless-later", "-s",
                          "hover", "--duration", "0.3"], capture_output=True, timeout=600)

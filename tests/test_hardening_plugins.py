@@ -8,7 +8,6 @@ Python policies (8).
 
 import json
 import os
-import subprocess
 import sys
 import textwrap
 from dataclasses import dataclass
@@ -23,18 +22,7 @@ from quadbench.control.gains import Gains, gain
 from quadbench.control.pd import PDGains, pd_compute
 from quadbench.control.plugins import load_plugin_file
 from quadbench.control.registry import CONTROLLERS, PluginError, unregister
-
-
-def _cli(*args, env=None, timeout=600):
-    return subprocess.run([sys.executable, "-m", "quadbench", *map(str, args)],
-                          capture_output=True, text=True, timeout=timeout,
-                          env=dict(os.environ, **(env or {})))
-
-
-def _problems(stderr):
-    # stderr without the compilation notices (a fresh kernel cache prints them first)
-    return [ln for ln in stderr.strip().splitlines()
-            if not ln.startswith(("quadbench: compiling ", "quadbench: compiled in "))]
+from test_plugins import _cli, _problems
 
 
 def _one_error(out):
