@@ -249,7 +249,9 @@ def large_and_deep_cases(tmp: Path) -> None:
                      ["run", "-c", "bsc", "-s", "hover", "--gains", str(p)],
                      ["sweep", str(p), "--out", str(tmp / "lg-out")],
                      ["tune", "--config", str(p), "--out", str(tmp / "lg-out")]):
-            run("over-large and deep files", argv, timeout=120, expect=(2,), note=name)
+            # a byte-order mark is no error (issue 28): that file is a valid run file
+            ok = (0, 2) if name == "bom.toml" else (2,)
+            run("over-large and deep files", argv, timeout=120, expect=ok, note=name)
 
 
 def output_path_cases(tmp: Path) -> None:

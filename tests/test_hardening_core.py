@@ -115,7 +115,7 @@ def test_a_compiled_helper_writing_past_an_array_is_caught_by_the_guards(loaded,
     sys.path.insert(0, str(tmp_path))
     try:
         loaded("helper-oob", "poke(u)", "from hh_poke import poke")
-        with pytest.raises(LawCheckError, match=r"compiled, it writes u\[6\] \(3 past the end"):
+        with pytest.raises(LawCheckError, match=r"writes u\[6\] \(3 past the end"):
             qb.simulate("helper-oob", "hover", duration=0.2)
     finally:
         sys.path.remove(str(tmp_path))
@@ -342,3 +342,17 @@ def test_a_sweep_resumed_after_an_edit_of_its_plugin_is_a_different_sweep(tmp_pa
                                              "5.0 * (r[R_V] - x[X_DX])"))
     again = subprocess.run(argv, capture_output=True, text=True, timeout=900)
     assert again.returncode == 2 and "holds a different sweep" in again.stderr
+
+
+def test_the_check_itself_cannot_corrupt_memory_through_a_helper(tmp_path):
+    # the Python pass calls the compiled helper too: with exact-size arrays its write past
+    # u went onto the heap, and about one process in two then aborted or segfaulted
+    (tmp_path / "hh_poke2.py").write_text(
+        "from numba import njit\n@njit\ndef poke(u):\n    u[6] = 2.0\n")
+    path = _plugin(tmp_path, "helper-oob2", "poke(u)", "from hh_poke2 import poke")
+    for _ in range(4):
+        proc = subprocess.run([sys.executable, "-m", "quadbench", "run", "--plugin", str(path),
+                               "-c", "helper-oob2", "-s", "hover", "--duration", "0.5"],
+                              capture_output=True, text=True, timeout=300, cwd=tmp_path)
+        assert proc.returncode == 2, (proc.returncode, proc.stderr[-300:])
+        assert "a compiled helper it calls writes u[6]" in proc.stderr

@@ -96,6 +96,8 @@ def _python_calls(spec: Any, law: Callable[..., Any], call: Callable[..., Any]) 
     # exceptions are Python's semantics, not the compiled law's (1/0 is inf there).
     try:
         call(law)
+    except LawCheckError:
+        raise
     except IndexError as exc:
         raise _fail(spec, f"as Python it indexes outside its arrays ({exc})") from None
     except Exception:  # noqa: BLE001 - the compiled check below decides
@@ -141,27 +143,42 @@ def check_law(spec: Any, address: int | None) -> None:
     g0, pm0 = _defaults(spec)
     ng = g0.size
     py = getattr(spec.law, "py_func", spec.law)
+    sizes = {"x": NX, "r": NREF, "g": ng, "pm": NP, "mem": NMEM, "u": NU, "aux": NAUX,
+             "work": NWORK}
+
+    def guarded() -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+        # every array inside guard values; the views have the contract's lengths, so
+        # Python indexing past them raises, and a compiled write past them hits a guard
+        bufs = {k: np.full(n + 2 * PAD, _guard()) for k, n in sizes.items()}
+        views = {k: b[PAD:PAD + sizes[k]] for k, b in bufs.items()}
+        for k in ("mem", "u", "aux", "work"):
+            views[k][:] = 0.0
+        views["g"][:] = g0
+        views["pm"][:] = pm0
+        return bufs, views
+
+    def kept(bufs: dict[str, np.ndarray], views: dict[str, np.ndarray], x: np.ndarray,
+             r: np.ndarray, how: str) -> None:
+        for k, b in bufs.items():
+            _guards_kept(spec, k, sizes[k], b, how)
+        _inputs_kept(spec, {"x": (x, views["x"]), "r": (r, views["r"]),
+                            "g": (g0, views["g"]), "pm": (pm0, views["pm"])})
 
     def python(law: Callable[..., Any]) -> None:
-        mem, aux, work, u = np.zeros(NMEM), np.zeros(NAUX), np.zeros(NWORK), np.zeros(NU)
-        g, pm = g0.copy(), pm0.copy()
+        # compiled helpers the Python law calls write through raw pointers: the guards
+        # keep that off the heap (an exact-size array would not) and see it
+        bufs, v = guarded()
         for t, x, r in _inputs():
-            xs, rs = x.copy(), r.copy()
-            law(t, x, r, g, pm, mem, 0.001, u, aux, work)
-            _inputs_kept(spec, {"x": (xs, x), "r": (rs, r), "g": (g0, g), "pm": (pm0, pm)})
+            v["x"][:] = x
+            v["r"][:] = r
+            law(t, v["x"], v["r"], v["g"], v["pm"], v["mem"], 0.001, v["u"], v["aux"],
+                v["work"])
+            kept(bufs, v, x, r, "a compiled helper it calls writes")
 
     _timed(spec, "as Python, the law", lambda: _python_calls(spec, py, python))
     if address is None:
         return
-    guard = _guard()
-    sizes = {"x": NX, "r": NREF, "g": ng, "pm": NP, "mem": NMEM, "u": NU, "aux": NAUX,
-             "work": NWORK}
-    bufs = {k: np.full(n + 2 * PAD, guard) for k, n in sizes.items()}
-    views = {k: b[PAD:PAD + sizes[k]] for k, b in bufs.items()}
-    for k in ("mem", "u", "aux", "work"):
-        views[k][:] = 0.0
-    views["g"][:] = g0
-    views["pm"][:] = pm0
+    bufs, views = guarded()
     P = ctypes.POINTER(ctypes.c_double)
     fn = ctypes.CFUNCTYPE(ctypes.c_int32, ctypes.c_double, P, P, P, ctypes.c_int64, P, P,
                           ctypes.c_double, P, P, P)(address)
@@ -175,21 +192,18 @@ def check_law(spec: Any, address: int | None) -> None:
             views["r"][:] = r
             fn(t, ptr("x"), ptr("r"), ptr("g"), ng, ptr("pm"), ptr("mem"), 0.001, ptr("u"),
                ptr("aux"), ptr("work"))
-            for k, b in bufs.items():
-                _guards_kept(spec, k, sizes[k], b)
-            _inputs_kept(spec, {"x": (x, views["x"]), "r": (r, views["r"]),
-                                "g": (g0, views["g"]), "pm": (pm0, views["pm"])})
+            kept(bufs, views, x, r, "compiled, it writes")
 
     _timed(spec, "compiled, the law", compiled)
 
 
-def _guards_kept(spec: Any, name: str, size: int, buf: np.ndarray) -> None:
+def _guards_kept(spec: Any, name: str, size: int, buf: np.ndarray, how: str) -> None:
     bits = buf.view(np.uint64)
     bad = np.flatnonzero(np.concatenate((bits[:PAD], bits[PAD + size:])) != _GUARD_BITS)
     if bad.size:
         i = int(bad[0])
         offset = i - PAD if i < PAD else size + (i - PAD)
-        raise _fail(spec, f"compiled, it writes {_what(name, size, offset)}")
+        raise _fail(spec, f"{how} {_what(name, size, offset)}")
 
 
 def _inputs_kept(spec: Any, pairs: dict[str, tuple[np.ndarray, np.ndarray]]) -> None:
@@ -248,7 +262,7 @@ def check_lanes(spec: Any, address: int | None, lanes: int) -> None:
             fill(blk, x, r)
             before = blk.copy()
             fn(t, blk.ctypes.data_as(P), ng, 0.001)
-            _guards_kept(spec, "the lane block", size, buf)
+            _guards_kept(spec, "the lane block", size, buf, "compiled, its lane form writes")
             kept(before, blk)
 
     _timed(spec, "compiled, the lane form", compiled)
