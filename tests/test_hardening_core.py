@@ -356,3 +356,20 @@ def test_the_check_itself_cannot_corrupt_memory_through_a_helper(tmp_path):
                               capture_output=True, text=True, timeout=300, cwd=tmp_path)
         assert proc.returncode == 2, (proc.returncode, proc.stderr[-300:])
         assert "a compiled helper it calls writes u[6]" in proc.stderr
+
+
+def test_the_built_in_laws_pass_the_plugin_check():
+    # batches hand a built-in law the shared reference row (no copy): that is safe only
+    # because no built-in law writes outside its arrays or into its inputs
+    from quadbench._core import lawcheck
+    from quadbench._core.kernels import LANES, lanes_address, law_address
+
+    checked = 0
+    for name, spec in CONTROLLERS.items():
+        if not spec.builtin:
+            continue
+        lawcheck.check_law(spec, law_address(spec))
+        if spec.lane_law is not None:
+            lawcheck.check_lanes(spec, lanes_address(spec), LANES)
+        checked += 1
+    assert checked >= 10

@@ -47,6 +47,7 @@ O_BAND = 3
 O_ROTOR_REACTION = 4
 O_SSE_START = 5
 O_COLLAPSE_TILT = 6
+O_COPY_REF = 7  # 1: the law reads its own copy of the reference row (a plugin's, in batches)
 NOPT = 8
 
 

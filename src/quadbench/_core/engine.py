@@ -85,6 +85,7 @@ from ..metrics import (
     O_COLLAPSE_GRACE,
     O_COLLAPSE_RADIUS,
     O_COLLAPSE_TILT,
+    O_COPY_REF,
     O_ONSET,
     O_ROTOR_REACTION,
     O_SSE_START,
@@ -404,6 +405,7 @@ def _control_lanes(plant, L, law, lanes_law, base, n_runs, k, t, n_steps, c, tc,
     # a single run has no lanes to share a pass: it takes the lane-by-lane path. Its
     # engine passes lanes_law None, so Numba leaves the batch-only code out of its compile
     # (it prunes a branch on ``is None``, not one on the literal L)
+    copy_ref = opts[O_COPY_REF] != 0.0
     together = False
     lanes_on = False
     if lanes_law is not None:
@@ -459,7 +461,7 @@ def _control_lanes(plant, L, law, lanes_law, base, n_runs, k, t, n_steps, c, tc,
             r_in = r
             if L == 1:
                 _store_errors(L, l, b, C, r, xt[l])
-            else:
+            elif copy_ref:  # a plugin's law (the built-in ones are checked not to write r)
                 for i in range(NREF):
                     r_law[i] = r[i]
                 r_in = r_law

@@ -15,6 +15,7 @@ from ..errors import InvalidParameterError
 from ..layout import NAUX, NDIST, NS, NU, NX
 from ..metrics import (
     NMET,
+    O_COPY_REF,
     finalize,
 )
 from ..results import ExitStatus, SimResult
@@ -62,6 +63,15 @@ def law_failure(setup: RunSetup, stop: int) -> InvalidParameterError:
                        "NUMBA_DISABLE_JIT=1 to see the Python traceback)")
 
 
+def _engine_opts(setup: RunSetup) -> np.ndarray:
+    # the entry's own copy of the run options (an interrupt writes it: engine.halt); a
+    # plugin's law reads its own copy of the reference row in batches, so that what it
+    # writes there cannot reach the other lanes (the built-in laws are checked not to)
+    opts = setup.opts.copy()
+    opts[O_COPY_REF] = 0.0 if setup.spec.builtin else 1.0
+    return opts
+
+
 def engine_args(setup: RunSetup, *, law: int, lanes_law: int, lanes: int, gains: np.ndarray,
                 p_ctrl: np.ndarray, x0: np.ndarray, dist_scale: np.ndarray,
                 noise_std: np.ndarray, seeds: np.ndarray, log_every: int = 0,
@@ -85,7 +95,7 @@ def engine_args(setup: RunSetup, *, law: int, lanes_law: int, lanes: int, gains:
         noise_std=noise_std,
         seeds=seeds, traj=setup.traj, tdata=setup.tdata, ref_table=setup.ref_table,
         dprog=setup.dprog, dtable=setup.dtable, dt=setup.dt, n_steps=setup.n_steps,
-        ctrl_every=setup.ctrl_every, opts=setup.opts.copy(),  # its own: see engine.halt
+        ctrl_every=setup.ctrl_every, opts=_engine_opts(setup),
         acc=np.zeros((n, NMET)),
         status=np.zeros(n, dtype=np.int64), stop=np.zeros(n, dtype=np.int64),
         log_every=max(log_every, 0), log_t=np.empty(n_log), log_x=np.empty((n_log, NX)),
