@@ -365,7 +365,7 @@ def test_the_built_in_laws_pass_the_plugin_check():
     from quadbench._core.kernels import LANES, lanes_address, law_address
 
     checked = 0
-    for name, spec in CONTROLLERS.items():
+    for spec in CONTROLLERS.values():
         if not spec.builtin:
             continue
         lawcheck.check_law(spec, law_address(spec))
