@@ -86,8 +86,7 @@ def loaded(tmp_path):
         return CONTROLLERS[name]
 
     yield load
-    for n in names:
-        unregister(n)
+    unregister(names)
 
 
 # -- item 4: out-of-bounds writes and writes into inputs are refused before any run -------

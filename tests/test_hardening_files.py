@@ -19,6 +19,7 @@ import numpy as np
 import pytest
 
 import quadbench as qb
+from quadbench.errors import ResourceError
 from quadbench.files.outdir import MANIFEST_NAME, OutputDir
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -183,8 +184,18 @@ def test_a_forked_child_does_not_keep_the_folder_locked(tmp_path):
         proc.kill()  # kill -9 of the parent; its forked child lives on
         proc.wait()
         assert _alive(child)
-        with OutputDir(folder, "paper"):  # free: the child closed its copy of the lock
-            pass
+        # free once the child ran its fork handler, which closes its copy of the lock (a
+        # child not yet scheduled when its parent dies holds it for those milliseconds)
+        deadline = time.monotonic() + 10.0
+        while True:
+            try:
+                with OutputDir(folder, "paper"):
+                    break
+            except ResourceError:
+                if time.monotonic() > deadline:
+                    raise
+                time.sleep(0.05)
+        assert _alive(child)  # freed by the living child, not by its death
     finally:
         _kill_orphan(child)
 
