@@ -372,3 +372,23 @@ def test_the_built_in_laws_pass_the_plugin_check():
             lawcheck.check_lanes(spec, lanes_address(spec), LANES)
         checked += 1
     assert checked >= 10
+
+
+def test_a_prepare_hook_whose_length_depends_on_the_model_is_one_error_in_a_sweep(tmp_path):
+    from quadbench.control.registry import PluginError
+    from quadbench.experiments.sweep import SweepSpec, chunk_runs, run_chunk
+
+    path = _plugin(tmp_path, "shifty")
+    text = path.read_text().replace(
+        'summary="hostile: shifty")',
+        'summary="hostile: shifty", prepare=lambda g, m: __import__("numpy").full('
+        '2 if m.m < 0.1 else 3, 4.0))')
+    path.write_text(text)
+    load_plugin_file(path)
+    try:
+        spec = SweepSpec(name="shifty", controllers=("shifty",), scenarios=("hover",),
+                         duration=0.2, grid=(("mass_error", (0.0, -0.9)),))
+        with pytest.raises(PluginError, match="same length for every model"):
+            run_chunk(spec, chunk_runs(spec, 0))
+    finally:
+        unregister(["shifty"])

@@ -31,6 +31,7 @@ from typing import Any
 import numpy as np
 
 from .._jit.rng import seed_key
+from ..control.registry import PluginError
 from ..errors import InvalidParameterError, quote
 from ..files.config import GRID_KEYS as _GRID_KEYS
 from ..files.config import SweepFile, load_config, parse_config
@@ -349,7 +350,16 @@ def run_chunk(spec: SweepSpec, runs: Sequence[dict[str, Any]]) -> list[dict[str,
                                 Iyy=base_model.Iyy * (1 + err[1]),
                                 Izz=base_model.Izz * (1 + err[1]),
                                 kf=base_model.kf * (1 + err[2]))
-                models[err] = (model.to_array(), spec_c.prepare(gains_obj, model))
+                prepared = spec_c.prepare(gains_obj, model)
+                if prepared.shape != gains.shape[1:]:
+                    # one batch holds one gains width: a hook whose length depends on the
+                    # model cannot share it
+                    raise PluginError(
+                        f"controller {ctrl!r}: its prepare= hook returned {prepared.size} "
+                        f"numbers for the model of mass error {err[0]:g}, inertia error "
+                        f"{err[1]:g}, kf error {err[2]:g}, and {gains.shape[1]} for the "
+                        "nominal model; it must return the same length for every model")
+                models[err] = (model.to_array(), prepared)
             p_ctrl[i], gains[i] = models[err]
             x0[i] = t.x0
             if r["initial_offset"] > 0:  # a seeded random direction, fixed length
