@@ -151,9 +151,11 @@ def test_unstable_run_collapses_without_raising(paper):
     assert res.status is qb.ExitStatus.COLLAPSED
     assert 0.0 < res.collapse_time < 5.0
     assert np.all(np.isfinite(res.x))
-    # steady-state error is undefined when the run ends before its final 10 %: NaN, not a number
+    # steady-state error is undefined when the run ends before its final 10 %, and the peak
+    # after the start-up transient when it ends before the grace time: NaN, not a number
     # that looks like a result; everything else is finite
-    assert all(math.isnan(v) == k.startswith("sse_") for k, v in res.metrics.items())
+    assert all(math.isnan(v) == (k.startswith("sse_") or k == "max_err_pos_settled")
+               for k, v in res.metrics.items())
     assert res.metrics["t_end"] == pytest.approx(res.collapse_time)
     # a non-finite state is "diverged", also without an exception
     res = qb.simulate("open-loop", "hover", gains=qb.controller_spec("open-loop").gains_type(

@@ -168,5 +168,6 @@ def test_python_policy_on_the_compiled_plant_matches_the_engine(ctrl, scn, kw):
     b = qb.simulate(ctrl, scn, **kw)
     assert a.status == b.status
     np.testing.assert_array_equal(a.x[-1], b.x[-1])  # same state, bit for bit
-    for k in ("rmse_x", "rmse_pos", "itae_z", "effort_u1", "tv_u2"):
+    for k in ("rmse_x", "rmse_pos", "itae_z", "effort_u1", "tv_u2", "sse_h", "sse_along",
+              "sse_cross", "max_err_pos_settled", "effort_u1_hover"):
         assert a.metrics[k] == pytest.approx(b.metrics[k], rel=1e-9), k

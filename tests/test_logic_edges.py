@@ -300,7 +300,8 @@ def test_metric_names_are_the_documented_ones():
     want = {f"{m}_{a}" for m in ("rmse", "iae", "ise", "itae", "max_err", "sse") for a in axes}
     want |= {f"{m}_u{i}" for m in ("effort", "tv") for i in range(1, 5)}
     want |= {"rmse_pos", "max_err_pos", "sat_fraction", "nonphysical_steps",
-             "u1_negative_steps", "max_roll_pitch_deg", "t_end"}
+             "u1_negative_steps", "max_roll_pitch_deg", "t_end", "sse_h", "sse_along",
+             "sse_cross", "max_err_pos_settled", "effort_u1_hover"}
     assert set(_open((P.m * P.g, 0, 0, 0), duration=0.1).metrics) == want
     with_onset = _open((P.m * P.g, 0, 0, 0), duration=0.1,
                        disturbances=(ConstantForce(t0=0.05),))

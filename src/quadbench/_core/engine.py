@@ -53,6 +53,7 @@ from ..layout import (
     NX,
     R_P,
     R_PSI,
+    R_V,
     U_RES,
     X_PHI,
     X_PSI,
@@ -64,6 +65,7 @@ from ..layout import (
 from ..metrics import (
     M_ANGLE_MAX,
     M_EFFORT,
+    M_EFFORT_HOVER,
     M_IAE,
     M_ITAE,
     M_LAST_OUT,
@@ -72,8 +74,12 @@ from ..metrics import (
     M_NONPHYS,
     M_PEAK_ONSET,
     M_POS_MAX,
+    M_POS_MAX_SETTLED,
     M_SAT,
     M_SSE,
+    M_SSE_ALONG,
+    M_SSE_CROSS,
+    M_SSE_H,
     M_SSE_N,
     M_SUMSQ,
     M_T_END,
@@ -89,6 +95,8 @@ from ..metrics import (
     O_ONSET,
     O_ROTOR_REACTION,
     O_SSE_START,
+    O_WEIGHT,
+    PATH_FRAME_MIN_SPEED,
 )
 from ..params import NP, P_INV_KF, P_INV_KM, P_KF, P_KM, P_KT, P_WMAX, P_WMIN
 from ..trajectories import ref_eval
@@ -245,15 +253,30 @@ def _raise(b, i, v, go):
 
 
 @njit(forceinline=True, error_model="numpy")
-def _metrics_lanes(L, b, C, t, c, opts):
+def _path_frame(r):
+    # the unit tangent (t̂x, t̂y) of the reference's horizontal velocity (world frame), the
+    # x axis where it hovers (docs/model.md §8.1: sse_along, sse_cross); once per control
+    # instant, shared by the lanes
+    vx = r[R_V]
+    vy = r[R_V + 1]
+    vh = sqrt(vx * vx + vy * vy)
+    if vh < PATH_FRAME_MIN_SPEED:
+        return 1.0, 0.0
+    return vx / vh, vy / vh
+
+
+@njit(forceinline=True, error_model="numpy")
+def _metrics_lanes(L, b, C, t, c, opts, tx, ty):
     # streaming metrics of one control step of every controlled lane, one straight-line
     # pass (SIMD): plain sums here, the factors Tc (integrals) are applied once in
-    # metrics.finalize
+    # metrics.finalize. (tx, ty): the reference's path frame (_path_frame)
     E, GO, SAT, NPH, UP, UC, MET, OUT, FL, NC = _control_rows(L)
     E, GO, SAT, NPH, UP, UC, MET = E + C, GO + C, SAT + C, NPH + C, UP + C, UC + C, MET + C
     late = t >= opts[O_SSE_START]
     after = t >= opts[O_ONSET]
+    settled = t >= opts[O_COLLAPSE_GRACE]
     band = opts[O_BAND]
+    weight = opts[O_WEIGHT]
     for l in range(L):
         go = ld(b, GO + l) != 0.0
         _add(b, MET + M_N * L + l, 1.0, go)
@@ -273,7 +296,16 @@ def _metrics_lanes(L, b, C, t, c, opts):
             st(b, UP + j * L + l, u if go else up)
         en = ld(b, E + E_NORM * L + l)
         _raise(b, MET + M_POS_MAX * L + l, en, go)
+        _raise(b, MET + M_POS_MAX_SETTLED * L + l, en, go & settled)
         _raise(b, MET + M_PEAK_ONSET * L + l, en, go & after)
+        # the horizontal error: its norm, and along t̂ and its left normal ẑ × t̂
+        ex = ld(b, E + E_X * L + l)
+        ey = ld(b, E + E_Y * L + l)
+        _add(b, MET + M_SSE_H * L + l, sqrt(ex * ex + ey * ey), go & late)
+        _add(b, MET + M_SSE_ALONG * L + l, ex * tx + ey * ty, go & late)
+        _add(b, MET + M_SSE_CROSS * L + l, ey * tx - ex * ty, go & late)
+        dw = ld(b, UC + l) - weight  # U1 − m g (plant)
+        _add(b, MET + M_EFFORT_HOVER * L + l, dw * dw, go)
         old = ld(b, MET + M_LAST_OUT * L + l)
         st(b, MET + M_LAST_OUT * L + l, t if go & after & (en > band) else old)
         _raise(b, MET + M_ANGLE_MAX * L + l, ld(b, E + E_TILT * L + l), go)
@@ -406,6 +438,8 @@ def _control_lanes(plant, L, law, lanes_law, base, n_runs, k, t, n_steps, c, tc,
     # engine passes lanes_law None, so Numba leaves the batch-only code out of its compile
     # (it prunes a branch on ``is None``, not one on the literal L)
     copy_ref = opts[O_COPY_REF] != 0.0
+    # before any law runs: a single run's law may write into r (see below)
+    tx, ty = _path_frame(r)
     together = False
     lanes_on = False
     if lanes_law is not None:
@@ -509,7 +543,7 @@ def _control_lanes(plant, L, law, lanes_law, base, n_runs, k, t, n_steps, c, tc,
     if plant is PAPER:
         S, T, K1, K2, K3, K4, U, W, F0, F1, F2, DS, DB, P, EF, NB = blocks(NX, L)
         _mix_paper_lanes(L, b, U, C, p_plant, physical, eff)
-    _metrics_lanes(L, b, C, t, c, opts)
+    _metrics_lanes(L, b, C, t, c, opts, tx, ty)
     return ended, li
 
 
@@ -579,7 +613,8 @@ def run_impl(plant, L, grp, law, lanes_law, n_runs, physical, p_plant, eff, per_
         Number of integration steps.
     opts : ndarray (NOPT,)
         Collapse radius [m], grace time [s], onset [s], recovery band [m], rotor-reaction
-        flag, start of the steady-state window [s], collapse angle [rad]. Read at every
+        flag, start of the steady-state window [s], collapse angle [rad], copy-reference
+        flag, the plant's weight m g [N] (``metrics.O_*``). Read at every
         control instant: an interrupt stops the runs by setting the collapse angle to −1
         from another thread (:func:`halt`), so they end through the loop's one exit.
     outputs : tuple
@@ -653,6 +688,7 @@ def run_impl(plant, L, grp, law, lanes_law, n_runs, physical, p_plant, eff, per_
         act[l] = 1
         n_active += 1
         b[MET + M_LAST_OUT * L + l] = -1.0
+        b[MET + M_POS_MAX_SETTLED * L + l] = -1.0  # no instant after the grace time yet
         status[run] = ST_OK
         stop[run] = n_steps
         rng_init(seeds[run], rng[l])

@@ -26,6 +26,7 @@ from ..metrics import (
     O_ONSET,
     O_ROTOR_REACTION,
     O_SSE_START,
+    O_WEIGHT,
 )
 from ..params import QuadParams
 from ..scenarios import Scenario
@@ -308,6 +309,7 @@ def _prepare(controller: Any, scenario: Any, overrides: dict[str, Any], sample: 
     opts[O_ROTOR_REACTION] = 1.0 if reaction else 0.0
     opts[O_SSE_START] = 0.9 * n_steps * dt
     opts[O_COLLAPSE_TILT] = math.radians(tilt)
+    opts[O_WEIGHT] = params.m * params.g  # the plant's, not the controller's (effort_u1_hover)
     config = {
         "controller": spec.name, "scenario": scn.name, "scenario_version": scn.version,
         "plant": plant, "actuators": actuators, "dt": dt, "duration": n_steps * dt,

@@ -21,12 +21,13 @@ from .._core.kernels import wrapped
 from ..control.allocation import wrap_angle
 from ..dynamics.rigid_body import paper_to_state, state_to_paper
 from ..errors import InvalidParameterError, quote
-from ..layout import NAUX, NS, NU, NX, R_P, R_PSI, X_PHI, X_PSI, X_THETA, X_X, X_Y, X_Z
+from ..layout import NAUX, NS, NU, NX, R_P, R_PSI, R_V, X_PHI, X_PSI, X_THETA, X_X, X_Y, X_Z
 from ..metrics import (
     O_COLLAPSE_GRACE,
     O_COLLAPSE_RADIUS,
     O_COLLAPSE_TILT,
     O_ROTOR_REACTION,
+    O_WEIGHT,
     metrics_from_log,
 )
 from ..results import ExitStatus, SimResult
@@ -239,7 +240,9 @@ def simulate_policy(policy: Policy, scenario: str | Scenario, *, name: str = "cu
                            ref[:, R_P + 2] - x_arr[:, X_Z],
                            [wrap_angle(v) for v in ref[:, R_PSI] - x_arr[:, X_PSI]]])
     metrics = metrics_from_log(t_arr, err, u_arr, setup.dt * setup.ctrl_every,
-                               0.9 * setup.n_steps * setup.dt) if t_arr.size else {}
+                               0.9 * setup.n_steps * setup.dt, vref=ref[:, R_V:R_V + 2],
+                               weight=float(setup.opts[O_WEIGHT]),
+                               settle_start=float(grace)) if t_arr.size else {}
     config = {**setup.config, "controller": name, "gains": {}}
     return SimResult(controller=name, scenario=setup.scenario, t=t_arr, x=x_arr, u=u_arr,
                      _ref=ref, aux=np.zeros((t_arr.size, NAUX)), s=np.zeros((t_arr.size, NS)),
