@@ -62,23 +62,31 @@ def test_claims_table_has_brackets_and_the_numeric_claims(report):
         measured, verdict, why = claims[
             f"Collapse order under the growing ramp SMC → PD → BSC ({setting} setting)"]
         for c in ("pd", "smc", "bsc-paper"):
-            b = res.breaking[(setting, c)]
-            assert f"{c} {fmt(b.scale, 4)} [{fmt(b.bracket[0], 4)}, {fmt(b.bracket[1], 4)}]" \
-                in measured
-        # "indistinguishable" exactly where an adjacent pair's ranges overlap
-        overlap = any(
-            not (res.breaking_range(setting, a)[1] < res.breaking_range(setting, b)[0]
-                 or res.breaking_range(setting, b)[1] < res.breaking_range(setting, a)[0])
-            for a, b in (("smc", "pd"), ("pd", "bsc-paper")))
-        assert (verdict == "indistinguishable") == (
-            overlap and "does not hold" not in why.split("feasibility")[0])
+            for r, b in res.by_radius(setting, c).items():
+                assert f"{c} {fmt(b.scale, 4)} [{fmt(b.bracket[0], 4)}, " \
+                       f"{fmt(b.bracket[1], 4)}]" in measured.split(f"{r:g} m: ")[1]
+        # paired by radius: the verdict follows the brackets at each radius, recomputed here
+        per = []
+        for a, b in (("smc", "pd"), ("pd", "bsc-paper")):
+            kinds = set()
+            for r in res.by_radius(setting, a):
+                (lo1, hi1), (lo2, hi2) = (res.by_radius(setting, a)[r].bracket,
+                                          res.by_radius(setting, b)[r].bracket)
+                kinds.add("before" if hi1 < lo2 else "after" if hi2 < lo1 else "open")
+            per.append("holds" if kinds == {"before"} else
+                       "does not hold" if kinds == {"after"} else "indistinguishable")
+        want = ("does not hold" if "does not hold" in per else
+                "holds" if per == ["holds", "holds"] else "indistinguishable")
+        assert verdict == want
+        assert measured.startswith("measured ")
         for text in ("PD collapsed after adding 133.33 % of the first disturbance force",
                      "BSC collapsed after adding about 50 % of the previous disturbance force"):
             m, v, w = claims[f"{text} ({setting} setting)"]
-            assert v in ("holds", "does not hold", "indistinguishable") and "range" in m
-    assert any(v[1] == "indistinguishable" for v in claims.values())  # it does apply here
+            assert v in ("holds", "does not hold", "indistinguishable")
+            assert all(f"({r:g} m)" in m for r in (1.5, 2, 3))
     assert claims["BSC does not cancel system nonlinearities"][1] == "analytical"
     assert all("(0)" not in " ".join(v) for v in claims.values())
+    assert all("exactly 0 < exactly 0" not in " ".join(v) for v in claims.values())
 
 
 def test_breaking_table_shows_bracket_radii_and_range(report):
@@ -129,3 +137,41 @@ def test_the_yaw_claim_is_measured_in_degrees(report):
         shown = measured.split(f"{c} (")[1].split(" deg")[0]
         assert float(shown) == pytest.approx(math.degrees(v), rel=0.01)
     assert "rad" not in measured
+
+
+def test_noise_runs_and_their_specification_are_in_the_data_files(report):
+    from quadbench.scenarios import scenario
+
+    res, tables, data = report
+    std = scenario("helix-noise").noise_std
+    assert [n["std"] for n in data["noise"]["std"]] == list(std)
+    assert data["noise"]["rate_hz"] == pytest.approx(1000.0)
+    rows = [r for r in data["runs"] if r["scenario"] == "helix-noise"]
+    assert {r["controller"] for r in rows} == set(res.noise)
+    for r in rows:
+        assert r["tv_u2"] == res.noise[r["controller"]]["tv_u2_noisy"]
+    # the page's noise table shows the same numbers
+    shown = [float(r[1]) for r in tables["noise-spec"][1:]]
+    assert shown == pytest.approx(list(std), rel=1e-3)
+    noise = {r[0]: r for r in tables["claims"][1:]}[
+        "PD amplifies measurement noise (derivative term): more than SMC and BSC"]
+    assert "read comparatively" in noise[3]
+    for c in ("pd", "smc", "bsc-paper"):
+        gain = res.noise[c]["tv_u2_noisy"] / res.noise[c]["tv_u2_clean"]
+        assert f"{c} {fmt(gain)}×" in noise[3]
+
+
+def test_breaking_points_carry_both_scales_and_say_which_the_bar_is(report):
+    res, tables, data = report
+    for bp in data["breaking_points"]:
+        loss = bp["loss_of_control"]
+        assert loss["collapse_radius"] == 20.0
+        assert loss["bracket"][0] < loss["scale"] <= loss["bracket"][1] + 1e-15
+        # a larger tube cannot be left at a smaller force
+        assert loss["scale"] >= bp["scale"] * (1 - 0.05)
+        assert bp["kind"] in ("tube exit", "loss of control") and bp["reading"]
+        if bp["kind"] == "loss of control":
+            assert loss["bracket"][0] <= bp["bracket"][1] and bp["bracket"][0] <= \
+                loss["bracket"][1]
+    summary = {r[0]: r for r in tables["summary-ideal"][2:]}
+    assert set(summary) == set(res.controllers)

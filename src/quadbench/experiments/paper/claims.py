@@ -10,14 +10,12 @@ statements quote it).
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 from ...control.registry import controller_spec
 from ...metrics import NUMERICAL_FLOOR
 from ...params import QuadParams
 from .results import (
-    ALT_RADII,
-    COLLAPSE_RADIUS,
     LITERAL_SCALE,
     PAPER_TRIO,
     SETTINGS,
@@ -25,7 +23,8 @@ from .results import (
     PaperResults,
 )
 
-__all__ = ["ThrustNeed", "fmt", "literal_thrust", "paper_claims"]
+__all__ = ["ThrustNeed", "fmt", "literal_thrust", "measured_order", "paired_order", "paired_ratio",
+           "paper_claims", "steady_order_claims"]
 
 
 def fmt(v: float | None, digits: int = 3) -> str:
@@ -48,7 +47,12 @@ def fmt(v: float | None, digits: int = 3) -> str:
 
 
 def _rank(values: dict[str, float]) -> str:
-    return " < ".join(f"{k} ({fmt(v)})" for k, v in sorted(values.items(), key=lambda kv: kv[1]))
+    """Rank ``values`` as ``a (1) < b (2) = c (2)``, with "=" between equal values."""
+    items = sorted(values.items(), key=lambda kv: kv[1])
+    out = f"{items[0][0]} ({fmt(items[0][1])})" if items else ""
+    for (_k0, v0), (k, v) in zip(items, items[1:], strict=False):
+        out += f" {'=' if v == v0 else '<'} {k} ({fmt(v)})"
+    return out
 
 
 def _rank_deg(values: dict[str, float]) -> str:
@@ -57,44 +61,100 @@ def _rank_deg(values: dict[str, float]) -> str:
         d = math.degrees(v)
         return f"{d:.1e} deg, numerical floor" if 0 < abs(v) < NUMERICAL_FLOOR else \
             f"{fmt(d)} deg"
-    return " < ".join(f"{k} ({one(v)})" for k, v in sorted(values.items(), key=lambda kv: kv[1]))
+    items = sorted(values.items(), key=lambda kv: kv[1])
+    out = f"{items[0][0]} ({one(items[0][1])})" if items else ""
+    for (_k0, v0), (k, v) in zip(items, items[1:], strict=False):
+        out += f" {'=' if v == v0 else '<'} {k} ({one(v)})"
+    return out
+
+
+def _gain_dict(res: PaperResults, c: str) -> dict[str, float]:
+    g = res.gains.get(c) or controller_spec(c).default_gains()
+    return g.as_dict()
+
+
+def steady_order_claims(nom: dict[str, dict[str, float]],
+                        bsc: dict[str, float] | None = None) -> list[Claim]:
+    """Check the paper's steady-state order claims in x and y, phase-free.
+
+    On the helix a law's steady error is (nearly) constant in the path frame, so e_x and
+    e_y are the same sinusoid a quarter turn apart and mean |e_x| over the last 10 % of
+    the run (a tenth of the turn) depends on where the run ends. Both claims are judged
+    on the steady horizontal error ``sse_h`` (mean ‖e_h‖ over the last 10 %), which does
+    not; the per-axis means are quoted for comparison.
+
+    Parameters
+    ----------
+    nom : dict
+        ``controller -> metrics`` of the nominal helix for :data:`PAPER_TRIO`.
+    bsc : dict or None
+        Metrics of ``bsc`` on the same helix (quoted in the sentence).
+    """
+    vals = {c: nom[c]["sse_h"] for c in PAPER_TRIO}
+    order = sorted(vals, key=vals.__getitem__)
+    floor = max(vals.values()) < NUMERICAL_FLOOR
+    verdict = "not meaningful" if floor else (
+        "holds" if order == ["smc", "pd", "bsc-paper"] else "does not hold")
+    split = "; ".join(
+        f"{c} {fmt(nom[c]['sse_along'])} m along track, {fmt(nom[c]['sse_cross'])} m "
+        f"across" for c in order)
+    out: list[Claim] = []
+    for ax in ("x", "y"):
+        why = (f"phase-free steady error: mean horizontal error ‖e_h‖ over the last 10 % of "
+               f"the helix (paper model, ideal actuators); on the helix e_x and e_y are the "
+               f"same sinusoid a quarter turn apart, so x and y have the same steady error; "
+               f"in the path frame (reference − vehicle): {split}; smallest {order[0]}, "
+               f"largest {order[-1]}; mean |e_{ax}| over the same window (a tenth of the "
+               f"turn, so it depends on where the run ends) would give "
+               + ", ".join(f"{c} {fmt(nom[c][f'sse_{ax}'])} m" for c in order))
+        if bsc is not None:
+            why += (f"; the same backstepping law with reference feedforward (bsc) gives "
+                    f"{fmt(bsc['sse_h'])} m against bsc-paper's {fmt(vals['bsc-paper'])} m")
+        out.append(Claim(f"No disturbance, steady-state error in {ax}: SMC < PD < BSC",
+                         "steady ‖e_h‖ " + _rank(vals), verdict, why))
+    return out
+
+
+def _z_claim(res: PaperResults) -> Claim:
+    nom = {c: res.runs[("ideal", "paper-nominal", c)].metrics for c in res.controllers
+           if ("ideal", "paper-nominal", c) in res.runs}
+    z = {c: nom[c]["sse_z"] for c in PAPER_TRIO}
+    best = min(z, key=z.__getitem__)
+    bscs = [c for c in ("bsc-paper", "bsc") if c in nom]
+    ratios = {c: z["smc"] / nom[c]["sse_z"] if nom[c]["sse_z"] > 0 else math.inf
+              for c in bscs}
+    g = _gain_dict(res, "bsc-paper")
+    k7, k8 = g["k1_z"], g["k2_z"]
+    climb = 0.2  # the helix's żd [m/s]
+    offset = (k7 + k8) * climb / (1 + k7 * k8)
+    floor = [c for c in bscs if nom[c]["sse_z"] < NUMERICAL_FLOOR]
+    big = [c for c, r in ratios.items() if r > 1e11 and c not in floor]
+    verdict = "holds" if big and best == "pd" else "does not hold"
+    parts = []
+    for c in bscs:
+        r = ratios[c]
+        if c in floor:
+            parts.append(f"SMC/{c} = {fmt(r)} compares with an error at round-off")
+        else:
+            parts.append(f"SMC/{c} = {fmt(r)}: the paper's direction "
+                         f"{'holds' if r > 1 else 'does not hold'}, its size (10^12) "
+                         f"{'holds' if r > 1e11 else 'does not'}")
+    why = (f"{best} has the smallest steady z error; " + "; ".join(parts)
+           + f"; bsc-paper's z error {fmt(z['bsc-paper'])} m is the ramp offset "
+             f"(k7 + k8)żd/(1 + k7k8) = {fmt(offset)} m of its missing feedforward (the "
+             f"paper's k7, k8 are our k1_z = {k7:g}, k2_z = {k8:g}; żd = {climb:g} m/s)")
+    if "bsc" in nom:
+        why += (f"; bsc, with the feedforward, has {fmt(nom['bsc']['sse_z'])} m")
+    measured = _rank({**z, **({"bsc": nom["bsc"]["sse_z"]} if "bsc" in nom else {})}) + "; " \
+        + ", ".join(f"SMC/{c} = {fmt(ratios[c])}" for c in bscs)
+    return Claim("z: SMC 10^12 times worse than BSC, PD best", measured, verdict, why)
 
 
 def _order_claims(res: PaperResults) -> list[Claim]:
     nom = {c: res.runs[("ideal", "paper-nominal", c)].metrics for c in PAPER_TRIO}
     bsc = res.runs.get(("ideal", "paper-nominal", "bsc"))
-    out: list[Claim] = []
-    for ax in ("x", "y"):
-        vals = {c: nom[c][f"sse_{ax}"] for c in PAPER_TRIO}
-        order = sorted(vals, key=vals.__getitem__)
-        floor = max(vals.values()) < NUMERICAL_FLOOR
-        verdict = "not meaningful" if floor else (
-            "holds" if order == ["smc", "pd", "bsc-paper"] else "does not hold")
-        why = (f"mean |e_{ax}| over the last 10 % of the helix (paper model, ideal actuators): "
-               f"smallest {order[0]} ({fmt(vals[order[0]])} m), largest {order[-1]} "
-               f"({fmt(vals[order[-1]])} m)")
-        if bsc is not None:
-            why += (f"; the same backstepping law with reference feedforward (bsc) gives "
-                    f"{fmt(bsc.metrics[f'sse_{ax}'])} m against bsc-paper's "
-                    f"{fmt(vals['bsc-paper'])} m")
-        out.append(Claim(f"No disturbance, steady-state error in {ax}: SMC < PD < BSC",
-                         _rank(vals), verdict, why))
-    z = {c: nom[c]["sse_z"] for c in PAPER_TRIO}
-    ratio = z["smc"] / z["bsc-paper"] if z["bsc-paper"] > 0 else math.inf
-    floor = min(z["smc"], z["bsc-paper"]) < NUMERICAL_FLOOR
-    best = min(z, key=z.__getitem__)
-    g = res.gains.get("bsc-paper") or controller_spec("bsc-paper").default_gains()
-    k1, k2 = g.as_dict()["k1_z"], g.as_dict()["k2_z"]
-    climb = 0.2  # the helix's żd [m/s]
-    offset = (k1 + k2) * climb / (1 + k1 * k2)
-    out.append(Claim(
-        "z: SMC 10^12 times worse than BSC, PD best", f"{_rank(z)}; SMC/BSC = {fmt(ratio)}",
-        "not meaningful" if floor else ("holds" if ratio > 1e11 and best == "pd"
-                                        else "does not hold"),
-        (f"SMC/BSC = {fmt(ratio)} compares an error at round-off" if floor else
-         f"{best} is best and SMC/BSC = {fmt(ratio)} (claimed 10^12); bsc-paper's z error "
-         f"{fmt(z['bsc-paper'])} m is the ramp offset (k1+k2)żd/(1+k1k2) = {fmt(offset)} m "
-         f"of its missing feedforward (k1 = {k1:g}, k2 = {k2:g}, żd = {climb:g} m/s)")))
+    out = steady_order_claims(nom, None if bsc is None else bsc.metrics)
+    out.append(_z_claim(res))
     psi = {c: nom[c]["sse_psi"] for c in PAPER_TRIO}
     low = min(psi, key=psi.__getitem__)
     ratio_pd = psi["pd"] / psi["bsc-paper"] if psi["bsc-paper"] > 0 else math.inf
@@ -114,88 +174,160 @@ def _order_claims(res: PaperResults) -> list[Claim]:
     return out
 
 
-def _pair_verdict(res: PaperResults, setting: str, first: str, second: str) -> str:
-    """Return whether ``first`` breaks before ``second``, resolution included.
+def paired_order(res: PaperResults, setting: str, first: str, second: str
+                 ) -> tuple[str, dict[float, str]]:
+    """Whether ``first`` leaves the tube before ``second``, paired by collapse radius.
 
-    ``holds`` if provably before, ``does not hold`` if provably after, else
-    ``indistinguishable`` (their breaking ranges overlap).
+    At each radius the two bisection brackets are compared: ``before`` if ``first``'s
+    bracket lies wholly below ``second``'s, ``after`` if wholly above, ``unresolved`` if
+    they overlap. The order holds (or does not hold) only if it is the same and resolved
+    at every radius; otherwise the two are indistinguishable.
+
+    Returns
+    -------
+    verdict : str
+        ``holds``, ``does not hold`` or ``indistinguishable``.
+    per_radius : dict
+        ``radius [m] -> before | after | unresolved``.
     """
-    lo1, hi1 = res.breaking_range(setting, first)
-    lo2, hi2 = res.breaking_range(setting, second)
-    if hi1 < lo2:
-        return "holds"
-    if hi2 < lo1:
-        return "does not hold"
-    return "indistinguishable"
+    a, b = res.by_radius(setting, first), res.by_radius(setting, second)
+    per: dict[float, str] = {}
+    for r in a:
+        if r not in b:
+            continue
+        (lo1, hi1), (lo2, hi2) = a[r].bracket, b[r].bracket
+        per[r] = "before" if hi1 < lo2 else "after" if hi2 < lo1 else "unresolved"
+    kinds = set(per.values())
+    verdict = ("holds" if kinds == {"before"} else "does not hold" if kinds == {"after"}
+               else "indistinguishable")
+    return verdict, per
 
 
-def _bp_text(res: PaperResults, setting: str, c: str) -> str:
-    b = res.breaking[(setting, c)]
-    lo, hi = res.breaking_range(setting, c)
-    return (f"{c} {fmt(b.scale, 4)} [{fmt(b.bracket[0], 4)}, {fmt(b.bracket[1], 4)}], "
-            f"range {fmt(lo, 4)}–{fmt(hi, 4)}")
+def measured_order(res: PaperResults, setting: str, names: tuple[str, ...]
+                   ) -> dict[float, str]:
+    """Return the measured tube-exit order of ``names`` at each collapse radius, as text.
+
+    ``a → b`` where ``a``'s bracket lies wholly below ``b``'s; ``a ≈ b`` where they
+    overlap (unresolved at that radius).
+    """
+    out: dict[float, str] = {}
+    radii = res.by_radius(setting, names[0])
+    for r in radii:
+        bps = {c: res.by_radius(setting, c)[r] for c in names}
+        order = sorted(names, key=lambda c: bps[c].scale)
+        text = order[0]
+        for p, q in zip(order, order[1:], strict=False):
+            text += " → " if bps[p].bracket[1] < bps[q].bracket[0] else " ≈ "
+            text += q
+        out[r] = text
+    return out
+
+
+def _same_everywhere(orders: dict[float, str]) -> str | None:
+    vals = set(orders.values())
+    return next(iter(vals)) if len(vals) == 1 else None
 
 
 def _collapse_claims(res: PaperResults, setting: str) -> list[Claim]:
-    radii = ", ".join(f"{r:g}" for r in (COLLAPSE_RADIUS, *ALT_RADII))
     tol = "5 %" if res.quick else "1 %"
     bound = res.feasibility[setting]["s_max"]
-    bp = {c: res.breaking[(setting, c)].scale for c in PAPER_TRIO}
-    order = sorted(bp, key=bp.__getitem__)
+    orders = measured_order(res, setting, PAPER_TRIO)
+    radii = list(orders)
     pairs = [("smc", "pd"), ("pd", "bsc-paper")]
-    verdicts = [_pair_verdict(res, setting, a, b) for a, b in pairs]
+    verdicts = [paired_order(res, setting, a, b)[0] for a, b in pairs]
     if "does not hold" in verdicts:
         verdict = "does not hold"
     elif all(v == "holds" for v in verdicts):
         verdict = "holds"
     else:
         verdict = "indistinguishable"
-    above = [c for c in PAPER_TRIO if bp[c] > bound]
+    same = _same_everywhere(orders)
+    order_text = (f"{same} at every radius ({', '.join(f'{r:g}' for r in radii)} m)"
+                  if same is not None else
+                  "; ".join(f"{o} at {r:g} m" for r, o in orders.items()))
     pair_text = "; ".join(
-        f"{a} before {b}: {v}" + (" (ranges overlap)" if v == "indistinguishable" else "")
-        for (a, b), v in zip(pairs, verdicts, strict=True))
-    measured = ("breaking scales [bisection bracket] and their range over collapse radii "
-                f"{radii} m: " + "; ".join(_bp_text(res, setting, c) for c in order))
-    why = (f"breaking scale = smallest ramp scale whose run leaves the 2 m tube (bisection to "
-           f"{tol}); measured order {' → '.join(order)}; {pair_text}; feasibility bound "
-           f"s ≤ {fmt(bound, 4)}: "
-           + ("every breaking scale is at or below it" if not above else
+        f"{a} before {b}: {v} ("
+        + ", ".join(f"{w} at {r:g} m" for r, w in paired_order(res, setting, a, b)[1].items())
+        + ")" for (a, b), v in zip(pairs, verdicts, strict=True))
+    measured = "measured " + order_text + "; tube-exit scale [bisection bracket] by radius: " \
+        + "; ".join(
+            f"{r:g} m: " + ", ".join(
+                f"{c} {fmt(res.by_radius(setting, c)[r].scale, 4)} "
+                f"[{fmt(res.by_radius(setting, c)[r].bracket[0], 4)}, "
+                f"{fmt(res.by_radius(setting, c)[r].bracket[1], 4)}]" for c in PAPER_TRIO)
+            for r in radii)
+    above = [c for c in PAPER_TRIO if res.breaking[(setting, c)].scale > bound]
+    why = (f"each controller's breaking scale is the smallest ramp scale whose run leaves the "
+           f"tube (bisection to {tol}), compared at the same collapse radius; an order holds "
+           f"or fails only if it is the same at every radius with brackets apart; {pair_text}; "
+           f"feasibility bound scale ≤ {fmt(bound, 4)}: "
+           + ("every tube-exit scale is at or below it" if not above else
               f"{', '.join(above)} above it"))
+    loss = {c: res.loss[(setting, c)] for c in PAPER_TRIO if (setting, c) in res.loss}
+    if len(loss) == len(PAPER_TRIO):
+        lo_order = sorted(PAPER_TRIO, key=lambda c: loss[c].scale)
+        why += ("; by loss of control (a 20 m tube, docs/model.md §8.3) the order is "
+                + " → ".join(f"{c} ({fmt(loss[c].scale, 4)})" for c in lo_order))
     out = [Claim(f"Collapse order under the growing ramp SMC → PD → BSC ({setting} setting)",
                  measured, verdict, why)]
-
-    def ratio_range(num: str, den: str) -> tuple[float, float, float]:
-        lo_n, hi_n = res.breaking_range(setting, num)
-        lo_d, hi_d = res.breaking_range(setting, den)
-        return (bp[num] / bp[den], lo_n / hi_d if hi_d > 0 else 0.0,
-                hi_n / lo_d if lo_d > 0 else math.inf)
-
     for num, den, claimed, reading, other, text in (
             ("pd", "smc", (7 / 3, 7 / 3),
-             "s_PD = (1 + 133.33 %) s_SMC = 2.33 s_SMC, SMC being the first to collapse",
-             (4 / 3, "s_PD = 1.33 s_SMC (133.33 % of the force)"),
+             "S_pd = (1 + 133.33 %) S_smc = 2.33 S_smc, SMC being the first to collapse",
+             (4 / 3, "S_pd = 1.33 S_smc (133.33 % of the force)"),
              "PD collapsed after adding 133.33 % of the first disturbance force"),
-            ("bsc-paper", "pd", (1.4, 1.6), "s_BSC = 1.5 s_PD (about 50 % more: 40–60 %)", None,
+            ("bsc-paper", "pd", (1.4, 1.6), "S_bsc = 1.5 S_pd (about 50 % more: 40–60 %)", None,
              "BSC collapsed after adding about 50 % of the previous disturbance force")):
-        r, rlo, rhi = ratio_range(num, den)
-        if rhi < claimed[0] or rlo > claimed[1]:
-            v = "does not hold"
-        elif rlo <= 1.0 <= rhi:
-            v = "indistinguishable"
-        else:
-            v = "holds"
-        why = (f"read as {reading}; measured ratio "
-               f"{fmt(r)} at 2 m, {fmt(rlo)}–{fmt(rhi)} over the breaking ranges")
-        if v == "indistinguishable":
-            why += " (it contains 1: the two collapse at scales that cannot be told apart)"
-        if other is not None:
-            inside = rlo <= other[0] <= rhi
-            why += f"; the other reading, {other[1]}, is {'inside' if inside else 'outside'} it"
-        first = min(bp, key=bp.__getitem__)
-        why += f"; first to collapse here: {first}"
-        out.append(Claim(f"{text} ({setting} setting)",
-                         f"s_{num}/s_{den} = {fmt(r)} (range {fmt(rlo)}–{fmt(rhi)})", v, why))
+        out.append(_ratio_claim(res, setting, num, den, claimed, reading, other,
+                                f"{text} ({setting} setting)"))
     return out
+
+
+def paired_ratio(res: PaperResults, setting: str, num: str, den: str
+                 ) -> dict[float, tuple[float, float, float]]:
+    """``radius -> (ratio, low, high)`` of the tube-exit scales num/den at the same radius.
+
+    ``low``–``high`` is the ratio's interval from the two bisection brackets at that radius.
+    """
+    a, b = res.by_radius(setting, num), res.by_radius(setting, den)
+    out = {}
+    for r in a:
+        if r not in b:
+            continue
+        (lo_n, hi_n), (lo_d, hi_d) = a[r].bracket, b[r].bracket
+        out[r] = (a[r].scale / b[r].scale, lo_n / hi_d if hi_d > 0 else 0.0,
+                  hi_n / lo_d if lo_d > 0 else math.inf)
+    return out
+
+
+def _ratio_claim(res: PaperResults, setting: str, num: str, den: str,
+                 claimed: tuple[float, float], reading: str,
+                 other: tuple[float, str] | None, title: str) -> Claim:
+    ratios = paired_ratio(res, setting, num, den)
+    per: dict[float, str] = {}
+    for r, (_v, lo, hi) in ratios.items():
+        if lo <= 1.0 <= hi:
+            per[r] = "indistinguishable"
+        elif hi < claimed[0] or lo > claimed[1]:
+            per[r] = "does not hold"
+        else:
+            per[r] = "holds"
+    kinds = set(per.values())
+    v = next(iter(kinds)) if len(kinds) == 1 else "indistinguishable"
+    text = "; ".join(f"{fmt(x)} [{fmt(lo)}, {fmt(hi)}] at {r:g} m"
+                     for r, (x, lo, hi) in ratios.items())
+    why = (f"read as {reading}; measured at the same collapse radius: {text}; "
+           + ", ".join(f"{w} at {r:g} m" for r, w in per.items()))
+    if len(kinds) > 1:
+        why += " (the verdict depends on the radius: not a property of the controllers)"
+    if other is not None:
+        inside = [r for r, (_x, lo, hi) in ratios.items() if lo <= other[0] <= hi]
+        why += (f"; the other reading, {other[1]}, is inside the interval at "
+                + (", ".join(f"{r:g} m" for r in inside) if inside else "no radius"))
+    bp = {c: res.breaking[(setting, c)].scale for c in PAPER_TRIO}
+    why += f"; first to leave the 2 m tube: {min(bp, key=bp.__getitem__)}"
+    measured = f"S_{num}/S_{den} = " + ", ".join(
+        f"{fmt(x)} ({r:g} m)" for r, (x, _lo, _hi) in ratios.items())
+    return Claim(title, measured, v, why)
 
 
 class ThrustNeed(NamedTuple):
@@ -251,38 +383,62 @@ def _literal_claim(res: PaperResults) -> Claim:
                 continue
             if r.ok:
                 held.append(f"{c} ({setting})")
-                parts.append(f"{c} ({setting}) holds")
+                parts.append(f"{c} ({setting}) stays in the tube")
             else:
                 parts.append(f"{c} ({setting}) collapses at t = {fmt(r.collapse_time, 4)} s")
     n_all = len(res.literal)
     n_failed = sum(1 for r in res.literal.values() if not r.ok)
-    measured = (f"s = {LITERAL_SCALE:g} (9 N per axis): {'; '.join(parts)}; "
+    measured = (f"scale {LITERAL_SCALE:g} (9 N per axis): {'; '.join(parts)}; "
                 f"{n_failed} of {n_all} runs collapse")
     verdict = "holds" if parts and len(held) == len(parts) else "does not hold"
     return Claim(
         "The 9 N per axis ramp can be rejected by BSC", measured, verdict,
         f"holding 9 N per axis needs a thrust of {fmt(thrust)} N = {fmt(thrust / w)}× the "
         f"weight ({fmt(w)} N), leaning {fmt(lean)}° from vertical (F_z = 9 N > m g: "
-        f"inverted flight); s = {LITERAL_SCALE:g} is {fmt(LITERAL_SCALE / bound)}× the "
+        f"inverted flight); scale {LITERAL_SCALE:g} is {fmt(LITERAL_SCALE / bound)}× the "
         f"physical bound {fmt(bound, 4)}")
+
+
+def _noise_claim(n: dict[str, dict[str, Any]]) -> Claim:
+    """PD amplifies noise more than the other two: judged at every seed (paired by seed)."""
+    noisy = {c: v["tv_u2_noisy"] for c, v in n.items()}
+    added = {c: v["tv_u2_noisy"] - v["tv_u2_clean"] for c, v in n.items()}
+    gain = {c: v["tv_u2_noisy"] / v["tv_u2_clean"] if v["tv_u2_clean"] > 0 else math.inf
+            for c, v in n.items()}
+    seeds = min(len(v.get("tv_u2_noisy_seeds", [v["tv_u2_noisy"]])) for v in n.values())
+    tops = []
+    for k in range(seeds):
+        per = {c: v.get("tv_u2_noisy_seeds", [v["tv_u2_noisy"]])[k] - v["tv_u2_clean"]
+               for c, v in n.items()}
+        tops.append(max(per, key=per.__getitem__))
+    if set(tops) == {"pd"}:
+        verdict = "holds"
+    elif "pd" not in tops:
+        verdict = "does not hold"
+    else:
+        verdict = "indistinguishable"
+    top_text = (f"{tops[0]}'s at every one of {seeds} seeds" if len(set(tops)) == 1 else
+                "by seed: " + ", ".join(tops))
+    amplifies = [c for c, v in gain.items() if v > 1]
+    gains_text = ", ".join(f"{c} {fmt(v)}×" for c, v in gain.items())
+    return Claim(
+        "PD amplifies measurement noise (derivative term): more than SMC and BSC",
+        "U2 total variation added by sensor noise (seed 0): " + _rank(added),
+        verdict,
+        f"read comparatively (the paper contrasts PD with its other two laws): helix with "
+        f"seeded sensor noise (helix-noise, the noise is specified below the metrics table) "
+        f"against the clean helix; noise multiplies U2's total variation by {gains_text} "
+        f"(seed 0), so {', '.join(amplifies) or 'none'} "
+        f"amplif{'ies' if len(amplifies) == 1 else 'y'} it; the most variation added by the "
+        f"noise is {top_text} (seed 0: {fmt(max(added.values()))} N; with noise: "
+        f"{_rank(noisy)})")
 
 
 def _input_claims(res: PaperResults) -> list[Claim]:
     out: list[Claim] = []
-    n = res.noise
+    n = {c: v for c, v in res.noise.items() if c in PAPER_TRIO}
     if n:
-        noisy = {c: n[c]["tv_u2_noisy"] for c in n}
-        gain = {c: n[c]["tv_u2_noisy"] / n[c]["tv_u2_clean"] if n[c]["tv_u2_clean"] > 0
-                else math.inf for c in n}
-        gains_text = ", ".join(f"{c} {fmt(v)}" for c, v in gain.items())
-        top = max(noisy, key=noisy.__getitem__)
-        out.append(Claim(
-            "PD amplifies measurement noise (derivative term)",
-            "U2 total variation with sensor noise: " + _rank(noisy),
-            "holds" if top == "pd" else "does not hold",
-            f"helix with seeded sensor noise (helix-noise) against the clean helix: noise "
-            f"multiplies U2's total variation by {gains_text}"
-            f"; the largest total variation with noise is {top}'s ({fmt(noisy[top])} N)"))
+        out.append(_noise_claim(n))
     tv = {c: res.runs[("ideal", "paper-nominal", c)].metrics["tv_u2"] for c in PAPER_TRIO}
     top = max(tv, key=tv.__getitem__)
     rest = {c: v for c, v in tv.items() if c != "smc"}

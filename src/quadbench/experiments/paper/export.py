@@ -15,7 +15,17 @@ from pathlib import Path
 from typing import Any
 
 from ...store.atomic import atomic_write_bytes
-from .results import COLLAPSE_RADIUS, LITERAL_SCALE, PaperResults, real_tilt_deg
+from .readings import breaking_reading, readings
+from .results import (
+    COLLAPSE_RADIUS,
+    LITERAL_SCALE,
+    LOSS_RADIUS,
+    NOISE_SCENARIO,
+    NOISE_SEEDS,
+    PaperResults,
+    noise_spec,
+    real_tilt_deg,
+)
 
 __all__ = ["metrics_csv", "metrics_json", "metrics_rows", "write_metrics"]
 
@@ -42,10 +52,13 @@ def metrics_rows(res: PaperResults) -> list[dict[str, Any]]:
     """Return one row per paper-scenario run (the rows of ``metrics.csv``).
 
     Each row holds the run's setting, scenario, controller, status, collapse time and every
-    metric; the page's metric tables show the same rows.
+    metric; the page's metric tables show the same rows. The helix-noise runs of the noise
+    claim (ideal setting) come last.
     """
     rows = []
-    for (setting, scn, c), r in res.runs.items():
+    runs = [*res.runs.items(),
+            *((("ideal", NOISE_SCENARIO, c), r) for c, r in res.noise_runs.items())]
+    for (setting, scn, c), r in runs:
         row: dict[str, Any] = {"setting": setting, "scenario": scn, "controller": c,
                                "status": str(r.status), "collapse_time": r.collapse_time}
         row.update(r.metrics)
@@ -60,6 +73,8 @@ def _clean(v: Any) -> Any:
 def _breaking_json(res: PaperResults, setting: str, c: str) -> dict[str, Any]:
     b = res.breaking[(setting, c)]
     lo, hi = res.breaking_range(setting, c)
+    loss = res.loss.get((setting, c))
+    reading = breaking_reading(res, setting, c)
     return {"setting": setting, "controller": c, "collapse_radius": COLLAPSE_RADIUS,
             "scale": _clean(b.scale), "bracket": [_clean(x) for x in b.bracket],
             "runs": b.runs,
@@ -68,10 +83,22 @@ def _breaking_json(res: PaperResults, setting: str, c: str) -> dict[str, Any]:
                  "bracket": [_clean(x) for x in a.bracket]}
                 for (s, cc, r), a in res.breaking_alt.items() if s == setting and cc == c],
             "range": [_clean(lo), _clean(hi)],
+            "loss_of_control": None if loss is None else {
+                "collapse_radius": LOSS_RADIUS, "scale": _clean(loss.scale),
+                "bracket": [_clean(x) for x in loss.bracket]},
+            "kind": reading.kind, "reading": reading.sentence,
             "sensitivity": _clean(res.sensitivity(setting, c)),
             "feasibility_bound": _clean(res.feasibility[setting]["s_max"]),
             "rmse_vs_scale": [{"scale": s, "collapsed": f, "rmse_pos": _clean(v)}
                               for s, f, v in res.rmse_vs_scale(setting, c)]}
+
+
+def _rate(res: PaperResults) -> float | None:
+    for r in res.runs.values():
+        dt, every = r.config.get("dt"), r.config.get("ctrl_every")
+        if dt and every:
+            return 1.0 / (float(dt) * int(every))
+    return None
 
 
 def _literal_json(res: PaperResults, setting: str, c: str) -> dict[str, Any]:
@@ -114,6 +141,15 @@ def metrics_json(res: PaperResults, rows: list[dict[str, Any]] | None = None) ->
         "tracking_bound": {s: _clean(v) for s, v in res.tracking.items()},
         "literal": [_literal_json(res, s, c) for (s, c) in res.literal],
         "claims": [c.__dict__ for c in res.claims],
+        "readings": readings(res),
+        "noise": {"scenario": NOISE_SCENARIO, "rate_hz": _rate(res),
+                  "seeds": list(NOISE_SEEDS),
+                  "tv_u2": {c: {"clean": v["tv_u2_clean"],
+                                "noisy_by_seed": v.get("tv_u2_noisy_seeds")}
+                            for c, v in res.noise.items()},
+                  "model": "white Gaussian, independent per state and control step, added "
+                           "to the state the controller reads",
+                  "std": noise_spec()},
         "fair": [_fair_json(r) for r in res.fair],
         "seconds": res.seconds,
         "version": __version__,

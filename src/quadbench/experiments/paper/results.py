@@ -24,9 +24,10 @@ from ..damping import LOW_DAMPING, Damping
 
 __all__ = [
     "ALT_RADII", "COLLAPSE_RADIUS", "FIGURE_SET", "INPUT_WINDOW", "LITERAL_LOG_EVERY",
-    "LITERAL_SCALE", "PAPER_TRIO", "RAMP_SCALE", "RUN_LOG_EVERY", "SCENARIOS", "SETTINGS",
-    "ZOOM", "Claim", "FairRow", "InputTrace", "PaperResults", "input_trace", "real_tilt_deg",
-    "setting_tilt",
+    "LITERAL_SCALE", "LOSS_RADIUS", "NOISE_SCENARIO", "NOISE_SEEDS", "PAPER_TRIO",
+    "RAMP_SCALE", "RUN_LOG_EVERY", "SCENARIOS", "SETTINGS", "SPECTRUM_SEGMENT", "ZOOM",
+    "Claim", "FairRow", "InputTrace", "PaperResults", "amplitude_spectrum", "input_trace",
+    "noise_spec", "real_tilt_deg", "setting_tilt",
 ]
 
 SETTINGS: dict[str, dict[str, Any]] = {
@@ -60,6 +61,15 @@ ALT_RADII = (1.5, 3.0)
 """Collapse radii [m] the breaking search is repeated with (±50 % around 2 m): the
 breaking scale's sensitivity to the conventional collapse threshold."""
 
+LOSS_RADIUS = 20.0
+"""Collapse radius of the loss-of-control search [m] (docs/model.md §8.3): ten times the
+tube. A law without integral action holds a steady offset that grows with the force and
+leaves the 2 m tube long before it loses control; a run that leaves a 20 m tube has an
+error that keeps growing (the force cannot be held), not a steady offset."""
+
+SPECTRUM_SEGMENT = 1000
+"""Control steps per segment of the inputs' amplitude spectrum (1 s at 1 kHz: 1 Hz bins)."""
+
 LITERAL_SCALE = 1.0
 """The paper's literal ramp: 9 N/s from t = 10 s, capped at 9 N on each axis."""
 
@@ -71,6 +81,31 @@ second after the onset, where every controller collapses."""
 def setting_tilt(setting: str) -> float:
     """Tilt cone of a setting [rad]: 80° (ideal) or the paper vehicle's ``max_tilt``."""
     return IDEAL_TILT if setting == "ideal" else QuadParams.paper().max_tilt
+
+
+NOISE_SCENARIO = "helix-noise"
+"""The scenario of the measurement-noise claim: the paper helix with seeded sensor noise."""
+NOISE_SEEDS = (0, 1, 2, 3, 4)
+"""Seeds of the noise claim's runs: its comparison must hold for every one of them."""
+
+_STATE_NAMES = (("φ", "rad"), ("φ̇", "rad/s"), ("θ", "rad"), ("θ̇", "rad/s"), ("ψ", "rad"),
+                ("ψ̇", "rad/s"), ("z", "m"), ("ż", "m/s"), ("x", "m"), ("ẋ", "m/s"),
+                ("y", "m"), ("ẏ", "m/s"))
+
+
+def noise_spec(scn: str = NOISE_SCENARIO) -> list[dict[str, Any]]:
+    """Return the measurement noise of scenario ``scn``: one entry per state a law reads.
+
+    The noise is white and Gaussian, drawn independently per state at every control step
+    from the run's seeded generator, and added to the state a law reads (the plant and
+    the metrics use the true state). Returns ``[{"state", "std", "unit"}]`` in the paper's
+    state order (standard deviation in SI units).
+    """
+    from ...scenarios import scenario
+
+    std = scenario(scn).noise_std
+    return [{"state": n, "std": float(v), "unit": u}
+            for (n, u), v in zip(_STATE_NAMES, std, strict=True)]
 
 
 def real_tilt_deg(res: SimResult) -> np.ndarray:
@@ -100,6 +135,10 @@ class InputTrace:
         U at every control step of the close-up.
     window : float
         Window length [s].
+    freq : ndarray (k,)
+        Frequencies of the amplitude spectrum [Hz] (:func:`amplitude_spectrum`).
+    amp : ndarray (k, 4)
+        Amplitude spectrum of U1–U4 at the full control rate [N, N, N, N·m].
     """
 
     t: np.ndarray
@@ -109,6 +148,45 @@ class InputTrace:
     zoom_t: np.ndarray
     zoom_u: np.ndarray
     window: float
+    freq: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    amp: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))
+
+
+def amplitude_spectrum(u: np.ndarray, step: float, segment: int = SPECTRUM_SEGMENT
+                       ) -> tuple[np.ndarray, np.ndarray]:
+    """One-sided amplitude spectrum of sampled signals, averaged over segments (Welch).
+
+    Each segment of ``segment`` samples has its mean removed and a periodic Hann window
+    applied (no leakage past the neighbouring bins for a tone on a bin);
+    the amplitudes are scaled so that a sinusoid of amplitude A that fits the segment reads
+    A at its frequency, and averaged over the segments as an RMS (the power average).
+
+    Parameters
+    ----------
+    u : ndarray (n, m)
+        Signals sampled every ``step`` seconds (one per column).
+    step : float
+        Sampling period [s].
+    segment : int
+        Samples per segment (frequency resolution 1/(segment·step) Hz).
+
+    Returns
+    -------
+    freq : ndarray (segment // 2 + 1,)
+        Frequencies [Hz], from 0 to the Nyquist frequency.
+    amp : ndarray (segment // 2 + 1, m)
+        Amplitude per frequency, in the unit of ``u``.
+    """
+    u = np.asarray(u, dtype=float)
+    k = u.shape[0] // segment
+    freq = np.fft.rfftfreq(segment, step)
+    if k == 0:
+        return freq, np.full((freq.size, u.shape[1]), np.nan)
+    seg = u[:k * segment].reshape(k, segment, u.shape[1])
+    seg = seg - seg.mean(axis=1, keepdims=True)
+    w = 0.5 - 0.5 * np.cos(2 * np.pi * np.arange(segment) / segment)  # periodic Hann
+    spec = np.abs(np.fft.rfft(seg * w[None, :, None], axis=1)) * (2.0 / w.sum())
+    return freq, np.sqrt(np.mean(spec**2, axis=0))
 
 
 def input_trace(res: SimResult, window: int = INPUT_WINDOW,
@@ -119,8 +197,10 @@ def input_trace(res: SimResult, window: int = INPUT_WINDOW,
     t = res.t[:n * window].reshape(n, window).mean(axis=1)
     sel = (res.t >= zoom[0]) & (res.t <= zoom[1])
     step = float(res.t[1] - res.t[0]) if res.t.size > 1 else 0.0
+    freq, amp = amplitude_spectrum(res.u, step) if step > 0 else (np.zeros(0), np.zeros((0, 4)))
     return InputTrace(t=t, mean=u.mean(axis=1), low=u.min(axis=1), high=u.max(axis=1),
-                      zoom_t=res.t[sel], zoom_u=res.u[sel], window=window * step)
+                      zoom_t=res.t[sel], zoom_u=res.u[sel], window=window * step,
+                      freq=freq, amp=amp)
 
 
 @dataclass(frozen=True)
@@ -202,6 +282,9 @@ class PaperResults:
     breaking_alt : dict
         ``(setting, controller, radius) -> BreakingPoint``: the same search with the
         collapse radii of :data:`ALT_RADII`.
+    loss : dict
+        ``(setting, controller) -> BreakingPoint`` of the loss-of-control search: the same
+        search with the collapse radius :data:`LOSS_RADIUS` (docs/model.md §8.3).
     feasibility : dict
         ``setting -> feasibility_bound(...)`` (constant force held at rest).
     tracking : dict
@@ -215,7 +298,11 @@ class PaperResults:
         ``(scenario, controller) -> InputTrace`` for :data:`FIGURE_SET` in the ideal
         setting: U1–U4 at the full control rate, reduced (same runs as ``runs``).
     noise : dict
-        ``controller -> {tv_u2_noisy, tv_u2_clean}`` (helix with and without sensor noise).
+        ``controller -> {tv_u2_noisy, tv_u2_clean, tv_u2_noisy_seeds}``: U2's total
+        variation on the helix with sensor noise (seed 0, and each of :data:`NOISE_SEEDS`)
+        and without.
+    noise_runs : dict
+        ``controller -> SimResult`` of the ``helix-noise`` run with seed 0 (metrics only).
     claims : list of Claim
         The paper's claims with measured verdicts (:func:`paper_claims`).
     seconds : float
@@ -228,17 +315,26 @@ class PaperResults:
     runs: dict[tuple[str, str, str], SimResult] = field(default_factory=dict)
     breaking: dict[tuple[str, str], BreakingPoint] = field(default_factory=dict)
     breaking_alt: dict[tuple[str, str, float], BreakingPoint] = field(default_factory=dict)
+    loss: dict[tuple[str, str], BreakingPoint] = field(default_factory=dict)
     feasibility: dict[str, dict[str, float]] = field(default_factory=dict)
     tracking: dict[str, float] = field(default_factory=dict)
     literal: dict[tuple[str, str], SimResult] = field(default_factory=dict)
     inputs: dict[tuple[str, str], InputTrace] = field(default_factory=dict)
     noise: dict[str, dict[str, float]] = field(default_factory=dict)
+    noise_runs: dict[str, SimResult] = field(default_factory=dict)
     claims: list[Claim] = field(default_factory=list)
     seconds: float = 0.0
     quick: bool = False
     gains: dict[str, Gains] = field(default_factory=dict)
     fair: list[FairRow] = field(default_factory=list)
     provenance: dict[str, Any] = field(default_factory=dict)
+
+    def by_radius(self, setting: str, controller: str) -> dict[float, BreakingPoint]:
+        """Tube-exit breaking points of ``controller`` by collapse radius [m], smallest first."""
+        out = {COLLAPSE_RADIUS: self.breaking[(setting, controller)]}
+        out.update({r: b for (s, c, r), b in self.breaking_alt.items()
+                    if s == setting and c == controller})
+        return dict(sorted(out.items()))
 
     def breaking_range(self, setting: str, controller: str) -> tuple[float, float]:
         """Interval holding the breaking scale under every tried collapse radius.

@@ -29,6 +29,8 @@ from .results import (
     FIGURE_SET,
     LITERAL_LOG_EVERY,
     LITERAL_SCALE,
+    LOSS_RADIUS,
+    NOISE_SEEDS,
     PAPER_TRIO,
     RAMP_SCALE,
     RUN_LOG_EVERY,
@@ -179,11 +181,12 @@ def run_paper(quick: bool = False, progress: Callable[[str], None] | None = None
         # the larger ones take the runs that held from them (the same runs, see
         # breaking_point); the jobs are independent and the compiled runs release the GIL:
         # two threads (same results, in the same order, as one after the other)
+        # the loss-of-control search (LOSS_RADIUS) is the same search with the largest radius
         def search(c: str, kw: dict[str, Any] = kw) -> dict[float, Any]:
             shared: dict[float, list[tuple[float, float]]] = {}
             return {r: breaking_point(c, "paper-ramp", rel_tol=rel_tol, collapse_radius=r,
                                       shared=shared, **kw, **gkw(c))
-                    for r in sorted((COLLAPSE_RADIUS, *ALT_RADII))}
+                    for r in sorted((COLLAPSE_RADIUS, *ALT_RADII, LOSS_RADIUS))}
 
         with ThreadPoolExecutor(threads) as pool:
             found_all = zip(names, pool.map(search, names), strict=True)
@@ -192,6 +195,7 @@ def run_paper(quick: bool = False, progress: Callable[[str], None] | None = None
                 res.breaking[(setting, c)] = found[COLLAPSE_RADIUS]
                 for r in ALT_RADII:
                     res.breaking_alt[(setting, c, r)] = found[r]
+                res.loss[(setting, c)] = found[LOSS_RADIUS]
         for i, c in enumerate(names):
             tick(f"{setting} setting, literal 9 N ramp: {c} ({i + 1}/{len(names)})")
             res.literal[(setting, c)] = simulate(c, "paper-ramp", disturbance_scale=LITERAL_SCALE,
@@ -199,10 +203,13 @@ def run_paper(quick: bool = False, progress: Callable[[str], None] | None = None
     for c in PAPER_TRIO + ("bsc",):
         if c in names:
             tick(f"sensor noise: {c}")
-            noisy = simulate(c, "helix-noise", log_every=0, **gkw(c))
+            noisy = [simulate(c, "helix-noise", log_every=0, seed=k, **gkw(c))
+                     for k in NOISE_SEEDS]
             clean = simulate(c, "paper-nominal", log_every=0, **gkw(c))
-            res.noise[c] = {"tv_u2_noisy": noisy.metrics["tv_u2"],
-                            "tv_u2_clean": clean.metrics["tv_u2"]}
+            res.noise[c] = {"tv_u2_noisy": noisy[0].metrics["tv_u2"],
+                            "tv_u2_clean": clean.metrics["tv_u2"],
+                            "tv_u2_noisy_seeds": [r.metrics["tv_u2"] for r in noisy]}
+            res.noise_runs[c] = noisy[0]
     res.claims = paper_claims(res)
     if tuned is not None:
         res.fair = _fair(res, tuned, tuning or {}, tick)
