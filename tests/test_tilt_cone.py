@@ -16,7 +16,7 @@ import quadbench as qb
 from quadbench.control.allocation import allocate_paper, cone_angles
 from quadbench.control.lqr import LQRGains, lqr_design
 from quadbench.experiments.breaking import breaking_point, feasibility_bound, tracking_bound
-from quadbench.experiments.paper import SETTINGS, real_tilt_deg, setting_tilt
+from quadbench.experiments.paper import LOSS_RADIUS, SETTINGS, real_tilt_deg, setting_tilt
 from quadbench.layout import NREF, R_P, X_X, X_Y, X_Z
 from quadbench.params import P_TILT
 from quadbench.sim import IDEAL_TILT, prepare
@@ -169,6 +169,11 @@ def test_past_the_bound_every_controller_leaves_the_tube(setting):
             if qb.simulate(c, "paper-ramp", disturbance_scale=s, log_every=0,
                            **SETTINGS[setting]).ok]
     assert not held, f"{setting}: {held} still inside the 2 m tube at 1.1 × the bound"
+    # and they lose control: the force cannot be held, so the error leaves a 20 m tube too
+    held = [c for c in CONTROLLERS
+            if qb.simulate(c, "paper-ramp", disturbance_scale=s, log_every=0,
+                           collapse_radius=LOSS_RADIUS, **SETTINGS[setting]).ok]
+    assert not held, f"{setting}: {held} still inside the 20 m tube at 1.1 × the bound"
 
 
 def test_dobsc_tracks_the_helix_at_0_9_times_the_physical_bound():
