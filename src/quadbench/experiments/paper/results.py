@@ -320,7 +320,7 @@ class PaperResults:
     tracking: dict[str, float] = field(default_factory=dict)
     literal: dict[tuple[str, str], SimResult] = field(default_factory=dict)
     inputs: dict[tuple[str, str], InputTrace] = field(default_factory=dict)
-    noise: dict[str, dict[str, float]] = field(default_factory=dict)
+    noise: dict[str, dict[str, Any]] = field(default_factory=dict)
     noise_runs: dict[str, SimResult] = field(default_factory=dict)
     claims: list[Claim] = field(default_factory=list)
     seconds: float = 0.0
