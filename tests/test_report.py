@@ -1,5 +1,7 @@
 """`quadbench paper --quick`: the files, the HTML tables, and a headless-Chromium render."""
 
+import base64
+import gzip
 import json
 import os
 import re
@@ -12,15 +14,25 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+_REPORTS: dict[bool, Path] = {}
+
+
+def paper_report(tmp_path_factory, quick: bool = True) -> Path:
+    """``quadbench paper [--quick]`` written once per test process (shared by the modules)."""
+    if quick not in _REPORTS:
+        out = tmp_path_factory.mktemp("paper-quick" if quick else "paper")
+        proc = subprocess.run([sys.executable, "-m", "quadbench", "paper",
+                               *(["--quick"] if quick else []), "--out", str(out)],
+                              capture_output=True, text=True, timeout=900)
+        assert proc.returncode == 0, proc.stderr
+        out.with_suffix(".stderr").write_text(proc.stderr)  # beside the report, not in it
+        _REPORTS[quick] = out
+    return _REPORTS[quick]
+
 
 @pytest.fixture(scope="module")
 def report(tmp_path_factory) -> Path:
-    out = tmp_path_factory.mktemp("paper")
-    proc = subprocess.run([sys.executable, "-m", "quadbench", "paper", "--quick", "--out",
-                           str(out)], capture_output=True, text=True, timeout=600)
-    assert proc.returncode == 0, proc.stderr
-    out.with_suffix(".stderr").write_text(proc.stderr)  # beside the report, not in it
-    return out
+    return paper_report(tmp_path_factory, quick=True)
 
 
 def test_paper_in_a_pipe_prints_one_line_per_phase(report):
@@ -99,7 +111,14 @@ def test_report_is_self_contained_offline(report, page):
     assert not re.findall(r"<(?:script|link|img|iframe)\b[^>]*\b(?:src|href)=\"(?!data:)",
                           text)
     assert re.findall(r"<img\b[^>]*\bsrc=\"data:image/png;base64,", text)
-    assert "Plotly" in text and len(text) > 3_000_000  # plotly.js itself is embedded
+    # plotly.js itself is embedded, gzip-compressed: it unpacks to the library the page ran
+    packed = re.search(r'<script id="qb-plotly" type="application/gzip;base64">([^<]+)<',
+                       text).group(1)
+    js = gzip.decompress(base64.b64decode(packed)).decode()
+    assert js.startswith("/**\n* plotly.js") and len(js) > 1_000_000
+    version = re.search(r"plotly\.js \([^)]*\) v(\d+\.\d+\.\d+)|plotly\.js v(\d+\.\d+\.\d+)",
+                        js[:200])
+    assert version and page.eval("Plotly.version") in version.groups()
     assert page.requests() == [(report / "report.html").resolve().as_uri()]
     assert page.console_errors() == []
 

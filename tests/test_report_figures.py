@@ -194,8 +194,9 @@ def test_interactive_reference_is_the_last_trace_of_every_panel(res):
             hovers = [t["hovertemplate"] for t in spec["data"]]
             assert any(" deg<br>" in h for h in hovers) and any(" m<br>" in h for h in hovers)
             assert any(" N·m<br>" in h for h in hovers)
-            assert not any("rad" in str(a.get("title")) for k, a in spec["layout"].items()
-                           if k.startswith("yaxis"))
+            labels = [a["text"] for a in spec["layout"]["annotations"]]
+            assert not any("[rad" in t for t in labels)
+            assert any(t.startswith("ψ [") and "deg" in t for t in labels)
     assert n == 4 * 2 * len(FIGURE_SET)
 
 
@@ -206,12 +207,20 @@ def test_no_comparison_panel_overlays_more_than_four_curves(res):
              plots.literal_onset(store, res), plots.fair_bars(store, res)]
     for spec in specs:
         for key, traces in _panels(spec).items():
+            # curves: a two-point segment (a range mark) or a legend key is none
             lines = [t for t in traces if t["type"] == "scatter"
-                     and t.get("visible", True) is True]
+                     and t.get("visible", True) is True and not
+                     (isinstance(t["x"], list) and len(t["x"]) <= 2)]
             assert len(lines) <= 4, (spec["layout"]["title"]["text"], key, len(lines))
-        for k, ax in spec["layout"].items():  # log axes only where the label says so
-            if k.startswith("yaxis") and ax.get("type") == "log" and ax.get("title"):
-                assert "log" in ax["title"]["text"]
+        # log axes only where the label says so (axis titles are annotations beside them)
+        titles = {a["yref"].split()[0]: a["text"] for a in spec["layout"]["annotations"]
+                  if a.get("textangle") == -90}
+        logs = [k for k, ax in spec["layout"].items()
+                if k.startswith("yaxis") and ax.get("type") == "log"]
+        for k in logs:
+            if "y" + k[5:] in titles:
+                assert "log" in titles["y" + k[5:]]
+        assert not logs or any("y" + k[5:] in titles for k in logs)
     # every controller appears, toggleable (meta.controller) in the comparison
     names = {t["meta"]["controller"] for t in specs[1]["data"]}
     assert names == set(res.controllers)
@@ -417,3 +426,210 @@ def test_figure_jobs_draw_the_state_they_forked_with_and_give_back_the_rest(tmp_
     said_early = {s for s, t in texts.items() if ">early<" in t}
     assert said_early == drawn_early and drawn_early <= {"f0", "f1", "f2"}
     assert all(">late<" in texts[s] for s in set(texts) - said_early)
+
+
+# -- issue 29: decimation, colours, collapses, close-ups, labels, the new figures -----------
+def _brute_buckets(x, columns, log_x=False):
+    """Bucket of every sample, one at a time (the reduction's definition, not its code)."""
+    xs = [math.log10(v) for v in x] if log_x else list(x)
+    lo, hi = xs[0], xs[-1]
+    return [min(int((v - lo) / (hi - lo) * columns), columns - 1) for v in xs]
+
+
+@pytest.mark.parametrize("log_x", [False, True])
+def test_decimation_keeps_every_columns_extremes_and_shrinks_a_long_series(log_x):
+    from quadbench.report.interactive import minmax_indices
+
+    rng = np.random.default_rng(29)
+    n, columns = 30_000, 400
+    x = np.sort(rng.uniform(1.0, 1000.0, n)) if log_x else np.sort(rng.uniform(0, 60, n))
+    y = np.cumsum(rng.normal(size=n))
+    y[8000:15000] = 2.5  # a constant stretch
+    y[20000] = 80.0  # a spike of one sample
+    idx = minmax_indices(x, y, columns, log_x=log_x)
+    assert idx.size < n / 10 and np.all(np.diff(idx) > 0)
+    assert idx[0] == 0 and idx[-1] == n - 1
+    assert 20000 in idx  # the spike survives
+    xd, yd = x[idx], y[idx]
+    buckets = _brute_buckets(x, columns, log_x)
+    members: dict[int, list[int]] = {}
+    for i, b in enumerate(buckets):
+        members.setdefault(b, []).append(i)
+    for b, ii in members.items():
+        # drawn as a line through the kept samples, each bucket reaches its own extremes
+        drawn = np.interp(x[ii], xd, yd)
+        assert drawn.max() == pytest.approx(max(y[ii]), abs=1e-12), b
+        assert drawn.min() == pytest.approx(min(y[ii]), abs=1e-12), b
+    # the constant stretch costs its two ends, not two samples per bucket
+    assert np.sum(yd == 2.5) == 2
+    # short series, and x that is not increasing, are kept whole
+    assert minmax_indices(x[:1000], y[:1000], columns).size == 1000
+    assert minmax_indices(x[::-1], y, columns).size == n
+
+
+def test_decimation_keeps_a_gap_a_gap():
+    from quadbench.report.interactive import minmax_indices
+
+    x = np.linspace(0, 10, 20_000)
+    y = np.sin(x)
+    y[5020:5050] = np.nan  # a gap inside one pixel column (100 samples each here)
+    y[12000:13000] = np.nan  # and one over ten columns
+    idx = minmax_indices(x, y, 200)
+    kept = y[idx]
+    for start, end in ((5020, 5050), (12000, 13000)):
+        inside = (idx >= start) & (idx < end)
+        assert np.isnan(kept[inside]).any()  # the line breaks there
+        before = np.flatnonzero(idx < start)[-1]
+        assert idx[before] == start - 1 and np.isfinite(kept[before])
+
+
+def test_no_controller_is_drawn_in_grey():
+    from quadbench.report.style import CONTROLLER_ORDER, NO_DISTURBANCE
+
+    def chroma(h):
+        rgb = [int(h[i:i + 2], 16) for i in (1, 3, 5)]
+        return max(rgb) - min(rgb)
+
+    assert chroma(NO_DISTURBANCE) < 10  # grey means "without disturbance"
+    for c in (*CONTROLLER_ORDER, "a-plugin-controller", "another-one"):
+        assert chroma(hex_color(c)) >= 60, c
+    colours = [hex_color(c) for c in CONTROLLER_ORDER]
+    assert len(set(colours)) == len(colours)
+
+
+def test_a_collapse_is_drawn_at_its_rmse_until_the_collapse(res):
+    import quadbench as qb
+
+    spec = plots.rmse_scale(DataStore(), res)
+    assert not any(a.get("text") == "×" for a in spec["layout"]["annotations"])
+    store = DataStore()
+    spec = plots.rmse_scale(store, res)
+    out = [t for t in spec["data"] if "left the tube" in t["name"]]
+    assert out and all("RMSE until then" in t["name"] for t in out)
+    tr = next(t for t in out if t["meta"]["controller"] == "pd" and t["name"].startswith("ideal"))
+    xs, ys = store.values(tr["x"]), store.values(tr["y"])
+    # the mark of the largest scale: that run, simulated here, left the tube with this RMSE
+    k = int(np.argmax(xs))
+    r = qb.simulate("pd", "paper-ramp", disturbance_scale=float(xs[k]), log_every=0,
+                    plant="paper", actuators="ideal")
+    assert r.status.failed
+    assert r.metrics["rmse_pos"] == pytest.approx(float(ys[k]), rel=1e-6)
+    # the static figure marks the same runs at the same heights (data coordinates)
+    from quadbench.report.figures import fig_rmse_scale
+
+    with publication_style():
+        fig = fig_rmse_scale(res)
+    try:
+        ax = fig.axes[list(res.controllers).index("pd")]
+        marks = [ln for ln in ax.lines if ln.get_marker() == "x"]
+        assert marks and marks[0].get_transform() == ax.transData
+        np.testing.assert_allclose(np.sort(marks[0].get_ydata()), np.sort(ys), rtol=1e-6)
+    finally:
+        plt.close(fig)
+
+
+def test_close_up_axes_have_a_floor_so_round_off_reads_flat(res):
+    from quadbench.report.style import CLOSEUP_FLOOR
+
+    store = DataStore()
+    for c, chatters in (("bsc", False), ("smc", True)):
+        spec = plots.paper_sheet(store, res, c, "paper-nominal")
+        panels = [t for t in spec["data"] if t["name"].startswith("1 ms steps")]
+        assert len(panels) == 4
+        inp = res.inputs[("paper-nominal", c)]
+        t = panels[1]  # U2
+        y = store.values(t["y"])
+        lo, hi = spec["layout"]["yaxis" + t["yaxis"][1:]]["range"]
+        dev = inp.zoom_u[:, 1] - inp.zoom_u[:, 1].mean()
+        scale = np.max(np.abs(y)) / np.max(np.abs(dev)) if np.max(np.abs(dev)) else 1.0
+        # the axis spans at least the floor of the input's range (in the axis' unit)
+        span = (inp.high[:, 1].max() - inp.low[:, 1].min()) * scale
+        assert hi - lo >= CLOSEUP_FLOOR * span * (1 - 1e-6)  # y is stored as float32
+        filled = np.ptp(y) / (hi - lo)
+        assert (filled > 0.5) if chatters else (filled < 1e-3), (c, filled)
+
+
+def test_every_window_label_states_the_window_it_draws(res, figures):
+    from quadbench.report.style import filter_seconds, filtered_mean
+
+    inp = res.inputs[("paper-ramp", "smc")]
+    window_ms = 1000 * inp.window
+    assert window_ms == pytest.approx(20.0)
+    # the moving mean's length, by brute force: a unit step through it rises over that many
+    step = np.zeros((401, 1))
+    step[200:] = 1.0
+    t = inp.t[:401]
+    rising = np.flatnonzero((filtered_mean(t, step)[:, 0] > 0) &
+                            (filtered_mean(t, step)[:, 0] < 1)).size
+    length = (rising + 1) * float(t[1] - t[0])
+    assert filter_seconds(t) == pytest.approx(length)
+    spec = plots.paper_sheet(DataStore(), res, "smc", "paper-ramp")
+    names = {tr["name"] for tr in spec["data"]}
+    assert f"{window_ms:.0f} ms mean" in names and f"{length:.2g} s moving mean" in names
+    fig = dict((stem, f) for stem, _, f in figures)["paper_smc_paper-ramp"]
+    texts = " ".join(t.get_text() for t in _drawn_texts(fig))
+    assert f"{window_ms:.0f} ms mean" in texts and f"{length:.2g} s moving mean" in texts
+    assert "60 ms" not in texts
+
+
+def test_a_run_in_the_tube_is_said_to_stay_in_it(res, figures):
+    spec = plots.paper_sheet(DataStore(), res, "bsc", "paper-nominal")
+    assert res.runs[("ideal", "paper-nominal", "bsc")].ok
+    title = spec["layout"]["title"]["text"]
+    assert "stayed in the 2 m tube" in title and "held" not in title
+    for stem, _, fig in figures:
+        texts = " ".join(t.get_text() for t in _drawn_texts(fig))
+        assert "held)" not in texts and "held;" not in texts, stem
+
+
+def test_breaking_bars_show_tube_exit_and_loss_of_control_apart(res, figures):
+    store = DataStore()
+    spec = plots.breaking_bars(store, res)
+    loss = getattr(res, "loss", {})
+    bars = [t for t in spec["data"] if t["type"] == "bar" and t.get("meta")]
+    for setting, ax in (("ideal", "x"), ("physical", "x2")):
+        for c in res.controllers:
+            mine = [t for t in bars if t["meta"]["controller"] == c and t["xaxis"] == ax]
+            tube = [t for t in mine if t["name"].startswith("tube exit")]
+            lost = [t for t in mine if t["name"].startswith("loss of control")]
+            b = res.breaking[(setting, c)]
+            assert len(tube) == 1 and tube[0]["x"] == [b.scale]
+            assert tube[0]["error_x"]["array"][0] == pytest.approx(b.bracket[1] - b.scale)
+            assert tube[0]["error_x"]["arrayminus"][0] == pytest.approx(b.scale - b.bracket[0])
+            if (setting, c) in loss:
+                lb = loss[(setting, c)]
+                assert len(lost) == 1 and lost[0]["x"] == [lb.scale]
+                assert lost[0]["error_x"]["array"][0] == pytest.approx(lb.bracket[1] - lb.scale)
+                assert lost[0]["y"][0] < tube[0]["y"][0]  # two bars, never one
+    # the static figure: one set of bars per kind and setting, with the same lengths
+    fig = dict((stem, f) for stem, _, f in figures)["compare_breaking"]
+    from matplotlib.container import BarContainer
+
+    for ax, setting in zip(fig.axes[:2], ("ideal", "physical"), strict=True):
+        sets = [cont for cont in ax.containers if isinstance(cont, BarContainer)]
+        widths = [sorted(p.get_width() for p in cont) for cont in sets]
+        assert sorted(res.breaking[(setting, c)].scale for c in res.controllers) in widths
+        if loss:
+            assert sorted(loss[(setting, c)].scale for c in res.controllers
+                          if (setting, c) in loss) in widths
+
+
+def test_the_chattering_spectrum_figure(res, figures):
+    store = DataStore()
+    spec = plots.input_spectra(store, res)
+    lines = [t for t in spec["data"] if t["type"] == "scatter"]
+    assert {t["meta"]["controller"] for t in lines} == set(FIGURE_SET)
+    assert all(spec["layout"][k]["type"] == "log" for k in ("xaxis", "yaxis", "xaxis2"))
+    smc = next(t for t in lines if t["meta"]["controller"] == "smc" and t["xaxis"] == "x")
+    inp = res.inputs[("paper-nominal", "smc")]
+    f, a = store.values(smc["x"]), store.values(smc["y"])
+    keep = inp.freq > 0
+    np.testing.assert_allclose(f, inp.freq[keep], rtol=1e-6)
+    np.testing.assert_allclose(a, inp.amp[keep, 1], rtol=1e-6)
+    # switching puts energy at high frequency: above 100 Hz smc's U2 is far above bsc's
+    bsc = next(t for t in lines if t["meta"]["controller"] == "bsc" and t["xaxis"] == "x")
+    hi = f > 100
+    assert np.median(a[hi]) > 1e3 * np.median(store.values(bsc["y"])[hi])
+    fig = dict((stem, f) for stem, _, f in figures)["spectrum_u2"]
+    assert [ax.get_xscale() for ax in fig.axes] == ["log", "log"]
+    assert all(len(ax.lines) == len(FIGURE_SET) for ax in fig.axes)

@@ -33,7 +33,7 @@ from typing import Any
 from ..store.atomic import atomic_write_bytes
 from .pdffonts import lean_pdf_fonts
 
-__all__ = ["FigureJobs", "can_fork", "write_figures"]
+__all__ = ["EMBED_DPI", "FigureJobs", "can_fork", "embedded_png", "write_figures"]
 
 Spec = tuple[str, str, Any]
 """``(file stem, caption, figure or function that draws it)``."""
@@ -42,20 +42,41 @@ _WORK: tuple[Sequence[Spec], tuple[str, ...], Path] | None = None
 """A worker's figures, formats and folder (set by the initializer; never pickled)."""
 
 
+EMBED_DPI = 110
+"""Resolution of a figure the page shows as an image [dots per inch]: 788 px across the
+7.16 in width, about the widest it is drawn (611 px in two columns, 724 px in one), where
+the files in ``figures/`` have 200."""
+
+
+def embedded_png(fig: Any, dpi: int = EMBED_DPI) -> bytes:
+    """Return ``fig`` as a small PNG for the page: ``dpi``, at most 256 colours, optimised.
+
+    A figure of lines and text has few colours; an octree palette keeps each controller's
+    colour (a median cut merges the thin lines into the grey of the panes).
+    """
+    from PIL import Image
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi)
+    img = Image.open(io.BytesIO(buf.getvalue())).convert("RGB")
+    out = io.BytesIO()
+    img.quantize(colors=256, method=Image.Quantize.FASTOCTREE,
+                 dither=Image.Dither.NONE).save(out, format="PNG", optimize=True)
+    return out.getvalue()
+
+
 def _save(stem: str, fig: Any, formats: tuple[str, ...], figdir: Path) -> bytes | None:
-    """Write ``fig`` in every format; return its PNG when the page shows it."""
+    """Write ``fig`` in every format; return a small PNG of it when the page shows it."""
     import matplotlib.pyplot as plt
 
     from .figures import EMBEDDED
 
-    png = None
     for ext in formats:
         buf = io.BytesIO()
         with lean_pdf_fonts() if ext == "pdf" else nullcontext():
             fig.savefig(buf, format=ext)
         atomic_write_bytes(figdir / f"{stem}.{ext}", buf.getvalue())
-        if ext == "png" and stem.startswith(EMBEDDED):
-            png = buf.getvalue()
+    png = embedded_png(fig) if stem.startswith(EMBEDDED) else None
     plt.close(fig)
     return png
 

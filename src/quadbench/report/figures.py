@@ -36,16 +36,20 @@ from ..experiments.paper import (  # noqa: E402
 )
 from ..layout import R_P, X_X, X_Y, X_Z  # noqa: E402
 from ..params import QuadParams  # noqa: E402
+from .interactive import minmax_indices  # noqa: E402
 from .style import (  # noqa: E402
+    CLOSEUP_FLOOR,
     ERROR_PANELS,
-    FILTER_SECONDS,
     INPUT_PANELS,
+    NO_DISTURBANCE,
     REFERENCE,
     STATE_PANELS,
     applied_force,
+    closeup_halfspan,
     color,
     darker,
     error_signal,
+    filter_seconds,
     filtered_mean,
     prefixed,
     ramp_text,
@@ -53,11 +57,16 @@ from .style import (  # noqa: E402
     tilt_deg,
 )
 
-__all__ = ["COLORS", "EMBEDDED", "FULL_WIDTH", "STYLE", "FigureSpec", "all_figures",
-           "figure_specs", "paper_figure_specs", "publication_style"]
+__all__ = ["COLORS", "EMBEDDED", "FULL_WIDTH", "PRINT_COLUMNS", "STYLE", "FigureSpec",
+           "all_figures", "fig_spectrum", "figure_specs", "paper_figure_specs",
+           "publication_style"]
 
 FULL_WIDTH = 7.16
 """Width of every figure [in]: a full two-column page."""
+
+PRINT_COLUMNS = 400
+"""Columns a line of a sheet's panel is decimated to (every column's extremes kept): a
+panel is about 1.6 in wide, 320 dots at 200 dpi."""
 
 STYLE: dict[str, Any] = {
     "font.family": "DejaVu Sans", "font.size": 8, "axes.titlesize": 8, "axes.labelsize": 8,
@@ -142,18 +151,25 @@ def fig_sheet(res: PaperResults, c: str, scn: str) -> Figure:
     gs = fig.add_gridspec(5, 4, width_ratios=[1, 1, 1, 0.62], height_ratios=[1, 1, 1, 1, 0.8],
                           left=0.085, right=0.99, top=0.885, bottom=0.06, wspace=0.62,
                           hspace=0.36)
-    t = run.t[::4]  # 40 ms: over 1000 points per inch of panel, more than print resolves
+    t = run.t
     base = fig.add_subplot(gs[0, 0])
     shared: list[Any] = []
-    # the envelope in windows three times longer (60 ms): the extremes are kept exactly
+    # the band's envelope in windows three times longer (an extreme of three window
+    # extremes is the same extreme); the mean is the page's: one per input window (20 ms)
     m = (inp.t.size // 3) * 3
     env_t = inp.t[:m].reshape(-1, 3).mean(axis=1)
     env_lo = inp.low[:m].reshape(-1, 3, 4).min(axis=1)
     env_hi = inp.high[:m].reshape(-1, 3, 4).max(axis=1)
-    env_mean = inp.mean[:m].reshape(-1, 3, 4).mean(axis=1)
-    # the moving mean over FILTER_SECONDS: visible where even the window means chatter
-    slow = filtered_mean(inp.t, inp.mean)[:m].reshape(-1, 3, 4).mean(axis=1)
+    window_ms = 1000 * inp.window
+    # the moving mean (filter_seconds long): visible where even the window means chatter
+    slow = filtered_mean(inp.t, inp.mean)
+    slow_s = filter_seconds(inp.t)
     columns: list[list[Any]] = [[], [], [], []]
+
+    def thin(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        # what a printed panel can show (about 1.6 in at 200 dpi), every column's extremes kept
+        keep = minmax_indices(x, y, PRINT_COLUMNS)
+        return x[keep], y[keep]
 
     def labelled(ax: Any, name: str, unit: str, y: np.ndarray, col_k: int) -> np.ndarray:
         y2, unit2 = prefixed(y, unit)
@@ -168,13 +184,13 @@ def fig_sheet(res: PaperResults, c: str, scn: str) -> Figure:
         actual, ref = state_signal(run, panel)
         k = labelled(ax, panel[0], panel[1], np.concatenate([actual, ref]), 0)
         n = actual.size
-        ax.plot(t, k[:n][::4], color=col, lw=1.0, label=c)
-        ax.plot(t, k[n:][::4], **_ref_style())  # last: on top
+        ax.plot(*thin(t, k[:n]), color=col, lw=1.0, label=c)
+        ax.plot(*thin(t, k[n:]), **_ref_style())  # last: on top
     shared[0].set_title("state vs reference")
     for i, panel in enumerate(ERROR_PANELS):
         ax = fig.add_subplot(gs[i, 1], sharex=base)
         shared.append(ax)
-        ax.plot(t, labelled(ax, panel[0], panel[1], error_signal(run, panel), 1)[::4],
+        ax.plot(*thin(t, labelled(ax, panel[0], panel[1], error_signal(run, panel), 1)),
                 color=col, lw=0.9)
         ax.axhline(0.0, color="0.6", lw=0.5, ls=":")
         if i == 0:
@@ -182,19 +198,22 @@ def fig_sheet(res: PaperResults, c: str, scn: str) -> Figure:
     for i, (name, unit) in enumerate(INPUT_PANELS):
         ax = fig.add_subplot(gs[i, 2], sharex=base)
         shared.append(ax)
+        n, k = env_t.size, inp.t.size
         both = labelled(ax, name, unit, np.concatenate([env_lo[:, i], env_hi[:, i],
-                                                        env_mean[:, i], slow[:, i]]), 2)
-        n = env_t.size
+                                                        inp.mean[:, i], slow[:, i]]), 2)
         ax.fill_between(env_t, both[:n], both[n:2 * n], color=col, alpha=0.25, lw=0.4)
-        ax.plot(env_t, both[2 * n:3 * n], color=col, lw=0.7, alpha=0.8)
-        ax.plot(env_t, both[3 * n:], color=darker(hex_of(col)), lw=1.1)
+        ax.plot(*thin(inp.t, both[2 * n:2 * n + k]), color=col, lw=0.7, alpha=0.8)
+        ax.plot(*thin(inp.t, both[2 * n + k:]), color=darker(hex_of(col)), lw=1.1)
         if i == 0:
             ax.set_title("inputs (band: min–max)")
         if inp.zoom_t.size:
             z = fig.add_subplot(gs[i, 3])
             dev = inp.zoom_u[:, i] - inp.zoom_u[:, i].mean()  # the switching, not the level
-            z.step(inp.zoom_t, labelled(z, f"Δ{name}", unit, dev, 3), where="post", color=col,
-                   lw=0.7)
+            # at least CLOSEUP_FLOOR of the input's range: round-off reads as flat
+            half = closeup_halfspan(dev, float(inp.high[:, i].max() - inp.low[:, i].min()))
+            scaled = labelled(z, f"Δ{name}", unit, np.append(dev, half), 3)
+            z.step(inp.zoom_t, scaled[:-1], where="post", color=col, lw=0.7)
+            z.set_ylim(-scaled[-1], scaled[-1])
             z.set_xticks([inp.zoom_t[0], inp.zoom_t[-1]],
                          [f"{inp.zoom_t[0]:.1f}", f"{inp.zoom_t[-1]:.1f}"])
             if i == 0:
@@ -204,8 +223,8 @@ def fig_sheet(res: PaperResults, c: str, scn: str) -> Figure:
             else:
                 z.tick_params(labelbottom=False)
     fax = fig.add_subplot(gs[4, 0:3], sharex=base)
-    force = applied_force(run)[::4]
-    fax.plot(t, force[:, 0], color="0.25", lw=1.0)
+    force = applied_force(run)
+    fax.plot(*thin(t, force[:, 0]), color="0.25", lw=1.0)
     fax.set_ylabel("F [N]")
     columns[0].append(fax)
     fax.locator_params(axis="y", nbins=3)
@@ -217,19 +236,21 @@ def fig_sheet(res: PaperResults, c: str, scn: str) -> Figure:
         ax.tick_params(labelbottom=False)
     what = "no disturbance" if scn == "paper-nominal" else \
         f"paper's ramp at scale {RAMP_SCALE:g}"
-    status = "held" if run.ok else f"collapsed at {fmt(run.collapse_time, 4)} s"
+    status = (f"in the {COLLAPSE_RADIUS:g} m tube" if run.ok else
+              f"left the {COLLAPSE_RADIUS:g} m tube at {fmt(run.collapse_time, 4)} s")
     fig.suptitle(f"{c}, {what} (paper Figs. {'2–4' if scn == 'paper-nominal' else '5–7'}; "
-                 f"paper model, ideal actuators; {status}; RMSE {fmt(run.metrics['rmse_pos'])} "
-                 "m)", x=0.02, y=0.985, ha="left")
+                 f"ideal setting; {status}; RMSE {fmt(run.metrics['rmse_pos'])} m)",
+                 x=0.02, y=0.985, ha="left")
     _top_legend(fig, [Line2D([], [], color=col, lw=1.0, label=f"{c}"),
                       Line2D([], [], **_ref_style()),
                       Patch(color=col, alpha=0.3, label="input min–max"),
                       Line2D([], [], color=col, lw=0.7, alpha=0.8,
-                             label=f"{3000 * inp.window:.0f} ms mean"),
+                             label=f"{window_ms:.0f} ms mean"),
                       Line2D([], [], color=darker(hex_of(col)), lw=1.1,
-                             label=f"{FILTER_SECONDS:g} s moving mean"),
+                             label=f"{slow_s:.2g} s moving mean"),
                       Line2D([], [], color=col, lw=0.7, drawstyle="steps-post",
-                             label="Δ: each 1 ms step − close-up mean")],
+                             label=f"Δ: each 1 ms step − close-up mean (axis ≥ "
+                                   f"{100 * CLOSEUP_FLOOR:g} % of the input's range)")],
                 y=0.96, ncol=3)
     for axes in columns:
         _align_ylabels(fig, axes)
@@ -256,7 +277,7 @@ def fig_path3d(res: PaperResults, scn: str) -> Figure:
         for axis in (ax.xaxis, ax.yaxis, ax.zaxis):
             axis.set_major_locator(matplotlib.ticker.MaxNLocator(4))
         ax.tick_params(pad=-2)
-        ax.set_title(f"{c} ({'held' if r.ok else 'collapsed'})", pad=0)
+        ax.set_title(f"{c} ({'in tube' if r.ok else 'left the tube'})", pad=0)
     what = "no disturbance" if scn == "paper-nominal" else f"ramp at scale {RAMP_SCALE:g}"
     fig.suptitle(f"3D path and reference (paper Fig. 2a), ideal setting, {what}", x=0.02,
                  ha="left", y=0.99)
@@ -269,28 +290,66 @@ def fig_path3d(res: PaperResults, scn: str) -> Figure:
 
 # -- comparison ---------------------------------------------------------------------------
 def fig_breaking(res: PaperResults) -> Figure:
-    """Plot the breaking scales with their ranges and the feasibility bound, both settings."""
+    """Plot the two breaking scales per law and setting, and the feasibility bound.
+
+    Per law two bars: the tube exit (the run leaves the 2 m tube) and, where the results
+    have it, the loss of control (it leaves the ``LOSS_RADIUS`` tube, hatched); each with
+    its own bisection bracket as whiskers. A thin line with end marks above the tube-exit
+    bar spans its range over the collapse radii 1.5–3 m; the feasibility bound (red dashes)
+    is what the loss-of-control bars compare with.
+    """
+    from ..experiments.paper import results as paper_results
+
+    loss_radius = float(getattr(paper_results, "LOSS_RADIUS", 20.0))
+    loss = getattr(res, "loss", None) or {}
     names = sorted(res.controllers, key=lambda c: res.breaking[("ideal", c)].scale)
-    fig, axes = plt.subplots(1, 2, figsize=(FULL_WIDTH, 0.9 + 0.2 * len(names)), sharey=True)
-    y = np.arange(len(names))
+    has_loss = any(k[1] in names for k in loss)
+    pitch = 1.0
+    fig, axes = plt.subplots(1, 2, figsize=(FULL_WIDTH, 1.0 + (0.3 if has_loss else 0.2)
+                                            * len(names)), sharey=True)
+    y = np.arange(len(names)) * pitch
+    tube_y, loss_y, range_y = (0.19, -0.19, 0.42) if has_loss else (0.0, 0.0, 0.36)
+    h = 0.34 if has_loss else 0.6
+
+    def whiskers(bps: list[Any]) -> np.ndarray:
+        err = np.array([[b.scale - b.bracket[0], b.bracket[1] - b.scale] for b in bps]).T
+        return np.where(np.isfinite(err), err, 0.0)
+
     for ax, setting in zip(axes, SETTINGS, strict=True):
         bound = res.feasibility[setting]["s_max"]
-        scales = [res.breaking[(setting, c)].scale for c in names]
+        tube = [res.breaking[(setting, c)] for c in names]
         ranges = [res.breaking_range(setting, c) for c in names]
-        err = np.array([[s - lo, hi - s] for s, (lo, hi) in zip(scales, ranges, strict=True)]).T
-        ax.barh(y, scales, color=[COLORS[c] for c in names], height=0.65,
-                xerr=np.where(np.isfinite(err), err, 0.0), error_kw={"lw": 0.8, "capsize": 2})
+        cols = [COLORS[c] for c in names]
+        ax.barh(y + tube_y, [b.scale for b in tube], color=cols, height=h,
+                xerr=whiskers(tube), error_kw={"lw": 0.8, "capsize": 1.5})
+        ends = [bound] + [v for lo_hi in ranges for v in lo_hi if math.isfinite(v)]
+        if has_loss:
+            lost = [loss.get((setting, c)) for c in names]
+            ok = [i for i, b in enumerate(lost) if b is not None]
+            ax.barh(y[ok] + loss_y, [lost[i].scale for i in ok], height=h, color="white",
+                    edgecolor=[cols[i] for i in ok], hatch="////", lw=0.8,
+                    xerr=whiskers([lost[i] for i in ok]), error_kw={"lw": 0.8, "capsize": 1.5})
+            ends += [v for i in ok for v in lost[i].bracket if math.isfinite(v)]
+        for yi, (lo, hi) in zip(y, ranges, strict=True):
+            if math.isfinite(lo) and math.isfinite(hi):
+                ax.plot([lo, hi], [yi + range_y] * 2, color="0.35", lw=0.7, marker="|", ms=3)
         ax.axvline(bound, color="#c00", ls="--", lw=1.0)
-        ax.set_xlim(0, 1.12 * max([bound] + [hi for _, hi in ranges if math.isfinite(hi)]))
-        ax.set_xlabel("breaking scale s [-] (9 s N per axis)")
+        ax.set_xlim(0, 1.1 * max(ends))
+        ax.set_xlabel("breaking scale S [-] (9 S N per axis)")
         ax.set_title(f"{setting} setting (tilt cone {math.degrees(setting_tilt(setting)):.0f}°)")
         ax.grid(axis="y", visible=False)
     axes[0].set_yticks(y, names)
-    _top_legend(fig, [Line2D([], [], color="#c00", ls="--", lw=1.0,
-                             label="feasibility bound (largest force that can be held)"),
-                      Line2D([], [], color="0.2", lw=0.8, marker="|",
-                             label="range over collapse radii 1.5–3 m and bisection")])
-    fig.subplots_adjust(left=0.12, right=0.98, top=1 - 0.55 / fig.get_figheight(),
+    handles: list[Any] = [Patch(color="0.45", label=f"tube exit ({COLLAPSE_RADIUS:g} m tube)")]
+    if has_loss:
+        handles.append(Patch(facecolor="white", edgecolor="0.45", hatch="////",
+                             label=f"loss of control ({loss_radius:g} m tube)"))
+    handles += [Line2D([], [], color="0.35", lw=0.7, marker="|",
+                       label="tube exit over collapse radii 1.5–3 m"),
+                Line2D([], [], color="#c00", ls="--", lw=1.0,
+                       label="feasibility bound" + (" (compare: loss of control)"
+                                                    if has_loss else ""))]
+    _top_legend(fig, handles, ncol=2)
+    fig.subplots_adjust(left=0.12, right=0.98, top=1 - 0.62 / fig.get_figheight(),
                         bottom=0.42 / fig.get_figheight() + 0.02, wspace=0.08)
     return fig
 
@@ -320,10 +379,12 @@ def fig_rmse_scale(res: PaperResults) -> Figure:
                 ax.plot(xs, ys, ls=ls, marker="." if ls == "-" else "s", ms=2.5 if ls == "-"
                         else 1.8, color=COLORS[c], lw=0.9 if ls == "-" else 0.8,
                         alpha=1.0 if ls == "-" else 0.6, zorder=3 if ls == "--" else 2)
-            bp = res.breaking.get((setting, c))
-            if bp is not None and math.isfinite(bp.scale):
-                ax.plot([bp.scale], [0.9 if setting == "ideal" else 0.75], "x",
-                        color=COLORS[c], ms=4, transform=ax.get_xaxis_transform())
+            out = [(s, v) for s, failed, v in pts if failed and v > 0]
+            if out:
+                # a run that left the tube stopped there: its RMSE until then, marked so
+                xs, ys = zip(*out, strict=True)
+                ax.plot(xs, ys, ls="", marker="x" if setting == "ideal" else "+",
+                        ms=3.5, mew=0.8, color=COLORS[c], zorder=4)
         for setting, ls in (("ideal", "--"), ("physical", ":")):
             ax.axvline(bounds[setting], color="#c00", ls=ls, lw=0.8)
         ax.set_yscale("log")
@@ -333,10 +394,11 @@ def fig_rmse_scale(res: PaperResults) -> Figure:
     for ax in axes[:, 0]:
         ax.set_ylabel("RMSE [m], log")
     for ax in axes[-1, :]:
-        ax.set_xlabel("ramp scale s [-]")
+        ax.set_xlabel("ramp scale S [-]")
     _top_legend(fig, [Line2D([], [], color="0.3", ls="-", label="ideal setting"),
                       Line2D([], [], color="0.3", ls="--", label="physical setting"),
-                      Line2D([], [], color="0.3", ls="", marker="x", label="collapse"),
+                      Line2D([], [], color="0.3", ls="", marker="x", ms=3.5,
+                             label="left the tube: RMSE until then (ideal ×, physical +)"),
                       Line2D([], [], color="#c00", ls="--", label="bounds (ideal, physical)")])
     fig.subplots_adjust(left=0.09, right=0.98, top=1 - 0.45 / fig.get_figheight(),
                         bottom=0.42 / fig.get_figheight(), wspace=0.12, hspace=0.42)
@@ -359,9 +421,12 @@ def fig_error_multiples(res: PaperResults, setting: str) -> Figure:
             ax.set_visible(False)
             continue
         c = names[k]
-        for scn, col, lw in (("paper-nominal", "0.6", 0.7), ("paper-ramp", COLORS[c], 0.9)):
+        for scn, col, lw in (("paper-nominal", NO_DISTURBANCE, 0.7),
+                             ("paper-ramp", COLORS[c], 0.9)):
             run = res.runs[(setting, scn, c)]
-            ax.plot(run.t[::5], np.maximum(_norm_error(run)[::5], 1e-9), color=col, lw=lw)
+            e = np.maximum(_norm_error(run), 1e-9)
+            keep = minmax_indices(run.t, np.log10(e), PRINT_COLUMNS // 2)
+            ax.plot(run.t[keep], e[keep], color=col, lw=lw)
         ax.set_yscale("log")
         ax.set_title(c)
         ax.locator_params(axis="x", nbins=4)
@@ -369,10 +434,46 @@ def fig_error_multiples(res: PaperResults, setting: str) -> Figure:
         ax.set_ylabel("‖e_pos‖ [m], log")
     for ax in axes[-1, :]:
         ax.set_xlabel("t [s]")
-    _top_legend(fig, [Line2D([], [], color="0.6", label="no disturbance"),
+    _top_legend(fig, [Line2D([], [], color=NO_DISTURBANCE, label="no disturbance"),
                       Line2D([], [], color="0.2", label=ramp_text(RAMP_SCALE))])
     fig.subplots_adjust(left=0.09, right=0.98, top=1 - 0.45 / fig.get_figheight(),
                         bottom=0.42 / fig.get_figheight(), wspace=0.12, hspace=0.42)
+    return fig
+
+
+def fig_spectrum(res: PaperResults, channel: int = 1) -> Figure:
+    """Plot one input's amplitude spectrum (U2 by default) per law, both paper scenarios.
+
+    ``res.inputs[(scenario, c)].freq`` and ``.amp``: the one-sided amplitude at the full
+    1 kHz control rate, ideal setting, log-log, one panel per scenario, one line per law of
+    :data:`FIGURE_SET` (the 0 Hz bin, the removed mean, left out).
+    """
+    name, unit = INPUT_PANELS[channel]
+    scns = [s for s in ("paper-nominal", "paper-ramp")
+            if any(k[0] == s and getattr(v, "freq", np.zeros(0)).size
+                   for k, v in res.inputs.items())]
+    laws = [c for c in res.controllers if c in FIGURE_SET]
+    fig, axes = plt.subplots(1, max(len(scns), 1), figsize=(FULL_WIDTH, 2.6), sharey=True,
+                             squeeze=False)
+    for ax, scn in zip(axes[0], scns, strict=False):
+        for c in laws:
+            tr = res.inputs.get((scn, c))
+            if tr is None or not getattr(tr, "freq", np.zeros(0)).size:
+                continue
+            f = np.asarray(tr.freq, dtype=float)
+            a = np.asarray(tr.amp, dtype=float)[:, channel]
+            keep = (f > 0) & (a > 0)
+            ax.plot(f[keep], a[keep], color=COLORS[c], lw=0.8, label=c)
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("frequency [Hz], log")
+        ax.set_title("without disturbance" if scn == "paper-nominal" else
+                     f"ramp at scale {RAMP_SCALE:g}")
+    axes[0][0].set_ylabel(f"{name} amplitude [{unit}], log")
+    fig.suptitle(f"Frequency content of {name} at the full 1 kHz control rate, ideal "
+                 "setting", x=0.02, ha="left", y=0.99)
+    _top_legend(fig, [Line2D([], [], color=COLORS[c], label=c) for c in laws], y=0.925)
+    fig.subplots_adjust(left=0.09, right=0.98, top=0.78, bottom=0.17, wspace=0.08)
     return fig
 
 
@@ -490,6 +591,11 @@ def paper_figure_specs(res: PaperResults) -> list[FigureSpec]:
             out.append((f"paper_{c}_{scn}", f"{c}: states, errors, inputs and the applied "
                         f"force (paper Figs. 2–7), {what}, ideal setting.",
                         partial(fig_sheet, res, c, scn)))
+    if any(getattr(res.inputs.get((scn, c)), "freq", np.zeros(0)).size
+           for scn in ("paper-nominal", "paper-ramp") for c in figset):
+        out.append(("spectrum_u2", "Frequency content of U2 at the full 1 kHz control "
+                    "rate: amplitude spectrum per law, both paper scenarios, ideal setting.",
+                    partial(fig_spectrum, res)))
     return out
 
 
@@ -501,8 +607,10 @@ def figure_specs(res: PaperResults) -> list[FigureSpec]:
     worker processes.
     """
     out = paper_figure_specs(res)
-    out.append(("compare_breaking", "Breaking scale of every controller with its range and "
-                "the feasibility bound.", partial(fig_breaking, res)))
+    out.append(("compare_breaking", "Breaking scales of every controller: tube exit (2 m) "
+                "and loss of control, each with its bisection bracket, the tube exit's range "
+                "over the collapse radii, and the feasibility bound.",
+                partial(fig_breaking, res)))
     out.append(("compare_rmse_scale", "Position RMSE against the ramp scale, one panel per "
                 "controller (log axis: the RMSE spans decades).", partial(fig_rmse_scale, res)))
     for setting in SETTINGS:

@@ -71,9 +71,11 @@ def take_screenshots(report: Path, out: Path, width: int = 1280, scale: float = 
     written = []
     with Browser(executable, width=width, height=900) as b:
         b.open(page, wait_for=_DONE)
-        # the figures' tool bars are for a reader's mouse, not for a picture
+        # the figures' tool bars are for a reader's mouse, not for a picture; tables off the
+        # screen are laid out lazily (content-visibility), a picture of the page needs them
         b.eval("document.head.insertAdjacentHTML('beforeend', "
-               "'<style>.modebar-container{display:none!important}</style>')")
+               "'<style>.modebar-container{display:none!important}"
+               ".tw{content-visibility:visible!important}</style>')")
         rendered = b.eval("document.body.getAttribute('data-figures-rendered')") or "0/0"
         done, total = rendered.split("/")
         if done != total:

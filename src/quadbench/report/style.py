@@ -17,9 +17,10 @@ from ..layout import R_P, R_PSI, X_PSI, X_X, X_Y, X_Z
 from ..results import SimResult
 
 __all__ = [
-    "CONTROLLER_ORDER", "DEG", "ERROR_PANELS", "FILTER_SECONDS", "INPUT_PANELS", "REFERENCE",
-    "STATE_PANELS", "applied_force", "color", "darker", "error_signal", "filtered_mean",
-    "hex_color", "prefixed", "ramp_text", "state_signal", "tilt_deg",
+    "CLOSEUP_FLOOR", "CONTROLLER_ORDER", "DEG", "ERROR_PANELS", "FILTER_SECONDS",
+    "INPUT_PANELS", "NO_DISTURBANCE", "REFERENCE", "STATE_PANELS", "applied_force",
+    "closeup_halfspan", "color", "darker", "error_signal", "filter_samples", "filter_seconds",
+    "filtered_mean", "hex_color", "prefixed", "ramp_text", "state_signal", "tilt_deg",
 ]
 
 DEG = 180.0 / math.pi
@@ -27,11 +28,19 @@ DEG = 180.0 / math.pi
 
 CONTROLLER_ORDER = ("pd", "pd-hover", "pid", "bsc", "bsc-paper", "smc", "ibs", "dobsc", "se3",
                     "lqr")
-_TAB10 = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2",
-          "#7f7f7f", "#bcbd22", "#17becf")
-_PALETTE = dict(zip(CONTROLLER_ORDER, _TAB10, strict=True))
-# muted tones for controllers the project does not know (plugins): stable per name
-_OTHERS = ("#5f6b73", "#8a7a5c", "#6b5f80", "#5c806b", "#80605c", "#5c6f80")
+# matplotlib's tab10, except its grey (#7f7f7f): grey means "no disturbance" in the figures,
+# so dobsc gets a dark indigo (Material indigo 900), at least 26 CIEDE2000 units from every
+# other controller's colour, from black (the reference) and from the greys
+_COLORS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2",
+           "#1a237e", "#bcbd22", "#17becf")
+_PALETTE = dict(zip(CONTROLLER_ORDER, _COLORS, strict=True))
+# deeper tones for controllers the project does not know (plugins): stable per name, none
+# of them grey
+_OTHERS = ("#7b3294", "#00796b", "#b35806", "#4d7c0f", "#ad1457")
+
+NO_DISTURBANCE = "#9a9a9a"
+"""Colour of a run without disturbance next to the same controller's ramp run (grey: no
+controller has a grey)."""
 
 REFERENCE: dict[str, Any] = {"color": "#000000", "width": 1.4, "dash": "dash",
                              "label": "reference"}
@@ -65,22 +74,48 @@ def color(name: str) -> tuple[float, float, float]:
 
 
 FILTER_SECONDS = 0.5
-"""Length of the moving mean drawn over an input's band [s]: longer than the limit cycle
-of the switching laws (SMC's U2 and U3 swing with a period of about 0.1 s), so the mean
-stays visible where even the short-window means chatter."""
+"""Nominal length of the moving mean drawn over an input's band [s] (its exact length is
+:func:`filter_seconds`): longer than the limit cycle of the switching laws (SMC's U2 and
+U3 swing with a period of about 0.1 s), so the mean stays visible where even the window
+means (:data:`quadbench.experiments.paper.INPUT_WINDOW` control steps, 20 ms) chatter."""
+
+CLOSEUP_FLOOR = 0.01
+"""Smallest span of a close-up's Δ axis, as a fraction of the input's range over the run:
+a smooth law's step-to-step change (round-off, 10⁻¹⁵ N) reads as flat, not as a signal."""
+
+
+def filter_samples(step: float, seconds: float = FILTER_SECONDS) -> int:
+    """Return the samples in the centred moving mean of :func:`filtered_mean`.
+
+    The odd count nearest to ``seconds / step``: a centred window has as many samples
+    after its centre as before.
+    """
+    if step <= 0:
+        return 1
+    n = max(int(round(seconds / step)), 1)
+    return n if n % 2 else n + 1
+
+
+def filter_seconds(t: np.ndarray, seconds: float = FILTER_SECONDS) -> float:
+    """Length [s] of the moving mean :func:`filtered_mean` takes over samples at ``t``."""
+    if t.size < 2:
+        return 0.0
+    step = float(t[1] - t[0])
+    return filter_samples(step, seconds) * step
 
 
 def filtered_mean(t: np.ndarray, mean: np.ndarray, seconds: float = FILTER_SECONDS,
                   ) -> np.ndarray:
     """Centred moving mean of window means ``mean`` (n, k) at equally spaced ``t`` [s].
 
-    At the ends the window shrinks to the samples there are, so the result has the
-    input's length and no made-up values.
+    The window holds :func:`filter_samples` samples (:func:`filter_seconds` long). At the
+    ends it shrinks to the samples there are, so the result has the input's length and no
+    made-up values.
     """
     mean = np.asarray(mean, dtype=float)
     if t.size < 2:
         return mean.copy()
-    half = max(int(round(seconds / float(t[1] - t[0]) / 2.0)), 0)
+    half = filter_samples(float(t[1] - t[0]), seconds) // 2
     c = np.cumsum(np.concatenate([np.zeros((1,) + mean.shape[1:]), mean]), axis=0)
     i = np.arange(mean.shape[0])
     lo = np.maximum(i - half, 0)
@@ -88,6 +123,19 @@ def filtered_mean(t: np.ndarray, mean: np.ndarray, seconds: float = FILTER_SECON
     n = (hi - lo).reshape((-1,) + (1,) * (mean.ndim - 1))
     out: np.ndarray = (c[hi] - c[lo]) / n
     return out
+
+
+def closeup_halfspan(dev: np.ndarray, span: float, floor: float = CLOSEUP_FLOOR) -> float:
+    """Return half the span of a close-up's Δ axis (in the unit of ``dev``).
+
+    The deviations ``dev`` with a margin, and at least ``floor`` of the input's range
+    ``span`` over the run: a deviation far below that (round-off) is drawn as a flat line.
+    """
+    d = np.asarray(dev, dtype=float)
+    d = d[np.isfinite(d)]
+    top = float(np.max(np.abs(d))) if d.size else 0.0
+    half = max(1.1 * top, 0.5 * floor * abs(float(span)))
+    return half if half > 0 else 1.0
 
 
 _SUPERSCRIPT = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
