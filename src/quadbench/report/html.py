@@ -40,6 +40,7 @@ from ..experiments.paper.claims import literal_thrust
 from ..experiments.paper.export import metrics_csv, write_metrics
 from ..experiments.paper.readings import (
     breaking_reading,
+    chattering_reading,
     initial_conditions,
     literal_tilt_reading,
     readings,
@@ -395,8 +396,9 @@ table row at once. Ramp runs use the paper's ramp at scale {RAMP_SCALE:g}.</p>""
         out.append(fs.add("cmp-spectrum", spectrum(fs.store, res),
                           "Frequency content of U2 (roll input) at the full 1 kHz control "
                           "rate, ideal setting: amplitude per 1 Hz bin (Welch, Hann window), "
-                          "both paper scenarios. Sign switching puts its energy at high "
-                          "frequency; smooth laws have none above a few hertz."))
+                          "both paper scenarios. "
+                          + (html.escape(_sentence(t, res))
+                             if (t := chattering_reading(res)) else "")))
     out.append(_ranked_html(res))
     return "".join(out)
 
