@@ -161,7 +161,7 @@ def test_ramp_scale_is_printed_on_every_ramp_figure(figures):
     for stem, _, fig in figures:
         if "ramp" in stem or stem.startswith(("compare_error", "compare_rmse")):
             text = " ".join(t.get_text() for t in _drawn_texts(fig))
-            assert f"scale {RAMP_SCALE:g}" in text or "scale s" in text, stem
+            assert f"scale {RAMP_SCALE:g}" in text or "scale S" in text, stem
 
 
 def test_every_controller_name_has_a_colour():
