@@ -280,7 +280,6 @@ def _metrics_lanes(L, b, C, t, c, opts, tx, ty):
     for l in range(L):
         go = ld(b, GO + l) != 0.0
         _add(b, MET + M_N * L + l, 1.0, go)
-        _add(b, MET + M_SSE_N * L + l, 1.0, go & late)
         for j in range(4):
             e = ld(b, E + j * L + l)
             ae = abs(e)
@@ -288,7 +287,6 @@ def _metrics_lanes(L, b, C, t, c, opts, tx, ty):
             _add(b, MET + (M_IAE + j) * L + l, ae, go)
             _add(b, MET + (M_ITAE + j) * L + l, t * ae, go)
             _raise(b, MET + (M_MAX + j) * L + l, ae, go)
-            _add(b, MET + (M_SSE + j) * L + l, ae, go & late)
             u = ld(b, UC + j * L + l)
             _add(b, MET + (M_EFFORT + j) * L + l, u * u, go)
             up = ld(b, UP + j * L + l)
@@ -298,12 +296,6 @@ def _metrics_lanes(L, b, C, t, c, opts, tx, ty):
         _raise(b, MET + M_POS_MAX * L + l, en, go)
         _raise(b, MET + M_POS_MAX_SETTLED * L + l, en, go & settled)
         _raise(b, MET + M_PEAK_ONSET * L + l, en, go & after)
-        # the horizontal error: its norm, and along t̂ and its left normal ẑ × t̂
-        ex = ld(b, E + E_X * L + l)
-        ey = ld(b, E + E_Y * L + l)
-        _add(b, MET + M_SSE_H * L + l, sqrt(ex * ex + ey * ey), go & late)
-        _add(b, MET + M_SSE_ALONG * L + l, ex * tx + ey * ty, go & late)
-        _add(b, MET + M_SSE_CROSS * L + l, ey * tx - ex * ty, go & late)
         dw = ld(b, UC + l) - weight  # U1 − m g (plant)
         _add(b, MET + M_EFFORT_HOVER * L + l, dw * dw, go)
         old = ld(b, MET + M_LAST_OUT * L + l)
@@ -312,6 +304,20 @@ def _metrics_lanes(L, b, C, t, c, opts, tx, ty):
         _add(b, MET + M_SAT * L + l, 1.0, go & (ld(b, SAT + l) != 0.0))
         _add(b, MET + M_NONPHYS * L + l, 1.0, go & (ld(b, NPH + l) != 0.0))
         _add(b, MET + M_U1_NEG * L + l, 1.0, go & (ld(b, UC + l) < 0.0))
+    if late:
+        # the steady-state window (the final 10 %): t is the same for every lane, so this
+        # branch leaves the lanes' straight-line pass whole and the sums are only paid there
+        for l in range(L):
+            go = ld(b, GO + l) != 0.0
+            _add(b, MET + M_SSE_N * L + l, 1.0, go)
+            for j in range(4):
+                _add(b, MET + (M_SSE + j) * L + l, abs(ld(b, E + j * L + l)), go)
+            # the horizontal error: its norm, and along t̂ and its left normal ẑ × t̂
+            ex = ld(b, E + E_X * L + l)
+            ey = ld(b, E + E_Y * L + l)
+            _add(b, MET + M_SSE_H * L + l, sqrt(ex * ex + ey * ey), go)
+            _add(b, MET + M_SSE_ALONG * L + l, ex * tx + ey * ty, go)
+            _add(b, MET + M_SSE_CROSS * L + l, ey * tx - ex * ty, go)
 
 
 @njit(forceinline=True, error_model="numpy")
@@ -438,8 +444,11 @@ def _control_lanes(plant, L, law, lanes_law, base, n_runs, k, t, n_steps, c, tc,
     # engine passes lanes_law None, so Numba leaves the batch-only code out of its compile
     # (it prunes a branch on ``is None``, not one on the literal L)
     copy_ref = opts[O_COPY_REF] != 0.0
-    # before any law runs: a single run's law may write into r (see below)
-    tx, ty = _path_frame(r)
+    # before any law runs: a single run's law may write into r (see below); only the
+    # steady-state window uses it
+    tx, ty = 1.0, 0.0
+    if t >= opts[O_SSE_START]:
+        tx, ty = _path_frame(r)
     together = False
     lanes_on = False
     if lanes_law is not None:
