@@ -33,3 +33,22 @@ def batch_of(setups, x0=None, **kw):
         np.stack([s.x0 for s in setups]) if x0 is None else x0,
         np.stack([s.dist_scale for s in setups]), np.stack([s.noise_std for s in setups]),
         np.array([s.seed_key for s in setups]), **kw)
+
+
+def with_and_without_jit(script):
+    """Run ``script`` (Python printing one JSON document) compiled and with NUMBA_DISABLE_JIT=1.
+
+    Returns ``{"0": compiled, "1": plain Python}``, the two documents it printed.
+    """
+    import json
+    import os
+    import subprocess
+    import sys
+
+    out = {}
+    for jit in ("0", "1"):
+        env = dict(os.environ, NUMBA_DISABLE_JIT=jit)
+        proc = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True,
+                              text=True, check=True, timeout=600)
+        out[jit] = json.loads(proc.stdout)
+    return out

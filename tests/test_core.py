@@ -1,10 +1,6 @@
 """Issue 2 acceptance: models, mixer, engine, determinism, bad parameters."""
 
-import json
 import math
-import os
-import subprocess
-import sys
 from dataclasses import replace
 
 import numpy as np
@@ -12,7 +8,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import quadbench as qb
-from conftest import batch_of, open_loop
+from conftest import batch_of, open_loop, with_and_without_jit
 from newton_euler import SPIN, geometry_matrix, paper_rhs_ref, rotation_of
 from quadbench.dynamics.mixer import actuate, mix, unmix
 from quadbench.dynamics.rigid_body import full_state_from_paper, paper_state_from_full
@@ -190,12 +186,7 @@ print(json.dumps({{"m": r.metrics, "x": r.x[-1].tolist(), "u": r.u[-1].tolist()}
 
 @pytest.mark.parametrize("plant", ["paper", "full"])
 def test_same_numbers_without_jit(plant):
-    out = {}
-    for jit in ("0", "1"):
-        env = dict(os.environ, NUMBA_DISABLE_JIT=jit)
-        proc = subprocess.run([sys.executable, "-c", _SCRIPT.format(plant=plant)], env=env,
-                              capture_output=True, text=True, check=True, timeout=600)
-        out[jit] = json.loads(proc.stdout)
+    out = with_and_without_jit(_SCRIPT.format(plant=plant))
     assert out["0"] == out["1"]
 
 

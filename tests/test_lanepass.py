@@ -16,7 +16,7 @@ import pytest
 from numba import njit
 
 import quadbench as qb
-from conftest import batch_of
+from conftest import batch_of, with_and_without_jit
 from quadbench._core.kernels import LANES, lanes_address
 from quadbench._core.lanepass import lane_block_size, lane_pass, lane_rows
 from quadbench.control.bsc import BSC_LANE_MEM, bsc_compute, bsc_lane
@@ -236,12 +236,7 @@ print(json.dumps(out))
 
 
 def test_lane_pass_same_numbers_without_jit():
-    out = {}
-    for jit in ("0", "1"):
-        env = dict(os.environ, NUMBA_DISABLE_JIT=jit)
-        proc = subprocess.run([sys.executable, "-c", _SCRIPT], env=env, capture_output=True,
-                              text=True, check=True, timeout=600)
-        out[jit] = json.loads(proc.stdout)
+    out = with_and_without_jit(_SCRIPT)
     assert out["0"] == out["1"]
 
 

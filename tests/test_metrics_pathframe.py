@@ -3,18 +3,14 @@ effort (docs/model.md §8.1): ``sse_h``, ``sse_along``, ``sse_cross``,
 ``max_err_pos_settled`` and ``effort_u1_hover``, in the engine, against analytic values."""
 
 import cmath
-import json
 import math
-import os
-import subprocess
-import sys
 from dataclasses import replace
 
 import numpy as np
 import pytest
 
 import quadbench as qb
-from conftest import open_loop
+from conftest import open_loop, with_and_without_jit
 from quadbench.layout import R_P, R_V
 from quadbench.metrics import O_SSE_START
 from quadbench.sim import prepare
@@ -191,12 +187,7 @@ print(json.dumps(out))
 
 
 def test_new_metrics_same_numbers_without_jit():
-    out = {}
-    for jit in ("0", "1"):
-        env = dict(os.environ, NUMBA_DISABLE_JIT=jit)
-        proc = subprocess.run([sys.executable, "-c", _SCRIPT], env=env, capture_output=True,
-                              text=True, check=True, timeout=600)
-        out[jit] = json.loads(proc.stdout)
+    out = with_and_without_jit(_SCRIPT)
     assert out["0"] == out["1"]
     for rows in out["0"].values():
         for row in rows:
