@@ -111,9 +111,11 @@ _TITLES = {
                            "transient left out)",
     "sse_h": "mean horizontal error norm over the last 10 % (phase-free on the helix)",
     "sse_along": "mean signed error along the reference's horizontal velocity, last 10 %",
-    "sse_cross": "mean signed horizontal error across the path, last 10 %",
+    "sse_cross": "mean signed horizontal error across the path (its component to the left "
+                 "of travel; e = reference − vehicle), last 10 %",
     "peak_after_onset": "largest position error after the disturbance's onset (t ≥ 10 s)",
-    "recovery_time": "time after the onset until the error stays within 0.05 m",
+    "recovery_time": "time after the onset until the error stays within 0.05 m (–: it "
+                     "never does, e.g. a steady offset under the force)",
     "nonphysical_steps": "control steps whose command needs a negative thrust or rotor "
                          "speed squared (ideal actuators pass it)",
     "effort_u1_hover": "thrust effort beyond hover: ∫(U1 − m g)² dt",
@@ -288,7 +290,8 @@ def _ranked_html(res: PaperResults) -> str:
             "∫(U1 − mg)² is the thrust effort beyond hover (∫U1² ≈ (mg)²T is the same for "
             "every law), ∫U2² the roll-input effort; TV = total variation Σ|ΔU2| "
             "(chattering); peak after onset and recovery (until the error stays within "
-            "0.05 m) measure the response to the ramp from t = 10 s; saturated = share of "
+            "0.05 m; – where it never does) measure the response to the ramp from t = 10 s; "
+            "saturated = share of "
             "control steps with a clipped rotor. Hover a header for its definition."
             f" Cells marked * are below the numerical floor {NUMERICAL_FLOOR:g} (round-off)."
             "</p>" + "".join(out))
