@@ -211,7 +211,7 @@ _WORK = r"""(function () {
   return performance.now() - t0;
 })()"""
 WORK_QUIET_MS = 300.0
-"""``_WORK`` on this 2-core machine when nothing else runs (median of five, 2025-12)."""
+"""``_WORK`` on this 2-core machine when nothing else runs (median of five, 2026-12-22)."""
 
 
 def test_every_figure_is_drawn_within_3_s(full_report, tmp_path):
