@@ -24,6 +24,7 @@ import quadbench as qb  # noqa: E402
 from quadbench.control.registry import controller_spec  # noqa: E402
 from quadbench.experiments.damping import LOW_DAMPING, closed_loop_damping  # noqa: E402
 from quadbench.experiments.paper import (  # noqa: E402
+    COLLAPSE_RADIUS,
     FIGURE_SET,
     RAMP_SCALE,
     decimate,
@@ -576,7 +577,7 @@ def test_a_run_in_the_tube_is_said_to_stay_in_it(res, figures):
     spec = plots.paper_sheet(DataStore(), res, "bsc", "paper-nominal")
     assert res.runs[("ideal", "paper-nominal", "bsc")].ok
     title = spec["layout"]["title"]["text"]
-    assert "stayed in the 2 m tube" in title and "held" not in title
+    assert f"stayed in the {COLLAPSE_RADIUS:g} m tube" in title and "held" not in title
     for stem, _, fig in figures:
         texts = " ".join(t.get_text() for t in _drawn_texts(fig))
         assert "held)" not in texts and "held;" not in texts, stem
@@ -585,7 +586,8 @@ def test_a_run_in_the_tube_is_said_to_stay_in_it(res, figures):
 def test_breaking_bars_show_tube_exit_and_loss_of_control_apart(res, figures):
     store = DataStore()
     spec = plots.breaking_bars(store, res)
-    loss = getattr(res, "loss", {})
+    loss = res.loss
+    assert len(loss) == 2 * len(res.controllers)  # every law has its loss-of-control scale
     bars = [t for t in spec["data"] if t["type"] == "bar" and t.get("meta")]
     for setting, ax in (("ideal", "x"), ("physical", "x2")):
         for c in res.controllers:
@@ -596,11 +598,10 @@ def test_breaking_bars_show_tube_exit_and_loss_of_control_apart(res, figures):
             assert len(tube) == 1 and tube[0]["x"] == [b.scale]
             assert tube[0]["error_x"]["array"][0] == pytest.approx(b.bracket[1] - b.scale)
             assert tube[0]["error_x"]["arrayminus"][0] == pytest.approx(b.scale - b.bracket[0])
-            if (setting, c) in loss:
-                lb = loss[(setting, c)]
-                assert len(lost) == 1 and lost[0]["x"] == [lb.scale]
-                assert lost[0]["error_x"]["array"][0] == pytest.approx(lb.bracket[1] - lb.scale)
-                assert lost[0]["y"][0] < tube[0]["y"][0]  # two bars, never one
+            lb = loss[(setting, c)]
+            assert len(lost) == 1 and lost[0]["x"] == [lb.scale]
+            assert lost[0]["error_x"]["array"][0] == pytest.approx(lb.bracket[1] - lb.scale)
+            assert lost[0]["y"][0] < tube[0]["y"][0]  # two bars, never one
     # the static figure: one set of bars per kind and setting, with the same lengths
     fig = dict((stem, f) for stem, _, f in figures)["compare_breaking"]
     from matplotlib.container import BarContainer
@@ -609,9 +610,7 @@ def test_breaking_bars_show_tube_exit_and_loss_of_control_apart(res, figures):
         sets = [cont for cont in ax.containers if isinstance(cont, BarContainer)]
         widths = [sorted(p.get_width() for p in cont) for cont in sets]
         assert sorted(res.breaking[(setting, c)].scale for c in res.controllers) in widths
-        if loss:
-            assert sorted(loss[(setting, c)].scale for c in res.controllers
-                          if (setting, c) in loss) in widths
+        assert sorted(loss[(setting, c)].scale for c in res.controllers) in widths
 
 
 def test_the_chattering_spectrum_figure(res, figures):

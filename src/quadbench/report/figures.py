@@ -28,6 +28,7 @@ from ..experiments.paper import (  # noqa: E402
     COLLAPSE_RADIUS,
     FIGURE_SET,
     LITERAL_SCALE,
+    LOSS_RADIUS,
     RAMP_SCALE,
     SETTINGS,
     PaperResults,
@@ -37,11 +38,12 @@ from ..experiments.paper import (  # noqa: E402
 from ..layout import R_P, X_X, X_Y, X_Z  # noqa: E402
 from ..params import QuadParams  # noqa: E402
 from .interactive import minmax_indices  # noqa: E402
-from .style import (  # noqa: E402
+from .style import (
     CLOSEUP_FLOOR,
     ERROR_PANELS,
     INPUT_PANELS,
     NO_DISTURBANCE,
+    RADII_TEXT,  # noqa: E402
     REFERENCE,
     STATE_PANELS,
     applied_force,
@@ -295,13 +297,11 @@ def fig_breaking(res: PaperResults) -> Figure:
     Per law two bars: the tube exit (the run leaves the 2 m tube) and, where the results
     have it, the loss of control (it leaves the ``LOSS_RADIUS`` tube, hatched); each with
     its own bisection bracket as whiskers. A thin line with end marks above the tube-exit
-    bar spans its range over the collapse radii 1.5–3 m; the feasibility bound (red dashes)
-    is what the loss-of-control bars compare with.
+    bar spans its range over the collapse radii (``style.RADII_TEXT``); the feasibility
+    bound (red dashes) is what the loss-of-control bars compare with.
     """
-    from ..experiments.paper import results as paper_results
-
-    loss_radius = float(getattr(paper_results, "LOSS_RADIUS", 20.0))
-    loss = getattr(res, "loss", None) or {}
+    loss_radius = LOSS_RADIUS
+    loss = res.loss
     names = sorted(res.controllers, key=lambda c: res.breaking[("ideal", c)].scale)
     has_loss = any(k[1] in names for k in loss)
     pitch = 1.0
@@ -344,7 +344,7 @@ def fig_breaking(res: PaperResults) -> Figure:
         handles.append(Patch(facecolor="white", edgecolor="0.45", hatch="////",
                              label=f"loss of control ({loss_radius:g} m tube)"))
     handles += [Line2D([], [], color="0.35", lw=0.7, marker="|",
-                       label="tube exit over collapse radii 1.5–3 m"),
+                       label=f"tube exit over collapse radii {RADII_TEXT}"),
                 Line2D([], [], color="#c00", ls="--", lw=1.0,
                        label="feasibility bound" + (" (compare: loss of control)"
                                                     if has_loss else ""))]
@@ -450,7 +450,7 @@ def fig_spectrum(res: PaperResults, channel: int = 1) -> Figure:
     """
     name, unit = INPUT_PANELS[channel]
     scns = [s for s in ("paper-nominal", "paper-ramp")
-            if any(k[0] == s and getattr(v, "freq", np.zeros(0)).size
+            if any(k[0] == s and v.freq.size
                    for k, v in res.inputs.items())]
     laws = [c for c in res.controllers if c in FIGURE_SET]
     fig, axes = plt.subplots(1, max(len(scns), 1), figsize=(FULL_WIDTH, 2.6), sharey=True,
@@ -458,7 +458,7 @@ def fig_spectrum(res: PaperResults, channel: int = 1) -> Figure:
     for ax, scn in zip(axes[0], scns, strict=False):
         for c in laws:
             tr = res.inputs.get((scn, c))
-            if tr is None or not getattr(tr, "freq", np.zeros(0)).size:
+            if tr is None or not tr.freq.size:
                 continue
             f = np.asarray(tr.freq, dtype=float)
             a = np.asarray(tr.amp, dtype=float)[:, channel]
@@ -512,7 +512,7 @@ def fig_literal(res: PaperResults) -> Figure:
         ax.set_ylabel(label)
     handles = [Line2D([], [], color=COLORS[c], label=c) for c in names]
     handles += [Line2D([], [], color="#c00", ls="--", label="force = feasibility bound"),
-                Line2D([], [], color="0.4", ls=":", label="2 m, cone, weight")]
+                Line2D([], [], color="0.4", ls=":", label=f"{COLLAPSE_RADIUS:g} m, cone, weight")]
     fig.suptitle(f"Literal ramp, scale {LITERAL_SCALE:g} (9 N/s per axis from t = 10 s, capped "
                  "at 9 N): the first second", x=0.02, ha="left", y=0.995)
     _top_legend(fig, handles, y=0.965)

@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 
 __all__ = ["PLOTLY_BUNDLES", "WIDTH_CLASSES", "DataStore", "FigureSet", "bundle_for",
-           "minmax_indices", "page_script", "plotly_js", "plotly_js_gz"]
+           "minmax_indices", "page_script", "plotly_js_gz"]
 
 WIDTH_CLASSES = (("narrow", 560), ("medium", 1000))
 """A figure's box narrower than the number [CSS px] is drawn with that variant of its
@@ -85,11 +85,6 @@ def bundle_for(types: set[str] | frozenset[str]) -> str | None:
     None: none has them all, the page embeds the plotly package's full bundle.
     """
     return next((name for name, has in PLOTLY_BUNDLES if set(types) <= has), None)
-
-
-def plotly_js(types: set[str] | frozenset[str] = frozenset({"scatter", "bar"})) -> str:
-    """Return the plotly.js a page with trace ``types`` embeds, as text."""
-    return gzip.decompress(_bundle_gz(bundle_for(types))).decode()
 
 
 def plotly_js_gz(types: set[str] | frozenset[str] = frozenset({"scatter", "bar"})) -> str:

@@ -35,6 +35,7 @@ from ..experiments.paper import (
     COLLAPSE_RADIUS,
     FIGURE_SET,
     LITERAL_SCALE,
+    LOSS_RADIUS,
     RAMP_SCALE,
     SETTINGS,
     PaperResults,
@@ -48,6 +49,7 @@ from .style import (
     ERROR_PANELS,
     INPUT_PANELS,
     NO_DISTURBANCE,
+    RADII_TEXT,
     REFERENCE,
     STATE_PANELS,
     applied_force,
@@ -738,13 +740,12 @@ def breaking_bars(store: DataStore, res: PaperResults) -> dict[str, Any]:
     Per controller two bars: where the run first leaves the 2 m tube ("tube exit") and
     where it loses control (leaves the ``LOSS_RADIUS`` tube, when ``res.loss`` has it),
     each with its own bisection bracket as whiskers; above the tube-exit bar a line with
-    end marks spans its range over the collapse radii 1.5–3 m. The feasibility bound (red
-    dashes) is what the loss-of-control bars compare with. Never both in one bar.
+    end marks spans its range over the collapse radii (``style.RADII_TEXT``). The
+    feasibility bound (red dashes) is what the loss-of-control bars compare with. Never
+    both in one bar.
     """
-    from ..experiments.paper import results as paper_results
-
-    loss_radius = float(getattr(paper_results, "LOSS_RADIUS", 20.0))
-    loss_all: dict[tuple[str, str], Any] = getattr(res, "loss", None) or {}
+    loss_radius = LOSS_RADIUS
+    loss_all: dict[tuple[str, str], Any] = res.loss
     names = sorted(res.controllers, key=lambda c: res.breaking[("ideal", c)].scale)
     P = Panels()
     data: list[dict[str, Any]] = []
@@ -802,13 +803,13 @@ def breaking_bars(store: DataStore, res: PaperResults) -> dict[str, Any]:
                 data.append({
                     "type": "scatter", "mode": "lines+markers", "x": [lo, hi],
                     "y": [pos[c] + range_y] * 2, "xaxis": ax[0], "yaxis": ax[1],
-                    "name": "tube exit: range over collapse radii 1.5–3 m",
+                    "name": f"tube exit: range over collapse radii {RADII_TEXT}",
                     "legendgroup": "range", "showlegend": False,
                     "line": {"color": "#555", "width": 1.0},
                     "marker": {"symbol": "line-ns-open", "size": 7, "color": "#555"},
                     "meta": {"controller": c},
                     "hovertemplate": (f"{c}, {setting}: tube exit over collapse radii "
-                                      f"1.5–3 m: {fmt(lo, 4)}–{fmt(hi, 4)}<extra></extra>")})
+                                      f"{RADII_TEXT}: {fmt(lo, 4)}–{fmt(hi, 4)}<extra></extra>")})
         shapes.append(_vline(ax, bound, color="#c00", dash="dash", width=1.5))
         if track is not None and math.isfinite(track) and abs(track - bound) > 1e-4 * bound:
             shapes.append(_vline(ax, track, color="#c00", dash="dot", width=1.0))
@@ -822,7 +823,7 @@ def breaking_bars(store: DataStore, res: PaperResults) -> dict[str, Any]:
         keys.append(_key(f"loss of control ({loss_radius:g} m tube)", "#777", mode="markers",
                          marker={"symbol": "square-open", "size": 11, "color": "#777",
                                  "line": {"width": 1.5}}, legend="loss"))
-    keys += [_key("tube exit over collapse<br>radii 1.5–3 m", "#555", mode="lines+markers",
+    keys += [_key(f"tube exit over collapse<br>radii {RADII_TEXT}", "#555", mode="lines+markers",
                   marker={"symbol": "line-ns-open", "size": 7, "color": "#555"},
                   width=1.0, legend="range"),
              _key("feasibility bound", "#c00", dash="dash", width=1.5, legend="bound")]
@@ -1060,7 +1061,7 @@ def input_spectra(store: DataStore, res: PaperResults, channel: int = 1) -> dict
     P = Panels()
     data: list[dict[str, Any]] = []
     scns = [s for s in ("paper-nominal", "paper-ramp")
-            if any(k[0] == s and getattr(v, "freq", np.zeros(0)).size
+            if any(k[0] == s and v.freq.size
                    for k, v in res.inputs.items())]
     laws = [c for c in res.controllers if c in FIGURE_SET]
     first: tuple[str, str] | None = None
@@ -1075,9 +1076,9 @@ def input_spectra(store: DataStore, res: PaperResults, channel: int = 1) -> dict
         first = first or ax
         for c in laws:
             tr = res.inputs.get((scn, c))
-            freq = getattr(tr, "freq", None)
-            if tr is None or freq is None or not freq.size:
+            if tr is None or not tr.freq.size:
                 continue
+            freq = tr.freq
             f = np.asarray(freq, dtype=float)
             a = np.asarray(tr.amp, dtype=float)[:, channel]
             keep = f > 0

@@ -13,15 +13,19 @@ from typing import Any
 
 import numpy as np
 
+from ..experiments.paper.results import ALT_RADII, COLLAPSE_RADIUS
 from ..layout import R_P, R_PSI, X_PSI, X_X, X_Y, X_Z
 from ..results import SimResult
 
 __all__ = [
     "CLOSEUP_FLOOR", "CONTROLLER_ORDER", "DEG", "ERROR_PANELS", "FILTER_SECONDS",
-    "INPUT_PANELS", "NO_DISTURBANCE", "REFERENCE", "STATE_PANELS", "applied_force",
+    "INPUT_PANELS", "NO_DISTURBANCE", "RADII_TEXT", "REFERENCE", "STATE_PANELS", "applied_force",
     "closeup_halfspan", "color", "darker", "error_signal", "filter_samples", "filter_seconds",
     "filtered_mean", "hex_color", "prefixed", "ramp_text", "state_signal", "tilt_deg",
 ]
+
+RADII_TEXT = f"{min(*ALT_RADII, COLLAPSE_RADIUS):g}–{max(*ALT_RADII, COLLAPSE_RADIUS):g} m"
+"""The collapse radii a tube-exit range spans, as the figures' labels write them."""
 
 DEG = 180.0 / math.pi
 """Degrees per radian: every angle is shown in degrees."""
