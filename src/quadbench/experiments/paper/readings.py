@@ -20,8 +20,9 @@ from ...control.pd import PDGains
 from ...control.registry import controller_spec
 from ...control.smc import SMCGains
 from ...disturbances import PaperRamp
-from ...layout import R_PSI, X_PHI, X_PSI, X_THETA, X_X, X_Y, X_Z
+from ...layout import R_P, R_PSI, R_V, X_PHI, X_PSI, X_THETA, X_X, X_Y, X_Z
 from ...params import QuadParams
+from ...scenarios import scenario
 from ..breaking import BreakingPoint
 from .claims import fmt
 from .results import (
@@ -134,8 +135,6 @@ def breaking_reading(res: PaperResults, setting: str, c: str) -> BreakingReading
 
 
 def _paper_ramp() -> PaperRamp:
-    from ...scenarios import scenario
-
     (ramp,) = [d for d in scenario("paper-ramp").disturbances if isinstance(d, PaperRamp)]
     return ramp
 
@@ -239,9 +238,6 @@ def se3_yaw_reading(res: PaperResults, setting: str, c: str = "se3") -> str | No
 
 def initial_conditions(scn: str = "paper-nominal") -> str:
     """Describe the runs' initial state and the reference's start, from the scenario."""
-    from ...layout import R_P, R_V
-    from ...scenarios import scenario
-
     r0 = scenario(scn).trajectory.sample(np.zeros(1))[0]
     p0 = ", ".join(f"{v:g}" for v in np.round(r0[R_P:R_P + 3], 9) + 0.0)
     v0 = r0[R_V:R_V + 3]
